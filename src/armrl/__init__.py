@@ -1,0 +1,3 @@
+"""armrl: knowledge transfer from expert demonstrations in continuous state-action spaces."""
+
+__version__ = "0.1.0"
