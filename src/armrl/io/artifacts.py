@@ -1,0 +1,135 @@
+"""Joblib artifacts with a JSON sidecar (SPEC 3.3).
+
+An artifact ``X.joblib`` holds plain data (numpy arrays, dicts, lists,
+numbers, strings).  Beside it, ``X.joblib.json`` records its sha256, the
+artifact kind, the schema version, the armrl version and the parameters that
+made it.  Both are written atomically (artifact first, sidecar last), and
+:func:`load_artifact` checks the hash before unpickling.
+
+Security: a joblib file is a pickle.  Loading one runs code chosen by whoever
+wrote it: never load an artifact from an untrusted source.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import joblib
+
+from armrl import __version__
+from armrl.errors import ArtifactError
+from armrl.io.atomic import atomic_write_bytes, atomic_write_text
+from armrl.io.hashing import file_sha256
+
+ARTIFACT_SCHEMA_VERSION = 1
+SIDECAR_SUFFIX = ".json"
+
+
+@dataclass(frozen=True)
+class Artifact:
+    """A loaded artifact: its payload and what its sidecar says about it."""
+
+    data: Any
+    kind: str
+    params: dict
+    sha256: str
+    armrl_version: str
+    path: Path
+
+
+def sidecar_path(path: str | os.PathLike) -> Path:
+    """The JSON sidecar beside an artifact file."""
+    path = Path(path)
+    return path.with_name(path.name + SIDECAR_SUFFIX)
+
+
+def save_artifact(path: str | os.PathLike, data: Any, kind: str, params: dict | None = None) -> str:
+    """Write ``data`` to ``path`` with joblib, atomically, plus its sidecar; return its sha256.
+
+    Parameters
+    ----------
+    path : path of the ``.joblib`` file to write.
+    data : plain data (arrays, dicts, lists, scalars, strings).
+    kind : what the artifact is (``"policy"``, ``"tree"``, ``"reward"``, ...),
+        checked by :func:`load_artifact`.
+    params : JSON-able parameters that made it, recorded in the sidecar.
+    """
+    buffer = io.BytesIO()
+    joblib.dump({"kind": kind, "data": data}, buffer, compress=3)
+    payload = buffer.getvalue()
+    sha = hashlib.sha256(payload).hexdigest()
+    atomic_write_bytes(path, payload)
+    sidecar = {
+        "sha256": sha,
+        "kind": kind,
+        "schema_version": ARTIFACT_SCHEMA_VERSION,
+        "armrl_version": __version__,
+        "params": params or {},
+    }
+    atomic_write_text(sidecar_path(path), json.dumps(sidecar, indent=2, sort_keys=True) + "\n")
+    return sha
+
+
+def load_artifact(path: str | os.PathLike, kind: str | tuple[str, ...] | None = None) -> Artifact:
+    """Load an artifact after checking its sidecar's sha256 (and its kind, if given).
+
+    Raises
+    ------
+    ArtifactError
+        The file or its sidecar is missing or unreadable, the hash does not
+        match (a corrupt or half-written file), the schema version is newer
+        than this armrl understands, or the kind is not the expected one.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ArtifactError(f"{path}: artifact not found")
+    meta = _read_sidecar(path)
+    sha = file_sha256(path)
+    if sha != meta.get("sha256"):
+        raise ArtifactError(
+            f"{path}: sha256 does not match its sidecar {sidecar_path(path).name} "
+            "(corrupt or half-written file); re-create it"
+        )
+    if meta.get("schema_version", 0) > ARTIFACT_SCHEMA_VERSION:
+        raise ArtifactError(
+            f"{path}: schema version {meta['schema_version']} is newer than this armrl "
+            f"({__version__}) understands; upgrade armrl"
+        )
+    wanted = (kind,) if isinstance(kind, str) else kind
+    if wanted is not None and meta.get("kind") not in wanted:
+        raise ArtifactError(
+            f"{path}: is a {meta.get('kind')!r} artifact, expected {' or '.join(map(repr, wanted))}"
+        )
+    try:
+        blob = joblib.load(path)
+    except Exception as exc:  # a pickle can fail in many ways; all mean a bad file
+        raise ArtifactError(f"{path}: cannot be read by joblib ({exc})") from exc
+    return Artifact(
+        data=blob["data"],
+        kind=meta["kind"],
+        params=meta.get("params", {}),
+        sha256=sha,
+        armrl_version=meta.get("armrl_version", "?"),
+        path=path,
+    )
+
+
+def _read_sidecar(path: Path) -> dict:
+    side = sidecar_path(path)
+    try:
+        meta = json.loads(side.read_text())
+    except FileNotFoundError:
+        raise ArtifactError(
+            f"{path}: sidecar {side.name} is missing (artifact incomplete); re-create it"
+        ) from None
+    except (OSError, ValueError) as exc:
+        raise ArtifactError(f"{side}: unreadable sidecar ({exc})") from exc
+    if not isinstance(meta, dict) or "sha256" not in meta or "kind" not in meta:
+        raise ArtifactError(f"{side}: sidecar lacks the fields 'sha256' and 'kind'")
+    return meta
