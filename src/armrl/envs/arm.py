@@ -1,0 +1,113 @@
+"""The arm simulator of the thesis (§3.3.5, SPEC 2.1): a pen moved along one axis."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from armrl.envs.core import ArmrlEnv
+from armrl.envs.spaces import Box
+
+
+class ArmEnv(ArmrlEnv):
+    """Move a pen from home to a goal against a velocity-proportional resistance.
+
+    Description
+        The Fitts' task of §3.3.3: a subject moves a pen (a point mass on a
+        PHANToM haptic device) along the x axis from home (x = 0) to a goal
+        region and stops there.  The device's motors resist with a force
+        proportional to the velocity.
+
+    Action Space
+        ``Box(-1, 1, (1,))``: the force ``f`` (N) the subject applies.
+
+    Observation Space
+        ====  ==========  =====  ======  =====
+        idx   name        unit   min     max
+        ====  ==========  =====  ======  =====
+        0     x           m      -0.02   0.15
+        1     xdot        m/s    -0.5    0.5
+        ====  ==========  =====  ======  =====
+
+        Bounds are armrl's (the thesis gives none).  The state is clipped to
+        them, and the velocity is zeroed when the position hits a bound.
+
+    Rewards
+        -1 per step, 0 on the step that reaches the goal (the "true" sparse
+        reward used for evaluation); a full failure scores -500.
+
+    Starting State
+        ``start="random"``: uniform over the state bounds; ``start="zero"``:
+        (0, 0), the configuration the recordings were made in.  Random samples
+        (SPEC 4.2) start uniformly over the state bounds.
+
+    Episode End
+        Termination: ``|x - goal| <= 0.0054`` and ``|xdot| <= 0.01``.
+        Truncation: after 500 steps.
+
+    Arguments
+        ``resistance`` k (N s/m, thesis values 0.0, 0.5, 1.5, 2.5, 3.0),
+        ``goal`` (m from home, thesis values 0.0528, 0.0726, 0.0792, 0.1017,
+        0.1081), ``start`` ("random" or "zero").
+
+    Transition equations (eq. 3.1-3.4), with dt the step::
+
+        f_r    = f - k * xdot
+        xddot  = f_r / m
+        xdot'  = xdot + xddot * dt
+        x'     = xddot * dt**2 / 2 + xdot' * dt + x
+    """
+
+    name = "arm"
+    state_names = ("x", "xdot")
+    action_names = ("f",)
+
+    mass = 0.0843  # kg, pen mass
+    dt = 0.005  # s per step (200 Hz)
+    goal_tolerance = 0.0054  # m, half-width of the goal region
+    velocity_tolerance = 0.01  # m/s, |xdot| below this counts as stopped
+    x_min, x_max = -0.02, 0.15  # m
+    xdot_max = 0.5  # m/s
+    force_max = 1.0  # N
+    gamma = 0.99  # not given by the thesis (SPEC 2.1)
+    max_episode_steps = 500
+
+    def __init__(self, resistance: float = 0.0, goal: float = 0.0792,
+                 start: str = "random") -> None:
+        super().__init__()
+        self.resistance = float(resistance)  # N s/m
+        self.goal = float(goal)  # m
+        self.start = start
+        self.observation_space = Box([self.x_min, -self.xdot_max], [self.x_max, self.xdot_max])
+        self.action_space = Box([-self.force_max], [self.force_max])
+        self.sampling_space = self.observation_space
+        self.start_space = self.observation_space if start == "random" else Box([0, 0], [0, 0])
+
+    @property
+    def params(self) -> dict[str, Any]:
+        return {"resistance": self.resistance, "goal": self.goal, "start": self.start}
+
+    def dynamics(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Eq. 3.1-3.4, then the state bounds."""
+        x, xdot, f = s[:, 0], s[:, 1], a[:, 0]
+        xddot = (f - self.resistance * xdot) / self.mass
+        xdot2 = xdot + xddot * self.dt
+        x2 = xddot * (self.dt * self.dt / 2) + xdot2 * self.dt + x
+        hit = (x2 <= self.x_min) | (x2 >= self.x_max)
+        out = np.empty_like(s)
+        np.clip(x2, self.x_min, self.x_max, out=out[:, 0])
+        np.clip(xdot2, -self.xdot_max, self.xdot_max, out=out[:, 1])
+        out[hit, 1] = 0.0
+        return out
+
+    def outcome(self, s: np.ndarray, a: np.ndarray,
+                s2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Terminated in the goal region and stopped; reward -1 per step, 0 on reaching it."""
+        terminated = ((np.abs(s2[:, 0] - self.goal) <= self.goal_tolerance)
+                      & (np.abs(s2[:, 1]) <= self.velocity_tolerance))
+        return terminated - 1.0, terminated
+
+    def is_success(self, terminated: np.ndarray, truncated: np.ndarray) -> np.ndarray:
+        """Success = the goal was reached."""
+        return np.asarray(terminated, dtype=bool)

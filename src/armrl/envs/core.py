@@ -1,0 +1,177 @@
+"""The environment contract shared by every stage, and its batch form.
+
+A built-in environment subclasses :class:`ArmrlEnv` and writes its physics
+once, vectorised over rows (``dynamics``, ``outcome``).  The
+Gymnasium single-environment API (``reset`` / ``step``) and the batch form
+(:class:`VectorEnv`, N environments stepped together with numpy) both call
+those same functions, so a batch of N equals N single environments by
+construction (and a contract test checks it).
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+
+from armrl.envs.spaces import Box
+from armrl.errors import ParameterError
+
+STARTS = ("eval", "sampling")
+
+
+class ArmrlEnv:
+    """Base class: Gymnasium's API over vectorised dynamics.
+
+    Subclasses set the class attributes below and the spaces in ``__init__``,
+    and implement :meth:`dynamics`, :meth:`outcome` and :meth:`is_success`.
+
+    Attributes
+    ----------
+    observation_space : Box of the state bounds (states are kept inside it).
+    action_space : Box of the action bounds (actions are clipped to it).
+    start_space : Box the evaluation starts are drawn from (uniformly).
+    sampling_space : Box the random-sample starts are drawn from (SPEC 4.2);
+        wider than ``start_space``.
+    """
+
+    name: ClassVar[str]
+    state_names: ClassVar[tuple[str, ...]]
+    action_names: ClassVar[tuple[str, ...]]
+    gamma: float
+    max_episode_steps: int
+    discrete_actions: tuple[float, ...] | None = None
+    observation_space: Box
+    action_space: Box
+    start_space: Box
+    sampling_space: Box
+
+    def __init__(self) -> None:
+        self._rng = np.random.default_rng()
+        self._state = np.zeros(len(self.state_names))
+        self._elapsed = 0
+
+    # -- physics, vectorised over rows: subclasses implement ---------------------------
+    def dynamics(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Next states ``(n, d_s)`` from states ``(n, d_s)`` and controls ``(n, d_a)``."""
+        raise NotImplementedError
+
+    def outcome(self, s: np.ndarray, a: np.ndarray,
+                s2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """True (evaluation) reward ``(n,)`` and termination ``(n,)`` bool of the transitions."""
+        raise NotImplementedError
+
+    def is_success(self, terminated: np.ndarray, truncated: np.ndarray) -> np.ndarray:
+        """``(n,)`` bool: an episode that ended so counts as a success."""
+        raise NotImplementedError
+
+    @property
+    def params(self) -> dict[str, Any]:
+        """The registry parameters this environment was made with."""
+        raise NotImplementedError
+
+    # -- provided -------------------------------------------------------------------------
+    def control(self, a: np.ndarray) -> np.ndarray:
+        """Actions ``(n, d_a)`` as applied: clipped to the bounds; for discrete
+        actions the nearest allowed value (ties go to the larger one, so that a
+        zero action still pushes: SPEC 4.7.1)."""
+        a = np.clip(a, self.action_space.low, self.action_space.high)
+        if self.discrete_actions is None:
+            return a
+        values = np.asarray(self.discrete_actions)
+        nearest = np.abs(a[..., None] - values[::-1]).argmin(axis=-1)
+        return values[::-1][nearest]
+
+    def sample_actions(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` uniform random actions ``(n, d_a)`` (uniform over the allowed set if discrete)."""
+        if self.discrete_actions is None:
+            return self.action_space.sample(rng, n)
+        return rng.choice(np.asarray(self.discrete_actions), size=(n, len(self.action_names)))
+
+    def start_box(self, start: str) -> Box:
+        """The box reset draws from: ``"eval"`` or ``"sampling"`` starts."""
+        if start not in STARTS:
+            raise ParameterError(f"start: expected one of {STARTS}, got {start!r}")
+        return self.start_space if start == "eval" else self.sampling_space
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Start an episode; returns ``(obs, info)``.
+
+        ``options`` may hold ``"state"`` (an explicit start state) or
+        ``"start"`` (``"eval"``, the default, or ``"sampling"``).
+        """
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        options = options or {}
+        if "state" in options:
+            self._state = self.observation_space.clip(np.asarray(options["state"], float))
+        else:
+            self._state = self.start_box(options.get("start", "eval")).sample(self._rng)
+        self._elapsed = 0
+        return self._state.copy(), {}
+
+    def step(self, action):
+        """Apply one action; returns ``(obs, reward, terminated, truncated, info)``."""
+        s = self._state[None]
+        a = self.control(np.asarray(action, dtype=np.float64).reshape(1, -1))
+        s2 = self.dynamics(s, a)
+        reward, terminated = self.outcome(s, a, s2)
+        reward, terminated = float(reward[0]), bool(terminated[0])
+        self._elapsed += 1
+        truncated = not terminated and self._elapsed >= self.max_episode_steps
+        self._state = s2[0]
+        return self._state.copy(), reward, terminated, truncated, {"action": a[0]}
+
+    def vector(self, n: int) -> VectorEnv:
+        """The batch form: ``n`` copies of this environment stepped together."""
+        return VectorEnv(self, n)
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.params.items())
+        return f"make_env({self.name!r}{', ' if args else ''}{args})"
+
+
+class VectorEnv:
+    """``n`` copies of a built-in environment, stepped together with numpy.
+
+    There is no auto-reset: after an environment's episode ends, the caller
+    resets it (``reset(mask=...)``) or ignores its further output.
+    ``done`` tracks which episodes have ended since their last reset.
+    """
+
+    def __init__(self, env: ArmrlEnv, n: int) -> None:
+        if n < 1:
+            raise ParameterError(f"n: a batch needs at least one environment, got {n}")
+        self.env = env
+        self.n = n
+        self.rng = np.random.default_rng()
+        self.state = np.zeros((n, len(env.state_names)))
+        self.elapsed = np.zeros(n, dtype=np.int64)
+        self.done = np.zeros(n, dtype=bool)
+
+    def reset(self, *, seed: int | None = None, mask: np.ndarray | None = None,
+              start: str = "eval", state: np.ndarray | None = None) -> np.ndarray:
+        """(Re)start the episodes selected by ``mask`` (default all); returns ``(n, d_s)``."""
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+        idx = np.arange(self.n) if mask is None else np.flatnonzero(mask)
+        if state is not None:
+            new = np.asarray(state, dtype=np.float64)
+            self.state[idx] = self.env.observation_space.clip(new)
+        else:
+            self.state[idx] = self.env.start_box(start).sample(self.rng, len(idx))
+        self.elapsed[idx] = 0
+        self.done[idx] = False
+        return self.state.copy()
+
+    def step(self, actions: np.ndarray):
+        """Step every environment; returns ``(obs, reward, terminated, truncated, applied)``."""
+        env = self.env
+        a = env.control(np.asarray(actions, dtype=np.float64).reshape(self.n, -1))
+        s2 = env.dynamics(self.state, a)
+        reward, terminated = env.outcome(self.state, a, s2)
+        self.elapsed += 1
+        truncated = (self.elapsed >= env.max_episode_steps) & ~terminated
+        self.done |= terminated | truncated
+        self.state = s2
+        return s2, reward, terminated, truncated, a

@@ -1,0 +1,95 @@
+"""Continuous mountain car with the thesis's non-smooth reward (§4.2.1, SPEC 2.3)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from armrl.envs.core import ArmrlEnv
+from armrl.envs.spaces import Box
+
+
+class MountainCarEnv(ArmrlEnv):
+    """Drive an under-powered car up a hill; reward only on the hilltop plateau.
+
+    Description
+        Gymnasium's ``MountainCarContinuous`` dynamics (power 0.0015) with the
+        reward of §4.2.1: no linear function of (p, v, acc) can express it,
+        which is what T-CSIRL's tree reward is shown on.
+
+    Action Space
+        ``Box(-1, 1, (1,))``: the acceleration ``acc``.
+
+    Observation Space
+        ====  ====  =====  ======  =====
+        idx   name  unit   min     max
+        ====  ====  =====  ======  =====
+        0     p     -      -1.2    0.6
+        1     v     -      -0.07   0.07
+        ====  ====  =====  ======  =====
+
+        (The thesis's 0.7 for v is a typo.)  Velocity and position are
+        clipped as in Gymnasium; at the left wall a leftward velocity is zeroed.
+
+    Rewards
+        0 if ``0.5 <= p <= 0.6``, else -1 (on the state reached).
+
+    Starting State
+        Evaluation: p uniform in [-0.6, -0.4], v = 0 (Gymnasium's).  Random
+        samples: uniform over the state bounds.
+
+    Episode End
+        Termination: ``p >= 0.5`` (the rewarded plateau; armrl's choice, the
+        thesis does not say).  Truncation: after 999 steps (Gymnasium's).
+
+    Arguments
+        None.
+
+    Transition equations::
+
+        v' = clip(v + acc*power - 0.0025*cos(3p), -0.07, 0.07)
+        p' = clip(p + v', -1.2, 0.6);  v' = 0 if p' = -1.2 and v' < 0
+    """
+
+    name = "mountaincar"
+    state_names = ("p", "v")
+    action_names = ("acc",)
+
+    power = 0.0015  # velocity change per unit action per step
+    hill = 0.0025  # gravity term coefficient
+    p_min, p_max = -1.2, 0.6
+    v_max = 0.07
+    goal_position = 0.5  # start of the rewarded plateau
+    gamma = 0.99  # not given by the thesis
+    max_episode_steps = 999
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.observation_space = Box([self.p_min, -self.v_max], [self.p_max, self.v_max])
+        self.action_space = Box([-1.0], [1.0])
+        self.start_space = Box([-0.6, 0.0], [-0.4, 0.0])
+        self.sampling_space = self.observation_space
+
+    @property
+    def params(self) -> dict[str, Any]:
+        return {}
+
+    def dynamics(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Gymnasium's Continuous_MountainCar step."""
+        p, v = s[:, 0], s[:, 1]
+        v2 = np.clip(v + a[:, 0] * self.power - self.hill * np.cos(3 * p), -self.v_max, self.v_max)
+        p2 = np.clip(p + v2, self.p_min, self.p_max)
+        v2 = np.where((p2 <= self.p_min) & (v2 < 0), 0.0, v2)
+        return np.column_stack([p2, v2])
+
+    def outcome(self, s: np.ndarray, a: np.ndarray,
+                s2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Terminated on the plateau; reward 0 on the plateau [0.5, 0.6], else -1."""
+        p = s2[:, 0]
+        terminated = p >= self.goal_position
+        return (terminated & (p <= self.p_max)) - 1.0, terminated
+
+    def is_success(self, terminated: np.ndarray, truncated: np.ndarray) -> np.ndarray:
+        """Success = the plateau was reached."""
+        return np.asarray(terminated, dtype=bool)

@@ -1,0 +1,135 @@
+"""The environment registry: names, declared parameters, ``make_env``."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any
+
+from armrl.envs.arm import ArmEnv
+from armrl.envs.cartpole import CartPoleEnv
+from armrl.envs.core import ArmrlEnv
+from armrl.envs.mountaincar import MountainCarEnv
+from armrl.errors import ParameterError
+
+GYM_PREFIX = "gym:"
+_TRUE, _FALSE = ("true", "yes", "1", "on"), ("false", "no", "0", "off")
+
+
+@dataclass(frozen=True)
+class EnvParam:
+    """One declared parameter of a registered environment."""
+
+    name: str
+    type: type
+    default: Any
+    help: str
+    choices: tuple | None = None
+    low: float | None = None  # inclusive
+    high: float | None = None  # inclusive
+
+    def coerce(self, env: str, value: Any) -> Any:
+        """``value`` (a CLI string or a YAML value) converted and checked, or ParameterError."""
+        where = f"{env}: parameter '{self.name}'"
+        if self.type is bool:
+            value = _to_bool(where, value)
+        elif self.type is float:
+            if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+                raise ParameterError(f"{where}: expected a number, got {value!r}")
+            try:
+                value = float(value)
+            except ValueError:
+                raise ParameterError(f"{where}: expected a number, got {value!r}") from None
+            if value != value:
+                raise ParameterError(f"{where}: NaN is not allowed")
+        elif not isinstance(value, str):
+            raise ParameterError(f"{where}: expected a string, got {value!r}")
+        if self.choices is not None and value not in self.choices:
+            raise ParameterError(f"{where}: expected one of {self.choices}, got {value!r}")
+        if self.low is not None and value < self.low:
+            raise ParameterError(f"{where}: must be >= {self.low}, got {value}")
+        if self.high is not None and value > self.high:
+            raise ParameterError(f"{where}: must be <= {self.high}, got {value}")
+        return value
+
+
+@dataclass(frozen=True)
+class EnvEntry:
+    """A registered environment: its class and declared parameters."""
+
+    cls: type[ArmrlEnv]
+    params: tuple[EnvParam, ...]
+    help: str
+
+
+ENVS: dict[str, EnvEntry] = {
+    "arm": EnvEntry(ArmEnv, (
+        EnvParam("resistance", float, 0.0, "resistance constant k (N s/m)", low=0.0),
+        EnvParam("goal", float, 0.0792, "goal position (m from home)",
+                 low=ArmEnv.x_min, high=ArmEnv.x_max),
+        EnvParam("start", str, "random", "evaluation start: uniform over the bounds or (0, 0)",
+                 choices=("random", "zero")),
+    ), "pen moved to a goal against a resistance (thesis §3.3.5)"),
+    "cartpole": EnvEntry(CartPoleEnv, (
+        EnvParam("pole_mass", float, 1.0, "pole mass (kg)", low=1e-6),
+        EnvParam("discrete", bool, False, "actions in {-1, 1} instead of [-1, 1]"),
+    ), "pole balancing, angle and angular velocity (thesis §3.3.7)"),
+    "mountaincar": EnvEntry(MountainCarEnv, (),
+                            "continuous mountain car, plateau reward (thesis §4.2.1)"),
+}
+
+
+def make_env(name: str, **params: Any) -> ArmrlEnv:
+    """Make a registered environment (or ``"gym:<id>"`` for a wrapped Gymnasium one).
+
+    Examples
+    --------
+    >>> make_env("arm", resistance=3.0, goal=0.0792, start="zero")
+    make_env('arm', resistance=3.0, goal=0.0792, start='zero')
+    >>> make_env("cartpole", pole_mass="0.1", discrete="true").discrete
+    True
+    """
+    if name.startswith(GYM_PREFIX):
+        from armrl.envs.gym_adapter import GymnasiumEnv
+
+        return GymnasiumEnv(name[len(GYM_PREFIX):], **params)
+    return ENVS[_known(name)].cls(**resolve_params(name, params))
+
+
+def resolve_params(name: str, params: dict[str, Any]) -> dict[str, Any]:
+    """Declared parameters of ``name`` with defaults filled in, each converted and checked."""
+    if name.startswith(GYM_PREFIX):
+        return dict(params)
+    entry = ENVS[_known(name)]
+    declared = {p.name: p for p in entry.params}
+    unknown = sorted(set(params) - set(declared))
+    if unknown:
+        known = ", ".join(declared) or "none"
+        raise ParameterError(f"{name}: unknown parameter '{unknown[0]}' (known: {known})")
+    return {p.name: p.coerce(name, params.get(p.name, p.default)) for p in entry.params}
+
+
+def parse_param_strings(items: Iterable[str]) -> dict[str, str]:
+    """``["k=v", ...]`` from the command line into a dict (values still strings)."""
+    out: dict[str, str] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ParameterError(f"--param {item!r}: expected KEY=VALUE")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def _known(name: str) -> str:
+    if name not in ENVS:
+        raise ParameterError(
+            f"unknown environment {name!r} (known: {', '.join(ENVS)}, or gym:<id>)")
+    return name
+
+
+def _to_bool(where: str, value: Any) -> bool:
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, str) and value.lower() in _TRUE + _FALSE:
+        return value.lower() in _TRUE
+    raise ParameterError(f"{where}: expected true or false, got {value!r}")
