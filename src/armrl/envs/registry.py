@@ -11,9 +11,9 @@ from armrl.envs.cartpole import CartPoleEnv
 from armrl.envs.core import ArmrlEnv
 from armrl.envs.mountaincar import MountainCarEnv
 from armrl.errors import ParameterError
+from armrl.params import Choice, Interval, coerce
 
 GYM_PREFIX = "gym:"
-_TRUE, _FALSE = ("true", "yes", "1", "on"), ("false", "no", "0", "off")
 
 
 @dataclass(frozen=True)
@@ -24,32 +24,14 @@ class EnvParam:
     type: type
     default: Any
     help: str
-    choices: tuple | None = None
-    low: float | None = None  # inclusive
-    high: float | None = None  # inclusive
+    constraint: Interval | Choice | None = None
 
     def coerce(self, env: str, value: Any) -> Any:
         """``value`` (a CLI string or a YAML value) converted and checked, or ParameterError."""
         where = f"{env}: parameter '{self.name}'"
-        if self.type is bool:
-            value = _to_bool(where, value)
-        elif self.type is float:
-            if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-                raise ParameterError(f"{where}: expected a number, got {value!r}")
-            try:
-                value = float(value)
-            except ValueError:
-                raise ParameterError(f"{where}: expected a number, got {value!r}") from None
-            if value != value:
-                raise ParameterError(f"{where}: NaN is not allowed")
-        elif not isinstance(value, str):
-            raise ParameterError(f"{where}: expected a string, got {value!r}")
-        if self.choices is not None and value not in self.choices:
-            raise ParameterError(f"{where}: expected one of {self.choices}, got {value!r}")
-        if self.low is not None and value < self.low:
-            raise ParameterError(f"{where}: must be >= {self.low}, got {value}")
-        if self.high is not None and value > self.high:
-            raise ParameterError(f"{where}: must be <= {self.high}, got {value}")
+        value = coerce(where, self.type, value)
+        if self.constraint is not None:
+            self.constraint.check(where, value)
         return value
 
 
@@ -64,14 +46,14 @@ class EnvEntry:
 
 ENVS: dict[str, EnvEntry] = {
     "arm": EnvEntry(ArmEnv, (
-        EnvParam("resistance", float, 0.0, "resistance constant k (N s/m)", low=0.0),
+        EnvParam("resistance", float, 0.0, "resistance constant k (N s/m)", Interval(0.0)),
         EnvParam("goal", float, 0.0792, "goal position (m from home)",
-                 low=ArmEnv.x_min, high=ArmEnv.x_max),
+                 Interval(ArmEnv.x_min, ArmEnv.x_max)),
         EnvParam("start", str, "random", "evaluation start: uniform over the bounds or (0, 0)",
-                 choices=("random", "zero")),
+                 Choice(("random", "zero"))),
     ), "pen moved to a goal against a resistance (thesis §3.3.5)"),
     "cartpole": EnvEntry(CartPoleEnv, (
-        EnvParam("pole_mass", float, 1.0, "pole mass (kg)", low=1e-6),
+        EnvParam("pole_mass", float, 1.0, "pole mass (kg)", Interval(1e-6)),
         EnvParam("discrete", bool, False, "actions in {-1, 1} instead of [-1, 1]"),
     ), "pole balancing, angle and angular velocity (thesis §3.3.7)"),
     "mountaincar": EnvEntry(MountainCarEnv, (),
@@ -125,11 +107,3 @@ def _known(name: str) -> str:
         raise ParameterError(
             f"unknown environment {name!r} (known: {', '.join(ENVS)}, or gym:<id>)")
     return name
-
-
-def _to_bool(where: str, value: Any) -> bool:
-    if isinstance(value, bool):
-        return value
-    if isinstance(value, str) and value.lower() in _TRUE + _FALSE:
-        return value.lower() in _TRUE
-    raise ParameterError(f"{where}: expected true or false, got {value!r}")

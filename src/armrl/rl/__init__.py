@@ -1,0 +1,1 @@
+"""Reinforcement learning: bases, policies, rollouts (and, later, DPG and FQI)."""

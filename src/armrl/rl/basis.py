@@ -1,0 +1,73 @@
+"""Tabular (one-hot grid) state basis phi(s) of the thesis's linear policies (SPEC 4.7)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from armrl.errors import ParameterError
+
+
+@dataclass(frozen=True)
+class TabularBasis:
+    """One-hot indicator of the grid cell a state falls in.
+
+    The box ``[low, high]`` is cut into ``bins[j]`` equal bins along state
+    dimension j; states outside the box fall in the edge bins.  The feature
+    vector has ``prod(bins)`` entries, exactly one of them 1.
+
+    Parameters
+    ----------
+    low, high : (d_s,) corners of the grid.
+    bins : (d_s,) number of bins per state dimension.
+
+    Examples
+    --------
+    >>> basis = TabularBasis(low=(0.0, 0.0), high=(1.0, 1.0), bins=(2, 3))
+    >>> basis.index(np.array([[0.1, 0.9], [0.6, 0.0]])).tolist()
+    [2, 3]
+    """
+
+    low: tuple[float, ...]
+    high: tuple[float, ...]
+    bins: tuple[int, ...]
+
+    def __post_init__(self) -> None:
+        low, high, bins = (tuple(map(float, self.low)), tuple(map(float, self.high)),
+                           tuple(map(int, self.bins)))
+        if not len(low) == len(high) == len(bins):
+            raise ParameterError("basis: low, high and bins need one entry per state dimension")
+        if any(b < 1 for b in bins) or any(lo >= hi for lo, hi in zip(low, high, strict=True)):
+            raise ParameterError(f"basis: need bins >= 1 and low < high, got {self}")
+        object.__setattr__(self, "low", low)
+        object.__setattr__(self, "high", high)
+        object.__setattr__(self, "bins", bins)
+
+    @property
+    def n_features(self) -> int:
+        """Length of phi(s): the number of grid cells."""
+        return int(np.prod(self.bins))
+
+    def index(self, s: np.ndarray) -> np.ndarray:
+        """``(n,)`` int cell index of each state row of ``s`` ``(n, d_s)``."""
+        low, high, bins = np.asarray(self.low), np.asarray(self.high), np.asarray(self.bins)
+        cell = np.floor((np.asarray(s, dtype=np.float64) - low) / (high - low) * bins)
+        cell = np.clip(np.nan_to_num(cell, nan=0.0), 0, bins - 1).astype(np.int64)
+        return np.ravel_multi_index(tuple(cell.T), self.bins)
+
+    def features(self, s: np.ndarray) -> np.ndarray:
+        """``(n, n_features)`` one-hot phi(s)."""
+        idx = self.index(s)
+        phi = np.zeros((len(idx), self.n_features))
+        phi[np.arange(len(idx)), idx] = 1.0
+        return phi
+
+    def to_data(self) -> dict:
+        """Plain data for an artifact."""
+        return {"low": list(self.low), "high": list(self.high), "bins": list(self.bins)}
+
+    @classmethod
+    def from_data(cls, data: dict) -> TabularBasis:
+        """Inverse of :meth:`to_data`."""
+        return cls(tuple(data["low"]), tuple(data["high"]), tuple(data["bins"]))

@@ -1,0 +1,78 @@
+"""Deterministic policies as artifacts: what ``sample --policy``, ``evaluate`` and
+``learn --bias`` accept.
+
+A policy is anything with ``act(S) -> A`` (rows of states to rows of
+actions, before the environment's clipping).  It is saved as a ``"policy"``
+artifact whose data is ``{"type": <name in POLICY_TYPES>, ...}``, so that a
+new policy kind is one class plus one registry line.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from armrl.errors import ArtifactError
+from armrl.io.artifacts import load_artifact, save_artifact
+from armrl.rl.basis import TabularBasis
+
+
+class Policy(Protocol):
+    """A deterministic policy over rows of states."""
+
+    def act(self, s: np.ndarray) -> np.ndarray:
+        """Actions ``(n, d_a)`` for states ``(n, d_s)``."""
+
+    def to_data(self) -> dict:
+        """Plain data (arrays, lists, numbers) for an artifact, with key ``"type"``."""
+
+
+@dataclass(frozen=True)
+class LinearPolicy:
+    """mu(s) = theta^T phi(s) on a tabular basis (SPEC 4.7, Alg. 6.5's pi_tabular).
+
+    Parameters
+    ----------
+    basis : the state basis phi.
+    theta : (n_features, d_a) weights.
+    """
+
+    basis: TabularBasis
+    theta: np.ndarray
+
+    def act(self, s: np.ndarray) -> np.ndarray:
+        """mu(s): the weight row of each state's cell (phi is one-hot)."""
+        return self.theta[self.basis.index(s)]
+
+    def to_data(self) -> dict:
+        return {"type": "linear_tabular", "basis": self.basis.to_data(),
+                "theta": np.asarray(self.theta, dtype=np.float64)}
+
+    @classmethod
+    def from_data(cls, data: dict) -> LinearPolicy:
+        return cls(TabularBasis.from_data(data["basis"]), np.asarray(data["theta"]))
+
+
+POLICY_TYPES: dict[str, type] = {"linear_tabular": LinearPolicy}
+
+
+def save_policy(path: str | os.PathLike, policy: Policy, params: dict | None = None) -> str:
+    """Save ``policy`` as a ``"policy"`` artifact; returns its sha256."""
+    return save_artifact(path, policy.to_data(), kind="policy", params=params)
+
+
+def load_policy(path: str | os.PathLike) -> Policy:
+    """Load a ``"policy"`` artifact (hash-checked) into its policy class."""
+    artifact = load_artifact(path, kind="policy")
+    data = artifact.data
+    kind = data.get("type") if isinstance(data, dict) else None
+    if kind not in POLICY_TYPES:
+        raise ArtifactError(f"{path}: unknown policy type {kind!r} "
+                            f"(known: {', '.join(POLICY_TYPES)})")
+    try:
+        return POLICY_TYPES[kind].from_data(data)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ArtifactError(f"{path}: malformed {kind} policy ({exc})") from exc
