@@ -1,0 +1,199 @@
+"""The ``armrl`` command line: thin click commands that parse, call the library, print.
+
+Errors the user caused are ``ArmrlError``s raised by the library; :func:`main`
+prints them as one line ``armrl: error: ...`` and exits 2 (``--debug`` shows
+the traceback).
+"""
+
+from __future__ import annotations
+
+import sys
+import traceback
+
+import click
+
+from armrl import __version__
+from armrl.errors import ArmrlError
+
+EPILOG_SAMPLE = """\b
+Examples:
+  armrl sample --env arm --param resistance=3.0 --param goal=0.0792 \\
+      --n 3000 --episode-steps 10 --seed 0 -o random.parquet
+  armrl sample --env cartpole --param pole_mass=0.1 --param discrete=true \\
+      --policy expert.joblib --n 3000 -o expert.parquet
+"""
+EPILOG_RUN = """\b
+Examples:
+  armrl run configs/quickstart.yaml
+  armrl run configs/quickstart.yaml --dry-run
+  armrl run configs/quickstart.yaml --only random --force
+  armrl run configs/quickstart.yaml --jobs 2 --backend dask
+"""
+
+
+class Output:
+    """Where a command prints: results on stdout, progress and notes on stderr."""
+
+    def __init__(self, verbose: int, quiet: bool) -> None:
+        self.verbose, self.quiet = verbose, quiet
+        self.bar = not quiet and sys.stderr.isatty()
+
+    def result(self, text: str) -> None:
+        if not self.quiet:
+            click.echo(text)
+
+    def detail(self, text: str) -> None:
+        if self.verbose and not self.quiet:
+            click.echo(text)
+
+    def progress(self, label: str, done: int, total: int) -> None:
+        """A one-line progress bar, on a terminal only."""
+        if not self.bar:
+            return
+        width = 30
+        filled = int(width * done / max(total, 1))
+        line = f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} {label}"
+        click.echo(line[: 100].ljust(100), nl=done >= total, err=True)
+
+
+def _common(f):
+    f = click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")(f)
+    f = click.option("-v", "--verbose", count=True, help="Print more (repeat for more).")(f)
+    return f
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.version_option(__version__, prog_name="armrl")
+@click.option("--debug", is_flag=True, help="Show tracebacks of errors.")
+def cli(debug: bool) -> None:
+    """armrl: learn control from human demonstrations and carry it from task to task.
+
+    Each stage of the thesis pipeline is a subcommand reading and writing
+    Parquet and joblib files; `armrl run MANIFEST.yaml` chains them make-style.
+    """
+
+
+@cli.command(epilog=EPILOG_SAMPLE)
+@click.option("--env", "env_name", required=True, help="Environment: arm, cartpole, "
+              "mountaincar or gym:<id>.")
+@click.option("--param", "params", multiple=True, metavar="KEY=VALUE",
+              help="Environment parameter (repeatable), e.g. resistance=3.0.")
+@click.option("--n", "n", type=int, default=3000, show_default=True,
+              help="Number of transitions (the last episode is cut there).")
+@click.option("--episode-steps", type=int, default=None,
+              help="Episode length limit [default: 10 random, the env's limit with --policy].")
+@click.option("--start", type=click.Choice(["auto", "eval", "sampling"]), default="auto",
+              show_default=True, help="Start states: the domain's sampling range (random "
+              "samples) or evaluation range (policy rollouts).")
+@click.option("--policy", type=click.Path(dir_okay=False), default=None,
+              help="Roll out this policy artifact instead of random actions.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="Transitions Parquet file to write.")
+@_common
+def sample(env_name, params, n, episode_steps, start, policy, seed, output, verbose, quiet):
+    """Write simulator transitions: uniform random actions, or rollouts of a policy."""
+    from armrl.stages.sample import sample_to_file
+
+    summary = sample_to_file(env_name, params, output, seed=seed, policy_path=policy,
+                             n=n, episode_steps=episode_steps, start=start)
+    Output(verbose, quiet).result(
+        f"wrote {summary['transitions']} transitions ({summary['episodes']} episodes, "
+        f"{summary['terminated']} reaching a terminal state) to {output}")
+
+
+@cli.command(epilog=EPILOG_RUN)
+@click.argument("manifest", type=click.Path(dir_okay=False))
+@click.option("--dry-run", is_flag=True, help="Say what would run; run nothing.")
+@click.option("--force", is_flag=True, help="Re-run the selected stages even if up to date.")
+@click.option("--only", multiple=True, metavar="STAGE",
+              help="Run only this stage (name, or TASK/STAGE; repeatable).")
+@click.option("--jobs", "-j", type=int, default=1, show_default=True,
+              help="Independent stages run in parallel on this many workers.")
+@click.option("--backend", type=click.Choice(["loky", "dask"]), default="loky",
+              show_default=True, help="Parallel backend.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Dask scheduler address (with --backend dask; default a local cluster).")
+@_common
+def run(manifest, dry_run, force, only, jobs, backend, scheduler, verbose, quiet):
+    """Run a manifest's task sequence, re-running only what changed."""
+    from armrl.pipeline import run as run_manifest
+
+    out = Output(verbose, quiet)
+    report = run_manifest(manifest, force=force, only=only, dry_run=dry_run, jobs=jobs,
+                          backend=backend, scheduler=scheduler, progress=out.progress)
+    for node in report.planned:
+        out.result(f"would run  {node.node_id}  ({'; '.join(node.reasons)})")
+    for nid in report.ran:
+        out.result(f"ran        {nid}  ({'; '.join(report.reasons[nid])})")
+    for nid in report.skipped:
+        out.detail(f"up to date {nid}")
+    for nid, why in report.failed.items():
+        click.echo(f"armrl: error: {nid}: {why}", err=True)
+    for nid in report.blocked:
+        click.echo(f"armrl: error: {nid}: not run (an upstream stage failed)", err=True)
+    if dry_run:
+        out.result(f"{len(report.planned)} would run, {len(report.skipped)} up to date")
+    else:
+        out.result(f"{len(report.ran)} run, {len(report.skipped)} up to date, "
+                   f"{len(report.failed) + len(report.blocked)} failed")
+    sys.exit(report.exit_code)
+
+
+@cli.command()
+@click.argument("manifest", type=click.Path(dir_okay=False))
+@_common
+def status(manifest, verbose, quiet):
+    """Say for each task's stage whether it is up to date and, if not, why."""
+    from armrl.pipeline import status as manifest_status
+
+    out = Output(verbose, quiet)
+    rows = manifest_status(manifest)
+    width = max(len(r.node_id) for r in rows)
+    for row in rows:
+        why = f"  ({'; '.join(row.reasons)})" if row.reasons and row.reasons != [row.state] else ""
+        out.result(f"{row.node_id.ljust(width)}  {row.state}{why}")
+    stale = sum(r.state != "up to date" for r in rows)
+    out.result(f"all {len(rows)} stages up to date" if not stale else
+               f"{stale} of {len(rows)} stages need to run")
+
+
+@cli.command()
+@_common
+def envs(verbose, quiet):
+    """List the registered environments and their parameters."""
+    from armrl.envs import ENVS
+
+    out = Output(verbose, quiet)
+    for name, entry in ENVS.items():
+        out.result(f"{name}: {entry.help}")
+        for p in entry.params:
+            out.result(f"    {p.name} ({p.type.__name__}, default {p.default!r}): {p.help}")
+    out.result("gym:<id>: any Gymnasium environment with Box spaces (needs gymnasium)")
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point: run the CLI, turn user errors into one line and exit code 2."""
+    args = sys.argv[1:] if argv is None else argv
+    debug = "--debug" in args
+    try:
+        code = cli.main(args=args, prog_name="armrl", standalone_mode=False)
+    except click.exceptions.Exit as exc:
+        code = exc.exit_code
+    except click.UsageError as exc:
+        hint = f" (see 'armrl {exc.ctx.info_name} --help')" if exc.ctx and exc.ctx.parent else ""
+        _fail(exc.format_message() + hint, 2, debug)
+    except click.Abort:
+        _fail("interrupted", 130, debug)
+    except ArmrlError as exc:
+        _fail(str(exc), exc.exit_code, debug)
+    except KeyboardInterrupt:
+        _fail("interrupted", 130, debug)
+    sys.exit(code or 0)
+
+
+def _fail(message: str, code: int, debug: bool) -> None:
+    if debug:
+        traceback.print_exc()
+    click.echo(f"armrl: error: {' '.join(message.split())}", err=True)
+    sys.exit(code)

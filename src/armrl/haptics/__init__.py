@@ -1,0 +1,1 @@
+"""The haptic device and the people who use it: PHANToM kinematics and a simulated subject."""

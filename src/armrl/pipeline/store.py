@@ -1,0 +1,120 @@
+"""The artifact store: stage folders, their records, keys, seeds, and running one stage.
+
+Every stage output lives in ``artifacts/<run>/<task>/<stage>/`` beside a
+``stage.json`` record (parameters, input and output hashes, armrl version,
+seed, wall time, the stage's summary).  A stage runs into a temporary folder
+that replaces the stage folder only once the stage has succeeded and its
+record is written, so a kill at any moment leaves the old complete folder,
+the new complete folder, or none.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from armrl import __version__
+from armrl.io.atomic import atomic_dir
+from armrl.io.hashing import path_sha256, value_sha256
+from armrl.params import build_params, params_dict
+from armrl.stages import STAGES, StageContext
+
+RECORD = "stage.json"
+
+
+def derive_seed(seed: int, task: str, stage: str) -> int:
+    """A stage's seed: a 63-bit hash of the manifest seed, task and stage names.
+
+    Independent of execution order and parallelism, so serial and parallel
+    runs give the same bytes.
+    """
+    digest = hashlib.sha256(f"{seed}\0{task}\0{stage}".encode()).digest()
+    return int.from_bytes(digest[:8], "big") >> 1
+
+
+@dataclass(frozen=True)
+class Job:
+    """Everything a worker needs to run one stage (plain, picklable data)."""
+
+    node_id: str
+    uses: str
+    task: str
+    domain: str
+    env_params: dict[str, Any]
+    params: dict[str, Any]  # complete (defaults filled in)
+    inputs: dict[str, str | None]
+    input_hashes: dict[str, str | None]
+    stage_dir: str
+    seed: int
+
+    @property
+    def key_material(self) -> dict[str, Any]:
+        """What the stage key hashes: change any of it and the stage re-runs."""
+        return {"uses": self.uses, "params": self.params,
+                "env": {"domain": self.domain, "params": self.env_params},
+                "inputs": self.input_hashes, "seed": self.seed, "armrl_version": __version__}
+
+    @property
+    def key(self) -> str:
+        return value_sha256(self.key_material)
+
+
+def full_params(uses: str, values: dict[str, Any], where: str) -> dict[str, Any]:
+    """A stage's parameters with defaults filled in (already validated by the manifest)."""
+    return params_dict(build_params(STAGES[uses].params, values, where))
+
+
+def read_record(stage_dir: Path) -> dict | None:
+    """The stage folder's record, or None if absent or unreadable (then the stage is stale)."""
+    try:
+        record = json.loads((stage_dir / RECORD).read_text())
+    except (OSError, ValueError):
+        return None
+    return record if isinstance(record, dict) and "key" in record else None
+
+
+def outputs_intact(stage_dir: Path, record: dict) -> str | None:
+    """None if every recorded output exists with its recorded hash, else what is wrong."""
+    for name, out in record.get("outputs", {}).items():
+        path = stage_dir / out["path"]
+        if not path.exists():
+            return f"output {name} ({out['path']}) is missing"
+        if path_sha256(path) != out["sha256"]:
+            return f"output {name} ({out['path']}) was modified"
+    return None
+
+
+def execute(job: Job) -> dict:
+    """Run one stage into a temporary folder, record it, and rename it into place.
+
+    Returns the stage record (also written as ``stage.json``).
+    """
+    spec = STAGES[job.uses]
+    stage_dir = Path(job.stage_dir)
+    start = time.perf_counter()
+    with atomic_dir(stage_dir) as tmp:
+        outputs = {name: tmp / rel for name, rel in spec.outputs.items()}
+        ctx = StageContext(
+            task=job.task, domain=job.domain, env_params=job.env_params,
+            params=build_params(spec.params, job.params, f"stage {job.node_id}"),
+            inputs={k: (Path(v) if v else None) for k, v in job.inputs.items()},
+            outputs=outputs, seed=job.seed)
+        summary = spec.run(ctx)
+        missing = [name for name, path in outputs.items() if not path.exists()]
+        if missing:
+            raise RuntimeError(f"stage kind {job.uses!r} did not write its output {missing[0]}")
+        record = {
+            "stage": job.node_id, "uses": job.uses, "key": job.key, **job.key_material,
+            "inputs": {k: {"path": job.inputs[k], "sha256": job.input_hashes[k]}
+                       for k in job.inputs},
+            "outputs": {name: {"path": spec.outputs[name], "sha256": path_sha256(path)}
+                        for name, path in outputs.items()},
+            "wall_time_s": round(time.perf_counter() - start, 6),
+            "summary": summary,
+        }
+        (tmp / RECORD).write_text(json.dumps(record, indent=2, sort_keys=True) + "\n")
+    return record

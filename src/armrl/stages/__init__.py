@@ -1,0 +1,10 @@
+"""The stage registry: name -> StageSpec.  A new stage is one module plus one line here."""
+
+from armrl.stages import sample
+from armrl.stages.base import InputSpec, StageContext, StageSpec
+
+STAGES: dict[str, StageSpec] = {
+    "sample": sample.STAGE,
+}
+
+__all__ = ["STAGES", "InputSpec", "StageContext", "StageSpec"]
