@@ -56,13 +56,35 @@ class Output:
         click.echo(line[: 100].ljust(100), nl=done >= total, err=True)
 
 
+class ArmrlGroup(click.Group):
+    """The command group; its ``main`` turns user errors into one line and exit code 2."""
+
+    def main(self, args=None, prog_name=None, **kwargs):
+        args = list(sys.argv[1:] if args is None else args)
+        debug = "--debug" in args
+        kwargs.pop("standalone_mode", None)
+        try:
+            code = super().main(args=args, prog_name=prog_name or "armrl",
+                                standalone_mode=False, **kwargs)
+        except click.UsageError as exc:
+            hint = f" (see 'armrl {exc.ctx.info_name} --help')" if exc.ctx and exc.ctx.parent \
+                else ""
+            _fail(exc.format_message() + hint, 2, debug)
+        except (click.Abort, KeyboardInterrupt):
+            _fail("interrupted", 130, debug)
+        except ArmrlError as exc:
+            _fail(str(exc), exc.exit_code, debug)
+        sys.exit(code if isinstance(code, int) else 0)
+
+
 def _common(f):
     f = click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")(f)
     f = click.option("-v", "--verbose", count=True, help="Print more (repeat for more).")(f)
     return f
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.group(cls=ArmrlGroup,
+             context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @click.version_option(__version__, prog_name="armrl")
 @click.option("--debug", is_flag=True, help="Show tracebacks of errors.")
 def cli(debug: bool) -> None:
@@ -159,6 +181,18 @@ def status(manifest, verbose, quiet):
 
 
 @cli.command()
+@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@_common
+def show(files, verbose, quiet):
+    """Summarise transitions (.parquet) or artifacts (.joblib), checking them."""
+    from armrl.io.describe import describe_file
+
+    out = Output(verbose, quiet)
+    for path in files:
+        out.result(describe_file(path))
+
+
+@cli.command()
 @_common
 def envs(verbose, quiet):
     """List the registered environments and their parameters."""
@@ -172,24 +206,9 @@ def envs(verbose, quiet):
     out.result("gym:<id>: any Gymnasium environment with Box spaces (needs gymnasium)")
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Entry point: run the CLI, turn user errors into one line and exit code 2."""
-    args = sys.argv[1:] if argv is None else argv
-    debug = "--debug" in args
-    try:
-        code = cli.main(args=args, prog_name="armrl", standalone_mode=False)
-    except click.exceptions.Exit as exc:
-        code = exc.exit_code
-    except click.UsageError as exc:
-        hint = f" (see 'armrl {exc.ctx.info_name} --help')" if exc.ctx and exc.ctx.parent else ""
-        _fail(exc.format_message() + hint, 2, debug)
-    except click.Abort:
-        _fail("interrupted", 130, debug)
-    except ArmrlError as exc:
-        _fail(str(exc), exc.exit_code, debug)
-    except KeyboardInterrupt:
-        _fail("interrupted", 130, debug)
-    sys.exit(code or 0)
+def main() -> None:
+    """Console-script entry point."""
+    cli.main()
 
 
 def _fail(message: str, code: int, debug: bool) -> None:

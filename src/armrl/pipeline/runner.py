@@ -9,6 +9,7 @@ skipped, as with ``make``.  The lock file is rewritten after every wave.
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -192,7 +193,9 @@ def _execute_all(jobs_list: list[Job], n_jobs: int, backend: str, scheduler: str
     yield from zip(jobs_list, results, strict=True)
 
 
+@contextlib.contextmanager
 def _dask_client(scheduler: str | None, n_jobs: int):
+    """A Dask client on ``scheduler``, or on a local cluster of ``n_jobs`` processes."""
     try:
         from distributed import Client, LocalCluster
     except ImportError:
@@ -200,9 +203,12 @@ def _dask_client(scheduler: str | None, n_jobs: int):
                              "(pip install 'armrl[dask]')") from None
     if scheduler:
         try:
-            return Client(scheduler, timeout="10s")
+            client = Client(scheduler, timeout="10s")
         except OSError as exc:
             raise ParameterError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
-    cluster = LocalCluster(n_workers=n_jobs, threads_per_worker=1, host="127.0.0.1",
-                           dashboard_address=None, processes=True)
-    return Client(cluster)
+        with client:
+            yield client
+        return
+    with LocalCluster(n_workers=n_jobs, threads_per_worker=1, host="127.0.0.1",
+                      dashboard_address=None, processes=True) as cluster, Client(cluster) as c:
+        yield c

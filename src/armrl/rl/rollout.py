@@ -101,6 +101,7 @@ def _run_batch(env: ArmrlEnv, batch, act: ActFn, horizon: int, start: str,
 
 def _to_transitions(env: ArmrlEnv, parts: list[dict], n: int) -> Transitions:
     cat = {k: np.concatenate([p[k] for p in parts])[:n] for k in parts[0]}
+    cat["truncated"][-1] |= ~cat["terminated"][-1]  # the cut at n ends the last episode
     return Transitions(**cat, state_names=env.state_names, action_names=env.action_names,
                        domain=env.name, params=env.params)
 

@@ -1,0 +1,32 @@
+import pytest
+
+from armrl.io.atomic import TMP_MARK, atomic_dir, remove_leftovers
+
+
+def test_atomic_dir_replaces_the_old_folder_whole(tmp_path):
+    target = tmp_path / "stage"
+    with atomic_dir(target) as tmp:
+        (tmp / "a.txt").write_text("old")
+    with atomic_dir(target) as tmp:
+        (tmp / "b.txt").write_text("new")
+    assert sorted(p.name for p in target.iterdir()) == ["b.txt"]
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(TMP_MARK)]
+
+
+def test_a_failure_inside_leaves_the_old_folder(tmp_path):
+    target = tmp_path / "stage"
+    with atomic_dir(target) as tmp:
+        (tmp / "a.txt").write_text("old")
+    with pytest.raises(RuntimeError), atomic_dir(target) as tmp:
+        (tmp / "half.txt").write_text("partial")
+        raise RuntimeError("stage crashed")
+    assert [p.name for p in target.iterdir()] == ["a.txt"]
+    assert [p.name for p in tmp_path.iterdir()] == ["stage"]
+
+
+def test_remove_leftovers_deletes_only_marked_entries(tmp_path):
+    (tmp_path / f"{TMP_MARK}stage.x").mkdir()
+    (tmp_path / f"{TMP_MARK}file.y").write_text("")
+    (tmp_path / "keep").mkdir()
+    assert remove_leftovers(tmp_path) == 2
+    assert [p.name for p in tmp_path.iterdir()] == ["keep"]

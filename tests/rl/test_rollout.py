@@ -1,0 +1,92 @@
+import numpy as np
+import pytest
+
+from armrl.envs import make_env
+from armrl.errors import ArtifactError, ParameterError
+from armrl.rl.basis import TabularBasis
+from armrl.rl.policies import LinearPolicy, load_policy, save_policy
+from armrl.rl.rollout import rollout_policy, sample_random
+
+
+def push_policy(env, force):
+    basis = TabularBasis(env.observation_space.low, env.observation_space.high, (12, 12))
+    return LinearPolicy(basis, np.full((basis.n_features, 1), force))
+
+
+def test_random_samples_are_short_episodes_from_the_sampling_starts():
+    env = make_env("cartpole", pole_mass=1.0)
+    tr = sample_random(env, 1000, np.random.default_rng(0), episode_steps=10)
+    assert len(tr) == 1000
+    first = tr.step == 0
+    assert env.sampling_space.contains(tr.s[first])
+    assert np.abs(tr.s[first, 0]).max() > 0.1  # wider than the eval starts [-0.05, 0.05]
+    assert tr.step.max() == 9
+    ends = np.r_[tr.episode[1:] != tr.episode[:-1], True]
+    assert np.all(tr.terminated[ends] | tr.truncated[ends])
+    assert not np.any((tr.terminated | tr.truncated)[~ends])
+
+
+def test_consecutive_rows_chain_within_episodes():
+    env = make_env("arm", resistance=1.5, goal=0.0792)
+    tr = sample_random(env, 500, np.random.default_rng(1))
+    same = tr.episode[1:] == tr.episode[:-1]
+    np.testing.assert_array_equal(tr.s[1:][same], tr.s2[:-1][same])
+    np.testing.assert_array_equal(tr.step[1:][same], tr.step[:-1][same] + 1)
+
+
+def test_transitions_follow_the_simulator():
+    env = make_env("arm", resistance=3.0, goal=0.0792)
+    tr = sample_random(env, 300, np.random.default_rng(2))
+    s2 = env.dynamics(tr.s, tr.a)
+    np.testing.assert_array_equal(s2, tr.s2)
+    r, term = env.outcome(tr.s, tr.a, tr.s2)
+    np.testing.assert_array_equal(r, tr.r)
+    np.testing.assert_array_equal(term, tr.terminated)
+
+
+def test_policy_rollouts_are_whole_episodes_cut_only_at_n():
+    env = make_env("arm", resistance=0.0, goal=0.0528, start="zero")
+    tr = rollout_policy(env, push_policy(env, 0.0), 1200, np.random.default_rng(0))
+    assert len(tr) == 1200 and tr.n_episodes == 3  # 500 + 500 + 200 (cut)
+    assert np.bincount(tr.episode).tolist() == [500, 500, 200]
+    assert np.all(tr.s[tr.step == 0] == 0)
+    assert tr.truncated[[499, 999, 1199]].all()
+
+
+def test_same_seed_same_samples_other_seed_other_samples():
+    env = make_env("arm")
+    a = sample_random(env, 200, np.random.default_rng(5))
+    b = sample_random(env, 200, np.random.default_rng(5))
+    c = sample_random(env, 200, np.random.default_rng(6))
+    np.testing.assert_array_equal(a.s, b.s)
+    assert not np.array_equal(a.s, c.s)
+
+
+def test_policy_save_load_round_trip(tmp_path):
+    env = make_env("arm")
+    policy = push_policy(env, 0.25)
+    save_policy(tmp_path / "p.joblib", policy, {"made_by": "test"})
+    back = load_policy(tmp_path / "p.joblib")
+    s = env.observation_space.sample(np.random.default_rng(0), 10)
+    np.testing.assert_array_equal(back.act(s), policy.act(s))
+
+
+def test_a_policy_for_another_shape_is_refused():
+    env = make_env("arm")
+    basis = TabularBasis((0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (2, 2, 2))
+    with pytest.raises(ParameterError, match="does not fit"):
+        rollout_policy(env, LinearPolicy(basis, np.zeros((8, 1))), 10, np.random.default_rng(0))
+    basis = TabularBasis((0.0, 0.0), (1.0, 1.0), (2, 2))
+    with pytest.raises(ParameterError, match="actions of shape"):
+        rollout_policy(env, LinearPolicy(basis, np.zeros((4, 2))), 10, np.random.default_rng(0))
+
+
+def test_an_artifact_that_is_not_a_policy_is_refused(tmp_path):
+    from armrl.io.artifacts import save_artifact
+
+    save_artifact(tmp_path / "t.joblib", {"type": "linear_tabular"}, "tree")
+    with pytest.raises(ArtifactError, match="expected 'policy'"):
+        load_policy(tmp_path / "t.joblib")
+    save_artifact(tmp_path / "p.joblib", {"type": "mystery"}, "policy")
+    with pytest.raises(ArtifactError, match="unknown policy type"):
+        load_policy(tmp_path / "p.joblib")

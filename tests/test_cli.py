@@ -1,0 +1,136 @@
+"""The command line: help, version, errors as one line with exit code 2, a real subprocess."""
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from click.testing import CliRunner
+
+from armrl import __version__
+from armrl.cli import cli
+from armrl.envs import make_env
+from armrl.io.transitions import read_transitions
+from armrl.rl.basis import TabularBasis
+from armrl.rl.policies import LinearPolicy, save_policy
+
+REPO = Path(__file__).resolve().parents[1]
+COMMANDS = ["sample", "run", "status", "show", "envs"]
+
+
+def invoke(*args):
+    return CliRunner().invoke(cli, list(map(str, args)), prog_name="armrl")
+
+
+def quickstart_copy(folder):
+    """configs/quickstart.yaml with its artifacts folder moved inside ``folder``."""
+    doc = yaml.safe_load((REPO / "configs" / "quickstart.yaml").read_text())
+    doc["artifacts"] = "artifacts"
+    path = folder / "quickstart.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def test_help_lists_every_command_and_each_has_help():
+    result = invoke("--help")
+    assert result.exit_code == 0
+    for name in COMMANDS:
+        assert name in result.output
+        sub = invoke(name, "--help")
+        assert sub.exit_code == 0 and "Usage: armrl" in sub.output
+
+
+def test_version():
+    assert invoke("--version").output.strip() == f"armrl, version {__version__}"
+
+
+def test_sample_writes_random_transitions(tmp_path):
+    out = tmp_path / "random.parquet"
+    result = invoke("sample", "--env", "arm", "--param", "resistance=3.0", "--param",
+                    "goal=0.0792", "--n", 3000, "--episode-steps", 10, "--seed", 0, "-o", out)
+    assert result.exit_code == 0, result.output
+    assert "wrote 3000 transitions" in result.output
+    tr = read_transitions(out)
+    assert len(tr) == 3000 and tr.params["resistance"] == 3.0 and tr.step.max() == 9
+    again = tmp_path / "again.parquet"
+    invoke("sample", "--env", "arm", "--param", "resistance=3.0", "--param", "goal=0.0792",
+           "--n", 3000, "--episode-steps", 10, "--seed", 0, "-o", again)
+    assert out.read_bytes() == again.read_bytes()  # same seed, same bytes
+
+
+def test_sample_rolls_out_a_policy(tmp_path):
+    env = make_env("cartpole", pole_mass=0.1, discrete=True)
+    basis = TabularBasis((-0.21, -4.0), (0.21, 4.0), (4, 20))
+    save_policy(tmp_path / "p.joblib", LinearPolicy(basis, np.full((80, 1), -0.3)))
+    out = tmp_path / "expert.parquet"
+    result = invoke("sample", "--env", "cartpole", "--param", "pole_mass=0.1", "--param",
+                    "discrete=true", "--policy", tmp_path / "p.joblib", "--n", 500, "-o", out)
+    assert result.exit_code == 0, result.output
+    tr = read_transitions(out)
+    assert set(np.unique(tr.a)) == {-1.0}
+    assert env.start_space.contains(tr.s[tr.step == 0])
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["sample", "--env", "arm", "--param", "resistance=heavy"], "expected a number"),
+    (["sample", "--env", "arm", "--param", "goal"], "expected KEY=VALUE"),
+    (["sample", "--env", "nope"], "unknown environment 'nope'"),
+    (["sample", "--env", "arm", "--n", "-3"], "parameter 'n': must be >= 1"),
+    (["sample", "--env", "arm", "--n", "lots"], "'lots' is not a valid integer"),
+    (["sample", "--env", "arm", "--policy", "missing.joblib"], "artifact not found"),
+    (["sample", "--env", "arm"], "Missing option '-o'"),
+    (["show", "missing.parquet"], "not found"),
+    (["run", "missing.yaml"], "manifest not found"),
+    (["frobnicate"], "No such command"),
+])
+def test_user_errors_are_one_line_with_exit_code_2(tmp_path, args, message):
+    if args[0] == "sample" and "-o" not in args and "Missing" not in message:
+        args = [*args, "-o", str(tmp_path / "out.parquet")]
+    result = invoke(*args)
+    assert result.exit_code == 2, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("armrl: error: ") and message in lines[0]
+    assert "Traceback" not in result.output
+    assert not (tmp_path / "out.parquet").exists()
+
+
+def test_debug_shows_the_traceback(tmp_path):
+    result = invoke("--debug", "sample", "--env", "nope", "-o", tmp_path / "x.parquet")
+    assert result.exit_code == 2 and "Traceback" in result.stderr
+
+
+def test_show_describes_transitions_and_artifacts(tmp_path):
+    invoke("sample", "--env", "mountaincar", "--n", 50, "-o", tmp_path / "t.parquet")
+    save_policy(tmp_path / "p.joblib",
+                LinearPolicy(TabularBasis((0.0,), (1.0,), (2,)), np.zeros((2, 1))))
+    result = invoke("show", tmp_path / "t.parquet", tmp_path / "p.joblib")
+    assert result.exit_code == 0
+    assert "50 transitions" in result.output and "domain: mountaincar" in result.output
+    assert "policy artifact" in result.output
+
+
+def test_dask_backend_without_scheduler_starts_a_local_cluster(tmp_path):
+    pytest.importorskip("distributed")
+    result = invoke("run", quickstart_copy(tmp_path), "--backend", "dask", "--jobs", 2)
+    assert result.exit_code == 0, result.output
+    assert "2 run, 0 up to date, 0 failed" in result.output
+
+
+def test_quickstart_through_a_real_subprocess(tmp_path):
+    """The README's quickstart command, run twice as a user would: the second run does nothing."""
+    manifest = quickstart_copy(tmp_path)
+    armrl = shutil.which("armrl") or None
+    cmd = [armrl] if armrl else [sys.executable, "-m", "armrl"]
+    first = subprocess.run([*cmd, "run", str(manifest)], capture_output=True, text=True,
+                           cwd=tmp_path)
+    assert first.returncode == 0, first.stderr
+    assert "2 run, 0 up to date, 0 failed" in first.stdout
+    second = subprocess.run([*cmd, "run", str(manifest)], capture_output=True, text=True)
+    assert "0 run, 2 up to date, 0 failed" in second.stdout
+    status = subprocess.run([*cmd, "status", str(manifest)], capture_output=True, text=True)
+    assert status.returncode == 0 and "all 2 stages up to date" in status.stdout
+    assert (tmp_path / "artifacts" / "quickstart").is_dir()
+    assert (tmp_path / "quickstart.lock").is_file()
