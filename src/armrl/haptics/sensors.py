@@ -8,8 +8,9 @@ angular velocity by timing the travel between consecutive slots with an
   where ``interval`` is the time between the last two slot crossings
   (counted in whole clock ticks: quantisation), ``elapsed`` the time since
   the last one (so the reading decays once the joint stops), and ``dir`` the
-  direction of the last crossing; 0 before two crossings and after
-  ``timeout`` without one;
+  direction of the last crossing; 0 before two crossings, after ``timeout``
+  without one, and right after a reversal (two crossings in opposite
+  directions time no travel between slots);
 - the card's read instants jitter around the nominal 1 kHz grid (Gaussian,
   ``jitter`` s standard deviation); the logged ``t`` stays the nominal grid.
 
@@ -40,6 +41,9 @@ class SlotEncoder:
     clock_hz: float = 80e6  # Hz
     timeout: float = 0.02  # s
     jitter: float = 10e-6  # s
+
+
+DEFAULT_ENCODER = SlotEncoder()
 
 
 def slot_crossings(t: np.ndarray, q: np.ndarray,
@@ -94,7 +98,8 @@ def read_velocity(times: np.ndarray, dirs: np.ndarray, read_times: np.ndarray,
     interval = ticks / encoder.clock_hz
     elapsed = read_times - times[cc]
     reading = dirs[cc] * encoder.slot_angle / np.maximum(interval, elapsed)
-    return np.where(ok & (elapsed <= encoder.timeout), reading, 0.0)
+    same_way = dirs[cc] == dirs[cc - 1]
+    return np.where(ok & same_way & (elapsed <= encoder.timeout), reading, 0.0)
 
 
 def sense_joint_velocities(t: np.ndarray, q: np.ndarray, read_times: np.ndarray,

@@ -5,9 +5,10 @@ One trial, in order:
 1. **Reaction delay**, log-normal around ``reaction_median`` (250 ms).
 2. **Primary sub-movement**: a minimum-jerk reach (Flash & Hogan 1985) whose
    duration follows Fitts' law (Shannon form) for the target width
-   2 x 0.0054 m, lengthened when it would need more than ``peak_force``
-   against the pen mass and the resistance (people slow down under a viscous
-   load); a per-trial log-normal factor varies it.  The aimed endpoint falls
+   2 x 0.0054 m, lengthened in proportion to the resistance (people slow
+   down under a viscous load) and, if still needed, until the planned force
+   against the pen mass and the resistance stays below ``peak_force``; a
+   per-trial log-normal factor varies it.  The aimed endpoint falls
    short by ``undershoot`` of the distance and scatters with a standard
    deviation that grows with the average speed ``D/T`` (Schmidt et al. 1979),
    hence with the distance.
@@ -35,10 +36,12 @@ passed in.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 from scipy.integrate import cumulative_trapezoid, trapezoid
 
+from armrl.haptics.fields import Items, validate_fields
 from armrl.haptics.kinematics import (
     DEFAULT_GEOMETRY,
     PhantomGeometry,
@@ -47,7 +50,8 @@ from armrl.haptics.kinematics import (
 )
 from armrl.haptics.minjerk import effort_duration, fitts_duration, minimum_jerk_shape
 from armrl.haptics.noise import smooth_noise
-from armrl.haptics.sensors import SlotEncoder, sense_joint_velocities
+from armrl.haptics.sensors import DEFAULT_ENCODER, SlotEncoder, sense_joint_velocities
+from armrl.params import Interval
 
 PEN_MASS = 0.0843  # kg (thesis §3.3.4)
 GOAL_HALF_WIDTH = 0.0054  # m (thesis §3.3.5)
@@ -63,6 +67,8 @@ class SubjectModel:
     reaction_median : median reaction delay (s); reaction_sigma : its log-sd.
     fitts_a : Fitts' law intercept (s); fitts_b : slope (s/bit).
     target_width : W in Fitts' law (m), 2 x 0.0054.
+    load_slowing : relative lengthening of a sub-movement per unit resistance
+        (per N s/m): the duration is ``fitts * (1 + load_slowing * k)``.
     duration_sigma : log-sd of the per-trial duration factor (clipped to 2 sd).
     peak_force : largest applied force (N) a person plans for a sub-movement.
     undershoot : fraction of the remaining distance the aimed endpoint falls short.
@@ -84,8 +90,9 @@ class SubjectModel:
 
     reaction_median: float = 0.25
     reaction_sigma: float = 0.2
-    fitts_a: float = 0.3
-    fitts_b: float = 0.15
+    fitts_a: float = 0.2
+    fitts_b: float = 0.13
+    load_slowing: float = 0.2
     target_width: float = 2.0 * GOAL_HALF_WIDTH
     duration_sigma: float = 0.08
     peak_force: float = 0.6
@@ -94,8 +101,8 @@ class SubjectModel:
     scatter_slope: float = 0.025
     motor_noise: float = 0.05
     muscle_taus: tuple[float, float] = (0.03, 0.04)
-    correction_latency: float = 0.08
-    hold_median: float = 0.2
+    correction_latency: float = 0.05
+    hold_median: float = 0.12
     timing_sigma: float = 0.3
     max_corrections: int = 3
     wall_noise: float = 0.0005
@@ -103,6 +110,20 @@ class SubjectModel:
     return_delay: float = 0.15
     tail: float = 0.3
     person_sigma: float = 0.1
+
+    constraints: ClassVar = {
+        **{name: Interval(0.0) for name in (
+            "reaction_median", "reaction_sigma", "fitts_a", "duration_sigma", "undershoot",
+            "scatter_base", "scatter_slope", "motor_noise", "correction_latency", "hold_median",
+            "timing_sigma", "wall_noise", "return_delay", "tail", "person_sigma",
+            "load_slowing")},
+        "fitts_b": Interval(1e-6), "target_width": Interval(1e-6), "peak_force": Interval(1e-6),
+        "muscle_taus": Items(Interval(1e-4), 1), "wall_taus": Items(Interval(1e-4), 1),
+        "max_corrections": Interval(0, 10),
+    }
+
+    def __post_init__(self) -> None:
+        validate_fields(self, "subject model")
 
 
 @dataclass(frozen=True)
@@ -117,7 +138,8 @@ class Person:
 def draw_person(model: SubjectModel, rng: np.random.Generator) -> Person:
     """A person whose reaction median and Fitts' a, b scatter log-normally around the model's."""
     f = np.exp(model.person_sigma * rng.standard_normal(3))
-    return Person(model.reaction_median * f[0], model.fitts_a * f[1], model.fitts_b * f[2])
+    return Person(float(model.reaction_median * f[0]), float(model.fitts_a * f[1]),
+                  float(model.fitts_b * f[2]))
 
 
 @dataclass
@@ -155,7 +177,7 @@ class _Plan:
 def simulate_trial(goal: float, resistance: float, person: Person, rng: np.random.Generator,
                    model: SubjectModel = SubjectModel(),
                    geometry: PhantomGeometry = DEFAULT_GEOMETRY, mass: float = PEN_MASS,
-                   sample_rate: float = SAMPLE_RATE, encoder: SlotEncoder = SlotEncoder(),
+                   sample_rate: float = SAMPLE_RATE, encoder: SlotEncoder = DEFAULT_ENCODER,
                    oversample: int = 10) -> SimulatedTrial:
     """Simulate one reach from home to ``goal`` under ``resistance`` (see the module docstring).
 
@@ -176,7 +198,7 @@ def simulate_trial(goal: float, resistance: float, person: Person, rng: np.rando
     plan, x_end, t_last = _plan_reach(goal, resistance, onset, person, model, mass, fs, rng)
     t_button = t_last + _lognormal(rng, model.hold_median, model.timing_sigma)
     t_back = t_button + _lognormal(rng, model.return_delay, model.timing_sigma)
-    back_t, back_v, _ = _submovement(-x_end, -x_end, resistance, person, model, mass, fs, rng)
+    _, back_v, _ = _submovement(-x_end, -x_end, resistance, person, model, mass, fs, rng)
     plan.starts.append(round(t_back * fs))
     plan.velocities.append(back_v)
 
@@ -184,7 +206,7 @@ def simulate_trial(goal: float, resistance: float, person: Person, rng: np.rando
     n_fine = (n_log - 1) * oversample + 1
     t_fine = np.arange(n_fine) / fs
     xdot = np.zeros(n_fine)
-    for start, v in zip(plan.starts, plan.velocities):
+    for start, v in zip(plan.starts, plan.velocities, strict=True):
         stop = min(start + len(v), n_fine)
         if stop > start:
             xdot[start:stop] += v[:stop - start]
@@ -249,7 +271,8 @@ def _submovement(distance: float, aim: float, resistance: float, person: Person,
     to rest) and the displacement it actually makes (m).
     """
     d = abs(distance)
-    nominal = max(fitts_duration(d, model.target_width, person.fitts_a, person.fitts_b),
+    fitts = fitts_duration(d, model.target_width, person.fitts_a, person.fitts_b)
+    nominal = max(fitts * (1.0 + model.load_slowing * resistance),
                   effort_duration(d, resistance, mass, model.peak_force))
     factor = np.exp(np.clip(model.duration_sigma * rng.standard_normal(), -2 * model.duration_sigma,
                             2 * model.duration_sigma))

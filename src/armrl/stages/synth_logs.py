@@ -1,0 +1,182 @@
+"""Stage ``synth_logs``: raw haptic logs of simulated people (SPEC 3.2, 4.1; issue 3).
+
+Writes a raw log folder in the SPEC 3.2 layout, by default the thesis's
+collection (§3.3.6: 5 goals x 5 resistances x 10 trials), with the ground
+truth of every trial beside it (``<trial>.truth.parquet``: pen position,
+velocity, acceleration and applied force at 1 kHz) and a ``synthetic.json``
+that labels the folder as synthetic and records how it was made.  The whole
+folder is written atomically.  The simulated person is
+:mod:`armrl.haptics.subject`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import ClassVar
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from armrl import __version__
+from armrl.haptics.fields import Items, validate_fields
+from armrl.haptics.kinematics import PhantomGeometry
+from armrl.haptics.subject import PEN_MASS, SubjectModel, draw_person, simulate_trial
+from armrl.io.atomic import atomic_dir, atomic_write_text
+from armrl.io.rawlogs import TrialData, TrialEntry, write_index, write_trial
+from armrl.params import Choice, Interval
+
+GOALS = (0.0528, 0.0726, 0.0792, 0.1017, 0.1081)  # m (thesis §3.3.6)
+RESISTANCES = (0.0, 0.5, 1.5, 2.5, 3.0)  # N s/m (thesis §3.3.6)
+TRUTH_SUFFIX = ".truth.parquet"
+LABEL_NAME = "synthetic.json"
+
+
+@dataclass(frozen=True)
+class SynthLogsParams:
+    """Parameters of ``synth_logs``.
+
+    Attributes
+    ----------
+    goals : goal positions (m from home); default the thesis's five.
+    resistances : resistance constants k (N s/m); default the thesis's five.
+    trials : trials per subject, goal and resistance.
+    subjects : number of simulated people (ids s01, s02, ...).
+    seed : seed of every random choice; same seed, same bytes.
+    format : trial file format, ``"csv"`` or ``"parquet"``.
+    angles : also log the joint angles ``q1..q3`` (SPEC 3.2 makes them optional).
+    sample_rate : logging rate (Hz).
+    mass : pen mass (kg); l1, l2 : link lengths (m).
+    model : the simulated person's population parameters.
+    """
+
+    goals: tuple[float, ...] = GOALS
+    resistances: tuple[float, ...] = RESISTANCES
+    trials: int = 10
+    subjects: int = 1
+    seed: int = 0
+    format: str = "csv"
+    angles: bool = False
+    sample_rate: float = 1000.0
+    mass: float = PEN_MASS
+    l1: float = PhantomGeometry.l1
+    l2: float = PhantomGeometry.l2
+    model: SubjectModel = field(default_factory=SubjectModel)
+
+    constraints: ClassVar = {
+        "goals": Items(Interval(0.005, 0.14)), "resistances": Items(Interval(0.0, 10.0)),
+        "trials": Interval(1, 10_000), "subjects": Interval(1, 99), "seed": Interval(0),
+        "format": Choice(("csv", "parquet")), "sample_rate": Interval(100.0, 100_000.0),
+        "mass": Interval(1e-4, 10.0), "l1": Interval(0.01, 2.0), "l2": Interval(0.01, 2.0),
+    }
+
+    def __post_init__(self) -> None:
+        validate_fields(self, "synth_logs")
+
+
+@dataclass
+class SynthLogsSummary:
+    """What ``synth_logs`` wrote.
+
+    Attributes
+    ----------
+    folder : the raw log folder; entries : its index rows, in order.
+    samples : (n_trials,) logged samples per trial.
+    button_times : (n_trials,) s from the log start to the button press.
+    corrections : (n_trials,) corrective sub-movements per trial.
+    peak_force : (n_trials,) largest |applied force| (N) of each trial.
+    peak_speed : (n_trials,) largest |pen velocity| (m/s) of each trial.
+    """
+
+    folder: Path
+    entries: list[TrialEntry]
+    samples: np.ndarray
+    button_times: np.ndarray
+    corrections: np.ndarray
+    peak_force: np.ndarray
+    peak_speed: np.ndarray
+
+    def as_dict(self) -> dict:
+        """A JSON-able summary (for stage records)."""
+        return {"folder": str(self.folder), "trials": len(self.entries),
+                "samples": int(self.samples.sum()),
+                "median_button_time_s": float(np.median(self.button_times)),
+                "corrected_trials": int((self.corrections > 0).sum()),
+                "max_force_n": float(self.peak_force.max()),
+                "max_speed_m_s": float(self.peak_speed.max())}
+
+    def render(self) -> str:
+        """A few lines for the terminal."""
+        d = self.as_dict()
+        return (f"wrote {d['trials']} synthetic trials ({d['samples']} samples) to {self.folder}\n"
+                f"button press after {d['median_button_time_s']:.2f} s (median); "
+                f"{d['corrected_trials']} trials with a corrective sub-movement; "
+                f"max |f| {d['max_force_n']:.2f} N, max |xdot| {d['max_speed_m_s']:.2f} m/s")
+
+
+def synth_logs(out_dir: str | os.PathLike, params: SynthLogsParams = SynthLogsParams()
+               ) -> SynthLogsSummary:
+    """Write a synthetic raw log folder (SPEC 3.2) to ``out_dir``, atomically.
+
+    Trials are ordered by subject, resistance, goal, trial.  Each trial's
+    random stream is keyed by (seed, subject, resistance index, goal index,
+    trial), so a trial does not change when others are added.
+
+    Returns
+    -------
+    SynthLogsSummary
+    """
+    geometry = PhantomGeometry(params.l1, params.l2)
+    entries, stats = [], []
+    with atomic_dir(out_dir) as tmp:
+        for si in range(params.subjects):
+            subject = f"s{si + 1:02d}"
+            person = draw_person(params.model, _rng(params.seed, si))
+            for ri, k in enumerate(params.resistances):
+                for gi, goal in enumerate(params.goals):
+                    for ti in range(params.trials):
+                        name = f"{subject}_k{k:g}_g{goal:g}_t{ti + 1:02d}"
+                        trial = simulate_trial(goal, k, person, _rng(params.seed, si, ri, gi, ti),
+                                               params.model, geometry, params.mass,
+                                               params.sample_rate)
+                        file = f"{name}.{params.format}"
+                        write_trial(tmp / file, TrialData(trial.t, trial.dq, trial.button,
+                                                          trial.q if params.angles else None))
+                        _write_truth(tmp / f"{name}{TRUTH_SUFFIX}", trial.truth)
+                        entries.append(TrialEntry(file, subject, float(k), float(goal), ti + 1,
+                                                  row=len(entries)))
+                        stats.append((len(trial.t), trial.events["button_time"],
+                                      trial.events["corrections"],
+                                      np.abs(trial.truth["f"]).max(),
+                                      np.abs(trial.truth["xdot"]).max()))
+        write_index(tmp, entries)
+        label = {"synthetic": True, "generator": "armrl synth-logs",
+                 "armrl_version": __version__, "params": asdict(params)}
+        atomic_write_text(tmp / LABEL_NAME, json.dumps(label, indent=2, sort_keys=True) + "\n")
+    columns = np.array(stats, dtype=np.float64).T
+    return SynthLogsSummary(Path(out_dir), entries, columns[0].astype(np.int64), columns[1],
+                            columns[2].astype(np.int64), columns[3], columns[4])
+
+
+def read_truth(path: str | os.PathLike) -> dict[str, np.ndarray]:
+    """The ground truth written beside a synthetic trial (name -> (n,) array)."""
+    table = pq.read_table(path)
+    return {name: table.column(name).to_numpy() for name in table.column_names}
+
+
+def truth_path(trial_path: str | os.PathLike) -> Path:
+    """Where the ground truth of a synthetic trial file lives."""
+    trial_path = Path(trial_path)
+    return trial_path.with_name(trial_path.stem + TRUTH_SUFFIX)
+
+
+def _write_truth(path: Path, truth: dict[str, np.ndarray]) -> None:
+    table = pa.table({name: pa.array(values, pa.float64()) for name, values in truth.items()})
+    pq.write_table(table, path)
+
+
+def _rng(seed: int, *key: int) -> np.random.Generator:
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
