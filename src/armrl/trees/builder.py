@@ -1,0 +1,247 @@
+"""Tree builder: stopping rules and level-by-level growth (Alg. 2.2, Alg. 4.3).
+
+The tree grows breadth first, one whole depth at a time: every node of the
+level is searched at once with vectorised segment operations, so the cost per
+level is a few numpy passes over the active samples, not a Python call per
+node.  Greedy splits depend only on a node's own samples, so this gives the
+same tree as depth-first recursion (nodes are numbered breadth first).
+
+A node becomes a leaf when its depth reaches ``max_depth``, it has fewer than
+``min_samples_split`` samples, all its labels are equal (single unique
+label), or no candidate split leaves ``min_samples_leaf`` samples in every
+child.  Otherwise it always splits (the thesis has no minimum improvement).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from itertools import pairwise
+
+import numpy as np
+
+from armrl.errors import InputDataError, ParameterError
+from armrl.trees.criteria import CRITERIA, Criterion, Level, SplitContext
+from armrl.trees.params import TreeParams
+from armrl.trees.splitter import SPLITTERS, Candidates, midpoint, segment_best
+from armrl.trees.tree import LEAF, ROLES, UNDEFINED, Tree
+
+
+def fit_tree(
+    X: np.ndarray,
+    y: np.ndarray,
+    params: TreeParams | None = None,
+    *,
+    roles: Sequence[str] | None = None,
+    feature_names: Sequence[str] | None = None,
+    rng: np.random.Generator | int | None = None,
+) -> Tree:
+    """Grow one tree on ``X`` (n, d) and labels ``y`` (n,) or (n, k).
+
+    Parameters
+    ----------
+    X : (n, d) finite features.
+    y : (n,) or (n, k) finite labels; (n,) class labels for ``gini`` / ``entropy``.
+    params : tree parameters (default :class:`TreeParams`).
+    roles : ``"state"`` or ``"action"`` per feature (default all ``"state"``); used by
+        :func:`armrl.trees.q_max` and :func:`armrl.trees.argmax_action`.
+    feature_names : names used by :meth:`Tree.describe` (default ``x0, x1, ...``).
+    rng : generator or seed for the random parts (random splitter, ``max_features``).
+
+    Returns
+    -------
+    Tree
+
+    Raises
+    ------
+    InputDataError
+        Shapes disagree, too few rows, or non-finite values.
+    ParameterError
+        Bad roles, names or per-output ``delta``.
+    """
+    params = TreeParams() if params is None else params
+    crit_cls = CRITERIA[params.criterion]
+    X, Y = _check_data(X, y, classify=crit_cls.leaf_kind == "class")
+    roles = _check_names(roles, X.shape[1], "roles", default="state")
+    if any(r not in ROLES for r in roles):
+        raise ParameterError(f"roles must each be one of {ROLES}, got {tuple(roles)}")
+    names = _check_names(feature_names, X.shape[1], "feature_names", default=None)
+    crit = crit_cls(X, Y, params)
+    nodes = _grow(X, crit, params, np.random.default_rng(rng))
+    return Tree(
+        **nodes,
+        leaf_info=crit.leaf_info(),
+        leaf_kind=crit.leaf_kind,
+        criterion=params.criterion,
+        feature_roles=tuple(roles),
+        feature_names=tuple(names),
+        n_outputs=Y.shape[1],
+        output_1d=np.ndim(y) == 1,
+        params=params.to_dict(),
+    )
+
+
+def _check_data(X, y, classify: bool) -> tuple[np.ndarray, np.ndarray]:
+    X = np.asarray(X, dtype=float)
+    if X.ndim != 2 or X.shape[0] < 1 or X.shape[1] < 1:
+        raise InputDataError(f"X must be a non-empty 2-D array (n, d), got shape {X.shape}")
+    y = np.asarray(y)
+    if y.ndim not in (1, 2) or y.shape[0] != X.shape[0]:
+        raise InputDataError(f"y must have shape ({X.shape[0]},) or ({X.shape[0]}, k), got {y.shape}")
+    if classify and y.ndim != 1:
+        raise InputDataError("class labels y must be 1-D")
+    Y = y.reshape(len(y), -1)
+    if not classify:
+        Y = Y.astype(float)
+    bad = ~np.isfinite(X).all(axis=1)
+    if not classify:
+        bad |= ~np.isfinite(Y).all(axis=1)
+    if bad.any():
+        raise InputDataError(f"row {int(np.flatnonzero(bad)[0])}: non-finite feature or label")
+    return X, Y
+
+
+def _check_names(values, d: int, what: str, default: str | None) -> list[str]:
+    if values is None:
+        return [default] * d if default else [f"x{j}" for j in range(d)]
+    values = list(values)
+    if len(values) != d:
+        raise ParameterError(f"{what} must have one entry per feature ({d}), got {len(values)}")
+    return [str(v) for v in values]
+
+
+def _grow(X: np.ndarray, crit: Criterion, params: TreeParams, rng: np.random.Generator) -> dict:
+    n, d = X.shape
+    exact = params.thresholds == "exact" or (
+        params.thresholds == "auto" and not crit.sample_scored
+    )
+    splitter = SPLITTERS[params.splitter](
+        params.split == "ternary", params.min_samples_leaf, None if exact else params.max_candidates
+    )
+    max_depth = np.inf if params.max_depth is None else params.max_depth
+    targets = crit.targets()
+    orders = [np.argsort(X[:, f], kind="stable") for f in range(d)]
+    seg_start = np.array([0, n])
+    levels, first_id, depth = [], 0, 0
+    while True:
+        n_seg = len(seg_start) - 1
+        lengths = np.diff(seg_start)
+        seg_of = np.repeat(np.arange(n_seg), lengths)
+        samples = orders[0]
+        level = crit.level(samples, seg_start)
+        totals = np.add.reduceat(np.take(level.phi, samples, axis=1), seg_start[:-1], axis=1)
+        labels = targets[samples]
+        pure = np.all(
+            np.minimum.reduceat(labels, seg_start[:-1], axis=0)
+            == np.maximum.reduceat(labels, seg_start[:-1], axis=0),
+            axis=1,
+        )
+        ok = (
+            ~pure
+            & (lengths >= params.min_samples_split)
+            & (lengths >= 2 * params.min_samples_leaf)
+            & (depth < max_depth)
+        )
+        feat, thr, tern = _best_splits(X, crit, splitter, level, orders, seg_start, seg_of, ok, rng,
+                                       params.max_features)
+        split = feat >= 0
+        n_kids = np.where(split, np.where(tern, 3, 2), 0)
+        next_id = first_id + n_seg
+        base = next_id + np.cumsum(n_kids) - n_kids
+        levels.append({
+            "children_lt": np.where(split, base, LEAF),
+            "children_eq": np.where(split, base + 1, LEAF),
+            "children_gt": np.where(split, base + np.where(tern, 2, 1), LEAF),
+            "feature": np.where(split, feat, UNDEFINED),
+            "threshold": np.where(split, thr, np.nan),
+            "n_node_samples": lengths,
+            "node_depth": np.full(n_seg, depth),
+            "node_values": crit.node_values(totals, level),
+        })
+        if not split.any():
+            break
+        # Route the samples of split nodes to their children: slot 0 "<", 1 "=", 2 ">".
+        s = seg_of[split[seg_of]]
+        moving = samples[split[seg_of]]
+        x = X[moving, feat[s]]
+        slot = (x >= thr[s]).astype(np.intp) + (tern[s] & (x > thr[s]))
+        new_seg = np.full(n, -1, dtype=np.intp)
+        new_seg[moving] = base[s] - next_id + slot
+        n_new = int(n_kids.sum())
+        seg_start = np.r_[0, np.cumsum(np.bincount(new_seg[moving], minlength=n_new))]
+        orders = [_regroup(o, new_seg, n_new) for o in orders]
+        first_id, depth = next_id, depth + 1
+    return _assemble(levels)
+
+
+def _best_splits(X, crit, splitter, level: Level, orders, seg_start, seg_of, ok, rng, max_features):
+    """Per node: best feature (-1: none), threshold and whether the split is ternary."""
+    n_seg, d = len(ok), X.shape[1]
+    columns = [X[:, f] for f in range(d)]
+    best = np.full(n_seg, -np.inf)
+    feat = np.full(n_seg, -1, dtype=np.intp)
+    thr = np.full(n_seg, np.nan)
+    tern = np.zeros(n_seg, dtype=bool)
+    if not ok.any():
+        return feat, thr, tern
+    drawn = np.ones((n_seg, d), dtype=bool)
+    if max_features is not None and max_features < d:
+        keys = rng.random((n_seg, d))
+        drawn = np.argsort(np.argsort(keys, axis=1), axis=1) < max_features
+    u = rng.random((n_seg, d)) if isinstance(splitter, SPLITTERS["random"]) else np.zeros((n_seg, d))
+    for f in range(d):
+        ok_f = ok & drawn[:, f]
+        if not ok_f.any():
+            continue
+        xs = np.take(columns[f], orders[f])
+        found = [c for c in splitter.candidates(xs, seg_start, seg_of, ok_f, u[:, f]) if len(c)]
+        if not found:
+            continue
+        phi_sorted = np.take(level.phi, orders[f], axis=1)
+        prefix = np.zeros((phi_sorted.shape[0], len(xs) + 1))
+        np.cumsum(phi_sorted, axis=1, out=prefix[:, 1:])
+        for cands in found:
+            top, arg = _score(crit, cands, prefix, phi_sorted, seg_start, n_seg)
+            better = np.flatnonzero(top > best)
+            if len(better):
+                a = arg[better]
+                best[better] = top[better]
+                feat[better] = f
+                tern[better] = len(cands.cuts) == 2
+                thr[better] = _threshold(cands, a, xs)
+    return feat, thr, tern
+
+
+def _score(crit, cands: Candidates, prefix, phi_sorted, seg_start, n_seg):
+    start, end = seg_start[cands.seg], seg_start[cands.seg + 1]
+    edges = (start, *cands.cuts, end)
+    cum = [np.take(prefix, e, axis=1) for e in edges]
+    kids = [b - a for a, b in pairwise(cum)]
+    score = crit.score(kids, SplitContext(phi_sorted, start, end, cands.cuts))
+    return segment_best(score, cands.seg, n_seg)
+
+
+def _threshold(cands: Candidates, a: np.ndarray, xs: np.ndarray) -> np.ndarray:
+    if cands.thr is not None:
+        return cands.thr[a]
+    if len(cands.cuts) == 2:
+        return xs[cands.cuts[0][a]]
+    cut = cands.cuts[0][a]
+    return midpoint(xs[cut - 1], xs[cut])
+
+
+def _regroup(order: np.ndarray, new_seg: np.ndarray, n_new: int) -> np.ndarray:
+    """Keep the samples that moved to a child, grouped by child, same order within a child."""
+    key = new_seg[order]
+    order = order[key >= 0]
+    key = key[key >= 0]
+    key = key.astype(np.uint16) if n_new <= np.iinfo(np.uint16).max else key
+    return order[np.argsort(key, kind="stable")]
+
+
+def _assemble(levels: list[dict]) -> dict:
+    out = {k: np.concatenate([lv[k] for lv in levels]) for k in levels[0] if k != "node_values"}
+    names = levels[0]["node_values"]
+    out["node_values"] = {
+        k: np.concatenate([lv["node_values"][k] for lv in levels]) for k in names
+    }
+    return out

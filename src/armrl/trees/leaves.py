@@ -1,0 +1,101 @@
+"""Leaf models: what a leaf predicts from its stored parameters.
+
+Each leaf kind reads per-node arrays (``node_values``, first axis = node) and
+tree-wide arrays (``leaf_info``) written by the criterion of the same kind
+(:mod:`armrl.trees.criteria`).  All functions are vectorised over rows:
+``nodes`` holds the leaf reached by each row.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+from scipy.special import ndtr
+
+F_CDF_FLOOR = 1e-20
+"""Lower bound on f_CDF (thesis §4.4.1)."""
+
+
+def log_f_cdf(residual: np.ndarray, sigma: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    """log max(1e-20, CDF(r + delta) - CDF(r - delta)) for a centred Gaussian (eq. 4.6).
+
+    Computed on ``|r|`` (f_CDF is even in r) so that both CDF values are lower
+    tails when ``|r| > delta``, which keeps the difference accurate.
+
+    Parameters
+    ----------
+    residual : (..., k) sample minus mean.
+    sigma : (..., k) standard deviations (positive).
+    delta : (k,) box half-widths.
+    """
+    a = np.abs(residual)
+    box = ndtr((delta - a) / sigma) - ndtr((-delta - a) / sigma)
+    return np.log(np.maximum(box, F_CDF_FLOOR))
+
+
+class Leaf:
+    """Base class of leaf models."""
+
+    kind: ClassVar[str]
+
+    @staticmethod
+    def predict(node_values: dict, leaf_info: dict, nodes: np.ndarray, X: np.ndarray) -> np.ndarray:
+        """Predictions (n, k) of the leaves ``nodes`` (n,) at rows ``X`` (n, d)."""
+        raise NotImplementedError
+
+
+class ConstantLeaf(Leaf):
+    """The mean label of the leaf's samples."""
+
+    kind = "constant"
+
+    @staticmethod
+    def predict(node_values: dict, leaf_info: dict, nodes: np.ndarray, X: np.ndarray) -> np.ndarray:
+        return node_values["value"][nodes]
+
+
+class LinearLeaf(Leaf):
+    """A least-squares linear model of the leaf's inputs (thesis §4.2.2)."""
+
+    kind = "linear"
+
+    @staticmethod
+    def predict(node_values: dict, leaf_info: dict, nodes: np.ndarray, X: np.ndarray) -> np.ndarray:
+        coef = node_values["coef"][nodes]
+        return np.einsum("nd,ndk->nk", X, coef) + node_values["intercept"][nodes]
+
+
+class LinearGaussianLeaf(LinearLeaf):
+    """Linear mean and per-output residual standard deviation (thesis §4.4.1)."""
+
+    kind = "linear_gaussian"
+
+    @staticmethod
+    def log_prob(
+        node_values: dict, leaf_info: dict, nodes: np.ndarray, X: np.ndarray, Y: np.ndarray
+    ) -> np.ndarray:
+        """Sum over outputs of log f_CDF (n,): the log of the product of box probabilities."""
+        mean = LinearLeaf.predict(node_values, leaf_info, nodes, X)
+        sigma = node_values["sigma"][nodes]
+        return log_f_cdf(Y - mean, sigma, leaf_info["delta"]).sum(axis=1)
+
+
+class ClassLeaf(Leaf):
+    """Class proportions of the leaf's samples; predicts the most probable class."""
+
+    kind = "class"
+
+    @staticmethod
+    def predict_proba(node_values: dict, leaf_info: dict, nodes: np.ndarray) -> np.ndarray:
+        return node_values["proba"][nodes]
+
+    @staticmethod
+    def predict(node_values: dict, leaf_info: dict, nodes: np.ndarray, X: np.ndarray) -> np.ndarray:
+        proba = node_values["proba"][nodes]
+        return leaf_info["classes"][np.argmax(proba, axis=1)][:, None]
+
+
+LEAVES: dict[str, type[Leaf]] = {
+    c.kind: c for c in (ConstantLeaf, LinearLeaf, LinearGaussianLeaf, ClassLeaf)
+}
