@@ -134,3 +134,19 @@ def test_quickstart_through_a_real_subprocess(tmp_path):
     assert status.returncode == 0 and "all 2 stages up to date" in status.stdout
     assert (tmp_path / "artifacts" / "quickstart").is_dir()
     assert (tmp_path / "quickstart.lock").is_file()
+
+
+def test_a_bad_parquet_file_is_one_line_naming_file_and_column(tmp_path):
+    import pyarrow.parquet as pq
+
+    good = tmp_path / "t.parquet"
+    invoke("sample", "--env", "arm", "--n", 20, "-o", good)
+    table = pq.read_table(good)
+    pq.write_table(table.drop_columns(["a_f"]), tmp_path / "nocol.parquet")
+    (tmp_path / "cut.parquet").write_bytes(good.read_bytes()[:100])
+    for name, message in (("nocol.parquet", "missing column 'a_f'"),
+                          ("cut.parquet", "not a readable Parquet file")):
+        result = invoke("show", tmp_path / name)
+        assert result.exit_code == 2
+        line = result.stderr.strip()
+        assert "\n" not in line and message in line and name in line
