@@ -14,10 +14,12 @@ One trial, in order:
    hence with the distance.
 3. **Signal-dependent motor noise** (Harris & Wolpert 1998): the executed
    velocity is the planned one times ``1 + eps(t)``, ``eps`` a Gaussian noise
-   of standard deviation ``motor_noise`` through a muscle-like second-order
-   low-pass filter (30 and 40 ms).  The force perturbation is then
-   ``eps*f_planned + m*xdot_planned*eps'``: proportional to the motor command
-   and zero at rest; it also scatters the endpoint, more for longer reaches.
+   of standard deviation ``motor_noise`` through a cascade of first-order
+   low-pass filters (30, 40, 40 ms: Harris & Wolpert's muscle-like 30/40 ms
+   filter, plus one stage so that ``eps'`` is smooth too).  The force
+   perturbation is then ``eps*f_planned + m*xdot_planned*eps'``: proportional
+   to the motor command and zero at rest; it also scatters the endpoint, more
+   for longer reaches.
 4. **Corrective sub-movements** (Meyer et al. 1988): when a sub-movement ends
    outside the target, another minimum-jerk sub-movement from where it ended
    toward the target centre follows after a short latency (at most
@@ -75,7 +77,7 @@ class SubjectModel:
     scatter_base : endpoint standard deviation at zero speed (m).
     scatter_slope : growth of the endpoint standard deviation with ``D/T`` (s).
     motor_noise : standard deviation of the multiplicative velocity noise.
-    muscle_taus : time constants of the motor-noise filter (s).
+    muscle_taus : time constants of the motor-noise filter cascade (s).
     correction_latency : median pause before a corrective sub-movement (s).
     hold_median : median hold in the target before the button press (s).
     timing_sigma : log-sd of the correction latency, the hold and the return delay.
@@ -100,13 +102,13 @@ class SubjectModel:
     scatter_base: float = 0.0005
     scatter_slope: float = 0.025
     motor_noise: float = 0.05
-    muscle_taus: tuple[float, float] = (0.03, 0.04)
+    muscle_taus: tuple[float, ...] = (0.03, 0.04, 0.04)
     correction_latency: float = 0.05
     hold_median: float = 0.12
     timing_sigma: float = 0.3
     max_corrections: int = 3
     wall_noise: float = 0.0005
-    wall_taus: tuple[float, float] = (0.1, 0.1)
+    wall_taus: tuple[float, ...] = (0.1, 0.1)
     return_delay: float = 0.15
     tail: float = 0.3
     person_sigma: float = 0.1
