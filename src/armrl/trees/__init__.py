@@ -1,8 +1,88 @@
-"""Tree engine (placeholder docstring, filled below)."""
+"""One regression-tree engine for every tree of the thesis (SPEC 4.4; §2.6, §4.2.2, §4.4, §5.2.1).
+
+Seams (as in scikit-learn's tree package)
+-----------------------------------------
+* **criterion** (:mod:`~armrl.trees.criteria`): per-sample additive statistics
+  and a proxy score of a split from its children's statistics; also turns a
+  node's statistics into leaf parameters.  Registry ``CRITERIA``:
+  ``"sse"`` (constant leaves), ``"r2"`` (linear leaves, r^2_split of eq. 4.4),
+  ``"log_cdf"`` (linear-Gaussian leaves, eq. 4.6 and 4.9, multi-output),
+  ``"gini"`` / ``"entropy"`` (class-probability leaves).
+* **leaf** (:mod:`~armrl.trees.leaves`): prediction from stored parameters;
+  registry ``LEAVES`` keyed by leaf kind.  A new leaf model is one criterion
+  plus one leaf class.
+* **splitter** (:mod:`~armrl.trees.splitter`): the candidate thresholds of a
+  feature: ``"best"`` (every threshold, or at most ``max_candidates``
+  rank-quantile ones) or ``"random"`` (extra-trees).
+* **builder** (:mod:`~armrl.trees.builder`): stopping rules and growth order.
+* **tree** (:mod:`~armrl.trees.tree`): flat node arrays with ``LEAF = -1``.
+
+Speed
+-----
+The tree grows breadth first, one depth at a time, all nodes of a level at
+once: each feature is sorted once, and the per-node sorted order is kept by a
+stable regrouping (radix sort on the child index) at every level.  Prefix
+sums of the statistics give every child of every candidate threshold by one
+subtraction; linear fits are batched Cholesky solves on Gram matrices (p = d
++ 1), with dependent columns dropped (the rank-deficient least-squares
+answer).  A level costs O(n d) numpy work plus O(candidates d^3), never
+O(n^2) per node.  ``log_cdf`` has no sufficient statistics: each candidate's
+children are fitted from Gram statistics and log f_CDF is summed over the
+node's samples, for at most ``max_candidates`` (default 255) thresholds per
+feature and node (``thresholds="exact"`` scores all of them).
+
+Ternary splits
+--------------
+A ternary node at value ``v`` sends ``x < v`` to "<", ``x == v`` to "=",
+``x > v`` to ">"; every child holds at least ``min_samples_leaf`` samples.
+In ternary mode binary splits compete too; a binary node at ``t`` (midpoint
+between training values) sends ``x >= t`` to its ">" child, which is also its
+"=" pointer.  A ternary split at a node's extreme value leaves "<" or ">"
+empty; the extreme samples then go to the "=" child (§2.6.2), which is the
+same partition as the adjacent binary split, stored as such.  Unseen values
+are routed by the same comparisons.  The random splitter always splits in two.
+
+Linear-Gaussian leaves
+----------------------
+Mean by least squares on the leaf's inputs; standard deviation per output
+``sqrt(SSE / n)``, floored at ``sigma_floor * delta`` (default 1e-3 delta) for
+leaves that fit exactly.  ``f_CDF = max(1e-20, CDF(y + delta) - CDF(y - delta))``
+per output; several outputs multiply their marginal box probabilities (the
+diagonal of the residual covariance), each floored.  ``delta`` is per output;
+by default ``delta_scale`` (0.1) times the output's standard deviation in the
+training data (1 if that is 0).
+
+Q-MAX
+-----
+:func:`q_max` (Alg. 5.2) and :func:`argmax_action` walk all state rows down
+the tree at once, keeping the reachable action box per path; for a
+:class:`Forest` the trees' breakpoints are merged, exact for one action
+feature.  See :mod:`~armrl.trees.qmax`.
+"""
 
 from armrl.trees.builder import fit_tree
 from armrl.trees.criteria import CRITERIA
+from armrl.trees.forest import Forest, fit_forest
+from armrl.trees.leaves import LEAVES
 from armrl.trees.params import ForestParams, TreeParams
+from armrl.trees.persist import load_tree, save_tree
+from armrl.trees.qmax import argmax_action, q_max, reachable_leaves
 from armrl.trees.tree import LEAF, UNDEFINED, Tree
 
-__all__ = ["CRITERIA", "LEAF", "UNDEFINED", "ForestParams", "Tree", "TreeParams", "fit_tree"]
+__all__ = [
+    "CRITERIA",
+    "LEAF",
+    "LEAVES",
+    "UNDEFINED",
+    "Forest",
+    "ForestParams",
+    "Tree",
+    "TreeParams",
+    "argmax_action",
+    "fit_forest",
+    "fit_tree",
+    "load_tree",
+    "q_max",
+    "reachable_leaves",
+    "save_tree",
+]

@@ -1,0 +1,92 @@
+"""An averaging forest of trees (the FQI ensemble, SPEC 4.5), fitted in parallel with joblib.
+
+Tree ``i`` gets its own generator from ``np.random.SeedSequence(seed).spawn(n)``,
+so the forest is the same for every ``n_jobs``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from joblib import Parallel, delayed
+
+from armrl.errors import ArtifactError
+from armrl.trees.builder import fit_tree
+from armrl.trees.params import ForestParams
+from armrl.trees.tree import Tree
+
+
+@dataclass(eq=False)
+class Forest:
+    """N fitted trees; predictions are their average."""
+
+    trees: list
+    params: dict = field(default_factory=dict)
+
+    @property
+    def n_estimators(self) -> int:
+        return len(self.trees)
+
+    @property
+    def feature_roles(self) -> tuple:
+        return self.trees[0].feature_roles
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        """Mean prediction of the trees, shaped like one tree's."""
+        total = self.trees[0].predict(X)
+        for tree in self.trees[1:]:
+            total = total + tree.predict(X)
+        return total / len(self.trees)
+
+    def describe(self) -> str:
+        """Human-readable summary: size and depth of the trees, then the first tree's top."""
+        depths = [t.max_depth for t in self.trees]
+        leaves = [t.n_leaves for t in self.trees]
+        head = (
+            f"forest of {len(self.trees)} trees: depth {min(depths)}-{max(depths)}, "
+            f"leaves {min(leaves)}-{max(leaves)} (mean {np.mean(leaves):.0f})\nfirst tree:\n"
+        )
+        return head + self.trees[0].describe(max_depth=1)
+
+    def to_dict(self) -> dict:
+        """Plain data for :func:`armrl.io.artifacts.save_artifact`."""
+        return {"format": 1, "trees": [t.to_dict() for t in self.trees], "params": self.params}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Forest:
+        """Inverse of :meth:`to_dict` (ArtifactError on a malformed payload)."""
+        try:
+            return cls([Tree.from_dict(t) for t in data["trees"]], dict(data["params"]))
+        except (KeyError, TypeError) as exc:
+            raise ArtifactError(f"malformed forest payload ({exc})") from exc
+
+
+def fit_forest(
+    X: np.ndarray,
+    y: np.ndarray,
+    params: ForestParams | None = None,
+    *,
+    roles: Sequence[str] | None = None,
+    feature_names: Sequence[str] | None = None,
+    seed: int | None = 0,
+    n_jobs: int = 1,
+) -> Forest:
+    """Fit ``params.n_estimators`` trees on all of ``(X, y)``, each with its own seed.
+
+    Parameters
+    ----------
+    X, y, roles, feature_names : as for :func:`armrl.trees.fit_tree`.
+    params : forest parameters (default :class:`ForestParams`: 50 extra-trees).
+    seed : root of the per-tree seeds (``SeedSequence(seed).spawn``).
+    n_jobs : joblib workers (processes); results do not depend on it.
+    """
+    params = ForestParams() if params is None else params
+    seeds = np.random.SeedSequence(seed).spawn(params.n_estimators)
+    job = delayed(fit_tree)
+    kwargs = {"roles": roles, "feature_names": feature_names}
+    trees = Parallel(n_jobs=n_jobs)(
+        job(X, y, params.tree, rng=np.random.default_rng(s), **kwargs) for s in seeds
+    )
+    return Forest(list(trees), params.to_dict())

@@ -1,0 +1,275 @@
+"""Q-MAX (Alg. 5.2) and argmax over actions with action-interval bookkeeping (§5.2.1).
+
+With the state fixed, a constant-leaf tree is a piecewise-constant function of
+the action.  :func:`reachable_leaves` walks every row of ``S`` down the tree
+at once (a frontier of (row, node, action box) triples, no recursion): a
+state split sends the triple to one child, an action split at ``t`` to each
+child whose part of the box is non-empty -- "<" gets ``[lo, t)``, "=" gets
+``{t}``, ">" gets ``(t, hi]`` (a binary node's ">=" child gets ``[t, hi]``).
+Open and closed ends are tracked per action dimension, so a box is empty
+exactly when it contains no action.
+
+A forest's Q is the average of its trees; for one action dimension its
+maximum is exact: the breakpoints of all trees' reachable boxes are merged by
+a sweep (+value where a box starts, -value just after it ends) and the best
+elementary cell is evaluated again with the forest itself.
+
+Ties go to the smallest action.  The chosen action is the midpoint of the
+best box (``rule="midpoint"``) or uniform in it (``rule="uniform"``); a point
+box gives its point.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from armrl.errors import InputDataError, ParameterError
+from armrl.trees.splitter import segment_best
+from armrl.trees.tree import Tree
+
+RULES = ("midpoint", "uniform")
+
+
+@dataclass
+class Pieces:
+    """Reachable leaves: one row per (row of S, leaf), with the leaf's action box."""
+
+    row: np.ndarray
+    node: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    lo_closed: np.ndarray
+    hi_closed: np.ndarray
+
+    def take(self, keep: np.ndarray) -> Pieces:
+        return Pieces(*(getattr(self, k)[keep] for k in self.__dataclass_fields__))
+
+    @staticmethod
+    def concat(parts: list[Pieces]) -> Pieces:
+        keys = Pieces.__dataclass_fields__
+        return Pieces(*(np.concatenate([getattr(p, k) for p in parts]) for k in keys))
+
+
+def _roles_map(tree: Tree) -> tuple[np.ndarray, np.ndarray]:
+    """Per feature: its column in S (or -1) and its action dimension (or -1)."""
+    state_col = np.full(tree.n_features, -1)
+    act_col = np.full(tree.n_features, -1)
+    state_col[tree.state_features] = np.arange(len(tree.state_features))
+    act_col[tree.action_features] = np.arange(len(tree.action_features))
+    return state_col, act_col
+
+
+def _check_states(tree: Tree, S: np.ndarray) -> np.ndarray:
+    S = np.asarray(S, dtype=float)
+    n_state = len(tree.state_features)
+    if S.ndim == 1 and n_state == 1:
+        S = S[:, None]
+    if S.ndim != 2 or S.shape[1] != n_state:
+        raise InputDataError(f"S must have shape (n, {n_state}) (the state features), got {S.shape}")
+    if not np.isfinite(S).all():
+        raise InputDataError(f"S row {int(np.flatnonzero(~np.isfinite(S).all(1))[0])}: non-finite")
+    return S
+
+
+def _check_bounds(bounds, n_act: int, required: bool) -> tuple[np.ndarray, np.ndarray]:
+    if bounds is None:
+        if required:
+            raise ParameterError("bounds are required: one (low, high) pair per action feature")
+        return np.full(n_act, -np.inf), np.full(n_act, np.inf)
+    b = np.asarray(bounds, dtype=float).reshape(-1, 2)
+    if b.shape[0] != n_act or not np.all(b[:, 0] <= b[:, 1]) or np.isnan(b).any():
+        raise ParameterError(f"bounds must be {n_act} (low, high) pair(s) with low <= high, got {bounds!r}")
+    if required and not np.isfinite(b).all():
+        raise ParameterError("bounds must be finite to choose an action")
+    return b[:, 0], b[:, 1]
+
+
+def _check_q_tree(tree: Tree) -> None:
+    if tree.leaf_kind != "constant" or tree.n_outputs != 1:
+        raise ParameterError("q_max / argmax_action need a single-output constant-leaf (sse) tree")
+
+
+def reachable_leaves(tree: Tree, S: np.ndarray, bounds=None) -> Pieces:
+    """Every leaf reachable from each state row with some action in ``bounds`` (§5.2.1).
+
+    Parameters
+    ----------
+    tree : a fitted tree with feature roles.
+    S : (n, n_state) state features, in the order they have among the tree's features.
+    bounds : (n_action, 2) action bounds, closed; ``None``: unbounded.
+    """
+    S = _check_states(tree, S)
+    n_act = len(tree.action_features)
+    blo, bhi = _check_bounds(bounds, n_act, required=False)
+    state_col, act_col = _roles_map(tree)
+    n = len(S)
+    front = Pieces(
+        np.arange(n), np.zeros(n, dtype=np.intp), np.tile(blo, (n, 1)), np.tile(bhi, (n, 1)),
+        np.ones((n, n_act), dtype=bool), np.ones((n, n_act), dtype=bool),
+    )
+    done = []
+    while len(front.row):
+        f = tree.feature[front.node]
+        leaf = f < 0
+        done.append(front.take(leaf))
+        front, f = front.take(~leaf), f[~leaf]
+        on_state = state_col[f] >= 0
+        moved = front.take(on_state)
+        fs = f[on_state]
+        x = S[moved.row, state_col[fs]]
+        t = tree.threshold[moved.node]
+        nd = moved.node
+        moved.node = np.where(
+            x < t, tree.children_lt[nd], np.where(x == t, tree.children_eq[nd], tree.children_gt[nd])
+        )
+        front = Pieces.concat([moved, *_action_children(tree, front.take(~on_state), act_col[f[~on_state]])])
+    return Pieces.concat(done)
+
+
+def _action_children(tree: Tree, parent: Pieces, dim: np.ndarray) -> list[Pieces]:
+    """Children of action splits with their boxes narrowed along ``dim``; empty ones dropped."""
+    t = tree.threshold[parent.node]
+    nd = parent.node
+    ternary = tree.children_eq[nd] != tree.children_gt[nd]
+    rows = np.arange(len(nd))
+    out = []
+    # (child, new lower end, closed, new upper end, closed, which parents)
+    specs = (
+        (tree.children_lt[nd], None, None, t, False, np.ones(len(nd), dtype=bool)),
+        (tree.children_eq[nd], t, True, t, True, ternary),
+        (tree.children_gt[nd], t, ~ternary, None, None, np.ones(len(nd), dtype=bool)),
+    )
+    for child, lo_t, lo_c, hi_t, hi_c, which in specs:
+        kid = Pieces(parent.row, child, parent.lo.copy(), parent.hi.copy(),
+                     parent.lo_closed.copy(), parent.hi_closed.copy())
+        lo, loc = kid.lo[rows, dim], kid.lo_closed[rows, dim]
+        hi, hic = kid.hi[rows, dim], kid.hi_closed[rows, dim]
+        if lo_t is not None:
+            lo, loc = _tighter(lo, loc, lo_t, lo_c, larger=True)
+        if hi_t is not None:
+            hi, hic = _tighter(hi, hic, hi_t, hi_c, larger=False)
+        kid.lo[rows, dim], kid.lo_closed[rows, dim] = lo, loc
+        kid.hi[rows, dim], kid.hi_closed[rows, dim] = hi, hic
+        nonempty = (lo < hi) | ((lo == hi) & loc & hic)
+        out.append(kid.take(which & nonempty))
+    return out
+
+
+def _tighter(end, closed, t, t_closed, larger: bool):
+    """Intersect interval ends: keep the tighter of (end, closed) and (t, t_closed)."""
+    t_closed = np.broadcast_to(t_closed, end.shape)
+    beyond = t > end if larger else t < end
+    same = t == end
+    new_end = np.where(beyond, t, end)
+    new_closed = np.where(beyond, t_closed, np.where(same, closed & t_closed, closed))
+    return new_end, new_closed
+
+
+def _leaf_values(tree: Tree, pieces: Pieces) -> np.ndarray:
+    return tree.node_values["value"][pieces.node, 0]
+
+
+def choose_action(lo, hi, lo_closed, hi_closed, rule: str, rng) -> np.ndarray:
+    """An action inside each box: midpoint or uniform; a point box gives its point."""
+    if rule not in RULES:
+        raise ParameterError(f"rule must be one of {RULES}, got {rule!r}")
+    mid = lo / 2 + hi / 2
+    if rule == "midpoint":
+        return mid
+    a = lo + np.random.default_rng(rng).random(lo.shape) * (hi - lo)
+    outside = ((a == lo) & ~lo_closed) | ((a == hi) & ~hi_closed) | (a < lo) | (a > hi)
+    return np.where(outside, mid, a)
+
+
+def _best_piece(pieces: Pieces, values: np.ndarray) -> np.ndarray:
+    """Index of the best piece per row (ties: smallest action)."""
+    order = np.lexsort((~pieces.lo_closed[:, 0], pieces.lo[:, 0], -values, pieces.row))
+    first = np.r_[True, pieces.row[order][1:] != pieces.row[order][:-1]]
+    return order[first]
+
+
+def q_max(model, S: np.ndarray, bounds=None) -> np.ndarray:
+    """max over actions of Q(s, a) for each state row (Alg. 5.2), (n,).
+
+    ``model`` is a constant-leaf :class:`Tree` or a :class:`~armrl.trees.Forest`;
+    ``bounds`` (n_action, 2) restricts the actions (closed interval), ``None``: all.
+    """
+    if not isinstance(model, Tree):
+        return _forest_best(model, S, bounds, "midpoint", None)[0]
+    _check_q_tree(model)
+    S = _check_states(model, S)
+    pieces = reachable_leaves(model, S, bounds)
+    out = np.full(len(S), -np.inf)
+    np.maximum.at(out, pieces.row, _leaf_values(model, pieces))
+    return out
+
+
+def argmax_action(model, S: np.ndarray, bounds, rule: str = "midpoint", rng=None) -> np.ndarray:
+    """argmax over actions of Q(s, a) for each state row (§5.2.1), (n, n_action).
+
+    Parameters
+    ----------
+    model : constant-leaf :class:`Tree` or :class:`~armrl.trees.Forest`.
+    S : (n, n_state) states.
+    bounds : (n_action, 2) finite action bounds.
+    rule : ``"midpoint"`` of the best action interval or ``"uniform"`` in it.
+    rng : generator or seed for ``"uniform"``.
+    """
+    if not isinstance(model, Tree):
+        return _forest_best(model, S, bounds, rule, rng, required=True)[1]
+    _check_q_tree(model)
+    if len(model.action_features) == 0:
+        raise ParameterError("argmax_action needs a tree with at least one action feature")
+    _check_bounds(bounds, len(model.action_features), required=True)
+    pieces = reachable_leaves(model, S, bounds)
+    best = pieces.take(_best_piece(pieces, _leaf_values(model, pieces)))
+    return choose_action(best.lo, best.hi, best.lo_closed, best.hi_closed, rule, rng)
+
+
+def join_features(tree: Tree, S: np.ndarray, A: np.ndarray) -> np.ndarray:
+    """Feature rows (n, d) from state rows S (n, n_state) and action rows A (n, n_action)."""
+    X = np.empty((len(S), tree.n_features))
+    X[:, tree.state_features] = S
+    X[:, tree.action_features] = A
+    return X
+
+
+def _forest_best(forest, S, bounds, rule, rng, required: bool = False):
+    """Exact max and argmax of a forest's mean over one action dimension (merged sweep)."""
+    trees = forest.trees
+    for tree in trees:
+        _check_q_tree(tree)
+    if len(trees[0].action_features) != 1:
+        raise ParameterError("forest q_max / argmax_action support exactly one action feature")
+    S = _check_states(trees[0], S)
+    _check_bounds(bounds, 1, required=required)
+    rows, coord, sub, delta = [], [], [], []
+    for tree in trees:
+        p = reachable_leaves(tree, S, bounds)
+        v = _leaf_values(tree, p) / len(trees)
+        # Positions on the action line: (x, 0) is the point x, (x, 1) the gap just above x.
+        # A box adds its value from (lo, 0 | 1 if open) and removes it at (hi, 1 | 0 if open).
+        rows += [p.row, p.row]
+        coord += [p.lo[:, 0], p.hi[:, 0]]
+        sub += [np.where(p.lo_closed[:, 0], 0, 1), np.where(p.hi_closed[:, 0], 1, 0)]
+        delta += [v, -v]
+    row, coord, sub, delta = (np.concatenate(a) for a in (rows, coord, sub, delta))
+    order = np.lexsort((sub, coord, row))
+    row, coord, sub = row[order], coord[order], sub[order]
+    level = np.cumsum(delta[order])
+    start = np.flatnonzero(np.r_[True, row[1:] != row[:-1]])
+    level -= np.repeat(np.r_[0.0, level[start[1:] - 1]], np.diff(np.r_[start, len(row)]))
+    same_row = row[1:] == row[:-1]
+    distinct = (coord[1:] != coord[:-1]) | (sub[1:] != sub[:-1])
+    cell = np.flatnonzero(same_row & distinct)
+    _, arg = segment_best(level[cell], row[cell], len(S))
+    i = cell[arg]
+    lo, hi = coord[i], coord[i + 1]
+    gap = hi > lo
+    lo_f = np.where(np.isfinite(lo), lo, np.where(np.isfinite(hi), hi - 1 - np.abs(hi), 0.0))
+    hi_f = np.where(np.isfinite(hi), hi, lo_f + 1 + np.abs(lo_f))
+    open_ = np.zeros(len(i), dtype=bool)
+    action = np.where(gap, choose_action(lo_f, hi_f, open_, open_, rule, rng), lo)[:, None]
+    return forest.predict(join_features(trees[0], S, action)), action
