@@ -25,6 +25,10 @@ from armrl.trees.params import TreeParams
 from armrl.trees.splitter import SPLITTERS, Candidates, midpoint, segment_best
 from armrl.trees.tree import LEAF, ROLES, UNDEFINED, Tree
 
+TIE_TOL = 1e-12
+"""A later candidate (next feature, or ternary after binary) must beat the best so far by
+this relative margin: equal splits up to rounding keep the first (fewer children)."""
+
 
 def fit_tree(
     X: np.ndarray,
@@ -201,7 +205,8 @@ def _best_splits(X, crit, splitter, level: Level, orders, seg_start, seg_of, ok,
         np.cumsum(phi_sorted, axis=1, out=prefix[:, 1:])
         for cands in found:
             top, arg = _score(crit, cands, prefix, phi_sorted, seg_start, n_seg)
-            better = np.flatnonzero(top > best)
+            margin = np.where(np.isfinite(best), TIE_TOL * np.abs(best), 0.0)
+            better = np.flatnonzero(top > best + margin)
             if len(better):
                 a = arg[better]
                 best[better] = top[better]

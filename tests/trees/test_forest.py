@@ -1,0 +1,55 @@
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from armrl.trees import ForestParams, TreeParams, fit_forest, fit_tree
+
+
+def data(seed, n=300):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-1, 1, size=(n, 3))
+    return X, np.sin(3 * X[:, 0]) + X[:, 1] * X[:, 2] + 0.1 * rng.normal(size=n)
+
+
+def test_forest_is_identical_for_any_n_jobs():
+    X, y = data(0)
+    params = ForestParams(n_estimators=4, tree=TreeParams(splitter="random", min_samples_leaf=2))
+    one = fit_forest(X, y, params, seed=7, n_jobs=1)
+    two = fit_forest(X, y, params, seed=7, n_jobs=2)
+    for a, b in zip(one.trees, two.trees, strict=True):
+        np.testing.assert_array_equal(a.threshold, b.threshold)
+    np.testing.assert_array_equal(one.predict(X), two.predict(X))
+
+
+def test_forest_predicts_the_mean_of_its_trees_and_trees_differ():
+    X, y = data(1)
+    forest = fit_forest(X, y, ForestParams(n_estimators=3), seed=2)
+    Xq = data(2)[0]  # fully grown trees all fit the training rows exactly
+    preds = np.array([t.predict(Xq) for t in forest.trees])
+    np.testing.assert_allclose(forest.predict(Xq), preds.mean(axis=0))
+    assert not np.array_equal(preds[0], preds[1])
+    assert "forest of 3 trees" in forest.describe()
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31), n=st.integers(2, 60), depth=st.integers(0, 6),
+       splitter=st.sampled_from(["best", "random"]), split=st.sampled_from(["binary", "ternary"]))
+def test_constant_leaves_predict_within_the_label_range(seed, n, depth, splitter, split):
+    rng = np.random.default_rng(seed)
+    X = np.round(rng.normal(size=(n, 2)), 1)
+    y = rng.normal(size=n) * 10.0 ** rng.integers(-3, 4)
+    tree = fit_tree(X, y, TreeParams(max_depth=depth, splitter=splitter, split=split), rng=seed)
+    pred = tree.predict(rng.normal(size=(50, 2)) * 3)
+    assert np.all(pred >= y.min() - 1e-9 * np.abs(y).max())
+    assert np.all(pred <= y.max() + 1e-9 * np.abs(y).max())
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**31), criterion=st.sampled_from(["sse", "r2", "log_cdf"]))
+def test_same_seed_same_tree(seed, criterion):
+    X, y = data(seed % 1000, n=120)
+    params = TreeParams(criterion=criterion, splitter="random", max_features=2, max_depth=5,
+                        min_samples_leaf=5)
+    a, b = fit_tree(X, y, params, rng=seed), fit_tree(X, y, params, rng=seed)
+    np.testing.assert_array_equal(a.threshold, b.threshold)
+    np.testing.assert_array_equal(a.predict(X), b.predict(X))

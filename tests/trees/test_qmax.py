@@ -1,0 +1,163 @@
+import numpy as np
+import pytest
+
+from armrl.errors import InputDataError, ParameterError
+from armrl.trees import (
+    Forest,
+    ForestParams,
+    Tree,
+    TreeParams,
+    argmax_action,
+    fit_forest,
+    fit_tree,
+    q_max,
+    reachable_leaves,
+)
+
+L = -1
+
+
+def hand_tree(nodes):
+    """Tree from rows (feature, threshold, lt, eq, gt, value); feature 0 = s, 1 = a."""
+    f, t, lt, eq, gt, v = (np.array(c) for c in zip(*nodes, strict=True))
+    n = len(f)
+    return Tree(
+        children_lt=lt, children_eq=eq, children_gt=gt, feature=f, threshold=t.astype(float),
+        n_node_samples=np.ones(n, dtype=int), node_depth=np.zeros(n, dtype=int),
+        node_values={"value": v.astype(float)[:, None]}, leaf_info={}, leaf_kind="constant",
+        criterion="sse", feature_roles=("state", "action"), feature_names=("s", "a"),
+        n_outputs=1, output_1d=True,
+    )
+
+
+# s < 0:  ternary on a at 0.5 -> 1 / 7 / 2
+# s >= 0: binary on a at -0.2 -> a < -0.2: 3; a >= -0.2: (s < 0.5: 4, s >= 0.5: 10)
+TREE = hand_tree([
+    (0, 0.0, 1, 2, 2, 0),
+    (1, 0.5, 3, 4, 5, 0),
+    (1, -0.2, 6, 7, 7, 0),
+    (-2, np.nan, L, L, L, 1),
+    (-2, np.nan, L, L, L, 7),
+    (-2, np.nan, L, L, L, 2),
+    (-2, np.nan, L, L, L, 3),
+    (0, 0.5, 8, 9, 9, 0),
+    (-2, np.nan, L, L, L, 4),
+    (-2, np.nan, L, L, L, 10),
+])
+S = np.array([[-1.0], [0.2], [0.7]])
+
+
+def test_q_max_on_a_hand_built_tree():
+    np.testing.assert_array_equal(q_max(TREE, S), [7, 4, 10])
+    np.testing.assert_array_equal(q_max(TREE, S, [(-1, 0.4)]), [1, 4, 10])
+    np.testing.assert_array_equal(q_max(TREE, S, [(-1, -0.5)]), [1, 3, 3])
+
+
+def test_argmax_action_on_a_hand_built_tree():
+    a = argmax_action(TREE, S, [(-1, 1)])
+    np.testing.assert_allclose(a[:, 0], [0.5, 0.4, 0.4])  # the point {0.5}; [-0.2, 1] midpoints
+    a = argmax_action(TREE, S, [(-1, -0.5)])
+    np.testing.assert_allclose(a[:, 0], [-0.75, -0.75, -0.75])
+
+
+def test_closed_bounds_reach_a_point_box_and_empty_boxes_are_skipped():
+    # Upper bound exactly at the binary threshold: a = -0.2 itself goes to ">=".
+    np.testing.assert_array_equal(q_max(TREE, S, [(-1, -0.2)]), [1, 4, 10])
+    np.testing.assert_allclose(argmax_action(TREE, S[2:], [(-1, -0.2)])[:, 0], [-0.2])
+    # Upper bound at the ternary value: "=" is reachable, ">" (0.5, 0.5] is empty.
+    pieces = reachable_leaves(TREE, S[:1], [(-1, 0.5)])
+    assert sorted(pieces.node.tolist()) == [3, 4]
+    np.testing.assert_array_equal(q_max(TREE, S[:1], [(-1, 0.5)]), [7])
+
+
+def test_q_max_ignores_unreachable_state_children():
+    pieces = reachable_leaves(TREE, np.array([[0.2]]))
+    assert sorted(pieces.node.tolist()) == [6, 8]
+
+
+def test_uniform_rule_stays_in_the_best_box():
+    a = argmax_action(TREE, np.repeat(S[1:2], 200, axis=0), [(-1, 1)], rule="uniform", rng=0)
+    assert a.min() >= -0.2 and a.max() <= 1 and np.ptp(a) > 0.5
+    same = argmax_action(TREE, np.repeat(S[1:2], 200, axis=0), [(-1, 1)], rule="uniform", rng=0)
+    np.testing.assert_array_equal(a, same)
+
+
+def brute_force_q_max(model, S, bounds):
+    """max over every action split point, the midpoints between them and the bounds."""
+    trees = model.trees if isinstance(model, Forest) else [model]
+    t = np.unique(np.concatenate([tr.threshold[tr.feature == 2] for tr in trees]))
+    lo, hi = bounds if bounds is not None else (t[0] - 1, t[-1] + 1)
+    cand = np.concatenate([t, t[:-1] / 2 + t[1:] / 2, [lo, hi]])
+    cand = np.unique(cand[(cand >= lo) & (cand <= hi)])
+    X = np.column_stack([np.repeat(S, len(cand), axis=0), np.tile(cand, len(S))])
+    q = model.predict(X).reshape(len(S), len(cand))
+    return q.max(axis=1), cand[np.argmax(q, axis=1)]
+
+
+def qdata(seed, n=600, discrete_action=False):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-1, 1, size=(n, 3))
+    if discrete_action:
+        X[:, 2] = rng.integers(-2, 3, n) / 2
+    y = np.sin(3 * X[:, 0]) - (X[:, 2] - 0.4 * X[:, 1]) ** 2 + 0.1 * rng.normal(size=n)
+    return X, y, rng.uniform(-1, 1, size=(50, 2))
+
+
+ROLES = ("state", "state", "action")
+
+
+@pytest.mark.parametrize("split", ["binary", "ternary"])
+@pytest.mark.parametrize("bounds", [None, (-1.0, 1.0), (-0.3, 0.45)])
+def test_tree_q_max_equals_brute_force_over_every_split_point(split, bounds):
+    X, y, S = qdata(0, discrete_action=split == "ternary")
+    tree = fit_tree(X, y, TreeParams(max_depth=10, min_samples_leaf=3, split=split), roles=ROLES)
+    if split == "ternary":
+        assert np.any(tree.children_eq != tree.children_gt)
+    b = None if bounds is None else [bounds]
+    expect, _ = brute_force_q_max(tree, S, bounds)
+    np.testing.assert_allclose(q_max(tree, S, b), expect, rtol=0, atol=1e-12)
+    if bounds is not None:
+        a = argmax_action(tree, S, b)
+        assert np.all((a >= bounds[0]) & (a <= bounds[1]))
+        np.testing.assert_allclose(tree.predict(np.column_stack([S, a])), expect, atol=1e-12)
+
+
+@pytest.mark.parametrize("bounds", [None, (-1.0, 1.0), (-0.3, 0.45)])
+@pytest.mark.parametrize("rule", ["midpoint", "uniform"])
+def test_forest_q_max_is_exact_over_merged_intervals(bounds, rule):
+    X, y, S = qdata(1, discrete_action=True)
+    params = ForestParams(n_estimators=4, tree=TreeParams(
+        splitter="random", max_depth=8, min_samples_leaf=3))
+    forest = fit_forest(X, y, params, roles=ROLES, seed=3)
+    b = None if bounds is None else [bounds]
+    expect, _ = brute_force_q_max(forest, S, bounds)
+    np.testing.assert_allclose(q_max(forest, S, b), expect, atol=1e-12)
+    if bounds is not None:
+        a = argmax_action(forest, S, b, rule=rule, rng=0)
+        assert np.all((a >= bounds[0]) & (a <= bounds[1]))
+        np.testing.assert_allclose(forest.predict(np.column_stack([S, a])), expect, atol=1e-12)
+
+
+def test_forest_of_hand_built_trees_finds_a_point_maximum():
+    # Mean of the two trees at s = -1: a < 0.5 -> (1+3)/2, a == 0.5 -> (7+3)/2, a > 0.5 -> ...
+    other = hand_tree([(1, 0.9, 1, 2, 2, 0), (-2, np.nan, L, L, L, 3), (-2, np.nan, L, L, L, 0)])
+    forest = Forest([TREE, other])
+    np.testing.assert_allclose(q_max(forest, S[:1], [(-1, 1)]), [5.0])
+    np.testing.assert_allclose(argmax_action(forest, S[:1], [(-1, 1)]), [[0.5]])
+    np.testing.assert_allclose(q_max(forest, S[1:], [(-1, 1)]), [3.5, 6.5])
+    np.testing.assert_allclose(argmax_action(forest, S[1:], [(-1, 1)])[:, 0], [0.35, 0.35])
+
+
+def test_q_max_rejects_bad_requests():
+    with pytest.raises(ParameterError, match="bounds"):
+        argmax_action(TREE, S, None)
+    with pytest.raises(ParameterError, match="bounds"):
+        q_max(TREE, S, [(1, -1)])
+    with pytest.raises(InputDataError, match="shape"):
+        q_max(TREE, np.zeros((3, 2)))
+    with pytest.raises(ParameterError, match="rule"):
+        argmax_action(TREE, S, [(-1, 1)], rule="best")
+    X, y, _ = qdata(2, n=100)
+    linear = fit_tree(X, y, TreeParams(criterion="r2", max_depth=2), roles=ROLES)
+    with pytest.raises(ParameterError, match="constant-leaf"):
+        q_max(linear, np.zeros((1, 2)))
