@@ -77,6 +77,14 @@ class ArmrlGroup(click.Group):
         sys.exit(code if isinstance(code, int) else 0)
 
 
+def _env_options(f):
+    f = click.option("--param", "params", multiple=True, metavar="KEY=VALUE",
+                     help="Environment parameter (repeatable), e.g. resistance=3.0.")(f)
+    f = click.option("--env", "env_name", required=True,
+                     help="Environment: arm, cartpole, mountaincar or gym:<id>.")(f)
+    return f
+
+
 def _common(f):
     f = click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")(f)
     f = click.option("-v", "--verbose", count=True, help="Print more (repeat for more).")(f)
@@ -96,10 +104,7 @@ def cli(debug: bool) -> None:
 
 
 @cli.command(epilog=EPILOG_SAMPLE)
-@click.option("--env", "env_name", required=True, help="Environment: arm, cartpole, "
-              "mountaincar or gym:<id>.")
-@click.option("--param", "params", multiple=True, metavar="KEY=VALUE",
-              help="Environment parameter (repeatable), e.g. resistance=3.0.")
+@_env_options
 @click.option("--n", "n", type=int, default=3000, show_default=True,
               help="Number of transitions (the last episode is cut there).")
 @click.option("--episode-steps", type=int, default=None,
@@ -178,6 +183,88 @@ def status(manifest, verbose, quiet):
     stale = sum(r.state != "up to date" for r in rows)
     out.result(f"all {len(rows)} stages up to date" if not stale else
                f"{stale} of {len(rows)} stages need to run")
+
+
+EPILOG_LEARN = """\b
+Examples:
+  armrl learn --env arm --param resistance=0.0 --param goal=0.0528 --reward true \\
+      --learners 20 --cycles 500 --eval-episodes 10 --start random --seed 0 -o out/
+  armrl learn --env cartpole --param pole_mass=0.1 --param discrete=true \\
+      --reward reward.joblib --cycles 20 -o out/
+"""
+
+
+@cli.command(epilog=EPILOG_LEARN)
+@_env_options
+@click.option("--reward", default="true", show_default=True, metavar="REWARD.joblib|true",
+              help="Reward to learn on: a reward artifact (from irl) or the true reward.")
+@click.option("--learners", type=int, default=20, show_default=True,
+              help="Independent learners, run in lockstep.")
+@click.option("--cycles", type=int, default=500, show_default=True,
+              help="Cycles of one learning episode + evaluation episodes.")
+@click.option("--eval-episodes", type=int, default=10, show_default=True,
+              help="Evaluation episodes per learner per cycle (true reward).")
+@click.option("--start", type=click.Choice(["random", "zero"]), default="random",
+              show_default=True, help="Start states: the domain's evaluation starts, or (0, 0).")
+@click.option("--gamma", type=float, default=None, help="Discount [default: the domain's].")
+@click.option("--alpha-theta", type=float, default=None, help="Actor step size [domain's].")
+@click.option("--alpha-w", type=float, default=None, help="Critic step size [domain's].")
+@click.option("--alpha-v", type=float, default=None, help="Baseline step size [domain's].")
+@click.option("--sigma", type=float, default=None, help="Exploration noise std [domain's].")
+@click.option("--bins", default=None, metavar="B1,B2,...",
+              help="Tabular basis bins per state dimension [domain's, e.g. 12,12].")
+@click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
+              help="Folder for curve.parquet, policy_best/final.joblib, trajectories.parquet.")
+@_common
+def learn(env_name, params, reward, learners, cycles, eval_episodes, start, gamma, alpha_theta,
+          alpha_w, alpha_v, sigma, bins, seed, output, verbose, quiet):
+    """Learn policies with COPDAC-Q deterministic policy gradient (tabular basis)."""
+    from armrl.stages.learn import learn_to_folder
+
+    out = Output(verbose, quiet)
+    summary = learn_to_folder(
+        env_name, params, output, reward_path=reward, seed=seed,
+        progress=lambda done, total: out.progress("cycles", done, total),
+        learners=learners, cycles=cycles, eval_episodes=eval_episodes, start=start,
+        gamma=gamma, alpha_theta=alpha_theta, alpha_w=alpha_w, alpha_v=alpha_v, sigma=sigma,
+        bins=bins)
+    out.result(f"last {summary['last_window']} cycles: mean return "
+               f"{summary['last_mean_return']:.1f}, success {summary['last_success_rate']:.0%}; "
+               f"best {summary['best_return']:.1f} (learner {summary['best_learner']}, cycle "
+               f"{summary['best_cycle']}); {summary['learn_steps_per_s']:,.0f} learning steps/s; "
+               f"wrote {output}")
+
+
+@cli.command()
+@_env_options
+@click.option("--policy", required=True, type=click.Path(dir_okay=False),
+              help="Policy artifact (from learn, fqi or models).")
+@click.option("--episodes", type=int, default=100, show_default=True)
+@click.option("--start", type=click.Choice(["random", "zero"]), default="random",
+              show_default=True, help="Start states: the domain's evaluation starts, or (0, 0).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@click.option("--json", "as_json", is_flag=True,
+              help="Print one JSON object (mean_return, success_rate, mean_steps, ...).")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
+              help="Write the evaluation episodes as transitions (Parquet).")
+@_common
+def evaluate(env_name, params, policy, episodes, start, seed, as_json, output, verbose, quiet):
+    """Evaluate a saved policy on the true reward: return, success rate, steps."""
+    import json
+
+    from armrl.stages.evaluate import evaluate_to_files
+
+    summary = evaluate_to_files(env_name, params, policy, seed=seed, trajectories=output,
+                                episodes=episodes, start=start)
+    out = Output(verbose, quiet)
+    if as_json:
+        out.result(json.dumps(summary, sort_keys=True))
+    else:
+        out.result(f"{summary['episodes']} episodes: mean return {summary['mean_return']:.2f} "
+                   f"(min {summary['min_return']:.1f}, max {summary['max_return']:.1f}), "
+                   f"success {summary['success_rate']:.0%}, mean steps "
+                   f"{summary['mean_steps']:.1f}")
 
 
 @cli.command()

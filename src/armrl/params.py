@@ -84,6 +84,8 @@ def coerce(where: str, hint: Any, value: Any) -> Any:
             return None
         options = [a for a in args if a is not type(None)]
         return coerce(where, options[0], value) if len(options) == 1 else value
+    if typing.get_origin(hint) is tuple:
+        return _coerce_tuple(where, typing.get_args(hint)[0], value)
     if isinstance(value, str) and hint in _FROM_STRING:
         value = _FROM_STRING[hint](where, value)
     if hint is bool:
@@ -103,6 +105,15 @@ def coerce(where: str, hint: Any, value: Any) -> Any:
             raise ParameterError(f"{where}: expected a string, got {value!r}")
         return value
     return value
+
+
+def _coerce_tuple(where: str, item: type, value: Any) -> tuple:
+    """A tuple from a YAML list or a comma-separated CLI string (``"12,12"``)."""
+    if isinstance(value, str):
+        value = [v.strip() for v in value.split(",") if v.strip()]
+    if not isinstance(value, (list, tuple)) or not value:
+        raise ParameterError(f"{where}: expected a list, got {value!r}")
+    return tuple(coerce(f"{where}[{i}]", item, v) for i, v in enumerate(value))
 
 
 def _parse_number(kind: type) -> typing.Callable[[str, str], Any]:

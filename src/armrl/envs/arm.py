@@ -88,6 +88,12 @@ class ArmEnv(ArmrlEnv):
     def params(self) -> dict[str, Any]:
         return {"resistance": self.resistance, "goal": self.goal, "start": self.start}
 
+    def dpg_defaults(self) -> dict[str, Any]:
+        """SPEC 4.7.1: measured to learn (the thesis's 0.001 reach under 20% success)."""
+        return {"alpha_theta": 0.003, "alpha_w": 0.1, "alpha_v": 0.5, "sigma": 1.0,
+                "bins": (12, 12), "basis_low": (self.x_min, -self.xdot_max),
+                "basis_high": (self.x_max, self.xdot_max)}
+
     def dynamics(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
         """Eq. 3.1-3.4, then the state bounds."""
         x, xdot, f = s[:, 0], s[:, 1], a[:, 0]

@@ -87,6 +87,16 @@ class CartPoleEnv(ArmrlEnv):
     def params(self) -> dict[str, Any]:
         return {"pole_mass": self.pole_mass, "discrete": self.discrete}
 
+    def dpg_defaults(self) -> dict[str, Any]:
+        """SPEC 4.7.1: 4 x 20 bins; the thesis's 0.001 rates learn nothing in 20 cycles."""
+        if self.discrete:
+            return {"alpha_theta": 0.03, "alpha_w": 0.03, "alpha_v": 1.0, "sigma": 1.0,
+                    "bins": (4, 20), "basis_low": (-self.theta_limit, -6.0),
+                    "basis_high": (self.theta_limit, 6.0)}
+        return {"alpha_theta": 0.03, "alpha_w": 0.01, "alpha_v": 1.0, "sigma": 0.3,
+                "bins": (4, 20), "basis_low": (-self.theta_limit, -4.0),
+                "basis_high": (self.theta_limit, 4.0)}
+
     def dynamics(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
         """Barto's angular dynamics, one Euler step."""
         theta, thetadot = s[:, 0], s[:, 1]

@@ -17,7 +17,7 @@ import numpy as np
 from armrl.envs.spaces import Box
 from armrl.errors import ParameterError
 
-STARTS = ("eval", "sampling")
+STARTS = ("eval", "sampling", "zero")
 
 
 class ArmrlEnv:
@@ -70,6 +70,21 @@ class ArmrlEnv:
         """The registry parameters this environment was made with."""
         raise NotImplementedError
 
+    def dpg_defaults(self) -> dict[str, Any]:
+        """Per-domain COPDAC-Q defaults that learn (SPEC 4.7.1): step sizes
+        ``alpha_theta``, ``alpha_w``, ``alpha_v``, exploration ``sigma``, and
+        the tabular basis (``bins``, ``basis_low``, ``basis_high``).
+
+        The base gives a generic, untuned choice: 12 bins per state dimension
+        over the (finite) state bounds.
+        """
+        low, high = self.observation_space.low, self.observation_space.high
+        if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
+            low, high = self.start_space.low - 1.0, self.start_space.high + 1.0
+        return {"alpha_theta": 0.003, "alpha_w": 0.1, "alpha_v": 0.5, "sigma": 1.0,
+                "bins": (12,) * len(self.state_names),
+                "basis_low": tuple(map(float, low)), "basis_high": tuple(map(float, high))}
+
     # -- provided -------------------------------------------------------------------------
     def control(self, a: np.ndarray) -> np.ndarray:
         """Actions ``(n, d_a)`` as applied: clipped to the bounds; for discrete
@@ -89,9 +104,15 @@ class ArmrlEnv:
         return rng.choice(np.asarray(self.discrete_actions), size=(n, len(self.action_names)))
 
     def start_box(self, start: str) -> Box:
-        """The box reset draws from: ``"eval"`` or ``"sampling"`` starts."""
+        """The box reset draws from: ``"eval"``, ``"sampling"`` or ``"zero"`` (the all-zero
+        state, the arm's real-data start) starts."""
         if start not in STARTS:
             raise ParameterError(f"start: expected one of {STARTS}, got {start!r}")
+        if start == "zero":
+            zero = np.zeros(len(self.state_names))
+            if not self.observation_space.contains(zero):
+                raise ParameterError(f"start: the zero state is outside {self.name}'s bounds")
+            return Box(zero, zero)
         return self.start_space if start == "eval" else self.sampling_space
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):

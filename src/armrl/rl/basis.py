@@ -43,6 +43,12 @@ class TabularBasis:
         object.__setattr__(self, "low", low)
         object.__setattr__(self, "high", high)
         object.__setattr__(self, "bins", bins)
+        # derived once: the index is on the learners' hot path
+        object.__setattr__(self, "_low", np.asarray(low))
+        object.__setattr__(self, "_scale", np.asarray(bins) / (np.asarray(high) - np.asarray(low)))
+        object.__setattr__(self, "_top", np.asarray(bins, dtype=np.float64) - 1.0)
+        strides = np.cumprod((1, *bins[:0:-1]))[::-1].astype(np.int64)
+        object.__setattr__(self, "_strides", strides)
 
     @property
     def n_features(self) -> int:
@@ -51,10 +57,10 @@ class TabularBasis:
 
     def index(self, s: np.ndarray) -> np.ndarray:
         """``(n,)`` int cell index of each state row of ``s`` ``(n, d_s)``."""
-        low, high, bins = np.asarray(self.low), np.asarray(self.high), np.asarray(self.bins)
-        cell = np.floor((np.asarray(s, dtype=np.float64) - low) / (high - low) * bins)
-        cell = np.clip(np.nan_to_num(cell, nan=0.0), 0, bins - 1).astype(np.int64)
-        return np.ravel_multi_index(tuple(cell.T), self.bins)
+        cell = (np.asarray(s, dtype=np.float64) - self._low) * self._scale
+        np.fmax(cell, 0.0, out=cell)  # fmax/fmin map NaN to the first cell instead of failing
+        np.fmin(cell, self._top, out=cell)
+        return cell.astype(np.int64) @ self._strides
 
     def features(self, s: np.ndarray) -> np.ndarray:
         """``(n, n_features)`` one-hot phi(s)."""

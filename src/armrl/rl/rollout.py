@@ -1,13 +1,15 @@
-"""Collect transitions from an environment: uniform random actions or a policy (SPEC 4.2).
+"""Run episodes in lockstep batches: random samples, policy rollouts, evaluation (SPEC 4.2).
 
-Episodes run in lockstep batches on the environment's batch form and are
-stored whole, episode by episode, in order; ``n`` counts transitions and the
-last episode is cut there.
+One loop (:func:`run_episodes`) steps a batch of episodes on the
+environment's batch form and keeps every step; :func:`collect` turns batches
+into transitions stored whole, episode by episode (``n`` counts transitions
+and the last episode is cut there), and :func:`evaluate` into returns.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -17,6 +19,96 @@ from armrl.io.transitions import Transitions
 from armrl.rl.policies import Policy
 
 ActFn = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass
+class EpisodeBatch:
+    """``width`` episodes of at most ``horizon`` steps; arrays are (width, horizon, ...).
+
+    ``alive[i, t]`` is True where episode i took step t.
+    """
+
+    s: np.ndarray
+    a: np.ndarray
+    s2: np.ndarray
+    r: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+    alive: np.ndarray
+
+    @property
+    def steps(self) -> np.ndarray:
+        """(width,) length of each episode."""
+        return self.alive.sum(axis=1)
+
+    def flat(self, first_episode: int = 0) -> dict[str, np.ndarray]:
+        """The steps taken, episode by episode, as transition columns (ids from
+        ``first_episode``)."""
+        keep = self.alive
+        steps = np.broadcast_to(np.arange(keep.shape[1]), keep.shape)
+        episodes = np.broadcast_to((first_episode + np.arange(keep.shape[0]))[:, None],
+                                   keep.shape)
+        return {"episode": episodes[keep], "step": steps[keep], "s": self.s[keep],
+                "a": self.a[keep], "s2": self.s2[keep], "r": self.r[keep],
+                "terminated": self.terminated[keep], "truncated": self.truncated[keep]}
+
+
+@dataclass
+class Evaluation:
+    """Per-episode outcomes on the true reward: return, success, length."""
+
+    returns: np.ndarray
+    success: np.ndarray
+    steps: np.ndarray
+
+    @classmethod
+    def of(cls, env: ArmrlEnv, batches: list[EpisodeBatch]) -> Evaluation:
+        """The outcomes of the episodes of ``batches``, in order."""
+        parts = []
+        for eb in batches:
+            last = np.maximum(eb.steps - 1, 0)
+            rows = np.arange(len(last))
+            parts.append((np.where(eb.alive, eb.r, 0.0).sum(axis=1),
+                          env.is_success(eb.terminated[rows, last], eb.truncated[rows, last]),
+                          eb.steps))
+        return cls(*(np.concatenate(x) for x in zip(*parts, strict=True)))
+
+    def summary(self) -> dict[str, float]:
+        """``mean_return``, ``success_rate``, ``mean_steps`` (the JSON of ``armrl evaluate``)."""
+        return {"mean_return": float(self.returns.mean()),
+                "success_rate": float(self.success.mean()),
+                "mean_steps": float(self.steps.mean())}
+
+
+def run_episodes(env: ArmrlEnv, act: ActFn, width: int, rng: np.random.Generator,
+                 horizon: int | None = None, start: str = "eval") -> EpisodeBatch:
+    """Run ``width`` episodes of ``act`` in lockstep until all have ended.
+
+    An episode cut by ``horizon`` (shorter than the environment's own limit)
+    ends with ``truncated = True``.
+    """
+    horizon = env.max_episode_steps if horizon is None else min(int(horizon),
+                                                                 env.max_episode_steps)
+    if horizon < 1:
+        raise ParameterError(f"episode_steps: must be >= 1, got {horizon}")
+    batch = env.vector(width)
+    batch.rng = rng
+    s = batch.reset(start=start)
+    d_s, d_a = len(env.state_names), len(env.action_names)
+    S, S2 = np.empty((horizon, width, d_s)), np.empty((horizon, width, d_s))
+    A, R = np.empty((horizon, width, d_a)), np.empty((horizon, width))
+    term, trunc = np.zeros((horizon, width), bool), np.zeros((horizon, width), bool)
+    alive = np.zeros((horizon, width), bool)
+    for t in range(horizon):
+        alive[t] = ~batch.done
+        S[t] = s
+        s, R[t], term[t], trunc[t], A[t] = batch.step(act(s))
+        S2[t] = s
+        if batch.done.all():
+            break
+    trunc[t] |= alive[t] & ~term[t]  # the horizon cuts what is left
+    return EpisodeBatch(S.swapaxes(0, 1), A.swapaxes(0, 1), S2.swapaxes(0, 1), R.T,
+                        term.T, trunc.T, alive.T)
 
 
 def sample_random(env: ArmrlEnv, n: int, rng: np.random.Generator, episode_steps: int = 10,
@@ -33,80 +125,53 @@ def sample_random(env: ArmrlEnv, n: int, rng: np.random.Generator, episode_steps
 def rollout_policy(env: ArmrlEnv, policy: Policy, n: int, rng: np.random.Generator,
                    episode_steps: int | None = None, start: str = "eval") -> Transitions:
     """``n`` transitions of ``policy`` (expert samples), from the evaluation starts by default."""
-    return collect(env, _checked(env, policy), n, rng, episode_steps=episode_steps, start=start)
+    return collect(env, checked_act(env, policy), n, rng, episode_steps=episode_steps,
+                   start=start)
 
 
 def collect(env: ArmrlEnv, act: ActFn, n: int, rng: np.random.Generator,
-            episode_steps: int | None = None, start: str = "eval",
-            batch_episodes: int | None = None) -> Transitions:
-    """Run episodes of ``act`` until ``n`` transitions are stored.
+            episode_steps: int | None = None, start: str = "eval") -> Transitions:
+    """Run batches of episodes of ``act`` until ``n`` transitions are stored.
 
-    Parameters
-    ----------
-    env : the environment.
-    act : states ``(b, d_s)`` -> actions ``(b, d_a)``.
-    n : number of transitions to return (the last episode is cut there).
-    rng : source of every random choice (starts, and ``act``'s if it uses it).
-    episode_steps : episode length limit; the environment's own limit if None.
-        An episode cut by it ends with ``truncated = True``.
-    start : ``"eval"`` or ``"sampling"`` starts.
-    batch_episodes : episodes run in lockstep per batch (default: enough for
-        ``n`` if every episode ran to its limit, at most 256).
+    Each batch holds enough episodes for ``n`` if every episode ran to its
+    limit (at most 256); episodes are numbered in order.
     """
     if n < 1:
         raise ParameterError(f"n: need at least one transition, got {n}")
-    horizon = env.max_episode_steps if episode_steps is None else int(episode_steps)
-    if horizon < 1:
-        raise ParameterError(f"episode_steps: must be >= 1, got {episode_steps}")
-    horizon = min(horizon, env.max_episode_steps)
-    width = batch_episodes or int(min(256, -(-n // horizon)))
-    batch = env.vector(width)
-    batch.rng = rng
-    parts, total, first_episode = [], 0, 0
+    horizon = min(env.max_episode_steps, episode_steps or env.max_episode_steps)
+    width = int(min(256, -(-n // max(horizon, 1))))
+    parts, total = [], 0
     while total < n:
-        part = _run_batch(env, batch, act, horizon, start, first_episode)
-        parts.append(part)
-        total += len(part["episode"])
-        first_episode += width
-    return _to_transitions(env, parts, n)
-
-
-def _run_batch(env: ArmrlEnv, batch, act: ActFn, horizon: int, start: str,
-               first_episode: int) -> dict[str, np.ndarray]:
-    """One lockstep batch of whole episodes, flattened episode by episode."""
-    width = batch.n
-    s = batch.reset(start=start)
-    d_s, d_a = len(env.state_names), len(env.action_names)
-    S, A, S2 = np.empty((horizon, width, d_s)), np.empty((horizon, width, d_a)), \
-        np.empty((horizon, width, d_s))
-    R = np.empty((horizon, width))
-    term, trunc = np.zeros((horizon, width), bool), np.zeros((horizon, width), bool)
-    alive = np.zeros((horizon, width), bool)
-    for t in range(horizon):
-        alive[t] = ~batch.done
-        S[t] = s
-        s, R[t], term[t], trunc[t], A[t] = batch.step(act(s))
-        S2[t] = s
-        if not (~batch.done).any():
-            break
-    trunc[t] |= alive[t] & ~term[t]  # the sampling horizon cuts what is left
-    keep = alive.T  # episode-major order
-    steps = np.broadcast_to(np.arange(horizon), (width, horizon))
-    episodes = np.broadcast_to(first_episode + np.arange(width)[:, None], (width, horizon))
-    return {"episode": episodes[keep], "step": steps[keep],
-            "s": S.transpose(1, 0, 2)[keep], "a": A.transpose(1, 0, 2)[keep],
-            "s2": S2.transpose(1, 0, 2)[keep], "r": R.T[keep],
-            "terminated": term.T[keep], "truncated": trunc.T[keep]}
-
-
-def _to_transitions(env: ArmrlEnv, parts: list[dict], n: int) -> Transitions:
+        eb = run_episodes(env, act, width, rng, horizon=episode_steps, start=start)
+        parts.append(eb.flat(first_episode=len(parts) * width))
+        total += len(parts[-1]["episode"])
     cat = {k: np.concatenate([p[k] for p in parts])[:n] for k in parts[0]}
     cat["truncated"][-1] |= ~cat["terminated"][-1]  # the cut at n ends the last episode
-    return Transitions(**cat, state_names=env.state_names, action_names=env.action_names,
+    return to_transitions(env, cat)
+
+
+def to_transitions(env: ArmrlEnv, columns: dict[str, np.ndarray]) -> Transitions:
+    """Transitions of ``env`` from flat columns (as :meth:`EpisodeBatch.flat` gives)."""
+    return Transitions(**columns, state_names=env.state_names, action_names=env.action_names,
                        domain=env.name, params=env.params)
 
 
-def _checked(env: ArmrlEnv, policy: Policy) -> ActFn:
+def evaluate(env: ArmrlEnv, act: ActFn, n_episodes: int, rng: np.random.Generator,
+             start: str = "eval", width: int | None = None,
+             keep: list[EpisodeBatch] | None = None) -> Evaluation:
+    """Returns (true reward, undiscounted), success and length of ``n_episodes`` episodes,
+    run ``width`` at a time (default up to 1000); the batches are appended to ``keep``."""
+    if n_episodes < 1:
+        raise ParameterError(f"episodes: need at least one, got {n_episodes}")
+    width = width or min(n_episodes, 1000)
+    batches = [run_episodes(env, act, min(width, n_episodes - first), rng, start=start)
+               for first in range(0, n_episodes, width)]
+    if keep is not None:
+        keep.extend(batches)
+    return Evaluation.of(env, batches)
+
+
+def checked_act(env: ArmrlEnv, policy: Policy) -> ActFn:
     """``policy.act`` after a check that it fits the environment's shapes."""
     probe = env.observation_space.low[None]
     try:

@@ -1,10 +1,12 @@
 """The stage registry: name -> StageSpec.  A new stage is one module plus one line here."""
 
-from armrl.stages import sample
+from armrl.stages import evaluate, learn, sample
 from armrl.stages.base import InputSpec, StageContext, StageSpec
 
 STAGES: dict[str, StageSpec] = {
     "sample": sample.STAGE,
+    "learn": learn.STAGE,
+    "evaluate": evaluate.STAGE,
 }
 
 __all__ = ["STAGES", "InputSpec", "StageContext", "StageSpec"]

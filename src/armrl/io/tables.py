@@ -1,0 +1,44 @@
+"""Plain result tables (learning curves, iteration logs) as Parquet, written atomically."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from armrl.errors import InputDataError
+from armrl.io.atomic import atomic_path
+
+
+def write_table(path: str | os.PathLike, columns: dict[str, np.ndarray],
+                meta: dict | None = None) -> None:
+    """Write equal-length columns to Parquet atomically; ``meta`` goes in as JSON
+    under the schema metadata key ``armrl.meta``."""
+    table = pa.table({k: pa.array(np.asarray(v)) for k, v in columns.items()})
+    table = table.replace_schema_metadata({"armrl.meta": json.dumps(meta or {}, sort_keys=True)})
+    with atomic_path(path) as tmp:
+        pq.write_table(table, tmp)
+
+
+def read_table(path: str | os.PathLike, required: tuple[str, ...] = ()) -> tuple[dict, dict]:
+    """Columns (name -> array) and the ``armrl.meta`` dict of a table written by write_table."""
+    path = Path(path)
+    try:
+        table = pq.read_table(path)
+    except FileNotFoundError:
+        raise InputDataError(f"{path}: table not found") from None
+    except (pa.ArrowException, OSError) as exc:
+        raise InputDataError(f"{path}: not a readable Parquet file ({exc})") from exc
+    for col in required:
+        if col not in table.column_names:
+            raise InputDataError(f"{path}: missing column '{col}'")
+    raw = (table.schema.metadata or {}).get(b"armrl.meta", b"{}")
+    try:
+        meta = json.loads(raw)
+    except ValueError:
+        meta = {}
+    return {c: table.column(c).to_numpy(zero_copy_only=False) for c in table.column_names}, meta

@@ -1,0 +1,180 @@
+"""Learning cycles of lockstep COPDAC-Q learners (SPEC 4.7; thesis §4.5.3).
+
+A cycle is one learning episode per learner (on the learning reward: the
+environment's or a reward artifact's) followed by ``eval_episodes``
+episodes of each learner's deterministic policy scored on the true reward,
+plus one episode from the zero state (where the domain has one) that tells
+when each learner first reaches the goal from the real-data start.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from armrl.envs.core import ArmrlEnv
+from armrl.errors import ParameterError
+from armrl.params import Choice, Interval
+from armrl.rl.basis import TabularBasis
+from armrl.rl.dpg import CopdacQ, DPGParams
+from armrl.rl.policies import LinearPolicy
+from armrl.rl.rollout import evaluate
+
+RewardFn = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (S, A) -> r
+START_CHOICES = {"random": "eval", "zero": "zero"}
+
+
+@dataclass(frozen=True)
+class LearnParams(DPGParams):
+    """``learn``: COPDAC-Q settings plus the experiment's shape.
+
+    Attributes
+    ----------
+    learners : independent learners run in lockstep.
+    cycles : learning episodes per learner.
+    eval_episodes : evaluation episodes per learner after each learning episode.
+    start : ``"random"`` (the domain's evaluation starts) or ``"zero"`` (the
+        all-zero state, the arm's real-data start), for learning and evaluation.
+    """
+
+    learners: int = 20
+    cycles: int = 500
+    eval_episodes: int = 10
+    start: str = "random"
+
+    constraints: ClassVar = {**DPGParams.constraints, "learners": Interval(1),
+                             "cycles": Interval(1), "eval_episodes": Interval(1),
+                             "start": Choice(tuple(START_CHOICES))}
+
+
+@dataclass
+class LearnResult:
+    """Curves (cycles, learners) and the policies worth keeping.
+
+    Attributes
+    ----------
+    mean_return, success_rate, mean_steps : (cycles, L) evaluation on the true reward.
+    zero_return, zero_success : (cycles, L) the zero-state episode (NaN / False if none).
+    learn_steps : (cycles, L) environment steps of each learning episode.
+    theta_first, theta_final : (L, F, d_a) after the first and the last learning episode.
+    theta_best, best_cycle : each learner's best evaluated policy and its cycle.
+    theta_first_success, first_success_cycle : at the first zero-state success (-1: never).
+    """
+
+    basis: TabularBasis
+    settings: dict[str, Any]
+    mean_return: np.ndarray
+    success_rate: np.ndarray
+    mean_steps: np.ndarray
+    zero_return: np.ndarray
+    zero_success: np.ndarray
+    learn_steps: np.ndarray
+    theta_first: np.ndarray
+    theta_final: np.ndarray
+    theta_best: np.ndarray
+    best_cycle: np.ndarray
+    theta_first_success: np.ndarray
+    first_success_cycle: np.ndarray
+    learn_time_s: float
+    eval_time_s: float
+
+    def policy(self, theta: np.ndarray) -> LinearPolicy:
+        """A saveable policy from one learner's weights ``(F, d_a)``."""
+        return LinearPolicy(self.basis, np.array(theta))
+
+    def best(self) -> tuple[int, int]:
+        """(learner, cycle) of the best evaluated policy overall (earliest on ties)."""
+        flat = np.nan_to_num(self.mean_return, nan=-np.inf)
+        cycle, learner = np.unravel_index(np.argmax(flat), flat.shape)
+        return int(learner), int(cycle)
+
+
+def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
+          reward: RewardFn | None = None,
+          progress: Callable[[int, int], None] | None = None) -> LearnResult:
+    """Run ``params.cycles`` learning cycles of ``params.learners`` COPDAC-Q learners.
+
+    ``reward`` replaces the environment's reward during learning (an IRL
+    reward); evaluation always uses the environment's true reward.
+    """
+    cfg = params.resolve(env)
+    basis = TabularBasis(cfg["basis_low"], cfg["basis_high"], cfg["bins"])
+    L, N, C = params.learners, params.eval_episodes, params.cycles
+    agent = CopdacQ(basis, L, env.action_space.low, env.action_space.high, gamma=cfg["gamma"],
+                    alpha_theta=cfg["alpha_theta"], alpha_w=cfg["alpha_w"],
+                    alpha_v=cfg["alpha_v"], clamp_theta=cfg["clamp_theta"])
+    start = START_CHOICES[params.start]
+    has_zero = _has_zero_start(env)
+    curves = {k: np.full((C, L), np.nan) for k in ("mean_return", "success_rate", "mean_steps",
+                                                     "zero_return", "learn_steps")}
+    zero_success = np.zeros((C, L), dtype=bool)
+    slot = np.repeat(np.arange(L), N)  # evaluation slot -> learner
+    keep = {"best": np.zeros_like(agent.theta), "first_success": np.zeros_like(agent.theta)}
+    best_return, best_cycle = np.full(L, -np.inf), np.full(L, -1)
+    first_success = np.full(L, -1)
+    batch = env.vector(L)
+    batch.rng = rng
+    learn_time = eval_time = 0.0
+    for c in range(C):
+        t0 = time.perf_counter()
+        curves["learn_steps"][c] = _learning_episode(env, batch, agent, cfg["sigma"], rng,
+                                                     reward, start)
+        t1 = time.perf_counter()
+        ev = evaluate(env, lambda s: agent.mu(basis.index(s), slot), L * N, rng, start=start)
+        curves["mean_return"][c] = ev.returns.reshape(L, N).mean(axis=1)
+        curves["success_rate"][c] = ev.success.reshape(L, N).mean(axis=1)
+        curves["mean_steps"][c] = ev.steps.reshape(L, N).mean(axis=1)
+        if has_zero:
+            zero = evaluate(env, lambda s: agent.mu(basis.index(s)), L, rng, start="zero")
+            curves["zero_return"][c], zero_success[c] = zero.returns, zero.success
+            new = zero.success & (first_success < 0)
+            first_success[new] = c
+            keep["first_success"][new] = agent.theta[new]
+        better = curves["mean_return"][c] > best_return
+        best_return[better], best_cycle[better] = curves["mean_return"][c][better], c
+        keep["best"][better] = agent.theta[better]
+        if c == 0:
+            theta_first = agent.theta.copy()
+        eval_time += time.perf_counter() - t1
+        learn_time += t1 - t0
+        if progress:
+            progress(c + 1, C)
+    return LearnResult(
+        basis=basis, settings=cfg, zero_success=zero_success, theta_first=theta_first,
+        theta_final=agent.theta.copy(), theta_best=keep["best"], best_cycle=best_cycle,
+        theta_first_success=keep["first_success"], first_success_cycle=first_success,
+        learn_time_s=learn_time, eval_time_s=eval_time, **curves)
+
+
+def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
+                      rng: np.random.Generator, reward: RewardFn | None,
+                      start: str) -> np.ndarray:
+    """One exploratory episode per learner with COPDAC-Q updates; returns steps taken."""
+    s = batch.reset(start=start)
+    cells = agent.basis.index(s)
+    active = np.ones(batch.n, dtype=bool)
+    steps = np.zeros(batch.n)
+    noise_shape = (batch.n, len(env.action_names))
+    while active.any():
+        a = agent.mu(cells) + sigma * rng.standard_normal(noise_shape)
+        s2, r, terminated, truncated, applied = batch.step(a)
+        if reward is not None:
+            r = reward(s, applied)
+        cells2 = agent.basis.index(s2)
+        agent.update(cells, a, r, cells2, terminated | ~np.isfinite(s2).all(axis=1), active)
+        steps += active
+        active &= ~(terminated | truncated)
+        s, cells = s2, cells2
+    return steps
+
+
+def _has_zero_start(env: ArmrlEnv) -> bool:
+    try:
+        env.vector(1).reset(start="zero")
+    except ParameterError:
+        return False
+    return True

@@ -1,0 +1,109 @@
+"""Stage ``learn``: COPDAC-Q learners on the true or a learned reward (SPEC 4.7, Fig. 4.2)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from armrl.envs import make_env, parse_param_strings
+from armrl.envs.core import ArmrlEnv
+from armrl.io.tables import write_table
+from armrl.io.transitions import write_transitions
+from armrl.params import build_params, params_dict
+from armrl.rl.learn import LearnParams, LearnResult, learn
+from armrl.rl.policies import save_policy
+from armrl.rl.reward import load_reward
+from armrl.rl.rollout import run_episodes, to_transitions
+from armrl.stages.base import InputSpec, StageContext, StageSpec
+
+OUTPUTS = {"curve": "curve.parquet", "policy_best": "policy_best.joblib",
+           "policy_final": "policy_final.joblib", "trajectories": "trajectories.parquet"}
+
+
+def write_learn_outputs(env: ArmrlEnv, result: LearnResult, outputs: dict[str, Path],
+                        params: dict) -> dict:
+    """Write the curve, best and final policies and Fig. 4.3's trajectories; returns a summary."""
+    C, L = result.mean_return.shape
+    cycle, learner = np.meshgrid(np.arange(C), np.arange(L), indexing="ij")
+    write_table(outputs["curve"], {
+        "learner": learner.ravel(), "cycle": cycle.ravel(),
+        "mean_return": result.mean_return.ravel(), "success_rate": result.success_rate.ravel(),
+        "mean_steps": result.mean_steps.ravel(), "zero_return": result.zero_return.ravel(),
+        "zero_success": result.zero_success.ravel(), "learn_steps": result.learn_steps.ravel(),
+    }, meta={"domain": env.name, "env_params": env.params, "settings": _plain(result.settings)})
+    best_learner, best_cycle = result.best()
+    final_learner = int(np.nanargmax(result.mean_return[-1]))
+    save_policy(outputs["policy_best"], result.policy(result.theta_best[best_learner]),
+                {**params, "learner": best_learner, "cycle": best_cycle})
+    save_policy(outputs["policy_final"], result.policy(result.theta_final[final_learner]),
+                {**params, "learner": final_learner, "cycle": C - 1})
+    write_transitions(outputs["trajectories"], _trajectories(env, result, best_learner))
+    window = max(1, C // 10)
+    return {"best_learner": best_learner, "best_cycle": best_cycle,
+            "best_return": float(result.mean_return[best_cycle, best_learner]),
+            "last_window": window,
+            "last_mean_return": float(np.nanmean(result.mean_return[-window:])),
+            "last_success_rate": float(np.nanmean(result.success_rate[-window:])),
+            "learn_steps_per_s": float(np.nansum(result.learn_steps) / result.learn_time_s),
+            "wall_time_s": result.learn_time_s + result.eval_time_s}
+
+
+def _trajectories(env: ArmrlEnv, result: LearnResult, learner: int):
+    """Episodes from the zero state (or the evaluation start) of one learner's policy
+    after the first episode, at its first zero-state success, and at its best (Fig. 4.3)."""
+    start = "zero" if np.isfinite(result.zero_return).any() else "eval"
+    snapshots = [("after_first_episode", result.theta_first[learner], 0)]
+    if result.first_success_cycle[learner] >= 0:
+        snapshots.append(("first_success", result.theta_first_success[learner],
+                          int(result.first_success_cycle[learner])))
+    snapshots.append(("best", result.theta_best[learner], int(result.best_cycle[learner])))
+    parts, labels = [], []
+    for i, (label, theta, cycle) in enumerate(snapshots):
+        eb = run_episodes(env, result.policy(theta).act, 1, np.random.default_rng(i),
+                          start=start)
+        parts.append(eb.flat(first_episode=i))
+        labels += [(label, cycle)] * len(parts[-1]["episode"])
+    tr = to_transitions(env, {k: np.concatenate([p[k] for p in parts]) for k in parts[0]})
+    tr.extra = {"label": np.array([lab for lab, _ in labels]),
+                "cycle": np.array([c for _, c in labels], dtype=np.int64),
+                "learner": np.full(len(labels), learner, dtype=np.int64)}
+    return tr
+
+
+def learn_to_folder(env_name: str, param_strings, out_dir: str | os.PathLike, *,
+                    reward_path: str | None, seed: int, progress=None, **values) -> dict:
+    """``armrl learn``: make the environment, learn, write ``out_dir``; returns the summary.
+
+    Each file in ``out_dir`` is written atomically; nothing else there is touched.
+    """
+    env = make_env(env_name, **parse_param_strings(param_strings))
+    params = build_params(LearnParams, values, "learn")
+    reward = None if reward_path in (None, "true") else load_reward(reward_path).reward
+    result = learn(env, params, np.random.default_rng(seed), reward=reward, progress=progress)
+    outputs = {k: Path(out_dir) / v for k, v in OUTPUTS.items()}
+    return write_learn_outputs(env, result, outputs, {"seed": seed, **params_dict(params)})
+
+
+def run(ctx: StageContext) -> dict:
+    env = ctx.make_env()
+    reward_path = ctx.inputs.get("reward")
+    reward = load_reward(reward_path).reward if reward_path else None
+    result = learn(env, ctx.params, ctx.rng(), reward=reward)
+    return write_learn_outputs(env, result, ctx.outputs, params_dict(ctx.params))
+
+
+def _plain(settings: dict) -> dict:
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in settings.items()}
+
+
+STAGE = StageSpec(
+    name="learn",
+    help="COPDAC-Q learners on the task: learning curve, best and final policies",
+    params=LearnParams,
+    run=run,
+    outputs=OUTPUTS,
+    inputs={"reward": InputSpec("reward artifact to learn on (the true reward if absent)",
+                                optional=True)},
+)
