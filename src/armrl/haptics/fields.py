@@ -21,16 +21,22 @@ from armrl.params import Choice, Interval, build_params, coerce
 
 @dataclass(frozen=True)
 class Items:
-    """A tuple of at least ``min_len`` items, each satisfying ``rule`` (if any)."""
+    """A tuple of at least ``min_len`` items of type ``kind``, each satisfying ``rule``.
+
+    A comma-separated string (from the command line) is split first.
+    """
 
     rule: Interval | Choice | None = None
     min_len: int = 1
+    kind: type = float
 
-    def check(self, where: str, value: tuple) -> None:
-        if len(value) < self.min_len:
+    def check(self, where: str, value: tuple | list | str) -> None:
+        items = _split(where, value)
+        if len(items) < self.min_len:
             raise ParameterError(f"{where}: needs at least {self.min_len} value(s), got "
-                                 f"{len(value)}")
-        for item in value:
+                                 f"{len(items)}")
+        for item in items:
+            item = coerce(where, self.kind, item)
             if self.rule is not None:
                 self.rule.check(where, item)
 
@@ -54,10 +60,7 @@ def validate_fields(obj: Any, where: str) -> None:
 def _coerce(label: str, hint: Any, value: Any) -> Any:
     if typing.get_origin(hint) is tuple:
         args = typing.get_args(hint)
-        if isinstance(value, str):
-            value = [v.strip() for v in value.split(",") if v.strip()]
-        if not isinstance(value, (list, tuple)):
-            raise ParameterError(f"{label}: expected a list of values, got {value!r}")
+        value = _split(label, value)
         if len(args) == 2 and args[1] is Ellipsis:
             kinds = [args[0]] * len(value)
         elif len(value) == len(args):
@@ -73,3 +76,11 @@ def _coerce(label: str, hint: Any, value: Any) -> Any:
                                  f"got {value!r}")
         return value
     return coerce(label, hint, value)
+
+
+def _split(where: str, value: Any) -> list | tuple:
+    if isinstance(value, str):
+        return [v.strip() for v in value.split(",") if v.strip()]
+    if not isinstance(value, (list, tuple)):
+        raise ParameterError(f"{where}: expected a list of values, got {value!r}")
+    return value

@@ -94,10 +94,10 @@ class SubjectModel:
     reaction_sigma: float = 0.2
     fitts_a: float = 0.2
     fitts_b: float = 0.13
-    load_slowing: float = 0.2
+    load_slowing: float = 0.15
     target_width: float = 2.0 * GOAL_HALF_WIDTH
     duration_sigma: float = 0.08
-    peak_force: float = 0.6
+    peak_force: float = 0.7
     undershoot: float = 0.02
     scatter_base: float = 0.0005
     scatter_slope: float = 0.025

@@ -80,7 +80,7 @@ class PreprocessParams:
     constraints: ClassVar = {
         "action": Choice(("applied", "net")), "window": Interval(1, 1000),
         "rate": Interval(1.0, 100_000.0), "drop": Interval(0), "on_error": Choice(("fail", "skip")),
-        "split_by": Items(Choice(SPLIT_KEYS), 0), "sample_rate": Interval(1.0, 1_000_000.0),
+        "split_by": Items(Choice(SPLIT_KEYS), 0, str), "sample_rate": Interval(1.0, 1_000_000.0),
         "mass": Interval(1e-4, 10.0), "l1": Interval(0.01, 2.0), "l2": Interval(0.01, 2.0),
         "home": Items(Interval(-np.pi, np.pi), 3), "t_tolerance": Interval(0.0, 0.5),
         "max_joint_speed": Interval(1e-3),
