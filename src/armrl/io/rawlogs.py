@@ -209,12 +209,7 @@ def read_index(folder: str | os.PathLike,
         raise InputDataError(f"{path}: {what}: a raw log folder needs "
                              f"{INDEX_NAME} with columns {', '.join(INDEX_COLUMNS)}")
     table = _read_csv(path, {c: pa.string() for c in INDEX_COLUMNS})
-    for col in INDEX_COLUMNS:
-        if col not in table.column_names:
-            raise InputDataError(f"{_where(path, None, col)}: missing column (the index needs "
-                                 f"{', '.join(INDEX_COLUMNS)})")
-    if table.num_rows == 0:
-        raise InputDataError(f"{path}: the index lists no trial")
+    _require(path, table, INDEX_COLUMNS, "the index lists no trial")
     cols = {c: table.column(c).to_pylist() for c in INDEX_COLUMNS}
     entries, skipped, seen = [], [], {}
     for row in range(table.num_rows):  # index rows: a few hundred at most
@@ -270,12 +265,7 @@ def read_trial(folder: str | os.PathLike, entry: TrialEntry,
     """Read and validate the trial file of ``entry`` (see the module docstring)."""
     path = Path(folder) / entry.file
     table = _read_csv(path, {}) if path.suffix == ".csv" else _read_parquet(path)
-    for col in TRIAL_COLUMNS:
-        if col not in table.column_names:
-            raise InputDataError(f"{_where(path, None, col)}: missing column (a trial needs "
-                                 f"{', '.join(TRIAL_COLUMNS)})")
-    if table.num_rows == 0:
-        raise InputDataError(f"{path}: no data rows")
+    _require(path, table, TRIAL_COLUMNS, "no data rows")
     has_q = all(c in table.column_names for c in ANGLE_COLUMNS)
     names = TRIAL_COLUMNS + (ANGLE_COLUMNS if has_q else ())
     arrays = {c: _numbers(path, table, c) for c in names}
@@ -293,6 +283,16 @@ def read_trial(folder: str | os.PathLike, entry: TrialEntry,
                      button=button.astype(np.int8),
                      q=np.column_stack([arrays[c] for c in ANGLE_COLUMNS]) if has_q else None)
     return RawTrial(entry=entry, path=path, data=data)
+
+
+def _require(path: Path, table: pa.Table, columns: tuple[str, ...], empty: str) -> None:
+    """The table has every one of ``columns`` and at least one row."""
+    for col in columns:
+        if col not in table.column_names:
+            raise InputDataError(f"{_where(path, None, col)}: missing column (needs "
+                                 f"{', '.join(columns)})")
+    if table.num_rows == 0:
+        raise InputDataError(f"{path}: {empty}")
 
 
 def _check_time(path: Path, t: np.ndarray, checks: LogChecks) -> None:
