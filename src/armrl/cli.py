@@ -236,6 +236,58 @@ def learn(env_name, params, reward, learners, cycles, eval_episodes, start, gamm
                f"wrote {output}")
 
 
+EPILOG_IRL = """\b
+Examples:
+  armrl irl --expert demos.parquet --random random.parquet --algorithm ct-csirl \\
+      --gamma 0.99 --max-depth 20 -o reward.joblib
+  armrl irl --expert expert.parquet --random random.parquet --algorithm d-csirl \\
+      --features tabular -o reward.joblib
+"""
+
+
+@cli.command(epilog=EPILOG_IRL)
+@click.option("--expert", required=True, type=click.Path(dir_okay=False),
+              help="Expert transitions (demonstrations), Parquet.")
+@click.option("--random", "random_", required=True, type=click.Path(dir_okay=False),
+              help="Random transitions from the simulator, Parquet.")
+@click.option("--algorithm", type=click.Choice(["d-csirl", "t-csirl", "ct-csirl"]),
+              default="ct-csirl", show_default=True, help="CSIRL variant (SPEC 4.3).")
+@click.option("--gamma", type=float, default=None, help="Discount [default: the domain's].")
+@click.option("--max-depth", type=int, default=20, show_default=True,
+              help="Depth limit of the score and reward trees.")
+@click.option("--min-leaf", type=int, default=5, show_default=True,
+              help="Smallest leaf of the score and reward trees.")
+@click.option("--features", type=click.Choice(["raw", "tabular"]), default="raw",
+              show_default=True, help="D-CSIRL features: raw states or the one-hot basis.")
+@click.option("--preference/--no-preference", default=None,
+              help="Heuristic expert preference, Alg. 4.2 [default: on for d-/t-csirl].")
+@click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="Reward artifact to write (.joblib).")
+@_common
+def irl(expert, random_, algorithm, gamma, max_depth, min_leaf, features, preference, seed,
+        output, verbose, quiet):
+    """Learn a reward from demonstrations with cascaded supervised IRL."""
+    from armrl.stages.irl import irl_command
+
+    report = irl_command(expert, random_, output, seed=seed, algorithm=algorithm, gamma=gamma,
+                         max_depth=max_depth, min_samples_leaf=min_leaf, features=features,
+                         preference=preference)
+    out = Output(verbose, quiet)
+    ll = report["score_held_out_log_likelihood"]
+    sizes = "; ".join(f"{k.replace('_', ' ')}: depth {v['depth']}, {v['leaves']} leaves"
+                      for k, v in report.items() if k.endswith("_tree"))
+    out.result(f"{algorithm}: {report['expert_transitions']} expert + "
+               f"{report['random_transitions']} random transitions, gamma {report['gamma']}")
+    out.result(f"  score held-out log-likelihood per sample: "
+               f"{'n/a' if ll is None else f'{ll:.4f}'} (train "
+               f"{report['score_train_log_likelihood']:.4f})")
+    out.result(f"  reward range [{report['reward_range'][0]:.4g}, "
+               f"{report['reward_range'][1]:.4g}], fit RMSE {report['reward_fit_rmse']:.4g}"
+               + (f"; {sizes}" if sizes else ""))
+    out.result(f"  wrote {output} ({report['fit_time_s']:.2f} s)")
+
+
 @cli.command()
 @_env_options
 @click.option("--policy", required=True, type=click.Path(dir_okay=False),

@@ -15,6 +15,8 @@ import numpy as np
 
 from armrl.errors import ArtifactError
 from armrl.io.artifacts import load_artifact, save_artifact
+from armrl.rl.basis import TabularBasis
+from armrl.trees import Tree
 
 
 class Reward(Protocol):
@@ -46,3 +48,82 @@ def load_reward(path: str | os.PathLike) -> Reward:
         return REWARD_TYPES[kind].from_data(data)
     except (KeyError, TypeError, ValueError) as exc:
         raise ArtifactError(f"{path}: malformed {kind} reward ({exc})") from exc
+
+
+class LinearReward:
+    """D-CSIRL's least-squares reward (SPEC 4.3), on raw or tabular features.
+
+    ``features="raw"``: r = w . [s, a, 1].  ``features="tabular"``: one value
+    per (basis cell of s, discrete action), the least-squares fit on the
+    one-hot features (the mean label per cell and action; 0 where no sample).
+    """
+
+    def __init__(self, features: str, weights: np.ndarray, basis: TabularBasis | None = None,
+                 actions: np.ndarray | None = None) -> None:
+        self.features, self.weights = features, np.asarray(weights, dtype=float)
+        self.basis, self.actions = basis, None if actions is None else np.asarray(actions)
+
+    def design(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """The feature rows the weights multiply."""
+        if self.features == "raw":
+            return np.column_stack([s, a, np.ones(len(s))])
+        phi = np.zeros((len(s), self.basis.n_features * len(self.actions)))
+        phi[np.arange(len(s)), self.cell_action(s, a)] = 1.0
+        return phi
+
+    def cell_action(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Index of (cell of s, nearest discrete action to a) in the tabular layout."""
+        k = np.abs(np.asarray(a)[:, :1] - self.actions[None, :]).argmin(axis=1)
+        return self.basis.index(s) * len(self.actions) + k
+
+    def reward(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
+        if self.features == "raw":
+            return self.design(s, a) @ self.weights
+        return self.weights[self.cell_action(s, a)]
+
+    @classmethod
+    def fit(cls, s: np.ndarray, a: np.ndarray, r: np.ndarray, features: str,
+            basis: TabularBasis | None = None, actions: np.ndarray | None = None
+            ) -> LinearReward:
+        """Least squares of ``r`` on the features (minimum norm where underdetermined)."""
+        model = cls(features, np.zeros(0), basis, actions)
+        if features == "tabular":
+            cells = model.cell_action(s, a)
+            size = basis.n_features * len(actions)
+            count = np.bincount(cells, minlength=size)
+            total = np.bincount(cells, weights=r, minlength=size)
+            model.weights = np.divide(total, count, out=np.zeros(size), where=count > 0)
+        else:
+            model.weights = np.linalg.lstsq(model.design(s, a), r, rcond=None)[0]
+        return model
+
+    def to_data(self) -> dict:
+        data = {"type": "linear", "features": self.features, "weights": self.weights}
+        if self.features == "tabular":
+            data.update(basis=self.basis.to_data(), actions=self.actions)
+        return data
+
+    @classmethod
+    def from_data(cls, data: dict) -> LinearReward:
+        basis = TabularBasis.from_data(data["basis"]) if data["features"] == "tabular" else None
+        return cls(data["features"], data["weights"], basis, data.get("actions"))
+
+
+class TreeReward:
+    """A reward model tree over ``[s, a]`` (T- and CT-CSIRL: linear leaves, eq. 4.4)."""
+
+    def __init__(self, tree: Tree) -> None:
+        self.tree = tree
+
+    def reward(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
+        return self.tree.predict(np.column_stack([s, a]))
+
+    def to_data(self) -> dict:
+        return {"type": "tree", "tree": self.tree.to_dict()}
+
+    @classmethod
+    def from_data(cls, data: dict) -> TreeReward:
+        return cls(Tree.from_dict(data["tree"]))
+
+
+REWARD_TYPES.update({"linear": LinearReward, "tree": TreeReward})

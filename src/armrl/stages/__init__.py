@@ -1,12 +1,13 @@
 """The stage registry: name -> StageSpec.  A new stage is one module plus one line here."""
 
-from armrl.stages import evaluate, learn, sample
+from armrl.stages import evaluate, irl, learn, sample
 from armrl.stages.base import InputSpec, StageContext, StageSpec
 
 STAGES: dict[str, StageSpec] = {
     "sample": sample.STAGE,
     "learn": learn.STAGE,
     "evaluate": evaluate.STAGE,
+    "irl": irl.STAGE,
 }
 
 __all__ = ["STAGES", "InputSpec", "StageContext", "StageSpec"]

@@ -1,0 +1,175 @@
+import numpy as np
+import pytest
+
+from armrl.envs import make_env
+from armrl.errors import ParameterError
+from armrl.io.transitions import Transitions
+from armrl.irl import IRLParams, fit_irl, heuristic_expert_preference, inverse_bellman
+from armrl.irl.logistic import fit_logistic
+from armrl.irl.scores import GaussianTreeScore
+from armrl.rl.reward import LinearReward, load_reward, save_reward
+from armrl.rl.rollout import sample_random
+from armrl.trees import Tree, TreeParams, fit_tree
+
+
+class TableScore:
+    """A hand-made score over 3 states (0, 1, 2) and 2 actions (0, 1)."""
+
+    Q = np.array([[0.9, 0.1], [0.3, 0.7], [0.5, 0.5]])
+
+    def q(self, s, a):
+        return self.Q[s[:, 0].astype(int), a[:, 0].astype(int)]
+
+    def q_best(self, s):
+        return self.Q[s[:, 0].astype(int)].max(axis=1)
+
+
+def test_inverse_bellman_on_a_three_state_example():
+    s = np.array([[0], [1], [2]])
+    a = np.array([[0], [1], [1]])
+    s2 = np.array([[1], [2], [0]])
+    terminated = np.array([False, False, True])
+    r_hat = inverse_bellman(TableScore(), s, a, s2, terminated, gamma=0.5)
+    # r = Q(s, a) - gamma * max_a' Q(s', a'); no bootstrap at the terminal transition
+    np.testing.assert_allclose(r_hat, [0.9 - 0.5 * 0.7, 0.7 - 0.5 * 0.5, 0.5])
+
+
+def test_heuristic_expert_preference_by_hand():
+    s = np.array([[0.0], [1.0], [2.0]])
+    a = np.array([[1.0], [-1.0], [1.0]])
+    r_hat = np.array([0.5, -0.2, 0.1])
+    expert_s, expert_a = s[:2], a[:2]  # the third row is a random transition
+    s_all, a_all, r_all = heuristic_expert_preference(s, a, r_hat, expert_s, expert_a,
+                                                      np.array([-1.0, 1.0]))
+    # r_min = min(r_hat) - 1 = -1.2 for the action the expert did not take in its states
+    assert r_all.tolist() == [0.5, -0.2, 0.1, -1.2, -1.2]
+    assert s_all[3:, 0].tolist() == [0.0, 1.0] and a_all[3:, 0].tolist() == [-1.0, 1.0]
+
+
+def test_linear_gaussian_score_of_a_known_leaf():
+    """One leaf: a = 2 s exactly plus known residual spread -> Q is a box probability."""
+    rng = np.random.default_rng(0)
+    s = rng.uniform(-1, 1, (400, 1))
+    a = 2 * s + rng.choice([-0.1, 0.1], size=(400, 1))  # residual std exactly 0.1
+    tree = fit_tree(s, a, TreeParams(criterion="log_cdf", max_depth=0, delta=0.05))
+    score = GaussianTreeScore(tree)
+    from scipy.stats import norm
+
+    # the leaf by hand: least squares mean, residual std sqrt(SSE / n)
+    design = np.column_stack([s, np.ones(400)])
+    beta = np.linalg.lstsq(design, a, rcond=None)[0]
+    sigma = np.sqrt(np.mean((a - design @ beta) ** 2))
+    mu = float(np.array([0.3, 1.0]) @ beta[:, 0])
+    assert tree.predict(np.array([[0.3]]))[0] == pytest.approx(mu, rel=1e-9)
+    expected = norm.cdf(mu + 0.02 + 0.05, mu, sigma) - norm.cdf(mu + 0.02 - 0.05, mu, sigma)
+    q = score.q(np.array([[0.3]]), np.array([[mu + 0.02]]))
+    assert q[0] == pytest.approx(expected, rel=1e-9)
+    assert score.q_best(np.array([[0.3]]))[0] == pytest.approx(
+        norm.cdf(0.05, 0, sigma) - norm.cdf(-0.05, 0, sigma), rel=1e-9)
+
+
+def test_logistic_regression_learns_a_separable_rule():
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(500, 2))
+    y = np.where(X[:, 0] + 0.5 * X[:, 1] > 0, 1.0, -1.0)
+    model = fit_logistic(X, y)
+    pred = model.classes[model.log_proba(X).argmax(axis=1)]
+    assert (pred == y).mean() > 0.97
+    np.testing.assert_allclose(np.exp(model.log_proba(X)).sum(axis=1), 1.0)
+
+
+def _cartpole_data(n=600):
+    env = make_env("cartpole", pole_mass=1.0, discrete=True)
+    rng = np.random.default_rng(0)
+    random = sample_random(env, n, rng)
+    # a hand-made expert: push toward the falling side (discrete)
+    s = env.sampling_space.sample(rng, n)
+    a = np.where(s[:, :1] + 0.3 * s[:, 1:] > 0, 1.0, -1.0)
+    s2 = env.dynamics(s, a)
+    _, term = env.outcome(s, a, s2)
+    expert = Transitions(episode=np.arange(n) // 10, step=np.arange(n) % 10, s=s, a=a, s2=s2,
+                         r=np.full(n, np.nan), terminated=term, truncated=np.zeros(n, bool),
+                         state_names=env.state_names, action_names=env.action_names,
+                         domain=env.name, params=env.params)
+    return env, expert, random
+
+
+@pytest.mark.parametrize(("algorithm", "features"), [("d-csirl", "tabular"), ("t-csirl", "raw")])
+def test_discrete_variants_prefer_the_experts_action(tmp_path, algorithm, features):
+    env, expert, random = _cartpole_data()
+    result = fit_irl(expert, random, env, IRLParams(algorithm=algorithm, features=features,
+                                                    max_depth=6), np.random.default_rng(0))
+    other = -expert.a
+    r_expert = result.reward.reward(expert.s, expert.a)
+    r_other = result.reward.reward(expert.s, other)
+    assert (r_expert > r_other).mean() > 0.6, (r_expert - r_other).mean()
+    save_reward(tmp_path / "r.joblib", result.reward)
+    back = load_reward(tmp_path / "r.joblib")
+    np.testing.assert_array_equal(back.reward(expert.s, expert.a), r_expert)
+    assert result.report["preference"] is True
+
+
+def test_raw_d_csirl_cannot_make_its_preference_depend_on_the_state():
+    """r = w . [s, a, 1]: r(s, 1) - r(s, -1) = 2 w_a everywhere (why it fails on cart-pole,
+    SPEC 4.3)."""
+    env, expert, random = _cartpole_data()
+    reward = fit_irl(expert, random, env, IRLParams(algorithm="d-csirl"),
+                     np.random.default_rng(0)).reward
+    ones = np.ones((len(expert), 1))
+    gap = reward.reward(expert.s, ones) - reward.reward(expert.s, -ones)
+    np.testing.assert_allclose(gap, gap[0], rtol=1e-9, atol=1e-12)
+
+
+def test_ct_csirl_reward_is_highest_near_the_experts_action():
+    env = make_env("arm", resistance=0.0, goal=0.0792)
+    rng = np.random.default_rng(0)
+    random = sample_random(env, 1500, rng)
+    s = env.sampling_space.sample(rng, 800)
+    a = np.clip(20 * (0.0792 - s[:, :1]) - 2 * s[:, 1:], -1, 1)  # a PD-like expert
+    s2 = env.dynamics(s, a)
+    _, term = env.outcome(s, a, s2)
+    expert = Transitions(episode=np.arange(800) // 10, step=np.arange(800) % 10, s=s, a=a,
+                         s2=s2, r=np.full(800, np.nan), terminated=term,
+                         truncated=np.zeros(800, bool), state_names=env.state_names,
+                         action_names=env.action_names, domain="arm", params=env.params)
+    result = fit_irl(expert, random, env, IRLParams(max_depth=8, min_samples_leaf=10),
+                     np.random.default_rng(0))
+    far = np.clip(a + np.where(a > 0, -1.0, 1.0), -1, 1)
+    gain = result.reward.reward(s, a) - result.reward.reward(s, far)
+    assert (gain > 0).mean() > 0.7, gain.mean()
+    assert result.report["preference"] is False
+    assert result.report["score_held_out_log_likelihood"] is not None
+
+
+def test_discrete_variants_refuse_continuous_actions():
+    env = make_env("arm")
+    rng = np.random.default_rng(0)
+    tr = sample_random(env, 100, rng)
+    with pytest.raises(ParameterError, match="needs discrete actions"):
+        fit_irl(tr, tr, env, IRLParams(algorithm="t-csirl"), rng)
+    with pytest.raises(ParameterError, match="preference"):
+        fit_irl(tr, tr, env, IRLParams(algorithm="ct-csirl", preference=True), rng)
+
+
+def test_linear_reward_tabular_is_the_mean_label_per_cell_and_action():
+    from armrl.rl.basis import TabularBasis
+
+    basis = TabularBasis((0.0,), (1.0,), (2,))
+    s = np.array([[0.1], [0.2], [0.9], [0.9]])
+    a = np.array([[1.0], [1.0], [-1.0], [1.0]])
+    r = np.array([1.0, 3.0, 5.0, 7.0])
+    model = LinearReward.fit(s, a, r, "tabular", basis, np.array([-1.0, 1.0]))
+    assert model.reward(s, a).tolist() == [2.0, 2.0, 5.0, 7.0]
+    assert model.reward(np.array([[0.1]]), np.array([[-1.0]])).tolist() == [0.0]  # no data
+
+
+def test_tree_reward_round_trip_through_the_artifact(tmp_path):
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(200, 3))
+    tree = fit_tree(X, X[:, 0] * 2 - X[:, 2], TreeParams(criterion="r2", max_depth=3))
+    from armrl.rl.reward import TreeReward
+
+    save_reward(tmp_path / "r.joblib", TreeReward(tree))
+    back = load_reward(tmp_path / "r.joblib")
+    assert isinstance(back.tree, Tree)
+    np.testing.assert_array_equal(back.reward(X[:, :2], X[:, 2:]), tree.predict(X))

@@ -1,0 +1,39 @@
+from click.testing import CliRunner
+
+from armrl.cli import cli
+from armrl.io.artifacts import load_artifact
+
+
+def invoke(*args):
+    return CliRunner().invoke(cli, list(map(str, args)), prog_name="armrl")
+
+
+def test_irl_command_then_learning_on_its_reward(tmp_path):
+    env = ["--env", "cartpole", "--param", "pole_mass=1.0", "--param", "discrete=true"]
+    assert invoke("sample", *env, "--n", 800, "-o", tmp_path / "random.parquet").exit_code == 0
+    assert invoke("learn", *env, "--learners", 4, "--cycles", 6, "--eval-episodes", 2,
+                  "-o", tmp_path / "expert").exit_code == 0
+    assert invoke("sample", *env, "--policy", tmp_path / "expert/policy_best.joblib", "--n",
+                  800, "-o", tmp_path / "expert.parquet").exit_code == 0
+    result = invoke("irl", "--expert", tmp_path / "expert.parquet", "--random",
+                    tmp_path / "random.parquet", "--algorithm", "t-csirl", "--max-depth", 8,
+                    "-o", tmp_path / "reward.joblib")
+    assert result.exit_code == 0, result.output
+    assert "score held-out log-likelihood" in result.output and "reward tree" in result.output
+    meta = load_artifact(tmp_path / "reward.joblib", kind="reward").params
+    assert meta["algorithm"] == "t-csirl" and meta["report"]["expert_transitions"] == 800
+    learned = invoke("learn", *env, "--reward", tmp_path / "reward.joblib", "--learners", 2,
+                     "--cycles", 2, "--eval-episodes", 1, "-o", tmp_path / "learners")
+    assert learned.exit_code == 0, learned.output
+
+
+def test_irl_refuses_mismatched_files(tmp_path):
+    invoke("sample", "--env", "arm", "--n", 50, "-o", tmp_path / "arm.parquet")
+    invoke("sample", "--env", "cartpole", "--n", 50, "-o", tmp_path / "cp.parquet")
+    result = invoke("irl", "--expert", tmp_path / "arm.parquet", "--random",
+                    tmp_path / "cp.parquet", "-o", tmp_path / "r.joblib")
+    assert result.exit_code == 2 and "domain 'arm' differs" in result.stderr
+    assert not (tmp_path / "r.joblib").exists()
+    result = invoke("learn", "--env", "arm", "--reward", tmp_path / "arm.parquet", "-o",
+                    tmp_path / "l")
+    assert result.exit_code == 2 and "sidecar" in result.stderr
