@@ -38,19 +38,22 @@ CASES = [  # criterion, min leaf, discrete features, classes
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_matches_naive_exhaustive_reference(criterion, min_leaf, discrete, classes, seed):
     X, y = data(seed, discrete=discrete, classes=classes)
-    params = TreeParams(criterion=criterion, min_samples_leaf=min_leaf, max_depth=2,
-                        thresholds="exact", delta=0.2)
+    params = TreeParams(
+        criterion=criterion, min_samples_leaf=min_leaf, max_depth=2, thresholds="exact", delta=0.2
+    )
     tree = fit_tree(X, y, params)
     kw = {"delta": 0.2} if criterion == "log_cdf" else {}
     naive = ref.build(X, y, criterion, max_depth=2, min_leaf=min_leaf, **kw)
     assert root(tree) == pytest.approx((naive["feature"], naive["kind"], naive["threshold"]))
     # Leaf predictions agree on the training rows (the least-squares fit values are unique).
-    np.testing.assert_allclose(tree.predict(X), ref.predict(naive, X).reshape(tree.predict(X).shape),
-                               rtol=1e-8, atol=1e-8)
+    np.testing.assert_allclose(
+        tree.predict(X), ref.predict(naive, X).reshape(tree.predict(X).shape), rtol=1e-8, atol=1e-8
+    )
     if not discrete:  # every linear leaf has full rank: the models agree everywhere
         Xq = np.random.default_rng(9).normal(size=(40, 3))
-        np.testing.assert_allclose(tree.predict(Xq), ref.predict(naive, Xq).reshape(-1),
-                                   rtol=1e-7, atol=1e-7)
+        np.testing.assert_allclose(
+            tree.predict(Xq), ref.predict(naive, Xq).reshape(-1), rtol=1e-7, atol=1e-7
+        )
 
 
 def test_ternary_candidates_are_used_when_they_are_best():

@@ -32,8 +32,13 @@ def test_forest_predicts_the_mean_of_its_trees_and_trees_differ():
 
 
 @settings(max_examples=25, deadline=None)
-@given(seed=st.integers(0, 2**31), n=st.integers(2, 60), depth=st.integers(0, 6),
-       splitter=st.sampled_from(["best", "random"]), split=st.sampled_from(["binary", "ternary"]))
+@given(
+    seed=st.integers(0, 2**31),
+    n=st.integers(2, 60),
+    depth=st.integers(0, 6),
+    splitter=st.sampled_from(["best", "random"]),
+    split=st.sampled_from(["binary", "ternary"]),
+)
 def test_constant_leaves_predict_within_the_label_range(seed, n, depth, splitter, split):
     rng = np.random.default_rng(seed)
     X = np.round(rng.normal(size=(n, 2)), 1)
@@ -48,8 +53,9 @@ def test_constant_leaves_predict_within_the_label_range(seed, n, depth, splitter
 @given(seed=st.integers(0, 2**31), criterion=st.sampled_from(["sse", "r2", "log_cdf"]))
 def test_same_seed_same_tree(seed, criterion):
     X, y = data(seed % 1000, n=120)
-    params = TreeParams(criterion=criterion, splitter="random", max_features=2, max_depth=5,
-                        min_samples_leaf=5)
+    params = TreeParams(
+        criterion=criterion, splitter="random", max_features=2, max_depth=5, min_samples_leaf=5
+    )
     a, b = fit_tree(X, y, params, rng=seed), fit_tree(X, y, params, rng=seed)
     np.testing.assert_array_equal(a.threshold, b.threshold)
     np.testing.assert_array_equal(a.predict(X), b.predict(X))

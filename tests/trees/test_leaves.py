@@ -19,8 +19,11 @@ def lingauss_data(seed, n=400, k=1):
     rng = np.random.default_rng(seed)
     X = rng.uniform(-1, 1, size=(n, 2))
     left = X[:, 0] < 0.1
-    Y = np.where(left[:, None], 2 * X[:, :1] + 0.1 * rng.normal(size=(n, k)),
-                 -X[:, 1:] + 0.4 * rng.normal(size=(n, k)))
+    Y = np.where(
+        left[:, None],
+        2 * X[:, :1] + 0.1 * rng.normal(size=(n, k)),
+        -X[:, 1:] + 0.4 * rng.normal(size=(n, k)),
+    )
     return X, Y
 
 
@@ -33,7 +36,8 @@ def test_linear_gaussian_leaf_fits_mean_and_residual_sigma():
     np.testing.assert_allclose(tree.predict(X), A @ coef, atol=1e-10)
     np.testing.assert_allclose(tree.node_values["sigma"][0, 0], np.sqrt(np.mean(resid**2)))
     box = norm.cdf(resid + 0.05, scale=np.sqrt(np.mean(resid**2))) - norm.cdf(
-        resid - 0.05, scale=np.sqrt(np.mean(resid**2)))
+        resid - 0.05, scale=np.sqrt(np.mean(resid**2))
+    )
     np.testing.assert_allclose(tree.log_prob(X, Y[:, 0]), np.log(box), rtol=1e-9)
 
 
@@ -94,7 +98,11 @@ def test_split_and_model_rankings_do_not_flip_when_delta_doubles(seed):
     Xt, Yt = lingauss_data(seed + 10)
     rankings = []
     for d in (base / 2, base, 2 * base):
-        fits = [fit_tree(X, y, TreeParams(criterion="log_cdf", delta=d, max_depth=m,
-                                          min_samples_leaf=10)) for m in (0, 1, 6)]
+        fits = [
+            fit_tree(
+                X, y, TreeParams(criterion="log_cdf", delta=d, max_depth=m, min_samples_leaf=10)
+            )
+            for m in (0, 1, 6)
+        ]
         rankings.append(np.argsort([f.log_prob(Xt, Yt[:, 0]).sum() for f in fits]).tolist())
     assert rankings[0] == rankings[1] == rankings[2]

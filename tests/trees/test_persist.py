@@ -20,14 +20,19 @@ def assert_same_tree(a, b):
 
 
 @settings(max_examples=15, deadline=None)
-@given(seed=st.integers(0, 2**31), criterion=st.sampled_from(CRITERIA),
-       n=st.integers(5, 80), split=st.sampled_from(["binary", "ternary"]))
+@given(
+    seed=st.integers(0, 2**31),
+    criterion=st.sampled_from(CRITERIA),
+    n=st.integers(5, 80),
+    split=st.sampled_from(["binary", "ternary"]),
+)
 def test_save_load_round_trip_is_exact(tmp_path_factory, seed, criterion, n, split):
     rng = np.random.default_rng(seed)
     X = np.round(rng.normal(size=(n, 2)), 1)
     y = rng.integers(0, 3, n) if criterion == "gini" else rng.normal(size=n)
-    tree = fit_tree(X, y, TreeParams(criterion=criterion, split=split, max_depth=4),
-                    roles=("state", "action"))
+    tree = fit_tree(
+        X, y, TreeParams(criterion=criterion, split=split, max_depth=4), roles=("state", "action")
+    )
     path = tmp_path_factory.mktemp("t") / "tree.joblib"
     save_tree(path, tree)
     back = load_tree(path)
@@ -52,9 +57,13 @@ def test_forest_round_trip_and_kind_check(tmp_path):
 
 def test_describe_names_depth_leaves_and_top_split():
     x = np.repeat(np.arange(10.0), 8)
-    tree = fit_tree(np.column_stack([x, -x]), np.where(x == 6, 10.0, 0.0),
-                    TreeParams(max_depth=2), feature_names=("pos", "force"),
-                    roles=("state", "action"))
+    tree = fit_tree(
+        np.column_stack([x, -x]),
+        np.where(x == 6, 10.0, 0.0),
+        TreeParams(max_depth=2),
+        feature_names=("pos", "force"),
+        roles=("state", "action"),
+    )
     text = tree.describe()
     assert "depth 1, 3 leaves, 4 nodes, 80 samples" in text
     assert "split on pos at 6" in text and "pos == 6" in text

@@ -22,28 +22,40 @@ def hand_tree(nodes):
     f, t, lt, eq, gt, v = (np.array(c) for c in zip(*nodes, strict=True))
     n = len(f)
     return Tree(
-        children_lt=lt, children_eq=eq, children_gt=gt, feature=f, threshold=t.astype(float),
-        n_node_samples=np.ones(n, dtype=int), node_depth=np.zeros(n, dtype=int),
-        node_values={"value": v.astype(float)[:, None]}, leaf_info={}, leaf_kind="constant",
-        criterion="sse", feature_roles=("state", "action"), feature_names=("s", "a"),
-        n_outputs=1, output_1d=True,
+        children_lt=lt,
+        children_eq=eq,
+        children_gt=gt,
+        feature=f,
+        threshold=t.astype(float),
+        n_node_samples=np.ones(n, dtype=int),
+        node_depth=np.zeros(n, dtype=int),
+        node_values={"value": v.astype(float)[:, None]},
+        leaf_info={},
+        leaf_kind="constant",
+        criterion="sse",
+        feature_roles=("state", "action"),
+        feature_names=("s", "a"),
+        n_outputs=1,
+        output_1d=True,
     )
 
 
 # s < 0:  ternary on a at 0.5 -> 1 / 7 / 2
 # s >= 0: binary on a at -0.2 -> a < -0.2: 3; a >= -0.2: (s < 0.5: 4, s >= 0.5: 10)
-TREE = hand_tree([
-    (0, 0.0, 1, 2, 2, 0),
-    (1, 0.5, 3, 4, 5, 0),
-    (1, -0.2, 6, 7, 7, 0),
-    (-2, np.nan, L, L, L, 1),
-    (-2, np.nan, L, L, L, 7),
-    (-2, np.nan, L, L, L, 2),
-    (-2, np.nan, L, L, L, 3),
-    (0, 0.5, 8, 9, 9, 0),
-    (-2, np.nan, L, L, L, 4),
-    (-2, np.nan, L, L, L, 10),
-])
+TREE = hand_tree(
+    [
+        (0, 0.0, 1, 2, 2, 0),
+        (1, 0.5, 3, 4, 5, 0),
+        (1, -0.2, 6, 7, 7, 0),
+        (-2, np.nan, L, L, L, 1),
+        (-2, np.nan, L, L, L, 7),
+        (-2, np.nan, L, L, L, 2),
+        (-2, np.nan, L, L, L, 3),
+        (0, 0.5, 8, 9, 9, 0),
+        (-2, np.nan, L, L, L, 4),
+        (-2, np.nan, L, L, L, 10),
+    ]
+)
 S = np.array([[-1.0], [0.2], [0.7]])
 
 
@@ -126,8 +138,9 @@ def test_tree_q_max_equals_brute_force_over_every_split_point(split, bounds):
 @pytest.mark.parametrize("rule", ["midpoint", "uniform"])
 def test_forest_q_max_is_exact_over_merged_intervals(bounds, rule):
     X, y, S = qdata(1, discrete_action=True)
-    params = ForestParams(n_estimators=4, tree=TreeParams(
-        splitter="random", max_depth=8, min_samples_leaf=3))
+    params = ForestParams(
+        n_estimators=4, tree=TreeParams(splitter="random", max_depth=8, min_samples_leaf=3)
+    )
     forest = fit_forest(X, y, params, roles=ROLES, seed=3)
     b = None if bounds is None else [bounds]
     expect, _ = brute_force_q_max(forest, S, bounds)

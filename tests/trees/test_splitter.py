@@ -1,6 +1,6 @@
 import numpy as np
 
-from armrl.trees.splitter import Candidates, midpoint, segment_best, thin
+from armrl.trees.splitter import Candidates, midpoint, neighbours, segment_best, thin
 
 
 def test_segment_best_takes_the_first_maximum_and_skips_empty_nodes():
@@ -12,8 +12,20 @@ def test_segment_best_takes_the_first_maximum_and_skips_empty_nodes():
 def test_thin_keeps_evenly_spaced_ranks_per_node():
     seg = np.r_[np.zeros(100, int), np.ones(3, int)]
     cands = Candidates(seg, (np.arange(103),))
-    kept = thin(cands, 2, 4)
+    kept, index = thin(cands, 2, 4)
     np.testing.assert_array_equal(kept.cuts[0], [12, 37, 62, 87, 100, 101, 102])
+    np.testing.assert_array_equal(index, kept.cuts[0])
+
+
+def test_neighbours_are_the_unkept_candidates_around_each_winner():
+    seg = np.r_[np.zeros(100, int), np.ones(3, int)]
+    cands = Candidates(seg, (np.arange(103),))
+    _, kept = thin(cands, 2, 4)
+    # winners: kept[1] = 37 in node 0 (between 12 and 62), kept[4] = 100 in node 1
+    got = neighbours(cands, kept, np.array([1, 4]))
+    np.testing.assert_array_equal(got, np.r_[13:37, 38:62])
+    got = neighbours(cands, kept, np.array([0, -1]))  # first kept: from the node's start
+    np.testing.assert_array_equal(got, np.r_[0:12, 13:37])
 
 
 def test_midpoint_is_strictly_above_the_lower_value():

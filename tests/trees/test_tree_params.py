@@ -5,12 +5,26 @@ from armrl.trees import CRITERIA, ForestParams, TreeParams
 from armrl.trees.params import CRITERION_NAMES, tree_params_from_dict
 
 
-@pytest.mark.parametrize(("field", "value"), [
-    ("criterion", "mse"), ("split", "quaternary"), ("splitter", "worst"), ("max_depth", -1),
-    ("max_depth", 2.5), ("min_samples_split", 1), ("min_samples_leaf", 0), ("thresholds", "all"),
-    ("max_candidates", 0), ("max_features", 0), ("delta", -1.0), ("delta", (0.1, 0.0)),
-    ("delta_scale", 0.0), ("sigma_floor", -1.0), ("min_samples_leaf", True),
-])
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("criterion", "mse"),
+        ("split", "quaternary"),
+        ("splitter", "worst"),
+        ("max_depth", -1),
+        ("max_depth", 2.5),
+        ("min_samples_split", 1),
+        ("min_samples_leaf", 0),
+        ("thresholds", "all"),
+        ("max_candidates", 0),
+        ("max_features", 0),
+        ("delta", -1.0),
+        ("delta", (0.1, 0.0)),
+        ("delta_scale", 0.0),
+        ("sigma_floor", -1.0),
+        ("min_samples_leaf", True),
+    ],
+)
 def test_bad_values_name_their_field(field, value):
     with pytest.raises(ParameterError, match=f"TreeParams.{field}"):
         TreeParams(**{field: value})

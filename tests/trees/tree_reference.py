@@ -5,6 +5,8 @@ O(n^2) per node and written for obviousness, not speed; the engine must agree wi
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 from scipy.stats import norm
 
@@ -12,7 +14,7 @@ from scipy.stats import norm
 def partitions(x: np.ndarray, ternary: bool):
     """(kind, threshold, child masks) of every candidate split of one feature."""
     values = np.unique(x)
-    for lo, hi in zip(values[:-1], values[1:], strict=True):
+    for lo, hi in pairwise(values):
         yield "binary", lo / 2 + hi / 2, [x <= lo, x > lo]
     if ternary:
         for v in values[1:-1]:
@@ -90,8 +92,9 @@ def build(X, y, criterion, max_depth, min_leaf=1, ternary=True, depth=0, **kw):
     f, kind, thr = split
     x = X[:, f]
     masks = [x < thr, x == thr, x > thr] if kind == "ternary" else [x < thr, x >= thr]
-    kids = [build(X[m], y[m], criterion, max_depth, min_leaf, ternary, depth + 1, **kw)
-            for m in masks]
+    kids = [
+        build(X[m], y[m], criterion, max_depth, min_leaf, ternary, depth + 1, **kw) for m in masks
+    ]
     return {"feature": f, "kind": kind, "threshold": thr, "kids": kids}
 
 

@@ -15,14 +15,13 @@ child.  Otherwise it always splits (the thesis has no minimum improvement).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from itertools import pairwise
 
 import numpy as np
 
 from armrl.errors import InputDataError, ParameterError
-from armrl.trees.criteria import CRITERIA, Criterion, Level, SplitContext
+from armrl.trees.criteria import CRITERIA, Criterion, Level
 from armrl.trees.params import TreeParams
-from armrl.trees.splitter import SPLITTERS, Candidates, midpoint, segment_best
+from armrl.trees.splitter import SPLITTERS, segment_best
 from armrl.trees.tree import LEAF, ROLES, UNDEFINED, Tree
 
 TIE_TOL = 1e-12
@@ -90,7 +89,9 @@ def _check_data(X, y, classify: bool) -> tuple[np.ndarray, np.ndarray]:
         raise InputDataError(f"X must be a non-empty 2-D array (n, d), got shape {X.shape}")
     y = np.asarray(y)
     if y.ndim not in (1, 2) or y.shape[0] != X.shape[0]:
-        raise InputDataError(f"y must have shape ({X.shape[0]},) or ({X.shape[0]}, k), got {y.shape}")
+        raise InputDataError(
+            f"y must have shape ({X.shape[0]},) or ({X.shape[0]}, k), got {y.shape}"
+        )
     if classify and y.ndim != 1:
         raise InputDataError("class labels y must be 1-D")
     Y = y.reshape(len(y), -1)
@@ -115,15 +116,18 @@ def _check_names(values, d: int, what: str, default: str | None) -> list[str]:
 
 def _grow(X: np.ndarray, crit: Criterion, params: TreeParams, rng: np.random.Generator) -> dict:
     n, d = X.shape
-    exact = params.thresholds == "exact" or (
-        params.thresholds == "auto" and not crit.sample_scored
-    )
+    exact = params.thresholds == "exact" or (params.thresholds == "auto" and not crit.sample_scored)
     splitter = SPLITTERS[params.splitter](
-        params.split == "ternary", params.min_samples_leaf, None if exact else params.max_candidates
+        params.split == "ternary",
+        params.min_samples_leaf,
+        None if exact else params.max_candidates,
+        crit.sample_scored,
     )
     max_depth = np.inf if params.max_depth is None else params.max_depth
     targets = crit.targets()
-    orders = [np.argsort(X[:, f], kind="stable") for f in range(d)]
+    # Per feature, the active samples grouped by node and sorted by the feature within a node
+    # (or, for a splitter that needs no sorting, one grouping order).
+    orders = [np.argsort(X[:, f], kind="stable") for f in range(d if splitter.sorted else 1)]
     seg_start = np.array([0, n])
     levels, first_id, depth = [], 0, 0
     while True:
@@ -145,22 +149,25 @@ def _grow(X: np.ndarray, crit: Criterion, params: TreeParams, rng: np.random.Gen
             & (lengths >= 2 * params.min_samples_leaf)
             & (depth < max_depth)
         )
-        feat, thr, tern = _best_splits(X, crit, splitter, level, orders, seg_start, seg_of, ok, rng,
-                                       params.max_features)
+        feat, thr, tern = _best_splits(
+            X, crit, splitter, level, orders, seg_start, seg_of, ok, rng, params.max_features
+        )
         split = feat >= 0
         n_kids = np.where(split, np.where(tern, 3, 2), 0)
         next_id = first_id + n_seg
         base = next_id + np.cumsum(n_kids) - n_kids
-        levels.append({
-            "children_lt": np.where(split, base, LEAF),
-            "children_eq": np.where(split, base + 1, LEAF),
-            "children_gt": np.where(split, base + np.where(tern, 2, 1), LEAF),
-            "feature": np.where(split, feat, UNDEFINED),
-            "threshold": np.where(split, thr, np.nan),
-            "n_node_samples": lengths,
-            "node_depth": np.full(n_seg, depth),
-            "node_values": crit.node_values(totals, level),
-        })
+        levels.append(
+            {
+                "children_lt": np.where(split, base, LEAF),
+                "children_eq": np.where(split, base + 1, LEAF),
+                "children_gt": np.where(split, base + np.where(tern, 2, 1), LEAF),
+                "feature": np.where(split, feat, UNDEFINED),
+                "threshold": np.where(split, thr, np.nan),
+                "n_node_samples": lengths,
+                "node_depth": np.full(n_seg, depth),
+                "node_values": crit.node_values(totals, level),
+            }
+        )
         if not split.any():
             break
         # Route the samples of split nodes to their children: slot 0 "<", 1 "=", 2 ">".
@@ -191,47 +198,28 @@ def _best_splits(X, crit, splitter, level: Level, orders, seg_start, seg_of, ok,
     if max_features is not None and max_features < d:
         keys = rng.random((n_seg, d))
         drawn = np.argsort(np.argsort(keys, axis=1), axis=1) < max_features
-    u = rng.random((n_seg, d)) if isinstance(splitter, SPLITTERS["random"]) else np.zeros((n_seg, d))
+    u = (
+        rng.random((n_seg, d))
+        if isinstance(splitter, SPLITTERS["random"])
+        else np.zeros((n_seg, d))
+    )
     for f in range(d):
         ok_f = ok & drawn[:, f]
         if not ok_f.any():
             continue
-        xs = np.take(columns[f], orders[f])
-        found = [c for c in splitter.candidates(xs, seg_start, seg_of, ok_f, u[:, f]) if len(c)]
-        if not found:
-            continue
-        phi_sorted = np.take(level.phi, orders[f], axis=1)
-        prefix = np.zeros((phi_sorted.shape[0], len(xs) + 1))
-        np.cumsum(phi_sorted, axis=1, out=prefix[:, 1:])
-        for cands in found:
-            top, arg = _score(crit, cands, prefix, phi_sorted, seg_start, n_seg)
+        order = orders[f] if splitter.sorted else orders[0]
+        for cands, scores in splitter.splits(
+            columns[f], order, level.phi, seg_start, seg_of, ok_f, u[:, f], crit.score
+        ):
+            top, arg = segment_best(scores, cands.seg, n_seg)
             margin = np.where(np.isfinite(best), TIE_TOL * np.abs(best), 0.0)
             better = np.flatnonzero(top > best + margin)
             if len(better):
-                a = arg[better]
                 best[better] = top[better]
                 feat[better] = f
-                tern[better] = len(cands.cuts) == 2
-                thr[better] = _threshold(cands, a, xs)
+                tern[better] = cands.ternary
+                thr[better] = cands.threshold(arg[better])
     return feat, thr, tern
-
-
-def _score(crit, cands: Candidates, prefix, phi_sorted, seg_start, n_seg):
-    start, end = seg_start[cands.seg], seg_start[cands.seg + 1]
-    edges = (start, *cands.cuts, end)
-    cum = [np.take(prefix, e, axis=1) for e in edges]
-    kids = [b - a for a, b in pairwise(cum)]
-    score = crit.score(kids, SplitContext(phi_sorted, start, end, cands.cuts))
-    return segment_best(score, cands.seg, n_seg)
-
-
-def _threshold(cands: Candidates, a: np.ndarray, xs: np.ndarray) -> np.ndarray:
-    if cands.thr is not None:
-        return cands.thr[a]
-    if len(cands.cuts) == 2:
-        return xs[cands.cuts[0][a]]
-    cut = cands.cuts[0][a]
-    return midpoint(xs[cut - 1], xs[cut])
 
 
 def _regroup(order: np.ndarray, new_seg: np.ndarray, n_new: int) -> np.ndarray:
@@ -246,7 +234,5 @@ def _regroup(order: np.ndarray, new_seg: np.ndarray, n_new: int) -> np.ndarray:
 def _assemble(levels: list[dict]) -> dict:
     out = {k: np.concatenate([lv[k] for lv in levels]) for k in levels[0] if k != "node_values"}
     names = levels[0]["node_values"]
-    out["node_values"] = {
-        k: np.concatenate([lv["node_values"][k] for lv in levels]) for k in names
-    }
+    out["node_values"] = {k: np.concatenate([lv["node_values"][k] for lv in levels]) for k in names}
     return out

@@ -251,6 +251,18 @@ class R2(_LinearStats):
         return self.raw_coefficients(beta, level)
 
 
+class LinearSSE(R2):
+    """Sum of the children's linear least-squares residuals (M5 / linear-tree's criterion).
+
+    Not in the thesis; same linear leaves as ``r2``, ranked by absolute fit.
+    """
+
+    name = "linear_sse"
+
+    def score(self, kids: list[np.ndarray], ctx: SplitContext) -> np.ndarray:
+        return -sum(gram.residual_sse(*self.unpack(kid)).sum(axis=1) for kid in kids)
+
+
 class LogCDF(_LinearStats):
     """Sum of log f_CDF over the children's samples, eq. 4.9; linear-Gaussian leaves.
 
@@ -286,23 +298,24 @@ class LogCDF(_LinearStats):
         bounds = _chunks(ctx.end - ctx.start, MAX_PAIRS)
         for lo, hi in pairwise(bounds):
             for (a, b), (beta, sigma) in zip(pairwise(edges), fits, strict=True):
-                out[lo:hi] += self._child_loglik(beta[lo:hi], sigma[lo:hi], z, y, a[lo:hi], b[lo:hi])
+                out[lo:hi] += self._child_loglik(
+                    beta[lo:hi], sigma[lo:hi], z, y, a[lo:hi], b[lo:hi]
+                )
         return out
 
     def _child_loglik(self, beta, sigma, z, y, a, b) -> np.ndarray:
         """Sum of log f_CDF over positions [a, b) of each candidate's child (N,)."""
         lengths = b - a
-        cand = np.repeat(np.arange(len(a)), lengths)
         first = np.cumsum(lengths) - lengths
-        pos = np.arange(len(cand)) + np.repeat(a - first, lengths)
+        pos = np.arange(lengths.sum()) + np.repeat(a - first, lengths)
         zs = [np.take(z[j], pos) for j in range(1, self.p)]
-        total = np.zeros(len(cand))
-        for o in range(self.k):
-            mean = np.take(beta[:, 0, o], cand)
+        total = np.zeros(len(pos))
+        for o in range(self.k):  # one model per run of positions: repeat, no gather
+            mean = np.repeat(beta[:, 0, o], lengths)
             for j, zj in enumerate(zs, start=1):
-                mean += zj * np.take(beta[:, j, o], cand)
+                mean += zj * np.repeat(beta[:, j, o], lengths)
             res = np.take(y[o], pos) - mean
-            total += log_f_cdf(res, np.take(sigma[:, o], cand), self.delta[o])
+            total += log_f_cdf(res, np.repeat(sigma[:, o], lengths), self.delta[o])
         out = np.zeros(len(a))
         nonempty = lengths > 0
         out[nonempty] = np.add.reduceat(total, first[nonempty]) if len(total) else 0.0
@@ -335,5 +348,5 @@ def default_delta(Y: np.ndarray, params: TreeParams) -> np.ndarray:
 
 
 CRITERIA: dict[str, type[Criterion]] = {
-    c.name: c for c in (SSE, R2, LogCDF, Gini, Entropy)
+    c.name: c for c in (SSE, R2, LinearSSE, LogCDF, Gini, Entropy)
 }

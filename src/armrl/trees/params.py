@@ -15,7 +15,7 @@ from typing import Any
 
 from armrl.errors import ParameterError
 
-CRITERION_NAMES = ("sse", "r2", "log_cdf", "gini", "entropy")
+CRITERION_NAMES = ("sse", "r2", "linear_sse", "log_cdf", "gini", "entropy")
 
 
 @dataclass(frozen=True)

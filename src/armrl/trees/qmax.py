@@ -67,7 +67,9 @@ def _check_states(tree: Tree, S: np.ndarray) -> np.ndarray:
     if S.ndim == 1 and n_state == 1:
         S = S[:, None]
     if S.ndim != 2 or S.shape[1] != n_state:
-        raise InputDataError(f"S must have shape (n, {n_state}) (the state features), got {S.shape}")
+        raise InputDataError(
+            f"S must have shape (n, {n_state}) (the state features), got {S.shape}"
+        )
     if not np.isfinite(S).all():
         raise InputDataError(f"S row {int(np.flatnonzero(~np.isfinite(S).all(1))[0])}: non-finite")
     return S
@@ -80,7 +82,9 @@ def _check_bounds(bounds, n_act: int, required: bool) -> tuple[np.ndarray, np.nd
         return np.full(n_act, -np.inf), np.full(n_act, np.inf)
     b = np.asarray(bounds, dtype=float).reshape(-1, 2)
     if b.shape[0] != n_act or not np.all(b[:, 0] <= b[:, 1]) or np.isnan(b).any():
-        raise ParameterError(f"bounds must be {n_act} (low, high) pair(s) with low <= high, got {bounds!r}")
+        raise ParameterError(
+            f"bounds must be {n_act} (low, high) pair(s) with low <= high, got {bounds!r}"
+        )
     if required and not np.isfinite(b).all():
         raise ParameterError("bounds must be finite to choose an action")
     return b[:, 0], b[:, 1]
@@ -106,8 +110,12 @@ def reachable_leaves(tree: Tree, S: np.ndarray, bounds=None) -> Pieces:
     state_col, act_col = _roles_map(tree)
     n = len(S)
     front = Pieces(
-        np.arange(n), np.zeros(n, dtype=np.intp), np.tile(blo, (n, 1)), np.tile(bhi, (n, 1)),
-        np.ones((n, n_act), dtype=bool), np.ones((n, n_act), dtype=bool),
+        np.arange(n),
+        np.zeros(n, dtype=np.intp),
+        np.tile(blo, (n, 1)),
+        np.tile(bhi, (n, 1)),
+        np.ones((n, n_act), dtype=bool),
+        np.ones((n, n_act), dtype=bool),
     )
     done = []
     while len(front.row):
@@ -122,9 +130,13 @@ def reachable_leaves(tree: Tree, S: np.ndarray, bounds=None) -> Pieces:
         t = tree.threshold[moved.node]
         nd = moved.node
         moved.node = np.where(
-            x < t, tree.children_lt[nd], np.where(x == t, tree.children_eq[nd], tree.children_gt[nd])
+            x < t,
+            tree.children_lt[nd],
+            np.where(x == t, tree.children_eq[nd], tree.children_gt[nd]),
         )
-        front = Pieces.concat([moved, *_action_children(tree, front.take(~on_state), act_col[f[~on_state]])])
+        front = Pieces.concat(
+            [moved, *_action_children(tree, front.take(~on_state), act_col[f[~on_state]])]
+        )
     return Pieces.concat(done)
 
 
@@ -142,8 +154,14 @@ def _action_children(tree: Tree, parent: Pieces, dim: np.ndarray) -> list[Pieces
         (tree.children_gt[nd], t, ~ternary, None, None, np.ones(len(nd), dtype=bool)),
     )
     for child, lo_t, lo_c, hi_t, hi_c, which in specs:
-        kid = Pieces(parent.row, child, parent.lo.copy(), parent.hi.copy(),
-                     parent.lo_closed.copy(), parent.hi_closed.copy())
+        kid = Pieces(
+            parent.row,
+            child,
+            parent.lo.copy(),
+            parent.hi.copy(),
+            parent.lo_closed.copy(),
+            parent.hi_closed.copy(),
+        )
         lo, loc = kid.lo[rows, dim], kid.lo_closed[rows, dim]
         hi, hic = kid.hi[rows, dim], kid.hi_closed[rows, dim]
         if lo_t is not None:

@@ -27,8 +27,11 @@ child).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
+
+from armrl.trees.criteria import SplitContext
 
 
 @dataclass
@@ -39,13 +42,28 @@ class Candidates:
     cuts: tuple
     thr: np.ndarray | None = None
     """Thresholds, when the splitter draws them (random); else derived from ``xs``."""
+    xs: np.ndarray | None = None
+    """The sorted feature values the cuts refer to."""
 
     def __len__(self) -> int:
         return len(self.seg)
 
     def take(self, keep: np.ndarray) -> Candidates:
         thr = None if self.thr is None else self.thr[keep]
-        return Candidates(self.seg[keep], tuple(c[keep] for c in self.cuts), thr)
+        return Candidates(self.seg[keep], tuple(c[keep] for c in self.cuts), thr, self.xs)
+
+    @property
+    def ternary(self) -> bool:
+        return len(self.cuts) == 2
+
+    def threshold(self, a: np.ndarray) -> np.ndarray:
+        """Thresholds of candidates ``a``: drawn, the "=" value, or the midpoint at the cut."""
+        if self.thr is not None:
+            return self.thr[a]
+        if self.ternary:
+            return self.xs[self.cuts[0][a]]
+        cut = self.cuts[0][a]
+        return midpoint(self.xs[cut - 1], self.xs[cut])
 
 
 def binary_cuts(
@@ -55,7 +73,7 @@ def binary_cuts(
     c = np.flatnonzero((xs[1:] > xs[:-1]) & (seg_of[1:] == seg_of[:-1])) + 1
     seg = seg_of[c]
     valid = ok[seg] & (c - seg_start[seg] >= min_leaf) & (seg_start[seg + 1] - c >= min_leaf)
-    return Candidates(seg[valid], (c[valid],))
+    return Candidates(seg[valid], (c[valid],), xs=xs)
 
 
 def ternary_cuts(
@@ -74,14 +92,17 @@ def ternary_cuts(
         & (after - first >= min_leaf)
         & (end - after >= min_leaf)
     )
-    return Candidates(seg[valid], (first[valid], after[valid]))
+    return Candidates(seg[valid], (first[valid], after[valid]), xs=xs)
 
 
-def thin(cands: Candidates, n_seg: int, max_candidates: int) -> Candidates:
-    """At most ``max_candidates`` per node, evenly spaced in rank (rank quantiles)."""
+def thin(cands: Candidates, n_seg: int, max_candidates: int) -> tuple[Candidates, np.ndarray]:
+    """At most ``max_candidates`` per node, evenly spaced in rank (rank quantiles).
+
+    Returns the kept candidates and their indices in ``cands``.
+    """
     counts = np.bincount(cands.seg, minlength=n_seg)
     if len(cands) == 0 or counts.max() <= max_candidates:
-        return cands
+        return cands, np.arange(len(cands))
     first = np.cumsum(counts) - counts
     big = counts > max_candidates
     keep = np.ones(len(cands), dtype=bool)
@@ -89,9 +110,29 @@ def thin(cands: Candidates, n_seg: int, max_candidates: int) -> Candidates:
     k = max_candidates
     j = np.tile(np.arange(k), int(big.sum()))
     m = np.repeat(counts[big], k)
-    picked = np.repeat(first[big], k) + ((2 * j + 1) * m) // (2 * k)
-    keep[picked] = True
-    return cands.take(keep)
+    keep[np.repeat(first[big], k) + ((2 * j + 1) * m) // (2 * k)] = True
+    kept = np.flatnonzero(keep)
+    return cands.take(kept), kept
+
+
+def neighbours(cands: Candidates, kept: np.ndarray, winner: np.ndarray) -> np.ndarray:
+    """Indices in ``cands`` strictly between the kept candidates around each winner.
+
+    ``winner`` indexes ``kept`` (one per node, -1: none).  Refining there finds the
+    exact best threshold whenever the score is unimodal between those neighbours.
+    """
+    winner = winner[winner >= 0]
+    seg = cands.seg[kept[winner]]
+    prev_same = (winner > 0) & (cands.seg[kept[np.maximum(winner - 1, 0)]] == seg)
+    last = len(kept) - 1
+    next_same = (winner < last) & (cands.seg[kept[np.minimum(winner + 1, last)]] == seg)
+    seg_first = np.searchsorted(cands.seg, seg, side="left")
+    seg_end = np.searchsorted(cands.seg, seg, side="right")
+    lo = np.where(prev_same, kept[np.maximum(winner - 1, 0)] + 1, seg_first)
+    hi = np.where(next_same, kept[np.minimum(winner + 1, last)], seg_end)
+    lengths = np.maximum(hi - lo, 0)
+    idx = np.arange(lengths.sum()) + np.repeat(lo - (np.cumsum(lengths) - lengths), lengths)
+    return idx[~np.isin(idx, kept[winner])]
 
 
 def random_cuts(
@@ -109,18 +150,28 @@ def random_cuts(
     """
     lo = xs[seg_start[:-1]]
     hi = xs[seg_start[1:] - 1]
-    thr = lo + u * (hi - lo)
-    thr = np.where(thr > lo, thr, hi)
+    thr = draw_threshold(lo, hi, u)
     below = np.add.reduceat((xs < thr[seg_of]).astype(np.intp), seg_start[:-1])
     cut = seg_start[:-1] + below
     seg = np.arange(len(lo))
-    valid = (
-        ok
-        & (hi > lo)
-        & (cut - seg_start[:-1] >= min_leaf)
-        & (seg_start[1:] - cut >= min_leaf)
-    )
-    return Candidates(seg[valid], (cut[valid],), thr[valid])
+    valid = ok & (hi > lo) & (cut - seg_start[:-1] >= min_leaf) & (seg_start[1:] - cut >= min_leaf)
+    return Candidates(seg[valid], (cut[valid],), thr[valid], xs)
+
+
+def draw_threshold(lo: np.ndarray, hi: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """``lo + u (hi - lo)``, moved to ``hi`` if rounding puts it at ``lo`` (no empty side)."""
+    thr = lo + u * (hi - lo)
+    return np.where(thr > lo, thr, hi)
+
+
+def prefix_kids(phi_sorted: np.ndarray, cands: Candidates, seg_start: np.ndarray):
+    """Children statistics of candidates from prefix sums along the sorted order, and context."""
+    prefix = np.zeros((phi_sorted.shape[0], phi_sorted.shape[1] + 1))
+    np.cumsum(phi_sorted, axis=1, out=prefix[:, 1:])
+    start, end = seg_start[cands.seg], seg_start[cands.seg + 1]
+    cum = [np.take(prefix, e, axis=1) for e in (start, *cands.cuts, end)]
+    kids = [b - a for a, b in pairwise(cum)]
+    return kids, SplitContext(phi_sorted, start, end, cands.cuts)
 
 
 def midpoint(below: np.ndarray, above: np.ndarray) -> np.ndarray:
@@ -152,30 +203,86 @@ def segment_best(values: np.ndarray, seg: np.ndarray, n_seg: int) -> tuple[np.nd
 class BestSplitter:
     """Exact (every threshold) or candidate-set (rank quantiles) best-split search."""
 
-    def __init__(self, ternary: bool, min_leaf: int, max_candidates: int | None) -> None:
+    sorted = True
+
+    def __init__(
+        self, ternary: bool, min_leaf: int, max_candidates: int | None, sample_scored: bool
+    ) -> None:
         self.ternary = ternary
         self.min_leaf = min_leaf
         self.max_candidates = max_candidates
 
-    def candidates(self, xs, seg_start, seg_of, ok, u) -> list[Candidates]:
-        """Binary (and in ternary mode, ternary) candidates of one feature."""
-        makers = (binary_cuts, ternary_cuts) if self.ternary else (binary_cuts,)
-        found = [make(xs, seg_start, seg_of, ok, self.min_leaf) for make in makers]
-        if self.max_candidates is not None:
-            found = [thin(c, len(ok), self.max_candidates) for c in found]
-        return found
+    def splits(self, col, order, phi, seg_start, seg_of, ok, u, score) -> list:
+        """(candidates, scores) of one feature; ``order`` is sorted by the feature.
+
+        ``score(kids, ctx)`` is the criterion's.  With a candidate set, the exact
+        thresholds between the best candidate's two neighbours are scored too.
+        """
+        xs = np.take(col, order)
+        m = self.min_leaf
+        ties = m == 1 or bool(np.any(xs[m - 1 :] == xs[: 1 - m]))  # a run of m equal values?
+        makers = (binary_cuts, ternary_cuts) if self.ternary and ties else (binary_cuts,)
+        phi_sorted = None
+        out = []
+        for full in (make(xs, seg_start, seg_of, ok, m) for make in makers):
+            if not len(full):
+                continue
+            phi_sorted = np.take(phi, order, axis=1) if phi_sorted is None else phi_sorted
+            cands, kept = (
+                (full, None)
+                if self.max_candidates is None
+                else thin(full, len(ok), self.max_candidates)
+            )
+            scores = score(*prefix_kids(phi_sorted, cands, seg_start))
+            out.append((cands, scores))
+            if kept is not None and len(kept) < len(full):
+                extra = full.take(
+                    neighbours(full, kept, segment_best(scores, cands.seg, len(ok))[1])
+                )
+                if len(extra):
+                    out.append((extra, score(*prefix_kids(phi_sorted, extra, seg_start))))
+        return out
 
 
 class RandomSplitter:
-    """One uniform random binary threshold per node and drawn feature (Geurts et al. 2006)."""
+    """One uniform random binary threshold per node and drawn feature (Geurts et al. 2006).
 
-    ternary = False
+    With additive criteria no sorting is needed: node minima and maxima and the
+    "<" child's statistics are segment reductions over the samples grouped by
+    node.  Sample-scored criteria (``log_cdf``) need the children as runs of a
+    sorted order, so they use the sorted path.
+    """
 
-    def __init__(self, ternary: bool, min_leaf: int, max_candidates: int | None) -> None:
+    def __init__(
+        self, ternary: bool, min_leaf: int, max_candidates: int | None, sample_scored: bool
+    ) -> None:
         self.min_leaf = min_leaf
+        self.sorted = sample_scored
 
-    def candidates(self, xs, seg_start, seg_of, ok, u) -> list[Candidates]:
-        return [random_cuts(xs, seg_start, seg_of, ok, self.min_leaf, u)]
+    def splits(self, col, order, phi, seg_start, seg_of, ok, u, score) -> list:
+        """(candidates, scores) of one feature: one random threshold per node."""
+        xs = np.take(col, order)
+        if self.sorted:
+            cands = random_cuts(xs, seg_start, seg_of, ok, self.min_leaf, u)
+            if not len(cands):
+                return []
+            return [(cands, score(*prefix_kids(np.take(phi, order, axis=1), cands, seg_start)))]
+        starts = seg_start[:-1]
+        lo, hi = np.minimum.reduceat(xs, starts), np.maximum.reduceat(xs, starts)
+        thr = draw_threshold(lo, hi, u)
+        left = xs < thr[seg_of]
+        n_seg = len(lo)
+        n_left = np.bincount(seg_of, weights=left, minlength=n_seg)
+        n = np.diff(seg_start)
+        valid = ok & (hi > lo) & (n_left >= self.min_leaf) & (n - n_left >= self.min_leaf)
+        if not valid.any():
+            return []
+        phi_g = np.take(phi, order, axis=1)
+        seg = np.flatnonzero(valid)
+        sums = [np.bincount(seg_of, weights=row, minlength=n_seg)[seg] for row in phi_g]
+        below = [np.bincount(seg_of, weights=row * left, minlength=n_seg)[seg] for row in phi_g]
+        below, total = np.array(below), np.array(sums)
+        return [(Candidates(seg, (), thr[seg]), score([below, total - below], None))]
 
 
 SPLITTERS = {"best": BestSplitter, "random": RandomSplitter}

@@ -90,7 +90,9 @@ class Tree:
         if X.ndim != 2 or X.shape[1] != self.n_features:
             raise InputDataError(f"X must have shape (n, {self.n_features}), got {X.shape}")
         if not np.isfinite(X).all():
-            raise InputDataError(f"row {int(np.flatnonzero(~np.isfinite(X).all(1))[0])}: non-finite")
+            raise InputDataError(
+                f"row {int(np.flatnonzero(~np.isfinite(X).all(1))[0])}: non-finite"
+            )
         return X
 
     def apply(self, X: np.ndarray) -> np.ndarray:
@@ -106,7 +108,9 @@ class Tree:
             x = X[active, self.feature[nd]]
             t = self.threshold[nd]
             node[active] = np.where(
-                x < t, self.children_lt[nd], np.where(x == t, self.children_eq[nd], self.children_gt[nd])
+                x < t,
+                self.children_lt[nd],
+                np.where(x == t, self.children_eq[nd], self.children_gt[nd]),
             )
             active = active[self.feature[node[active]] >= 0]
         return node
@@ -137,7 +141,9 @@ class Tree:
 
     def _require(self, kind: str, what: str) -> None:
         if self.leaf_kind != kind:
-            raise ParameterError(f"{what} needs {kind} leaves; this tree has {self.leaf_kind} leaves")
+            raise ParameterError(
+                f"{what} needs {kind} leaves; this tree has {self.leaf_kind} leaves"
+            )
 
     def describe(self, max_depth: int = 2) -> str:
         """Human-readable summary: size, depth, leaves and the splits of the top levels."""
@@ -162,9 +168,12 @@ class Tree:
         name = self.feature_names[f] + (" [action]" if self.feature_roles[f] == "action" else "")
         t = f"{self.threshold[node]:.6g}"
         ternary = self.children_eq[node] != self.children_gt[node]
-        tests = (("<", "==", ">") if ternary else ("<", ">="))
-        kids = (self.children_lt, self.children_eq, self.children_gt) if ternary else (
-            self.children_lt, self.children_gt)
+        tests = ("<", "==", ">") if ternary else ("<", ">=")
+        kids = (
+            (self.children_lt, self.children_eq, self.children_gt)
+            if ternary
+            else (self.children_lt, self.children_gt)
+        )
         out = [f"{indent}  node {node} (n={n}): split on {name} at {t}"]
         if self.node_depth[node] >= max_depth:
             return out

@@ -1,0 +1,252 @@
+"""Benchmark of the tree engine (issue 4): fit times and ratios against named references.
+
+Run by hand, not in CI:
+
+    python bench/trees.py [--repeats 5] [--sizes 2000 5000 15000 50000]
+                          [--linear-tree-python /tmp/lt-venv/bin/python]
+
+Every comparison is a ratio against its reference measured in the same run, with
+the absolute times; each time is the median of ``--repeats`` runs (fewer where
+said).  Data: X uniform in [-1, 1]^3, y = sin(3 x0) + x1 x2 + 0.1 N(0, 1); test MSE
+on 5000 fresh rows.
+
+References: scikit-learn (DecisionTreeRegressor, ExtraTreesRegressor), installed
+here; linear-tree 0.3.5 (LinearTreeRegressor) needs scikit-learn < 1.6, so it runs
+in its own virtual environment through a subprocess.  Create it with
+
+    python -m venv /tmp/lt-venv
+    /tmp/lt-venv/bin/pip install linear-tree==0.3.5 scikit-learn==1.5.2
+
+and give its python with ``--linear-tree-python`` or ``$LINEAR_TREE_PYTHON``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from armrl.trees import ForestParams, TreeParams, fit_forest, fit_tree
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "trees"))
+import tree_reference
+
+LINEAR_TREE_SCRIPT = """
+import json, sys, time
+import numpy as np
+from lineartree import LinearTreeRegressor
+from sklearn.linear_model import LinearRegression
+d = np.load(sys.argv[1]); repeats = int(sys.argv[2])
+times = []
+for _ in range(repeats):
+    model = LinearTreeRegressor(LinearRegression(), max_depth=20, min_samples_leaf=30)
+    t = time.perf_counter(); model.fit(d["X"], d["y"]); times.append(time.perf_counter() - t)
+mse = float(np.mean((model.predict(d["Xt"]) - d["yt"]) ** 2))
+print(json.dumps({"times": times, "mse": mse}))
+"""
+
+CONSTANT = TreeParams(criterion="sse", max_depth=30, min_samples_leaf=5)
+LINEAR = TreeParams(criterion="r2", max_depth=20, min_samples_leaf=30)
+LINGAUSS = TreeParams(criterion="log_cdf", max_depth=20, min_samples_leaf=5)
+CLASS = TreeParams(criterion="gini", max_depth=20, min_samples_leaf=5)
+
+
+def make_data(n: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-1, 1, size=(n, 3))
+    y = np.sin(3 * X[:, 0]) + X[:, 1] * X[:, 2] + 0.1 * rng.normal(size=n)
+    return X, y
+
+
+def median_time(fn, repeats: int):
+    times, out = [], None
+    for _ in range(repeats):
+        t = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t)
+    return float(np.median(times)), out
+
+
+def mse(model, Xt, yt) -> float:
+    return float(np.mean((model.predict(Xt) - yt) ** 2))
+
+
+def row(label: str, ours: float, ref: float | None, ref_name: str, target: str, note: str = ""):
+    ratio = "" if ref is None else f"{ours / ref:7.2f}"
+    ref_s = "     n/a" if ref is None else f"{ref * 1e3:8.1f}"
+    print(f"{label:34s} {ours * 1e3:9.1f} {ref_s} {ratio:>7s}  {ref_name:26s} {target:14s} {note}")
+
+
+def header(title: str):
+    print(f"\n## {title}")
+    print(
+        f"{'case':34s} {'ours ms':>9s} {'ref ms':>8s} {'ratio':>7s}  {'reference':26s} "
+        f"{'target':14s} note"
+    )
+
+
+def fit_times(sizes, repeats, Xt, yt):
+    header("fit time of each tree kind (ours only; MSE on the test rows)")
+    for n in sizes:
+        X, y = make_data(n)
+        labels = np.digitize(y, [-0.5, 0.5])
+        for name, params, target, r in (
+            ("constant d30 leaf5", CONSTANT, y, repeats),
+            ("linear r2 d20 leaf30", LINEAR, y, repeats),
+            ("lin-Gauss log_cdf d20 leaf5", LINGAUSS, y, max(1, repeats // 2)),
+            ("class gini d20 leaf5", CLASS, labels, repeats),
+        ):
+            t, tree = median_time(lambda p=params, tg=target, X=X: fit_tree(X, tg, p), r)
+            extra = "" if params.criterion == "gini" else f"test MSE {mse(tree, Xt, yt):.4f}"
+            row(f"n={n} {name}", t, None, "-", "-", f"{tree.n_leaves} leaves, {extra}")
+
+
+def vs_sklearn_tree(sizes, repeats):
+    from sklearn.tree import DecisionTreeRegressor
+
+    header("constant-leaf tree vs scikit-learn DecisionTreeRegressor (depth 30, min leaf 5)")
+    for n in sizes:
+        X, y = make_data(n)
+        ref, sk = median_time(
+            lambda X=X, y=y: DecisionTreeRegressor(max_depth=30, min_samples_leaf=5).fit(X, y),
+            repeats,
+        )
+        for split in ("binary", "ternary"):
+            params = TreeParams(max_depth=30, min_samples_leaf=5, split=split)
+            ours, tree = median_time(lambda p=params, X=X, y=y: fit_tree(X, y, p), repeats)
+            same = np.allclose(tree.predict(X), sk.predict(X), atol=1e-12)
+            target = "<= 2.0 @15000" if n == 15000 else ""
+            row(
+                f"n={n} {split}",
+                ours,
+                ref,
+                "DecisionTreeRegressor",
+                target,
+                f"same predictions: {same}",
+            )
+
+
+def vs_linear_tree(sizes, repeats, python: str | None, Xt, yt):
+    header("linear-leaf tree (r2, depth 20, min leaf 30) vs linear-tree LinearTreeRegressor")
+    if not python or not Path(python).exists():
+        print(
+            "linear-tree reference skipped: no python for its venv (--linear-tree-python or "
+            "$LINEAR_TREE_PYTHON); see this file's docstring to create it."
+        )
+        return
+    print(f"(linear-tree 0.3.5 runs in its own venv with scikit-learn 1.5: {python})")
+    for n in sizes:
+        X, y = make_data(n)
+        r = max(1, repeats // 2) if n > 5000 else repeats
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "d.npz")
+            np.savez(path, X=X, y=y, Xt=Xt, yt=yt)
+            done = subprocess.run(
+                [python, "-c", LINEAR_TREE_SCRIPT, path, str(r)],
+                capture_output=True,
+                text=True,
+                check=False,
+            )
+        if done.returncode != 0:
+            print(f"n={n}: linear-tree failed: {done.stderr.strip().splitlines()[-1:]}")
+            continue
+        res = json.loads(done.stdout)
+        ours, tree = median_time(lambda X=X, y=y: fit_tree(X, y, LINEAR), r)
+        speed = np.median(res["times"]) / ours
+        target = ">= 20x @5000" if n == 5000 else ""
+        row(
+            f"n={n} (x{speed:.0f} faster)",
+            ours,
+            float(np.median(res["times"])),
+            "LinearTreeRegressor",
+            target,
+            f"test MSE ours {mse(tree, Xt, yt):.4f} vs {res['mse']:.4f}",
+        )
+
+
+def vs_naive(repeats):
+    header("root split search at n=5000: naive O(n^2) lstsq reference vs ours")
+    X, y = make_data(5000)
+    for criterion in ("r2", "sse"):
+        t0 = time.perf_counter()
+        naive = tree_reference.best_split(X, y[:, None], criterion, min_leaf=1, ternary=False)
+        ref = time.perf_counter() - t0  # one run: it takes long
+        params = TreeParams(criterion=criterion, max_depth=1, split="binary", thresholds="exact")
+        ours, tree = median_time(lambda p=params: fit_tree(X, y, p), repeats)
+        same = (int(tree.feature[0]), float(tree.threshold[0])) == (naive[0], naive[2])
+        row(
+            f"{criterion} root split",
+            ours,
+            ref,
+            "naive reference (1 run)",
+            ">= 100x",
+            f"x{ref / ours:.0f}; same split: {same}",
+        )
+
+
+def vs_extra_trees(repeats):
+    from sklearn.ensemble import ExtraTreesRegressor
+
+    header("forest of 50 random-splitter constant trees vs ExtraTreesRegressor(50), n=15000")
+    X, y = make_data(15000)
+    params = ForestParams(n_estimators=50)  # full depth, min leaf 1, all features, as sklearn
+    r = max(1, repeats // 2)
+    for jobs in (1, 2):
+        ref, _ = median_time(
+            lambda j=jobs: ExtraTreesRegressor(n_estimators=50, n_jobs=j, random_state=0).fit(X, y),
+            r,
+        )
+        fit_forest(X, y, ForestParams(n_estimators=2), n_jobs=jobs)  # start the workers
+        ours, _ = median_time(lambda j=jobs: fit_forest(X, y, params, seed=0, n_jobs=j), r)
+        row(f"n_jobs={jobs}", ours, ref, "ExtraTreesRegressor", "<= 2.0")
+
+
+def lingauss_exact(repeats):
+    header("linear-Gaussian tree (log_cdf, depth 20, min leaf 5) on 5000 rows")
+    X, y = make_data(5000)
+    for leaf in (5, 1):
+        params = TreeParams(criterion="log_cdf", max_depth=20, min_samples_leaf=leaf)
+        cand_t, cand = median_time(lambda p=params: fit_tree(X, y, p), max(1, repeats // 2))
+        exact_p = TreeParams(
+            criterion="log_cdf", max_depth=20, min_samples_leaf=leaf, thresholds="exact"
+        )
+        exact_t, exact = median_time(lambda p=exact_p: fit_tree(X, y, p), 1)
+        ll_c, ll_e = cand.log_prob(X, y).sum(), exact.log_prob(X, y).sum()
+        gap = abs(ll_c - ll_e) / abs(ll_e)
+        row(
+            f"min leaf {leaf}: candidates (255)",
+            cand_t,
+            exact_t,
+            "exact mode (1 run)",
+            "<= 2 s",
+            f"train loglik {ll_c:.1f} vs exact {ll_e:.1f} ({100 * gap:.2f}%, target <= 1%)",
+        )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--sizes", type=int, nargs="+", default=[2000, 5000, 15000, 50000])
+    parser.add_argument("--linear-tree-python", default=os.environ.get("LINEAR_TREE_PYTHON"))
+    args = parser.parse_args()
+    Xt, yt = make_data(5000, seed=1)
+    print(f"armrl tree benchmark: d = 3, medians of {args.repeats} runs unless said")
+    fit_times(args.sizes, args.repeats, Xt, yt)
+    vs_sklearn_tree(args.sizes, args.repeats)
+    vs_linear_tree(
+        [n for n in args.sizes if n <= 5000], args.repeats, args.linear_tree_python, Xt, yt
+    )
+    vs_naive(args.repeats)
+    vs_extra_trees(args.repeats)
+    lingauss_exact(args.repeats)
+
+
+if __name__ == "__main__":
+    main()
