@@ -320,6 +320,22 @@ def evaluate(env_name, params, policy, episodes, start, seed, as_json, output, v
 
 
 @cli.command()
+@click.argument("run_dir", type=click.Path(file_okay=False))
+@click.option("-o", "--output", type=click.Path(file_okay=False), default=None,
+              help="Folder for the PNG files and index.html [default: RUN_DIR/report].")
+@_common
+def report(run_dir, output, verbose, quiet):
+    """Draw a run's learning curves and trajectories (PNG) and an HTML page."""
+    from armrl.report import make_report
+
+    files = make_report(run_dir, output)
+    out = Output(verbose, quiet)
+    for path in files:
+        out.detail(str(path))
+    out.result(f"wrote {len(files) - 1} pictures and {files[-1]}")
+
+
+@cli.command()
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @_common
 def show(files, verbose, quiet):

@@ -1,6 +1,6 @@
 """The stage registry: name -> StageSpec.  A new stage is one module plus one line here."""
 
-from armrl.stages import evaluate, irl, learn, sample
+from armrl.stages import evaluate, expert, irl, learn, sample
 from armrl.stages.base import InputSpec, StageContext, StageSpec
 
 STAGES: dict[str, StageSpec] = {
@@ -8,6 +8,7 @@ STAGES: dict[str, StageSpec] = {
     "learn": learn.STAGE,
     "evaluate": evaluate.STAGE,
     "irl": irl.STAGE,
+    "expert": expert.STAGE,
 }
 
 __all__ = ["STAGES", "InputSpec", "StageContext", "StageSpec"]

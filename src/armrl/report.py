@@ -1,0 +1,184 @@
+"""``armrl report RUN_DIR``: learning curves, trajectories and an HTML page (SPEC 4.9).
+
+Reads what the stages of a run wrote (``<task>/<stage>/stage.json`` tells
+each stage's kind): every ``curve.parquet`` becomes a learning curve (mean
+and interquartile band over learners), every learner's ``trajectories.parquet``
+a position / velocity plot against time beside the task's demonstrations
+(the first stage of kind ``preprocess`` or ``expert``).
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from armrl.errors import InputDataError
+from armrl.io.atomic import atomic_path, atomic_write_text
+from armrl.io.tables import read_table
+from armrl.io.transitions import read_transitions
+
+DEMO_KINDS = ("preprocess", "expert")
+
+
+@dataclass
+class TaskRuns:
+    """What one task's stages left that the report can draw."""
+
+    task: str
+    curves: dict[str, Path] = field(default_factory=dict)  # stage -> curve.parquet
+    trajectories: dict[str, Path] = field(default_factory=dict)  # stage -> trajectories
+    demos: Path | None = None
+
+
+def scan_run(run_dir: Path) -> list[TaskRuns]:
+    """The drawable outputs of every task of a run folder, tasks and stages in name order."""
+    if not run_dir.is_dir():
+        raise InputDataError(f"{run_dir}: run folder not found")
+    tasks = []
+    for task_dir in sorted(p for p in run_dir.iterdir() if p.is_dir() and p.name != "report"):
+        runs = TaskRuns(task_dir.name)
+        for stage_dir in sorted(p for p in task_dir.iterdir() if p.is_dir()):
+            try:
+                record = json.loads((stage_dir / "stage.json").read_text())
+            except (OSError, ValueError):
+                continue
+            outputs = {k: stage_dir / v["path"] for k, v in record.get("outputs", {}).items()}
+            if "curve" in outputs:
+                runs.curves[stage_dir.name] = outputs["curve"]
+            if "trajectories" in outputs and "curve" in outputs:
+                runs.trajectories[stage_dir.name] = outputs["trajectories"]
+            if record.get("uses") in DEMO_KINDS and runs.demos is None:
+                runs.demos = outputs.get("transitions")
+        if runs.curves or runs.trajectories:
+            tasks.append(runs)
+    if not tasks:
+        raise InputDataError(f"{run_dir}: no learning stage outputs to report")
+    return tasks
+
+
+def make_report(run_dir: str | os.PathLike, out_dir: str | os.PathLike | None = None
+                ) -> list[Path]:
+    """Draw every task's curves and trajectories as PNG and write ``index.html``;
+    returns the files written (in ``RUN_DIR/report/`` by default)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    run_dir = Path(run_dir)
+    out = Path(out_dir) if out_dir else run_dir / "report"
+    out.mkdir(parents=True, exist_ok=True)
+    written, sections = [], []
+    for runs in scan_run(run_dir):
+        pictures = []
+        if runs.curves:
+            pictures.append(_save(plot_curves(runs), out / f"{runs.task}_curves.png"))
+        for stage, path in runs.trajectories.items():
+            fig = plot_trajectories(path, runs.demos, f"{runs.task} / {stage}")
+            pictures.append(_save(fig, out / f"{runs.task}_{stage}_trajectories.png"))
+        written += pictures
+        sections.append((runs.task, [p.name for p in pictures], _summaries(runs)))
+    page = out / "index.html"
+    atomic_write_text(page, _html(run_dir.name, sections))
+    return [*written, page]
+
+
+def curve_stats(path: Path, column: str = "mean_return") -> tuple[np.ndarray, ...]:
+    """(cycles, median, 25th, 75th percentile, mean) of ``column`` over learners."""
+    cols, _ = read_table(path, required=("learner", "cycle", column))
+    cycles = np.unique(cols["cycle"])
+    values = np.full((len(cycles), int(cols["learner"].max()) + 1), np.nan)
+    values[np.searchsorted(cycles, cols["cycle"]), cols["learner"]] = cols[column]
+    q25, q50, q75 = np.nanpercentile(values, [25, 50, 75], axis=1)
+    return cycles, q50, q25, q75, np.nanmean(values, axis=1)
+
+
+def plot_curves(runs: TaskRuns):
+    """Mean return (line) and interquartile band over learners, per learning stage."""
+    import matplotlib.pyplot as plt
+
+    fig, (ax_r, ax_s) = plt.subplots(1, 2, figsize=(11, 4))
+    for stage, path in runs.curves.items():
+        cycles, _, q25, q75, mean = curve_stats(path)
+        (line,) = ax_r.plot(cycles + 1, mean, label=stage)
+        ax_r.fill_between(cycles + 1, q25, q75, color=line.get_color(), alpha=0.2)
+        success = curve_stats(path, "success_rate")[-1]
+        ax_s.plot(cycles + 1, success, color=line.get_color(), label=stage)
+    ax_r.set(xlabel="cycle (learning episodes)", ylabel="return (true reward)",
+             title=f"{runs.task}: mean and interquartile band over learners")
+    ax_s.set(xlabel="cycle (learning episodes)", ylabel="success rate", ylim=(-0.02, 1.02),
+             title="mean success rate")
+    ax_r.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def plot_trajectories(path: Path, demos: Path | None, title: str):
+    """State variables against time of the learner's episodes (Fig. 4.3) and demonstrations."""
+    import matplotlib.pyplot as plt
+
+    tr = read_transitions(path)
+    d = len(tr.state_names)
+    fig, axes = plt.subplots(1, d, figsize=(5.5 * d, 4), squeeze=False)
+    dt = _step_seconds(tr.domain)
+    if demos is not None and Path(demos).is_file():
+        demo = read_transitions(demos)
+        for i, ep in enumerate(np.unique(demo.episode)[:10]):
+            rows = demo.episode == ep
+            for j, ax in enumerate(axes[0]):
+                ax.plot(demo.step[rows] * dt, demo.s[rows, j], color="0.6", lw=0.8,
+                        label="demonstrations" if i == 0 else None)
+    labels = tr.extra.get("label", np.full(len(tr), "policy"))
+    for ep in np.unique(tr.episode):
+        rows = tr.episode == ep
+        label = str(labels[rows][0]).replace("_", " ")
+        if "cycle" in tr.extra:
+            label += f" (cycle {int(tr.extra['cycle'][rows][0]) + 1})"
+        for j, ax in enumerate(axes[0]):
+            ax.plot(tr.step[rows] * dt, tr.s[rows, j], lw=1.6, label=label)
+    for j, ax in enumerate(axes[0]):
+        ax.set(xlabel="time (s)" if dt != 1 else "step", ylabel=tr.state_names[j], title=title)
+    axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def _step_seconds(domain: str) -> float:
+    from armrl.envs import ENVS
+
+    cls = ENVS[domain].cls if domain in ENVS else None
+    return float(getattr(cls, "dt", getattr(cls, "tau", 1.0))) if cls else 1.0
+
+
+def _save(fig, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _summaries(runs: TaskRuns) -> list[str]:
+    lines = []
+    for stage, path in runs.curves.items():
+        cycles, _, _, _, mean = curve_stats(path)
+        success = curve_stats(path, "success_rate")[-1]
+        window = max(1, len(cycles) // 10)
+        lines.append(f"{stage}: mean return over the last {window} cycles "
+                     f"{np.mean(mean[-window:]):.1f}, success {np.mean(success[-window:]):.0%}")
+    return lines
+
+
+def _html(run: str, sections: list[tuple[str, list[str], list[str]]]) -> str:
+    body = [f"<h1>armrl run {html.escape(run)}</h1>"]
+    for task, pictures, lines in sections:
+        body.append(f"<h2>{html.escape(task)}</h2><ul>")
+        body += [f"<li>{html.escape(line)}</li>" for line in lines]
+        body.append("</ul>")
+        body += [f'<img src="{html.escape(p)}" style="max-width:100%">' for p in pictures]
+    return ("<!doctype html><html><head><meta charset='utf-8'><title>armrl report</title>"
+            "</head><body>" + "\n".join(body) + "</body></html>\n")

@@ -1,0 +1,56 @@
+"""Stage ``expert``: train a DPG expert on the true reward and roll it out (§4.5.3).
+
+The thesis's IRL protocol for domains with a known reward: the expert's
+policy, then ``n`` transitions of it (whole episodes from the evaluation
+starts) as the demonstrations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+from armrl.io.transitions import write_transitions
+from armrl.params import Interval, params_dict
+from armrl.rl.learn import START_CHOICES, LearnParams, learn
+from armrl.rl.policies import save_policy
+from armrl.rl.rollout import rollout_policy
+from armrl.stages.base import StageContext, StageSpec
+from armrl.stages.sample import summarize
+
+
+@dataclass(frozen=True)
+class ExpertParams(LearnParams):
+    """``learn`` settings for the expert plus the number of demonstration transitions.
+
+    Attributes
+    ----------
+    n : transitions rolled out from the expert's best policy.
+    """
+
+    n: int = 3000
+
+    constraints: ClassVar = {**LearnParams.constraints, "n": Interval(1)}
+
+
+def run(ctx: StageContext) -> dict:
+    env = ctx.make_env()
+    rng = ctx.rng()
+    result = learn(env, ctx.params, rng)
+    learner, cycle = result.best()
+    policy = result.policy(result.theta_best[learner])
+    save_policy(ctx.outputs["policy"], policy,
+                {**params_dict(ctx.params), "learner": learner, "cycle": cycle})
+    demos = rollout_policy(env, policy, ctx.params.n, rng, start=START_CHOICES[ctx.params.start])
+    write_transitions(ctx.outputs["transitions"], demos)
+    return {"expert_return": float(result.mean_return[cycle, learner]), "cycle": cycle,
+            **summarize(demos)}
+
+
+STAGE = StageSpec(
+    name="expert",
+    help="a DPG expert trained on the true reward, and its demonstrations",
+    params=ExpertParams,
+    run=run,
+    outputs={"policy": "policy.joblib", "transitions": "transitions.parquet"},
+)
