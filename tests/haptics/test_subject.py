@@ -92,6 +92,17 @@ def test_forces_and_speeds_stay_inside_the_simulator_bounds(goal, k):
         assert -0.02 < tr["x"].min() and tr["x"].max() < 0.15
 
 
+@pytest.mark.parametrize("k", [0.0, 3.0])
+def test_a_hasty_person_is_held_to_the_force_and_speed_limits(k):
+    hasty = Person(reaction_median=0.2, fitts_a=0.02, fitts_b=0.02)
+    quiet = replace(MODEL, motor_noise=0.0)  # without noise the limits hold exactly
+    for seed in range(3):
+        tr = trial(goal=0.1081, k=k, seed=seed, model=quiet, person=hasty).truth
+        assert np.abs(tr["f"]).max() <= MODEL.peak_force * 1.001
+        assert np.abs(tr["xdot"]).max() <= MODEL.peak_speed * 1.001
+    assert np.abs(tr["xdot"]).max() > 0.9 * MODEL.peak_speed or k > 0  # the limit binds
+
+
 def test_sensor_readings_integrate_to_the_joint_angles(far_fast):
     q = cumulative_trapezoid(far_fast.dq, far_fast.t, axis=0, initial=0.0)
     assert np.abs(q - far_fast.q).max() < 2e-3  # rad; a few slots of 1.6e-4 rad

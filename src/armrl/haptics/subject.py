@@ -6,12 +6,14 @@ One trial, in order:
 2. **Primary sub-movement**: a minimum-jerk reach (Flash & Hogan 1985) whose
    duration follows Fitts' law (Shannon form) for the target width
    2 x 0.0054 m, lengthened in proportion to the resistance (people slow
-   down under a viscous load) and, if still needed, until the planned force
-   against the pen mass and the resistance stays below ``peak_force``; a
-   per-trial log-normal factor varies it.  The aimed endpoint falls
-   short by ``undershoot`` of the distance and scatters with a standard
-   deviation that grows with the average speed ``D/T`` (Schmidt et al. 1979),
-   hence with the distance.
+   down under a viscous load), times a per-trial log-normal factor.  The
+   aimed endpoint falls short by ``undershoot`` of the distance and scatters
+   with a standard deviation that grows with the average speed ``D/T``
+   (Schmidt et al. 1979), hence with the distance.  If the reach so planned
+   needs more applied force than ``peak_force`` against the pen mass and the
+   resistance, or a higher peak speed than ``peak_speed``, it is slowed down
+   until it does not (these two keep the demonstrations inside the arm
+   simulator's bounds, 1 N and 0.5 m/s, noise included).
 3. **Signal-dependent motor noise** (Harris & Wolpert 1998): the executed
    velocity is the planned one times ``1 + eps(t)``, ``eps`` a Gaussian noise
    of standard deviation ``motor_noise`` through a cascade of first-order
@@ -50,7 +52,12 @@ from armrl.haptics.kinematics import (
     inverse_kinematics,
     joint_velocity,
 )
-from armrl.haptics.minjerk import effort_duration, fitts_duration, minimum_jerk_shape
+from armrl.haptics.minjerk import (
+    PEAK_SPEED_SHAPE,
+    effort_duration,
+    fitts_duration,
+    minimum_jerk_shape,
+)
 from armrl.haptics.noise import smooth_noise
 from armrl.haptics.sensors import DEFAULT_ENCODER, SlotEncoder, sense_joint_velocities
 from armrl.params import Interval
@@ -73,6 +80,7 @@ class SubjectModel:
         (per N s/m): the duration is ``fitts * (1 + load_slowing * k)``.
     duration_sigma : log-sd of the per-trial duration factor (clipped to 2 sd).
     peak_force : largest applied force (N) a person plans for a sub-movement.
+    peak_speed : largest pen speed (m/s) a person plans for a sub-movement.
     undershoot : fraction of the remaining distance the aimed endpoint falls short.
     scatter_base : endpoint standard deviation at zero speed (m).
     scatter_slope : growth of the endpoint standard deviation with ``D/T`` (s).
@@ -98,6 +106,7 @@ class SubjectModel:
     target_width: float = 2.0 * GOAL_HALF_WIDTH
     duration_sigma: float = 0.08
     peak_force: float = 0.7
+    peak_speed: float = 0.38
     undershoot: float = 0.02
     scatter_base: float = 0.0005
     scatter_slope: float = 0.025
@@ -120,6 +129,7 @@ class SubjectModel:
             "timing_sigma", "wall_noise", "return_delay", "tail", "person_sigma",
             "load_slowing")},
         "fitts_b": Interval(1e-6), "target_width": Interval(1e-6), "peak_force": Interval(1e-6),
+        "peak_speed": Interval(1e-3),
         "muscle_taus": Items(Interval(1e-4), 1), "wall_taus": Items(Interval(1e-4), 1),
         "max_corrections": Interval(0, 10),
     }
@@ -274,14 +284,16 @@ def _submovement(distance: float, aim: float, resistance: float, person: Person,
     """
     d = abs(distance)
     fitts = fitts_duration(d, model.target_width, person.fitts_a, person.fitts_b)
-    nominal = max(fitts * (1.0 + model.load_slowing * resistance),
-                  effort_duration(d, resistance, mass, model.peak_force))
     factor = np.exp(np.clip(model.duration_sigma * rng.standard_normal(), -2 * model.duration_sigma,
                             2 * model.duration_sigma))
-    n = max(round(nominal * factor * fs), 2)
-    duration = n / fs
+    duration = fitts * (1.0 + model.load_slowing * resistance) * factor
     scatter = model.scatter_base + model.scatter_slope * d / duration
     amplitude = aim + scatter * rng.standard_normal()
+    # never plan more force than peak_force, nor more speed than peak_speed
+    duration = max(duration, effort_duration(amplitude, resistance, mass, model.peak_force),
+                   PEAK_SPEED_SHAPE * abs(amplitude) / model.peak_speed)
+    n = max(int(np.ceil(duration * fs)), 2)  # rounded up: the limits hold on the grid
+    duration = n / fs
     _, ds, _ = minimum_jerk_shape(np.arange(n + 1) / n)
     eps = model.motor_noise * smooth_noise(n + 1, 1.0 / fs, model.muscle_taus, rng)
     v = amplitude / duration * ds * (1.0 + eps)
