@@ -1,0 +1,204 @@
+"""Fitted Q-Iteration with continuous actions on regression trees (thesis Ch. 5, SPEC 4.5).
+
+    Alg. 5.3  for k in 1..N_init:   Q_k(s) <- tree on (s) of  r + gamma * Q_{k-1}(s')
+    Alg. 5.4  T_0 on (s, a) of r + gamma * Q_init(s');
+              for k in 1..N_FQI:    T_k on (s, a) of r + gamma * Q-MAX(T_{k-1}, s')
+    pi_tree(s) = argmax_a T_last(s, a)   (exact over the tree's action intervals, §5.2.1)
+    pi_tabular = LINEARIZE-POLICY(phi, states, pi_tree(states))   (Alg. 6.5)
+
+The thesis's step 5 lost its gamma; it is restored.  A terminal transition
+has no bootstrap term; truncation is not termination.  ``N_FQI`` counts the
+Q-MAX backups: ``N_FQI = 0`` fits one state-action tree on the sampling
+policy's Q.  With ``ensemble = N > 1`` every Q is the mean of N extra-trees
+(binary random splits), whose Q-MAX stays exact for one action dimension
+(merged action breakpoints).  Iterations stop early once the fraction of
+states whose greedy action changed and the Bellman residual are both below
+their tolerances.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from armrl.envs.core import ArmrlEnv
+from armrl.io.transitions import Transitions
+from armrl.params import Choice, Interval
+from armrl.rl.basis import TabularBasis
+from armrl.rl.policies import POLICY_TYPES, LinearPolicy
+from armrl.trees import Forest, Tree, TreeParams, argmax_action, fit_forest, fit_tree, q_max
+from armrl.trees.params import ForestParams
+
+
+@dataclass(frozen=True)
+class FQIParams:
+    """Parameters of continuous FQI.
+
+    Attributes
+    ----------
+    gamma : discount (default: the domain's).
+    n_init : iterations of Alg. 5.3 (state-only trees: the sampling policy's Q).
+    n_fqi : Q-MAX backups of Alg. 5.4.
+    max_depth : depth limit of every Q-tree (the thesis's 30, effectively unlimited).
+    min_leaf : smallest leaf (1 overfits: SPEC 4.5).
+    ensemble : 1 = one ternary tree (the thesis); N > 1 = N averaged extra-trees.
+    rule : pi_tree's action in its best interval: ``"midpoint"`` or ``"uniform"``.
+    tol_changed, tol_residual : early stop when the fraction of sample states whose
+        greedy action changed, and the RMS Bellman residual, are both below these.
+    bins : tabular basis of pi_tabular (default: the domain's learner basis).
+    n_jobs : workers fitting an ensemble's trees (same result for any value).
+    """
+
+    gamma: float | None = None
+    n_init: int = 100
+    n_fqi: int = 5
+    max_depth: int = 30
+    min_leaf: int = 5
+    ensemble: int = 1
+    rule: str = "midpoint"
+    tol_changed: float = 0.0
+    tol_residual: float = 0.0
+    bins: tuple[int, ...] | None = None
+    n_jobs: int = 1
+
+    constraints: ClassVar = {
+        "gamma": Interval(0.0, 1.0), "n_init": Interval(0), "n_fqi": Interval(0),
+        "max_depth": Interval(1), "min_leaf": Interval(1), "ensemble": Interval(1),
+        "rule": Choice(("midpoint", "uniform")), "tol_changed": Interval(0.0, 1.0),
+        "tol_residual": Interval(0.0), "n_jobs": Interval(1)}
+
+
+class TreePolicy:
+    """pi_tree: the greedy action of a Q-tree (or forest) within the action bounds."""
+
+    def __init__(self, model: Tree | Forest, bounds: np.ndarray, rule: str = "midpoint",
+                 seed: int = 0) -> None:
+        self.model, self.bounds, self.rule, self.seed = model, np.asarray(bounds), rule, seed
+        self._rng = np.random.default_rng(seed)
+
+    def act(self, s: np.ndarray) -> np.ndarray:
+        return argmax_action(self.model, s, self.bounds, rule=self.rule, rng=self._rng)
+
+    def to_data(self) -> dict:
+        kind = "forest" if isinstance(self.model, Forest) else "tree"
+        return {"type": "q_tree", "model_kind": kind, "model": self.model.to_dict(),
+                "bounds": self.bounds, "rule": self.rule, "seed": self.seed}
+
+    @classmethod
+    def from_data(cls, data: dict) -> TreePolicy:
+        model_cls = Forest if data["model_kind"] == "forest" else Tree
+        return cls(model_cls.from_dict(data["model"]), data["bounds"], data["rule"],
+                   data["seed"])
+
+
+POLICY_TYPES["q_tree"] = TreePolicy
+
+
+@dataclass
+class FQIResult:
+    """The last Q-model, both policies and the per-iteration log."""
+
+    model: Tree | Forest
+    pi_tree: TreePolicy
+    pi_tabular: LinearPolicy
+    log: dict[str, list] = field(default_factory=dict)
+    settings: dict[str, Any] = field(default_factory=dict)
+
+
+def linearize_policy(basis: TabularBasis, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    """Alg. 6.5: theta = least squares from phi(states) to the actions, (n_features, d_a).
+
+    phi is one-hot, so each cell's weight is the mean action of its states;
+    a cell without states gets 0 (the minimum-norm solution)."""
+    cells = basis.index(states)
+    count = np.bincount(cells, minlength=basis.n_features)[:, None]
+    total = np.stack([np.bincount(cells, weights=actions[:, j], minlength=basis.n_features)
+                      for j in range(actions.shape[1])], axis=1)
+    return np.divide(total, count, out=np.zeros_like(total), where=count > 0)
+
+
+def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
+                       rng: np.random.Generator, reward: np.ndarray | None = None,
+                       progress=None) -> FQIResult:
+    """Continuous FQI (Alg. 5.3 then 5.4) on ``samples``; rewards ``reward`` if given
+    (a relabelling), else the samples' own (which must then be known)."""
+    r = samples.r if reward is None else np.asarray(reward, dtype=float)
+    s, a, s2 = samples.s, samples.a, samples.s2
+    gamma = env.gamma if params.gamma is None else params.gamma
+    not_end = ~samples.terminated  # truncation is not termination: it bootstraps
+    bounds = np.column_stack([env.action_space.low, env.action_space.high])
+    fit = _fitter(env, params, rng)
+    log = {k: [] for k in ("phase", "iteration", "nodes", "depth", "bellman_residual",
+                           "mean_q", "changed", "time_s")}
+    total = params.n_init + params.n_fqi + 1
+    q_next = np.zeros(len(s))
+    for k in range(params.n_init):  # Alg. 5.3: the sampling policy's Q, states only
+        t0 = time.perf_counter()
+        y = r + gamma * np.where(not_end, q_next, 0.0)
+        model = fit(s, y, with_actions=False)
+        q_next = model.predict(s2)
+        _record(log, "init", k, model, y, model.predict(s), np.nan, t0)
+        if progress:
+            progress(k + 1, total)
+    sa = np.column_stack([s, a])
+    greedy = None
+    for k in range(params.n_fqi + 1):  # Alg. 5.4 (gamma restored, no terminal bootstrap)
+        t0 = time.perf_counter()
+        y = r + gamma * np.where(not_end, q_next, 0.0)
+        model = fit(sa, y, with_actions=True)
+        q_next = q_max(model, s2, bounds)
+        new_greedy = argmax_action(model, s, bounds, rule="midpoint")
+        changed = np.nan if greedy is None else float(np.mean(
+            np.any(np.abs(new_greedy - greedy) > 1e-12, axis=1)))
+        greedy = new_greedy
+        residual_target = r + gamma * np.where(not_end, q_next, 0.0)
+        _record(log, "fqi", k, model, residual_target, model.predict(sa), changed, t0)
+        if progress:
+            progress(params.n_init + k + 1, total)
+        if k > 0 and changed <= params.tol_changed and \
+                log["bellman_residual"][-1] <= params.tol_residual:
+            break
+    cfg = env.dpg_defaults()
+    basis = TabularBasis(cfg["basis_low"], cfg["basis_high"], params.bins or cfg["bins"])
+    seed = int(rng.integers(2**31))
+    pi_tree = TreePolicy(model, bounds, params.rule, seed)
+    states = np.concatenate([s, s2])  # Alg. 6.5: pre- and post-transition states
+    theta = linearize_policy(basis, states, argmax_action(model, states, bounds, params.rule,
+                                                          np.random.default_rng(seed)))
+    return FQIResult(model, pi_tree, LinearPolicy(basis, theta), log,
+                     {"gamma": gamma, "bins": list(basis.bins), "iterations": len(log["phase"])})
+
+
+def _fitter(env: ArmrlEnv, params: FQIParams, rng: np.random.Generator):
+    """fit(X, y, with_actions) -> a constant-leaf Q-model (tree or forest)."""
+    names_s, names_a = list(env.state_names), list(env.action_names)
+
+    def fit(X: np.ndarray, y: np.ndarray, with_actions: bool):
+        names = names_s + (names_a if with_actions else [])
+        roles = ["state"] * len(names_s) + (["action"] * len(names_a) if with_actions else [])
+        if params.ensemble == 1:
+            tree = TreeParams(criterion="sse", split="ternary", max_depth=params.max_depth,
+                              min_samples_leaf=params.min_leaf)
+            return fit_tree(X, y, tree, roles=roles, feature_names=names, rng=rng)
+        tree = TreeParams(criterion="sse", splitter="random", split="binary",
+                          max_depth=params.max_depth, min_samples_leaf=params.min_leaf)
+        return fit_forest(X, y, ForestParams(n_estimators=params.ensemble, tree=tree),
+                          roles=roles, feature_names=names, seed=int(rng.integers(2**31)),
+                          n_jobs=params.n_jobs)
+    return fit
+
+
+def _record(log: dict, phase: str, k: int, model, target: np.ndarray, fitted: np.ndarray,
+            changed: float, t0: float) -> None:
+    trees = model.trees if isinstance(model, Forest) else [model]
+    log["phase"].append(phase)
+    log["iteration"].append(k)
+    log["nodes"].append(int(np.mean([t.node_count for t in trees])))
+    log["depth"].append(int(max(t.max_depth for t in trees)))
+    log["bellman_residual"].append(float(np.sqrt(np.mean((fitted - target) ** 2))))
+    log["mean_q"].append(float(np.mean(fitted)))
+    log["changed"].append(changed)
+    log["time_s"].append(time.perf_counter() - t0)
