@@ -1,0 +1,138 @@
+import numpy as np
+import pytest
+
+from armrl.envs.core import ArmrlEnv
+from armrl.envs.spaces import Box
+from armrl.io.transitions import Transitions
+from armrl.rl.basis import TabularBasis
+from armrl.rl.fqi import FQIParams, fitted_q_iteration, linearize_policy
+from armrl.rl.policies import load_policy, save_policy
+from armrl.trees import q_max
+
+
+class ChainEnv(ArmrlEnv):
+    """States 0, 1, 2 on a line; a > 0 steps right, a <= 0 left; state 2 ends with reward 1."""
+
+    name = "chain"
+    state_names = ("pos",)
+    action_names = ("move",)
+    gamma = 0.9
+    max_episode_steps = 20
+
+    def __init__(self):
+        super().__init__()
+        self.observation_space = Box([0.0], [2.0])
+        self.action_space = Box([-1.0], [1.0])
+        self.start_space = self.sampling_space = Box([0.0], [0.0])
+
+    @property
+    def params(self):
+        return {}
+
+    def dynamics(self, s, a):
+        return np.clip(s + np.where(a > 0, 1.0, -1.0), 0.0, 2.0)
+
+    def outcome(self, s, a, s2):
+        terminated = s2[:, 0] == 2.0
+        return terminated * 1.0, terminated
+
+    def is_success(self, terminated, truncated):
+        return terminated
+
+    def dpg_defaults(self):
+        return {"bins": (3,), "basis_low": (-0.5,), "basis_high": (2.5,)}
+
+
+def chain_samples(pairs, repeat=3):
+    """Transitions of the chain for the given (state, action) pairs."""
+    env = ChainEnv()
+    s = np.array([[p] for p, _ in pairs] * repeat, dtype=float)
+    a = np.array([[m] for _, m in pairs] * repeat, dtype=float)
+    s2 = env.dynamics(s, a)
+    r, term = env.outcome(s, a, s2)
+    n = len(s)
+    return env, Transitions(episode=np.arange(n), step=np.zeros(n), s=s, a=a, s2=s2, r=r,
+                            terminated=term, truncated=np.zeros(n, bool),
+                            state_names=env.state_names, action_names=env.action_names)
+
+
+ALL = [(p, m) for p in (0.0, 1.0) for m in (-0.75, -0.25, 0.25, 0.75)]
+
+
+def test_fqi_converges_to_the_known_q_star_of_a_chain():
+    env, samples = chain_samples(ALL)
+    out = fitted_q_iteration(samples, env, FQIParams(n_init=0, n_fqi=80, min_leaf=1),
+                             np.random.default_rng(0))
+    # Q*(1, right) = 1; Q*(0, right) = 0.9; Q*(s, left) = 0.9 * V*(max(s - 1, 0)) = 0.81
+    q = out.model.predict(np.array([[1, 0.5], [0, 0.5], [1, -0.5], [0, -0.5]]))
+    np.testing.assert_allclose(q, [1.0, 0.9, 0.81, 0.81], atol=1e-3)
+    np.testing.assert_allclose(q_max(out.model, np.array([[0.0], [1.0]]), [[-1, 1]]),
+                               [0.9, 1.0], atol=1e-3)
+    assert np.all(out.pi_tree.act(np.array([[0.0], [1.0]])) > 0)  # always step right
+    assert np.all(out.pi_tabular.theta[:2] > 0)
+
+
+def test_the_bottleneck_of_5_2_3_and_expert_samples_that_fix_it():
+    without = [(p, m) for p, m in ALL if not (p == 1.0 and m > 0)]  # no 1 -> 2 transition
+    env, samples = chain_samples(without)
+    out = fitted_q_iteration(samples, env, FQIParams(n_init=5, n_fqi=30, min_leaf=1),
+                             np.random.default_rng(0))
+    v = q_max(out.model, np.array([[0.0], [1.0]]), [[-1, 1]])
+    assert np.all(v < 1e-9)  # the goal's value never reaches states 0 and 1
+    _, expert = chain_samples([(0.0, 0.6), (1.0, 0.6)], repeat=2)  # an expert's path
+    both = Transitions(**{k: np.concatenate([getattr(samples, k), getattr(expert, k)])
+                          for k in ("episode", "step", "s", "a", "s2", "r", "terminated",
+                                    "truncated")},
+                       state_names=env.state_names, action_names=env.action_names)
+    fixed = fitted_q_iteration(both, env, FQIParams(n_init=5, n_fqi=30, min_leaf=1),
+                               np.random.default_rng(0))
+    np.testing.assert_allclose(q_max(fixed.model, np.array([[0.0], [1.0]]), [[-1, 1]]),
+                               [0.9, 1.0], atol=1e-3)
+
+
+def test_terminal_transitions_do_not_bootstrap_and_truncation_does():
+    env, samples = chain_samples([(1.0, 0.5), (0.0, -0.5)], repeat=4)
+    # relabel: reward 0 everywhere; a bootstrap through the terminal state would leak value
+    out = fitted_q_iteration(samples, env, FQIParams(n_init=3, n_fqi=3, min_leaf=1),
+                             np.random.default_rng(0), reward=np.zeros(len(samples)))
+    assert np.all(out.model.predict(np.column_stack([samples.s, samples.a])) == 0)
+    # a truncated (not terminated) step at state 0 still bootstraps on its successor's value
+    samples.truncated[:] = True
+    r = np.where(samples.s[:, 0] == 0.0, 1.0, 0.0)  # reward 1 at state 0 (self loop)
+    out = fitted_q_iteration(samples, env, FQIParams(n_init=0, n_fqi=60, min_leaf=1),
+                             np.random.default_rng(0), reward=r)
+    assert out.model.predict(np.array([[0.0, -0.5]]))[0] == pytest.approx(10.0, abs=0.05)
+
+
+def test_linearize_policy_is_the_least_squares_fit_on_one_hot_cells():
+    basis = TabularBasis((0.0,), (1.0,), (2,))
+    states = np.array([[0.1], [0.2], [0.8]])
+    actions = np.array([[1.0], [0.0], [-0.5]])
+    theta = linearize_policy(basis, states, actions)
+    phi = basis.features(states)
+    expected = np.linalg.lstsq(phi, actions, rcond=None)[0]
+    np.testing.assert_allclose(theta, expected)
+
+
+def test_same_samples_and_seed_give_the_same_policies_byte_for_byte(tmp_path):
+    env, samples = chain_samples(ALL)
+    p = FQIParams(n_init=2, n_fqi=3, min_leaf=1, ensemble=4)
+    a = fitted_q_iteration(samples, env, p, np.random.default_rng(7))
+    b = fitted_q_iteration(samples, env, p, np.random.default_rng(7))
+    for name in ("pi_tree", "pi_tabular"):
+        save_policy(tmp_path / f"a_{name}.joblib", getattr(a, name))
+        save_policy(tmp_path / f"b_{name}.joblib", getattr(b, name))
+        assert (tmp_path / f"a_{name}.joblib").read_bytes() == \
+            (tmp_path / f"b_{name}.joblib").read_bytes()
+    back = load_policy(tmp_path / "a_pi_tree.joblib")
+    s = np.array([[0.0], [1.0]])
+    np.testing.assert_array_equal(back.act(s), a.pi_tree.act(s))
+
+
+def test_early_stop_when_nothing_changes():
+    env, samples = chain_samples(ALL)
+    out = fitted_q_iteration(samples, env, FQIParams(n_init=0, n_fqi=200, min_leaf=1,
+                                                     tol_changed=0.0, tol_residual=1e-6),
+                             np.random.default_rng(0))
+    assert len(out.log["phase"]) < 200
+    assert out.log["changed"][-1] == 0.0 and out.log["bellman_residual"][-1] <= 1e-6
