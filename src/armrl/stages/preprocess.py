@@ -27,10 +27,11 @@ import numpy as np
 from scipy.integrate import cumulative_trapezoid
 from scipy.ndimage import uniform_filter1d
 
+from armrl.envs.arm import ArmEnv
 from armrl.errors import InputDataError, ParameterError
 from armrl.haptics.fields import Items, validate_fields
 from armrl.haptics.kinematics import PhantomGeometry, cartesian_velocity
-from armrl.haptics.subject import GOAL_HALF_WIDTH, PEN_MASS
+from armrl.haptics.subject import PEN_MASS
 from armrl.io.atomic import atomic_dir
 from armrl.io.rawlogs import LogChecks, RawTrial, SkippedTrial, TrialEntry, read_raw_logs
 from armrl.io.transitions import Transitions, write_transitions
@@ -39,7 +40,6 @@ from armrl.params import Choice, Interval
 STATE_NAMES = ("x", "xdot")
 ACTION_NAMES = ("f",)
 SPLIT_KEYS = ("subject", "resistance", "goal", "trial")
-STOP_VELOCITY = 0.01  # m/s, |xdot| at or below counts as stopped (SPEC 2.1)
 
 
 @dataclass(frozen=True)
@@ -353,7 +353,8 @@ def _summarize(trial: RawTrial, part: dict[str, np.ndarray],
                params: PreprocessParams) -> TrialSummary:
     s = np.vstack([part["s"], part["s2"][-1:]])
     goal = trial.entry.goal
-    inside = (np.abs(s[:, 0] - goal) <= GOAL_HALF_WIDTH) & (np.abs(s[:, 1]) <= STOP_VELOCITY)
+    inside = ((np.abs(s[:, 0] - goal) <= ArmEnv.goal_tolerance)
+              & (np.abs(s[:, 1]) <= ArmEnv.velocity_tolerance))
     first = np.flatnonzero(inside)
     e = trial.entry
     return TrialSummary(file=e.file, subject=e.subject, resistance=e.resistance, goal=e.goal,
