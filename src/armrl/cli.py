@@ -288,6 +288,62 @@ def irl(expert, random_, algorithm, gamma, max_depth, min_leaf, features, prefer
     out.result(f"  wrote {output} ({report['fit_time_s']:.2f} s)")
 
 
+EPILOG_FQI = """\b
+Examples:
+  armrl fqi --samples random.parquet --samples expert.parquet --reward reward.joblib \\
+      --gamma 0.99 --n-init 100 --n-fqi 5 --max-depth 30 -o fqi/
+  armrl fqi --samples random.parquet --reward true --ensemble 50 --jobs 2 -o fqi/
+"""
+
+
+@cli.command(epilog=EPILOG_FQI)
+@click.option("--samples", multiple=True, required=True, type=click.Path(dir_okay=False),
+              help="Transitions (repeatable: random and expert samples are joined).")
+@click.option("--reward", default=None, metavar="REWARD.joblib|true",
+              help="Relabel rewards with a reward artifact or the true reward "
+              "[default: the samples' own].")
+@click.option("--gamma", type=float, default=None, help="Discount [default: the domain's].")
+@click.option("--n-init", type=int, default=100, show_default=True,
+              help="Iterations of Alg. 5.3 (state-only trees).")
+@click.option("--n-fqi", type=int, default=5, show_default=True,
+              help="Q-MAX backups of Alg. 5.4.")
+@click.option("--max-depth", type=int, default=30, show_default=True)
+@click.option("--min-leaf", type=int, default=5, show_default=True,
+              help="Smallest leaf of the Q-trees (1 overfits).")
+@click.option("--ensemble", type=int, default=1, show_default=True,
+              help="1: one ternary tree (the thesis); N: N averaged extra-trees.")
+@click.option("--rule", type=click.Choice(["midpoint", "uniform"]), default="midpoint",
+              show_default=True, help="pi_tree's action in its best interval.")
+@click.option("--tol-changed", type=float, default=0.0, show_default=True,
+              help="Stop early when the greedy actions changed on at most this fraction...")
+@click.option("--tol-residual", type=float, default=0.0, show_default=True,
+              help="...and the RMS Bellman residual is at most this.")
+@click.option("--bins", default=None, metavar="B1,B2,...",
+              help="pi_tabular's basis [default: the domain's learner basis].")
+@click.option("--jobs", "-j", type=int, default=1, show_default=True,
+              help="Workers fitting an ensemble's trees.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
+              help="Folder for pi_tree.joblib, pi_tabular.joblib, iterations.parquet, "
+              "summary.json.")
+@_common
+def fqi(samples, reward, gamma, n_init, n_fqi, max_depth, min_leaf, ensemble, rule,
+        tol_changed, tol_residual, bins, jobs, seed, output, verbose, quiet):
+    """Fitted Q-Iteration with continuous actions on regression trees (Ch. 5)."""
+    from armrl.stages.fqi import fqi_command
+
+    out = Output(verbose, quiet)
+    summary = fqi_command(
+        list(samples), output, reward=reward, seed=seed,
+        progress=lambda done, total: out.progress("iterations", done, total), gamma=gamma,
+        n_init=n_init, n_fqi=n_fqi, max_depth=max_depth, min_leaf=min_leaf, ensemble=ensemble,
+        rule=rule, tol_changed=tol_changed, tol_residual=tol_residual, bins=bins, n_jobs=jobs)
+    last = summary["last"]
+    out.result(f"{summary['iterations']} iterations on {summary['transitions']} transitions in "
+               f"{summary['time_s']:.1f} s; last Q-model {last['nodes']} nodes, depth "
+               f"{last['depth']}, Bellman residual {last['bellman_residual']:.4g}; wrote {output}")
+
+
 @cli.command()
 @_env_options
 @click.option("--policy", required=True, type=click.Path(dir_okay=False),

@@ -208,3 +208,31 @@ def _check_finite(path: Path, col: str, values: np.ndarray) -> None:
     if bad.size:
         raise InputDataError(
             f"{path}: row {bad[0]}, column '{col}': non-finite value {values[bad[0]]}")
+
+
+def concat_transitions(parts: list[Transitions], names: list[str] | None = None) -> Transitions:
+    """Several batches of the same domain as one, episodes renumbered to stay distinct.
+
+    ``names`` (one per part, for messages) default to ``batch 0, batch 1, ...``.
+    """
+    names = names or [f"batch {i}" for i in range(len(parts))]
+    first = parts[0]
+    for name, tr in zip(names[1:], parts[1:], strict=True):
+        if (tr.state_names, tr.action_names) != (first.state_names, first.action_names):
+            raise InputDataError(f"{name}: states {tr.state_names} / actions {tr.action_names} "
+                                 f"differ from {names[0]}'s")
+        if tr.domain and first.domain and tr.domain != first.domain:
+            raise InputDataError(f"{name}: domain {tr.domain!r} differs from {names[0]}'s "
+                                 f"{first.domain!r}")
+    offset, episodes = 0, []
+    for tr in parts:
+        ids = np.unique(tr.episode, return_inverse=True)[1] if len(tr) else tr.episode
+        episodes.append(ids + offset)
+        offset += int(ids.max()) + 1 if len(tr) else 0
+    cols = {k: np.concatenate([getattr(tr, k) for tr in parts])
+            for k in ("step", "s", "a", "s2", "r", "terminated", "truncated")}
+    shared = set.intersection(*(set(tr.extra) for tr in parts))
+    return Transitions(episode=np.concatenate(episodes), **cols, state_names=first.state_names,
+                       action_names=first.action_names, domain=first.domain,
+                       params=first.params,
+                       extra={k: np.concatenate([tr.extra[k] for tr in parts]) for k in shared})

@@ -1,6 +1,6 @@
 """The stage registry: name -> StageSpec.  A new stage is one module plus one line here."""
 
-from armrl.stages import evaluate, expert, irl, learn, sample
+from armrl.stages import evaluate, expert, fqi, irl, learn, sample
 from armrl.stages.base import InputSpec, StageContext, StageSpec
 
 STAGES: dict[str, StageSpec] = {
@@ -9,6 +9,7 @@ STAGES: dict[str, StageSpec] = {
     "evaluate": evaluate.STAGE,
     "irl": irl.STAGE,
     "expert": expert.STAGE,
+    "fqi": fqi.STAGE,
 }
 
 __all__ = ["STAGES", "InputSpec", "StageContext", "StageSpec"]

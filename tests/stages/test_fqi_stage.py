@@ -1,0 +1,64 @@
+import json
+
+import numpy as np
+import pyarrow.parquet as pq
+import yaml
+from click.testing import CliRunner
+
+from armrl.cli import cli
+from armrl.io.tables import read_table
+from armrl.pipeline import run
+
+
+def invoke(*args):
+    return CliRunner().invoke(cli, list(map(str, args)), prog_name="armrl")
+
+
+def test_fqi_command_writes_both_policies_that_evaluate_accepts(tmp_path):
+    env = ["--env", "arm", "--param", "resistance=0.5", "--param", "goal=0.1081"]
+    invoke("sample", *env, "--n", 600, "-o", tmp_path / "random.parquet")
+    result = invoke("fqi", "--samples", tmp_path / "random.parquet", "--reward", "true",
+                    "--n-init", 3, "--n-fqi", 2, "-o", tmp_path / "fqi")
+    assert result.exit_code == 0, result.output
+    cols, meta = read_table(tmp_path / "fqi/iterations.parquet",
+                            required=("phase", "bellman_residual", "changed"))
+    assert list(cols["phase"]) == ["init"] * 3 + ["fqi"] * 3
+    summary = json.loads((tmp_path / "fqi/summary.json").read_text())
+    assert summary["transitions"] == 600 and summary["gamma"] == 0.99
+    for name in ("pi_tree", "pi_tabular"):
+        ev = invoke("evaluate", *env, "--policy", tmp_path / f"fqi/{name}.joblib",
+                    "--episodes", 3, "--json")
+        assert ev.exit_code == 0 and "mean_return" in json.loads(ev.output)
+        smp = invoke("sample", *env, "--policy", tmp_path / f"fqi/{name}.joblib", "--n", 50,
+                     "-o", tmp_path / f"{name}.parquet")
+        assert smp.exit_code == 0
+
+
+def test_fqi_refuses_samples_with_unknown_rewards_unless_relabelled(tmp_path):
+    invoke("sample", "--env", "arm", "--n", 100, "-o", tmp_path / "t.parquet")
+    table = pq.read_table(tmp_path / "t.parquet")
+    import pyarrow as pa
+
+    col = table.column_names.index("r")
+    table = table.set_column(col, "r", pa.array([None] * 100, pa.float64()))
+    pq.write_table(table, tmp_path / "demos.parquet")
+    result = invoke("fqi", "--samples", tmp_path / "demos.parquet", "-o", tmp_path / "f")
+    assert result.exit_code == 2 and "row 0, column 'r': unknown reward" in result.stderr
+    assert not (tmp_path / "f").exists()
+    again = invoke("fqi", "--samples", tmp_path / "demos.parquet", "--reward", "true",
+                   "--n-init", 1, "--n-fqi", 0, "-o", tmp_path / "f")
+    assert again.exit_code == 0, again.output
+
+
+def test_fqi_as_a_manifest_stage(tmp_path):
+    doc = {"run": "f", "seed": 0, "domain": "cartpole", "artifacts": "artifacts",
+           "tasks": [{"name": "m1", "params": {"pole_mass": 1.0}}],
+           "stages": [{"name": "random", "uses": "sample", "params": {"n": 500}},
+                      {"name": "fqi", "params": {"n_init": 2, "n_fqi": 1},
+                       "inputs": {"samples": "random.transitions"}},
+                      {"name": "check", "uses": "evaluate", "params": {"episodes": 5},
+                       "inputs": {"policy": "fqi.pi_tabular"}}]}
+    (tmp_path / "m.yaml").write_text(yaml.safe_dump(doc))
+    report = run(tmp_path / "m.yaml")
+    assert report.ran == ["m1/random", "m1/fqi", "m1/check"], report.failed
+    np.testing.assert_equal(run(tmp_path / "m.yaml").ran, [])
