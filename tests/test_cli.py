@@ -18,7 +18,8 @@ from armrl.rl.basis import TabularBasis
 from armrl.rl.policies import LinearPolicy, save_policy
 
 REPO = Path(__file__).resolve().parents[1]
-COMMANDS = ["sample", "run", "status", "show", "envs"]
+COMMANDS = ["sample", "run", "status", "show", "envs", "learn", "evaluate", "irl", "fqi",
+            "report", "synth-logs", "preprocess"]
 
 
 def invoke(*args):
@@ -114,7 +115,11 @@ def test_show_describes_transitions_and_artifacts(tmp_path):
 
 def test_dask_backend_without_scheduler_starts_a_local_cluster(tmp_path):
     pytest.importorskip("distributed")
-    result = invoke("run", quickstart_copy(tmp_path), "--backend", "dask", "--jobs", 2)
+    doc = {"run": "d", "seed": 0, "domain": "arm", "artifacts": "artifacts",
+           "tasks": [{"name": "a", "params": {"goal": 0.05}}, {"name": "b"}],
+           "stages": [{"name": "random", "uses": "sample", "params": {"n": 100}}]}
+    (tmp_path / "d.yaml").write_text(yaml.safe_dump(doc))
+    result = invoke("run", tmp_path / "d.yaml", "--backend", "dask", "--jobs", 2)
     assert result.exit_code == 0, result.output
     assert "2 run, 0 up to date, 0 failed" in result.output
 
@@ -127,11 +132,14 @@ def test_quickstart_through_a_real_subprocess(tmp_path):
     first = subprocess.run([*cmd, "run", str(manifest)], capture_output=True, text=True,
                            cwd=tmp_path)
     assert first.returncode == 0, first.stderr
-    assert "2 run, 0 up to date, 0 failed" in first.stdout
+    assert "10 run, 0 up to date, 0 failed" in first.stdout
     second = subprocess.run([*cmd, "run", str(manifest)], capture_output=True, text=True)
-    assert "0 run, 2 up to date, 0 failed" in second.stdout
+    assert "0 run, 10 up to date, 0 failed" in second.stdout
     status = subprocess.run([*cmd, "status", str(manifest)], capture_output=True, text=True)
-    assert status.returncode == 0 and "all 2 stages up to date" in status.stdout
+    assert status.returncode == 0 and "all 10 stages up to date" in status.stdout
+    report = subprocess.run([*cmd, "report", str(tmp_path / "artifacts" / "quickstart")],
+                            capture_output=True, text=True)
+    assert report.returncode == 0 and "wrote 4 pictures" in report.stdout
     assert (tmp_path / "artifacts" / "quickstart").is_dir()
     assert (tmp_path / "quickstart.lock").is_file()
 

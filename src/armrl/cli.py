@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import sys
 import traceback
+from pathlib import Path
 
 import click
 
@@ -127,6 +128,85 @@ def sample(env_name, params, n, episode_steps, start, policy, seed, output, verb
     Output(verbose, quiet).result(
         f"wrote {summary['transitions']} transitions ({summary['episodes']} episodes, "
         f"{summary['terminated']} reaching a terminal state) to {output}")
+
+
+EPILOG_SYNTH = """\b
+Examples:
+  armrl synth-logs -o raw/                       # the thesis's 5 goals x 5 resistances x 10
+  armrl synth-logs -o raw/ --goals 0.0528,0.1081 --resistances 3.0 --trials 5 --seed 1
+"""
+EPILOG_PREPROCESS = """\b
+Examples:
+  armrl preprocess raw/ -o demos.parquet
+  armrl preprocess raw/ -o demos/ --split-by resistance,goal --on-error skip
+  armrl preprocess raw/ -o demos.parquet --action net --window 10 --rate 200 --drop 30
+"""
+
+
+@cli.command("synth-logs", epilog=EPILOG_SYNTH)
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=True),
+              help="Raw log folder to write (replaced whole; refused if it holds other data).")
+@click.option("--goals", default=None, metavar="G1,G2,...",
+              help="Goal positions, m [default: the thesis's 0.0528,0.0726,0.0792,0.1017,0.1081].")
+@click.option("--resistances", default=None, metavar="K1,K2,...",
+              help="Resistances, N s/m [default: the thesis's 0.0,0.5,1.5,2.5,3.0].")
+@click.option("--trials", type=int, default=10, show_default=True,
+              help="Trials per subject, goal and resistance.")
+@click.option("--subjects", type=int, default=1, show_default=True, help="Simulated people.")
+@click.option("--format", "fmt", type=click.Choice(["csv", "parquet"]), default="csv",
+              show_default=True, help="Trial file format.")
+@click.option("--angles", is_flag=True, help="Also log the joint angles q1..q3.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@_common
+def synth_logs(output, goals, resistances, trials, subjects, fmt, angles, seed, verbose, quiet):
+    """Write raw haptic logs of simulated people reaching for goals (synthetic)."""
+    from armrl.stages.synth_logs import synth_logs_command
+
+    values = {"trials": trials, "subjects": subjects, "format": fmt, "angles": angles,
+              "seed": seed}
+    values.update({k: v for k, v in (("goals", goals), ("resistances", resistances)) if v})
+    summary = synth_logs_command(output, **values)
+    out = Output(verbose, quiet)
+    out.result(summary.render())
+
+
+@cli.command(epilog=EPILOG_PREPROCESS)
+@click.argument("raw_dir", type=click.Path(file_okay=False))
+@click.option("-o", "--output", required=True, type=click.Path(),
+              help="Demonstrations Parquet file (a folder with --split-by).")
+@click.option("--action", type=click.Choice(["applied", "net"]), default="applied",
+              show_default=True, help="applied: m*xddot + k*xdot; net: m*xddot (the thesis's).")
+@click.option("--window", type=int, default=10, show_default=True,
+              help="Moving-average window (raw samples).")
+@click.option("--rate", type=float, default=200.0, show_default=True, help="Output rate, Hz.")
+@click.option("--drop", type=int, default=30, show_default=True,
+              help="Steps dropped at the start of each trial (reaction time).")
+@click.option("--on-error", type=click.Choice(["fail", "skip"]), default="fail",
+              show_default=True, help="Stop at a bad trial, or skip it and report why.")
+@click.option("--split-by", default="", metavar="COL1,COL2",
+              help="Write one file per group, e.g. resistance,goal.")
+@click.option("--sample-rate", type=float, default=1000.0, show_default=True,
+              help="Rate of the raw logs, Hz.")
+@click.option("--mass", type=float, default=0.0843, show_default=True, help="Pen mass, kg.")
+@click.option("--l1", type=float, default=0.215, show_default=True, help="Link 1 length, m.")
+@click.option("--l2", type=float, default=0.170, show_default=True, help="Link 2 length, m.")
+@click.option("--home", default="0,0,0", show_default=True, metavar="Q1,Q2,Q3",
+              help="Joint angles at the start of a trial when the log has none, rad.")
+@_common
+def preprocess(raw_dir, output, action, window, rate, drop, on_error, split_by, sample_rate,
+               mass, l1, l2, home, verbose, quiet):
+    """Turn raw haptic logs (joint velocities at 1 kHz) into demonstration transitions."""
+    from armrl.stages.preprocess import preprocess_command
+
+    extra = {"split_by": split_by} if split_by else {}
+    report = preprocess_command(raw_dir, output, action=action, window=window, rate=rate,
+                                drop=drop, on_error=on_error, sample_rate=sample_rate,
+                                mass=mass, l1=l1, l2=l2, home=home, **extra)
+    out = Output(verbose, quiet)
+    out.result(report.render())
+    paths = report.outputs
+    out.result(f"wrote {paths[0]}" if len(paths) == 1 else
+               f"wrote {len(paths)} files to {Path(output)}")
 
 
 @cli.command(epilog=EPILOG_RUN)

@@ -111,7 +111,7 @@ def _coerce_tuple(where: str, item: type, value: Any) -> tuple:
     """A tuple from a YAML list or a comma-separated CLI string (``"12,12"``)."""
     if isinstance(value, str):
         value = [v.strip() for v in value.split(",") if v.strip()]
-    if not isinstance(value, (list, tuple)) or not value:
+    if not isinstance(value, (list, tuple)):
         raise ParameterError(f"{where}: expected a list, got {value!r}")
     return tuple(coerce(f"{where}[{i}]", item, v) for i, v in enumerate(value))
 

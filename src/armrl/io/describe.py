@@ -38,7 +38,7 @@ def describe_transitions(path: str | os.PathLike) -> str:
     lines = [
         f"{path}: {len(tr)} transitions, {tr.n_episodes} episodes "
         f"(steps per episode {lengths.min()}-{lengths.max()}, mean {lengths.mean():.1f})",
-        f"  domain: {tr.domain or '?'} {json.dumps(tr.params, sort_keys=True)}",
+        f"  domain: {tr.domain or '?'} {_short(json.dumps(tr.params, sort_keys=True))}",
         f"  terminated: {int(tr.terminated.sum())}, truncated: {int(tr.truncated.sum())}, "
         f"reward known: {int(known.sum())}"
         + (f" (mean {tr.r[known].mean():.4g})" if known.any() else ""),
@@ -51,3 +51,7 @@ def describe_transitions(path: str | os.PathLike) -> str:
     if tr.extra:
         lines.append(f"  extra columns: {', '.join(tr.extra)}")
     return "\n".join(lines)
+
+
+def _short(text: str, limit: int = 160) -> str:
+    return text if len(text) <= limit else text[: limit - 5] + " ...}"

@@ -1,9 +1,11 @@
 """The stage registry: name -> StageSpec.  A new stage is one module plus one line here."""
 
-from armrl.stages import evaluate, expert, fqi, irl, learn, sample
+from armrl.stages import evaluate, expert, fqi, irl, learn, preprocess, sample, synth_logs
 from armrl.stages.base import InputSpec, StageContext, StageSpec
 
 STAGES: dict[str, StageSpec] = {
+    "synth_logs": synth_logs.STAGE,
+    "preprocess": preprocess.STAGE,
     "sample": sample.STAGE,
     "learn": learn.STAGE,
     "evaluate": evaluate.STAGE,

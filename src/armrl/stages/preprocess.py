@@ -35,7 +35,8 @@ from armrl.haptics.subject import PEN_MASS
 from armrl.io.atomic import atomic_dir
 from armrl.io.rawlogs import LogChecks, RawTrial, SkippedTrial, TrialEntry, read_raw_logs
 from armrl.io.transitions import Transitions, write_transitions
-from armrl.params import Choice, Interval
+from armrl.params import Choice, Interval, build_params
+from armrl.stages.base import InputSpec, StageContext, StageSpec
 
 STATE_NAMES = ("x", "xdot")
 ACTION_NAMES = ("f",)
@@ -412,3 +413,57 @@ def _label(value: object) -> str:
     if isinstance(value, (float, np.floating)):
         return repr(float(value))
     return str(value)
+
+
+@dataclass(frozen=True)
+class PreprocessStageParams(PreprocessParams):
+    """``preprocess`` as a manifest stage (one output file; no ``split_by``).
+
+    Attributes
+    ----------
+    select : ``"task"`` keeps the trials of the task's resistance and goal (the
+        default, for a folder holding a whole collection); ``"all"`` keeps every trial.
+    """
+
+    select: str = "task"
+
+    constraints: ClassVar = {**PreprocessParams.constraints,
+                             "select": Choice(("task", "all"))}
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.split_by:
+            raise ParameterError("preprocess: parameter 'split_by': a manifest stage writes "
+                                 "one file; give each task its own stage instead")
+
+
+def run(ctx: StageContext) -> dict:
+    params = ctx.params
+    tr, report = preprocess(ctx.inputs["raw"], params)
+    if params.select == "task":
+        k, g = ctx.env_params["resistance"], ctx.env_params["goal"]
+        rows = np.flatnonzero(np.isclose(tr.extra["resistance"], k)
+                              & np.isclose(tr.extra["goal"], g))
+        if not rows.size:
+            raise InputDataError(f"{ctx.inputs['raw']}: no trial with resistance {k:g} and "
+                                 f"goal {g:g} (task {ctx.task})")
+        tr = _take(tr, rows)
+    write_transitions(ctx.outputs["transitions"], tr)
+    return {"trials": len(np.unique(tr.episode)), "transitions": len(tr),
+            "skipped": [f"{s.file}: {s.reason}" for s in report.skipped]}
+
+
+STAGE = StageSpec(
+    name="preprocess",
+    help="demonstration transitions from raw haptic logs (SPEC 4.1)",
+    params=PreprocessStageParams,
+    run=run,
+    outputs={"transitions": "transitions.parquet"},
+    inputs={"raw": InputSpec("raw log folder (trials.csv + trial files)")},
+)
+
+
+def preprocess_command(raw_dir: str | os.PathLike, out: str | os.PathLike,
+                       **values) -> PreprocessReport:
+    """``armrl preprocess``."""
+    return run_preprocess(raw_dir, out, build_params(PreprocessParams, values, "preprocess"))

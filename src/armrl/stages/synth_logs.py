@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import ClassVar
 
@@ -22,12 +22,14 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from armrl import __version__
+from armrl.errors import InputDataError
 from armrl.haptics.fields import Items, validate_fields
 from armrl.haptics.kinematics import PhantomGeometry
 from armrl.haptics.subject import PEN_MASS, SubjectModel, draw_person, simulate_trial
 from armrl.io.atomic import atomic_dir, atomic_write_text
 from armrl.io.rawlogs import TrialData, TrialEntry, write_index, write_trial
-from armrl.params import Choice, Interval
+from armrl.params import Choice, Interval, build_params
+from armrl.stages.base import StageContext, StageSpec
 
 GOALS = (0.0528, 0.0726, 0.0792, 0.1017, 0.1081)  # m (thesis §3.3.6)
 RESISTANCES = (0.0, 0.5, 1.5, 2.5, 3.0)  # N s/m (thesis §3.3.6)
@@ -180,3 +182,48 @@ def _write_truth(path: Path, truth: dict[str, np.ndarray]) -> None:
 
 def _rng(seed: int, *key: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
+
+
+@dataclass(frozen=True)
+class SynthLogsStageParams(SynthLogsParams):
+    """``synth_logs`` as a manifest stage.
+
+    Attributes
+    ----------
+    collection : ``"task"`` (only the task's own goal and resistance, the
+        default) or ``"all"`` (every goal x resistance of the parameters).
+    """
+
+    collection: str = "task"
+
+    constraints: ClassVar = {**SynthLogsParams.constraints,
+                             "collection": Choice(("task", "all"))}
+
+
+def run(ctx: StageContext) -> dict:
+    params = ctx.params
+    values = {f.name: getattr(params, f.name) for f in fields(SynthLogsParams)}
+    if params.collection == "task":
+        values.update(goals=(ctx.env_params["goal"],),
+                      resistances=(ctx.env_params["resistance"],))
+    summary = synth_logs(ctx.outputs["raw"], SynthLogsParams(**values))
+    return {k: v for k, v in summary.as_dict().items() if not isinstance(v, list)}
+
+
+STAGE = StageSpec(
+    name="synth_logs",
+    help="raw haptic logs of simulated people (synthetic, SPEC 3.2)",
+    params=SynthLogsStageParams,
+    run=run,
+    outputs={"raw": "raw"},
+)
+
+
+def synth_logs_command(out_dir: str | os.PathLike, **values) -> SynthLogsSummary:
+    """``armrl synth-logs``: refuses to replace a non-empty folder that it did not write."""
+    out = Path(out_dir)
+    if out.is_file() or (out.is_dir() and any(out.iterdir())
+                         and not (out / LABEL_NAME).is_file()):
+        raise InputDataError(f"{out}: exists and is not a synth-logs folder; choose a new "
+                             "folder (synth-logs replaces its output folder whole)")
+    return synth_logs(out, build_params(SynthLogsParams, values, "synth-logs"))
