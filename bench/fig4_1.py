@@ -1,0 +1,81 @@
+"""Fig. 4.1 (thesis §4.5.3): T-CSIRL vs D-CSIRL rewards on discrete cart-pole.
+
+Protocol per pole mass and seed: a DPG expert trained on the true reward
+(20 learners x 100 cycles, best policy kept), 3000 expert transitions
+(whole episodes from the evaluation starts) and 3000 random transitions
+(10-step episodes from the sampling starts); T-CSIRL (depth 20), D-CSIRL on
+raw features (the thesis's baseline) and D-CSIRL on the tabular basis
+(SPEC 4.3); then 20 learners x 20 cycles x 10 evaluation episodes on each
+reward and on the true reward.  Printed: mean return over the last 5 cycles
+(mean over learners), as mean +- std over seeds.
+
+Targets (issue 5): T-CSIRL >= 175 for every mass; D-CSIRL (raw) at least 30
+lower.  A prototype measured T-CSIRL 177-199, D-CSIRL raw 15-25, D-CSIRL
+tabular 165-185.
+
+    python bench/fig4_1.py [--seeds 5] [--masses 0.1 1.0 2.0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from armrl.envs import make_env
+from armrl.irl import IRLParams, fit_irl
+from armrl.rl.learn import LearnParams, learn
+from armrl.rl.rollout import rollout_policy, sample_random
+
+VARIANTS = {"T-CSIRL": {"algorithm": "t-csirl"},
+            "D-CSIRL raw": {"algorithm": "d-csirl", "features": "raw"},
+            "D-CSIRL tabular": {"algorithm": "d-csirl", "features": "tabular"}}
+
+
+def one_seed(mass: float, seed: int) -> dict[str, float]:
+    env = make_env("cartpole", pole_mass=mass, discrete=True)
+    seeds = np.random.SeedSequence([seed, int(mass * 1000)]).spawn(8)
+    rngs = [np.random.default_rng(s) for s in seeds]
+    expert_run = learn(env, LearnParams(learners=20, cycles=100, eval_episodes=10), rngs[0])
+    learner, cycle = expert_run.best()
+    policy = expert_run.policy(expert_run.theta_best[learner])
+    expert = rollout_policy(env, policy, 3000, rngs[1])
+    random = sample_random(env, 3000, rngs[2])
+    shape = LearnParams(learners=20, cycles=20, eval_episodes=10)
+    out = {"expert": float(expert_run.mean_return[cycle, learner])}
+    for i, (name, kw) in enumerate(VARIANTS.items()):
+        reward = fit_irl(expert, random, env, IRLParams(max_depth=20, **kw), rngs[3 + i]).reward
+        res = learn(env, shape, rngs[6], reward=reward.reward)
+        out[name] = float(res.mean_return[-5:].mean())
+    res = learn(env, shape, rngs[7])
+    out["true reward"] = float(res.mean_return[-5:].mean())
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--masses", type=float, nargs="+", default=[0.1, 1.0, 2.0])
+    args = parser.parse_args()
+    t0 = time.perf_counter()
+    cols = ["expert", *VARIANTS, "true reward"]
+    print(f"Fig. 4.1: mean return over the last 5 of 20 cycles (20 learners), mean +- std over "
+          f"{args.seeds} seeds (expert: its best evaluated policy)")
+    print(f"{'pole mass':>9s} " + " ".join(f"{c:>17s}" for c in cols))
+    verdicts = []
+    for mass in args.masses:
+        runs = [one_seed(mass, seed) for seed in range(args.seeds)]
+        stats = {c: (np.mean([r[c] for r in runs]), np.std([r[c] for r in runs])) for c in cols}
+        print(f"{mass:9.1f} " + " ".join(f"{m:10.1f} +- {s:4.1f}" for m, s in stats.values()))
+        t, d = stats["T-CSIRL"][0], stats["D-CSIRL raw"][0]
+        verdicts.append((mass, t >= 175, t - d >= 30, t, d))
+    for mass, ok_t, ok_gap, t, d in verdicts:
+        print(f"mass {mass}: T-CSIRL >= 175: {'met' if ok_t else 'NOT met'} ({t:.1f}); "
+              f"D-CSIRL raw at least 30 lower: {'met' if ok_gap else 'NOT met'} "
+              f"(gap {t - d:.1f})")
+    print(f"total time {time.perf_counter() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
