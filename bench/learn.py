@@ -31,7 +31,7 @@ def ct_csirl_reward(tmp: str, k: float, goal: float):
     random = sample_random(env, 3000, np.random.default_rng(1))
     fit = fit_irl(demos, random, env, IRLParams(algorithm="ct-csirl", max_depth=20),
                   np.random.default_rng(2))
-    return env, fit.reward, fit.report
+    return env, fit.reward
 
 
 def rates(res, eval_episodes: int) -> tuple[float, float]:
@@ -48,7 +48,7 @@ def main() -> None:
     parser.add_argument("--cycles", type=int, default=30)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        env, reward, report = ct_csirl_reward(tmp, 3.0, 0.1017)
+        env, reward = ct_csirl_reward(tmp, 3.0, 0.1017)
     tree = reward.tree
     print(f"CT-CSIRL reward tree: depth {tree.max_depth}, {tree.n_leaves} leaves")
     s = env.observation_space.sample(np.random.default_rng(0), 20)
