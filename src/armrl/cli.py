@@ -293,19 +293,26 @@ Examples:
 @click.option("--sigma", type=float, default=None, help="Exploration noise std [domain's].")
 @click.option("--bins", default=None, metavar="B1,B2,...",
               help="Tabular basis bins per state dimension [domain's, e.g. 12,12].")
+@click.option("--bias", default=None, type=click.Path(dir_okay=False),
+              help="Bias the policy gradient toward this policy (Alg. 6.2, eq. 6.6).")
+@click.option("--w-input", type=float, default=0.01, show_default=True,
+              help="Biasing rate at the start (eq. 6.3).")
+@click.option("--w-decay", type=float, default=0.001, show_default=True,
+              help="Decay of the biasing rate per learning step (eq. 6.3).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
               help="Folder for curve.parquet, policy_best/final.joblib, trajectories.parquet.")
 @_common
 def learn(env_name, params, reward, learners, cycles, eval_episodes, start, gamma, alpha_theta,
-          alpha_w, alpha_v, sigma, bins, seed, output, verbose, quiet):
+          alpha_w, alpha_v, sigma, bins, bias, w_input, w_decay, seed, output, verbose, quiet):
     """Learn policies with COPDAC-Q deterministic policy gradient (tabular basis)."""
     from armrl.stages.learn import learn_to_folder
 
     out = Output(verbose, quiet)
     summary = learn_to_folder(
-        env_name, params, output, reward_path=reward, seed=seed,
+        env_name, params, output, reward_path=reward, seed=seed, bias_path=bias,
         progress=lambda done, total: out.progress("cycles", done, total),
+        w_input=w_input, w_decay=w_decay,
         learners=learners, cycles=cycles, eval_episodes=eval_episodes, start=start,
         gamma=gamma, alpha_theta=alpha_theta, alpha_w=alpha_w, alpha_v=alpha_v, sigma=sigma,
         bins=bins)

@@ -5,8 +5,8 @@ from armrl.envs.core import ArmrlEnv
 from armrl.envs.spaces import Box
 from armrl.io.transitions import Transitions
 from armrl.rl.basis import TabularBasis
-from armrl.rl.fqi import FQIParams, fitted_q_iteration, linearize_policy
-from armrl.rl.policies import load_policy, save_policy
+from armrl.rl.fqi import FQIParams, fitted_q_iteration
+from armrl.rl.policies import linearize_policy, load_policy, save_policy
 from armrl.trees import q_max
 
 

@@ -69,6 +69,12 @@ class TabularBasis:
         phi[np.arange(len(idx)), idx] = 1.0
         return phi
 
+    def centers(self) -> np.ndarray:
+        """``(n_features, d_s)`` the centre state of every cell, in index order."""
+        axes = [lo + (np.arange(b) + 0.5) * (hi - lo) / b
+                for lo, hi, b in zip(self.low, self.high, self.bins, strict=True)]
+        return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(self.bins))
+
     def to_data(self) -> dict:
         """Plain data for an artifact."""
         return {"low": list(self.low), "high": list(self.high), "bins": list(self.bins)}

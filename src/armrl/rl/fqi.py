@@ -28,7 +28,7 @@ from armrl.envs.core import ArmrlEnv
 from armrl.io.transitions import Transitions
 from armrl.params import Choice, Interval
 from armrl.rl.basis import TabularBasis
-from armrl.rl.policies import POLICY_TYPES, LinearPolicy
+from armrl.rl.policies import POLICY_TYPES, LinearPolicy, linearize_policy
 from armrl.trees import Forest, Tree, TreeParams, argmax_action, fit_forest, fit_tree, q_max
 from armrl.trees.params import ForestParams
 
@@ -106,18 +106,6 @@ class FQIResult:
     pi_tabular: LinearPolicy
     log: dict[str, list] = field(default_factory=dict)
     settings: dict[str, Any] = field(default_factory=dict)
-
-
-def linearize_policy(basis: TabularBasis, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
-    """Alg. 6.5: theta = least squares from phi(states) to the actions, (n_features, d_a).
-
-    phi is one-hot, so each cell's weight is the mean action of its states;
-    a cell without states gets 0 (the minimum-norm solution)."""
-    cells = basis.index(states)
-    count = np.bincount(cells, minlength=basis.n_features)[:, None]
-    total = np.stack([np.bincount(cells, weights=actions[:, j], minlength=basis.n_features)
-                      for j in range(actions.shape[1])], axis=1)
-    return np.divide(total, count, out=np.zeros_like(total), where=count > 0)
 
 
 def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,

@@ -20,8 +20,9 @@ from armrl.envs.core import ArmrlEnv
 from armrl.errors import ParameterError
 from armrl.params import Choice, Interval
 from armrl.rl.basis import TabularBasis
+from armrl.rl.biasing import Biasing, policy_weights
 from armrl.rl.dpg import CopdacQ, DPGParams
-from armrl.rl.policies import LinearPolicy
+from armrl.rl.policies import LinearPolicy, Policy
 from armrl.rl.rollout import evaluate
 
 RewardFn = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (S, A) -> r
@@ -39,16 +40,21 @@ class LearnParams(DPGParams):
     eval_episodes : evaluation episodes per learner after each learning episode.
     start : ``"random"`` (the domain's evaluation starts) or ``"zero"`` (the
         all-zero state, the arm's real-data start), for learning and evaluation.
+    w_input, w_decay : the biasing rate of eq. 6.3, when learning is biased toward a
+        policy (SPEC 4.7.2's defaults; the thesis's 0.001 / 0.001 is too weak).
     """
 
     learners: int = 20
     cycles: int = 500
     eval_episodes: int = 10
     start: str = "random"
+    w_input: float = 0.01
+    w_decay: float = 0.001
 
     constraints: ClassVar = {**DPGParams.constraints, "learners": Interval(1),
                              "cycles": Interval(1), "eval_episodes": Interval(1),
-                             "start": Choice(tuple(START_CHOICES))}
+                             "start": Choice(tuple(START_CHOICES)),
+                             "w_input": Interval(0.0, 1.0), "w_decay": Interval(0.0)}
 
 
 @dataclass
@@ -94,12 +100,14 @@ class LearnResult:
 
 
 def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
-          reward: RewardFn | None = None,
+          reward: RewardFn | None = None, bias: Policy | None = None,
           progress: Callable[[int, int], None] | None = None) -> LearnResult:
     """Run ``params.cycles`` learning cycles of ``params.learners`` COPDAC-Q learners.
 
     ``reward`` replaces the environment's reward during learning (an IRL
-    reward); evaluation always uses the environment's true reward.
+    reward); evaluation always uses the environment's true reward.  ``bias``
+    is a fixed policy every learner's gradient is biased toward (Alg. 6.2,
+    eq. 6.6; thesis Fig. 6.1).
     """
     cfg = params.resolve(env)
     basis = TabularBasis(cfg["basis_low"], cfg["basis_high"], cfg["bins"])
@@ -107,6 +115,10 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
     agent = CopdacQ(basis, L, env.action_space.low, env.action_space.high, gamma=cfg["gamma"],
                     alpha_theta=cfg["alpha_theta"], alpha_w=cfg["alpha_w"],
                     alpha_v=cfg["alpha_v"], clamp_theta=cfg["clamp_theta"])
+    biasing = None
+    if bias is not None:
+        biasing = Biasing(L, params.w_input, params.w_decay)
+        biasing.set_target(np.arange(L), policy_weights(bias, basis))
     start = START_CHOICES[params.start]
     has_zero = _has_zero_start(env)
     curves = {k: np.full((C, L), np.nan) for k in ("mean_return", "success_rate", "mean_steps",
@@ -122,7 +134,7 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
     for c in range(C):
         t0 = time.perf_counter()
         curves["learn_steps"][c] = _learning_episode(env, batch, agent, cfg["sigma"], rng,
-                                                     reward, start)
+                                                     reward, start, biasing)
         t1 = time.perf_counter()
         ev = evaluate(env, lambda s: agent.mu(basis.index(s), slot), L * N, rng, start=start)
         curves["mean_return"][c] = ev.returns.reshape(L, N).mean(axis=1)
@@ -151,8 +163,8 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
 
 
 def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
-                      rng: np.random.Generator, reward: RewardFn | None,
-                      start: str) -> np.ndarray:
+                      rng: np.random.Generator, reward: RewardFn | None, start: str,
+                      biasing: Biasing | None = None) -> np.ndarray:
     """One exploratory episode per learner with COPDAC-Q updates; returns steps taken."""
     s = batch.reset(start=start)
     cells = agent.basis.index(s)
@@ -166,6 +178,8 @@ def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
             r = reward(s, applied)
         cells2 = agent.basis.index(s2)
         agent.update(cells, a, r, cells2, terminated | ~np.isfinite(s2).all(axis=1), active)
+        if biasing is not None:
+            biasing.apply(agent.theta, active)  # eq. 6.6's biasing term
         steps += active
         active &= ~(terminated | truncated)
         s, cells = s2, cells2

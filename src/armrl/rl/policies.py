@@ -56,6 +56,18 @@ class LinearPolicy:
         return cls(TabularBasis.from_data(data["basis"]), np.asarray(data["theta"]))
 
 
+def linearize_policy(basis: TabularBasis, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    """Alg. 6.5: theta = least squares from phi(states) to the actions, (n_features, d_a).
+
+    phi is one-hot, so each cell's weight is the mean action of its states;
+    a cell without states gets 0 (the minimum-norm solution)."""
+    cells = basis.index(states)
+    count = np.bincount(cells, minlength=basis.n_features)[:, None]
+    total = np.stack([np.bincount(cells, weights=actions[:, j], minlength=basis.n_features)
+                      for j in range(actions.shape[1])], axis=1)
+    return np.divide(total, count, out=np.zeros_like(total), where=count > 0)
+
+
 POLICY_TYPES: dict[str, type] = {"linear_tabular": LinearPolicy}
 
 

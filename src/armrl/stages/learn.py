@@ -13,7 +13,7 @@ from armrl.io.tables import write_table
 from armrl.io.transitions import write_transitions
 from armrl.params import build_params, params_dict
 from armrl.rl.learn import LearnParams, LearnResult, learn
-from armrl.rl.policies import save_policy
+from armrl.rl.policies import load_policy, save_policy
 from armrl.rl.reward import load_reward
 from armrl.rl.rollout import run_episodes, to_transitions
 from armrl.stages.base import InputSpec, StageContext, StageSpec
@@ -73,7 +73,8 @@ def _trajectories(env: ArmrlEnv, result: LearnResult, learner: int):
 
 
 def learn_to_folder(env_name: str, param_strings, out_dir: str | os.PathLike, *,
-                    reward_path: str | None, seed: int, progress=None, **values) -> dict:
+                    reward_path: str | None, seed: int, bias_path: str | None = None,
+                    progress=None, **values) -> dict:
     """``armrl learn``: make the environment, learn, write ``out_dir``; returns the summary.
 
     Each file in ``out_dir`` is written atomically; nothing else there is touched.
@@ -81,16 +82,19 @@ def learn_to_folder(env_name: str, param_strings, out_dir: str | os.PathLike, *,
     env = make_env(env_name, **parse_param_strings(param_strings))
     params = build_params(LearnParams, values, "learn")
     reward = None if reward_path in (None, "true") else load_reward(reward_path).reward
-    result = learn(env, params, np.random.default_rng(seed), reward=reward, progress=progress)
+    bias = load_policy(bias_path) if bias_path else None
+    result = learn(env, params, np.random.default_rng(seed), reward=reward, bias=bias,
+                   progress=progress)
     outputs = {k: Path(out_dir) / v for k, v in OUTPUTS.items()}
     return write_learn_outputs(env, result, outputs, {"seed": seed, **params_dict(params)})
 
 
 def run(ctx: StageContext) -> dict:
     env = ctx.make_env()
-    reward_path = ctx.inputs.get("reward")
+    reward_path, bias_path = ctx.inputs.get("reward"), ctx.inputs.get("bias")
     reward = load_reward(reward_path).reward if reward_path else None
-    result = learn(env, ctx.params, ctx.rng(), reward=reward)
+    bias = load_policy(bias_path) if bias_path else None
+    result = learn(env, ctx.params, ctx.rng(), reward=reward, bias=bias)
     return write_learn_outputs(env, result, ctx.outputs, params_dict(ctx.params))
 
 
@@ -105,5 +109,6 @@ STAGE = StageSpec(
     run=run,
     outputs=OUTPUTS,
     inputs={"reward": InputSpec("reward artifact to learn on (the true reward if absent)",
-                                optional=True)},
+                                optional=True),
+            "bias": InputSpec("policy to bias the gradient toward (Alg. 6.2)", optional=True)},
 )

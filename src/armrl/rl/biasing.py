@@ -1,0 +1,71 @@
+"""Gradient biasing (thesis Alg. 6.1, 6.2, eq. 6.3 and 6.6; SPEC 4.7.2).
+
+    theta_{k+1} = theta_k + alpha_theta * grad_k + lambda_k * (theta_M - theta_k)   eq. 6.6
+    lambda_k    = w_input * exp(-(k - 1) * w_decay)                              eq. 6.3
+
+``lambda_k`` is *not* multiplied by the learning rate (Alg. 6.2 reads so;
+with rates that learn, that makes the thesis's values do nothing: SPEC
+4.7.2).  ``k`` counts each learner's learning steps and restarts at 1 when
+the biasing policy changes (§6.2.4).  The pull applies to the whole of
+theta, every step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armrl.rl.basis import TabularBasis
+from armrl.rl.policies import LinearPolicy, Policy, linearize_policy
+
+
+def lambda_schedule(k: np.ndarray, w_input: float, w_decay: float) -> np.ndarray:
+    """Eq. 6.3: the biasing rate at learning step ``k`` (1-based)."""
+    return w_input * np.exp(-(np.asarray(k, dtype=float) - 1.0) * w_decay)
+
+
+def gradient_biasing(theta: np.ndarray, theta_m: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """The biasing step of eq. 6.6: ``theta + lambda * (theta_M - theta)``, per learner.
+
+    theta, theta_m : (L, F, d_a); lam : (L,)."""
+    return theta + lam[:, None, None] * (theta_m - theta)
+
+
+def policy_weights(policy: Policy, basis: TabularBasis) -> np.ndarray:
+    """theta_M of a policy on the learners' basis: its own weights if it is a linear
+    policy on that basis, else LINEARIZE-POLICY (Alg. 6.5) over the cell centres."""
+    if isinstance(policy, LinearPolicy) and policy.basis == basis:
+        return np.array(policy.theta, dtype=float)
+    centers = basis.centers()
+    return linearize_policy(basis, centers, np.asarray(policy.act(centers), dtype=float))
+
+
+class Biasing:
+    """Per-learner gradient biasing toward ``theta_M`` (one per learner, or none)."""
+
+    def __init__(self, n_learners: int, w_input: float, w_decay: float) -> None:
+        self.w_input, self.w_decay = w_input, w_decay
+        self.k = np.zeros(n_learners)  # learning steps since the current theta_M was set
+        self.theta_m: np.ndarray | None = None  # (L, F, d_a)
+        self.on = np.zeros(n_learners, dtype=bool)
+
+    def set_target(self, learners: np.ndarray, theta_m: np.ndarray | None) -> None:
+        """Bias ``learners`` toward ``theta_m`` (F, d_a) from now on (None: stop biasing);
+        a new target restarts their lambda schedule."""
+        if theta_m is None:
+            self.on[learners] = False
+            return
+        if self.theta_m is None:
+            self.theta_m = np.zeros((len(self.k), *theta_m.shape))
+        self.theta_m[learners] = theta_m
+        self.on[learners] = True
+        self.k[learners] = 0
+
+    def apply(self, theta: np.ndarray, active: np.ndarray) -> np.ndarray:
+        """One biasing step for the active, biased learners; returns their lambda_k (L,)."""
+        step = active & self.on
+        self.k += step
+        lam = np.where(step, lambda_schedule(np.maximum(self.k, 1), self.w_input,
+                                             self.w_decay), 0.0)
+        if step.any():
+            theta[step] = gradient_biasing(theta[step], self.theta_m[step], lam[step])
+        return lam

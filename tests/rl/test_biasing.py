@@ -1,0 +1,62 @@
+import numpy as np
+import pytest
+
+from armrl.envs import make_env
+from armrl.rl.basis import TabularBasis
+from armrl.rl.biasing import Biasing, gradient_biasing, lambda_schedule, policy_weights
+from armrl.rl.learn import LearnParams, learn
+from armrl.rl.policies import LinearPolicy
+
+
+def test_lambda_schedule_is_eq_6_3():
+    lam = lambda_schedule(np.array([1, 2, 1001]), w_input=0.01, w_decay=0.001)
+    np.testing.assert_allclose(lam, [0.01, 0.01 * np.exp(-0.001), 0.01 * np.exp(-1.0)])
+
+
+def test_biasing_step_of_eq_6_6_by_hand():
+    theta = np.array([[[0.0], [1.0]]])
+    theta_m = np.array([[[1.0], [-1.0]]])
+    out = gradient_biasing(theta, theta_m, np.array([0.25]))
+    np.testing.assert_allclose(out, [[[0.25], [0.5]]])  # theta + 0.25 (theta_M - theta)
+
+
+def test_lambda_restarts_when_the_target_changes_and_stops_when_unset():
+    b = Biasing(2, w_input=0.1, w_decay=0.5)
+    theta = np.zeros((2, 3, 1))
+    b.set_target(np.arange(2), np.ones((3, 1)))
+    active = np.array([True, True])
+    lams = [b.apply(theta, active)[0] for _ in range(3)]
+    np.testing.assert_allclose(lams, 0.1 * np.exp(-0.5 * np.arange(3)))
+    b.set_target(np.array([0]), -np.ones((3, 1)))  # a new match for learner 0 only
+    lam = b.apply(theta, active)
+    assert lam[0] == pytest.approx(0.1) and lam[1] == pytest.approx(0.1 * np.exp(-1.5))
+    b.set_target(np.array([1]), None)  # rejected: no biasing
+    assert b.apply(theta, np.array([True, True]))[1] == 0.0
+    assert b.apply(theta, np.array([False, True]))[0] == 0.0  # inactive learners wait
+
+
+def test_policy_weights_of_a_foreign_policy_are_linearized_on_cell_centres():
+    basis = TabularBasis((0.0,), (1.0,), (4,))
+    np.testing.assert_allclose(basis.centers()[:, 0], [0.125, 0.375, 0.625, 0.875])
+
+    class Step:
+        def act(self, s):
+            return np.where(s[:, :1] > 0.5, 1.0, -1.0)
+
+    np.testing.assert_allclose(policy_weights(Step(), basis)[:, 0], [-1, -1, 1, 1])
+    same = LinearPolicy(basis, np.arange(4.0)[:, None])
+    assert policy_weights(same, basis) is not same.theta
+    np.testing.assert_array_equal(policy_weights(same, basis), same.theta)
+
+
+def test_biasing_toward_a_good_policy_beats_no_biasing_early():
+    env = make_env("cartpole", pole_mass=1.0)
+    p = LearnParams(learners=6, cycles=4, eval_episodes=3, w_input=0.05, w_decay=0.0005)
+    d = env.dpg_defaults()
+    basis = TabularBasis(d["basis_low"], d["basis_high"], d["bins"])
+    # a good hand-made policy on the learners' basis: push toward the fall side
+    good = LinearPolicy(basis, np.clip(3 * basis.centers()[:, :1] + basis.centers()[:, 1:],
+                                       -1, 1))
+    biased = learn(env, p, np.random.default_rng(0), bias=good)
+    plain = learn(env, p, np.random.default_rng(0))
+    assert biased.mean_return.mean() > plain.mean_return.mean() + 30
