@@ -54,6 +54,7 @@ print(json.dumps({"times": times, "mse": mse}))
 
 CONSTANT = TreeParams(criterion="sse", max_depth=30, min_samples_leaf=5)
 LINEAR = TreeParams(criterion="r2", max_depth=20, min_samples_leaf=30)
+LINEAR_SSE = TreeParams(criterion="linear_sse", max_depth=20, min_samples_leaf=30)
 LINGAUSS = TreeParams(criterion="log_cdf", max_depth=20, min_samples_leaf=5)
 CLASS = TreeParams(criterion="gini", max_depth=20, min_samples_leaf=5)
 
@@ -134,7 +135,10 @@ def vs_sklearn_tree(sizes, repeats):
 
 
 def vs_linear_tree(sizes, repeats, python: str | None, Xt, yt):
-    header("linear-leaf tree (r2, depth 20, min leaf 30) vs linear-tree LinearTreeRegressor")
+    header(
+        "linear-leaf tree (depth 20, min leaf 30) vs linear-tree LinearTreeRegressor "
+        "(depth 20, min leaf 30)"
+    )
     if not python or not Path(python).exists():
         print(
             "linear-tree reference skipped: no python for its venv (--linear-tree-python or "
@@ -158,17 +162,18 @@ def vs_linear_tree(sizes, repeats, python: str | None, Xt, yt):
             print(f"n={n}: linear-tree failed: {done.stderr.strip().splitlines()[-1:]}")
             continue
         res = json.loads(done.stdout)
-        ours, tree = median_time(lambda X=X, y=y: fit_tree(X, y, LINEAR), r)
-        speed = np.median(res["times"]) / ours
-        target = ">= 20x @5000" if n == 5000 else ""
-        row(
-            f"n={n} (x{speed:.0f} faster)",
-            ours,
-            float(np.median(res["times"])),
-            "LinearTreeRegressor",
-            target,
-            f"test MSE ours {mse(tree, Xt, yt):.4f} vs {res['mse']:.4f}",
-        )
+        ref = float(np.median(res["times"]))
+        for params in (LINEAR, LINEAR_SSE):
+            ours, tree = median_time(lambda p=params, X=X, y=y: fit_tree(X, y, p), r)
+            target = ">= 20x @5000" if n == 5000 else ""
+            row(
+                f"n={n} {params.criterion} (x{ref / ours:.0f} faster)",
+                ours,
+                ref,
+                "LinearTreeRegressor",
+                target,
+                f"test MSE ours {mse(tree, Xt, yt):.4f} vs {res['mse']:.4f} (target: no worse)",
+            )
 
 
 def vs_naive(repeats):
@@ -219,14 +224,15 @@ def lingauss_exact(repeats):
         )
         exact_t, exact = median_time(lambda p=exact_p: fit_tree(X, y, p), 1)
         ll_c, ll_e = cand.log_prob(X, y).sum(), exact.log_prob(X, y).sum()
-        gap = abs(ll_c - ll_e) / abs(ll_e)
+        gap = f"{100 * abs(ll_c - ll_e) / abs(ll_e):.2f}%" if abs(ll_e) > 1 else "n/a (~0)"
+        target = "<= 2 s" if leaf == 5 else ""
         row(
             f"min leaf {leaf}: candidates (255)",
             cand_t,
             exact_t,
             "exact mode (1 run)",
-            "<= 2 s",
-            f"train loglik {ll_c:.1f} vs exact {ll_e:.1f} ({100 * gap:.2f}%, target <= 1%)",
+            target,
+            f"train loglik {ll_c:.1f} vs exact {ll_e:.1f} (gap {gap}, target <= 1%)",
         )
 
 

@@ -161,3 +161,5 @@ def test_bad_input_raises_library_errors():
         fit_tree(X, y, roles=("state", "state", "bogus"))
     with pytest.raises(InputDataError, match="shape"):
         fit_tree(X, y).predict(X[:, :2])
+    with pytest.raises(ParameterError, match="delta has 2 values for 1 outputs"):
+        fit_tree(X, y, TreeParams(criterion="log_cdf", delta=(0.1, 0.2)))

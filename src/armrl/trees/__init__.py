@@ -6,6 +6,7 @@ Seams (as in scikit-learn's tree package)
   and a proxy score of a split from its children's statistics; also turns a
   node's statistics into leaf parameters.  Registry ``CRITERIA``:
   ``"sse"`` (constant leaves), ``"r2"`` (linear leaves, r^2_split of eq. 4.4),
+  ``"linear_sse"`` (linear leaves ranked by residual SSE, not in the thesis),
   ``"log_cdf"`` (linear-Gaussian leaves, eq. 4.6 and 4.9, multi-output),
   ``"gini"`` / ``"entropy"`` (class-probability leaves).
 * **leaf** (:mod:`~armrl.trees.leaves`): prediction from stored parameters;
@@ -28,8 +29,11 @@ subtraction; linear fits are batched Cholesky solves on Gram matrices (p = d
 answer).  A level costs O(n d) numpy work plus O(candidates d^3), never
 O(n^2) per node.  ``log_cdf`` has no sufficient statistics: each candidate's
 children are fitted from Gram statistics and log f_CDF is summed over the
-node's samples, for at most ``max_candidates`` (default 255) thresholds per
-feature and node (``thresholds="exact"`` scores all of them).
+node's samples, for at most ``max_candidates`` (default 255) rank-quantile
+thresholds per feature and node, then for every threshold between the best
+candidate's two neighbours (local refinement); ``thresholds="exact"`` scores
+all of them.  A numba kernel for the random splitter was measured at 1.8x on
+a whole fit (2x on the split search), below the 3x bar: numpy only.
 
 Ternary splits
 --------------

@@ -128,6 +128,7 @@ def _grow(X: np.ndarray, crit: Criterion, params: TreeParams, rng: np.random.Gen
     # Per feature, the active samples grouped by node and sorted by the feature within a node
     # (or, for a splitter that needs no sorting, one grouping order).
     orders = [np.argsort(X[:, f], kind="stable") for f in range(d if splitter.sorted else 1)]
+    XT = np.ascontiguousarray(X.T)
     seg_start = np.array([0, n])
     levels, first_id, depth = [], 0, 0
     while True:
@@ -150,7 +151,7 @@ def _grow(X: np.ndarray, crit: Criterion, params: TreeParams, rng: np.random.Gen
             & (depth < max_depth)
         )
         feat, thr, tern = _best_splits(
-            X, crit, splitter, level, orders, seg_start, seg_of, ok, rng, params.max_features
+            XT, crit, splitter, level, orders, seg_start, seg_of, ok, rng, params.max_features
         )
         split = feat >= 0
         n_kids = np.where(split, np.where(tern, 3, 2), 0)
@@ -184,41 +185,37 @@ def _grow(X: np.ndarray, crit: Criterion, params: TreeParams, rng: np.random.Gen
     return _assemble(levels)
 
 
-def _best_splits(X, crit, splitter, level: Level, orders, seg_start, seg_of, ok, rng, max_features):
-    """Per node: best feature (-1: none), threshold and whether the split is ternary."""
-    n_seg, d = len(ok), X.shape[1]
-    columns = [X[:, f] for f in range(d)]
+def _best_splits(
+    XT, crit, splitter, level: Level, orders, seg_start, seg_of, ok, rng, max_features
+):
+    """Per node: best feature (-1: none), threshold and whether the split is ternary.
+
+    ``XT`` (d, n) are the features, one contiguous row per feature.
+    """
+    n_seg, d = len(ok), XT.shape[0]
     best = np.full(n_seg, -np.inf)
     feat = np.full(n_seg, -1, dtype=np.intp)
     thr = np.full(n_seg, np.nan)
     tern = np.zeros(n_seg, dtype=bool)
     if not ok.any():
         return feat, thr, tern
-    drawn = np.ones((n_seg, d), dtype=bool)
+    ok = np.repeat(ok[:, None], d, axis=1)
     if max_features is not None and max_features < d:
         keys = rng.random((n_seg, d))
-        drawn = np.argsort(np.argsort(keys, axis=1), axis=1) < max_features
-    u = (
-        rng.random((n_seg, d))
-        if isinstance(splitter, SPLITTERS["random"])
-        else np.zeros((n_seg, d))
-    )
-    for f in range(d):
-        ok_f = ok & drawn[:, f]
-        if not ok_f.any():
-            continue
-        order = orders[f] if splitter.sorted else orders[0]
-        for cands, scores in splitter.splits(
-            columns[f], order, level.phi, seg_start, seg_of, ok_f, u[:, f], crit.score
-        ):
-            top, arg = segment_best(scores, cands.seg, n_seg)
-            margin = np.where(np.isfinite(best), TIE_TOL * np.abs(best), 0.0)
-            better = np.flatnonzero(top > best + margin)
-            if len(better):
-                best[better] = top[better]
-                feat[better] = f
-                tern[better] = cands.ternary
-                thr[better] = cands.threshold(arg[better])
+        ok &= np.argsort(np.argsort(keys, axis=1), axis=1) < max_features
+    random = isinstance(splitter, SPLITTERS["random"])
+    u = rng.random((n_seg, d)) if random else None
+    for f, cands, scores in splitter.splits(
+        XT, orders, level.phi, seg_start, seg_of, ok, u, crit.score
+    ):
+        top, arg = segment_best(scores, cands.seg, n_seg)
+        margin = np.where(np.isfinite(best), TIE_TOL * np.abs(best), 0.0)
+        better = np.flatnonzero(top > best + margin)
+        if len(better):
+            best[better] = top[better]
+            feat[better] = f
+            tern[better] = cands.ternary
+            thr[better] = cands.threshold(arg[better])
     return feat, thr, tern
 
 

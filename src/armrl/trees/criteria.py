@@ -24,6 +24,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from armrl.errors import ParameterError
 from armrl.trees import gram
 from armrl.trees.leaves import log_f_cdf
 from armrl.trees.params import TreeParams
@@ -213,14 +214,18 @@ class _LinearStats(Criterion):
         return Level(phi, {"x_mean": x_mean, "y_mean": y_mean})
 
     def unpack(self, stats: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Gram (N, p, p), Z^T y (N, p, k) and y^T y (N, k) from statistics (m, N)."""
+        """Gram (p, p, N), Z^T y (p, k, N) and y^T y (k, N) from statistics (m, N)."""
         g = gram.unvech(stats[: self.q], self.p)
-        zty = stats[self.q : self.q + self.p * self.k].T.reshape(-1, self.p, self.k)
-        yty = stats[self.q + self.p * self.k :].T
+        zty = stats[self.q : self.q + self.p * self.k].reshape(self.p, self.k, -1)
+        yty = stats[self.q + self.p * self.k :]
         return g, zty, yty
 
     def raw_coefficients(self, beta: np.ndarray, level: Level) -> dict:
-        """Coefficients (n_seg, d, k) and intercepts (n_seg, k) in the raw feature units."""
+        """Coefficients (n_seg, d, k) and intercepts (n_seg, k) in the raw feature units.
+
+        ``beta`` (p, k, n_seg) are the coefficients of the node-centred ``z``.
+        """
+        beta = beta.transpose(2, 0, 1)
         coef = beta[:, 1:, :] / self.x_scale[None, :, None]
         shift = self.x_mean / self.x_scale + level.centre["x_mean"]
         intercept = level.centre["y_mean"] + beta[:, 0, :]
@@ -239,9 +244,9 @@ class R2(_LinearStats):
         around_mean = 0.0
         for kid in kids:
             g, zty, yty = self.unpack(kid)
-            model = model + gram.residual_sse(g, zty, yty).sum(axis=1)
+            model = model + gram.residual_sse(g, zty, yty).sum(axis=0)
             n = np.maximum(kid[0], 1.0)
-            around_mean = around_mean + np.sum(yty - zty[:, 0, :] ** 2 / n[:, None], axis=1)
+            around_mean = around_mean + np.sum(yty - zty[0] ** 2 / n, axis=0)
         around_mean = np.maximum(around_mean, 0.0)
         safe = np.where(around_mean > 0, around_mean, 1.0)
         return np.where(around_mean > 0, 1.0 - model / safe, 1.0)
@@ -260,7 +265,7 @@ class LinearSSE(R2):
     name = "linear_sse"
 
     def score(self, kids: list[np.ndarray], ctx: SplitContext) -> np.ndarray:
-        return -sum(gram.residual_sse(*self.unpack(kid)).sum(axis=1) for kid in kids)
+        return -sum(gram.residual_sse(*self.unpack(kid)).sum(axis=0) for kid in kids)
 
 
 class LogCDF(_LinearStats):
@@ -284,10 +289,10 @@ class LogCDF(_LinearStats):
         return {"delta": self.delta}
 
     def fit(self, stats: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Coefficients (N, p, k) in centred coordinates and floored sigmas (N, k)."""
+        """Coefficients (p, k, N) in centred coordinates and floored sigmas (k, N)."""
         beta, sse = gram.solve(*self.unpack(stats))
-        sigma = np.sqrt(sse / np.maximum(stats[0], 1.0)[:, None])
-        return beta, np.maximum(sigma, self.sigma_min)
+        sigma = np.sqrt(sse / np.maximum(stats[0], 1.0))
+        return beta, np.maximum(sigma, self.sigma_min[:, None])
 
     def score(self, kids: list[np.ndarray], ctx: SplitContext) -> np.ndarray:
         fits = [self.fit(kid) for kid in kids]
@@ -299,7 +304,7 @@ class LogCDF(_LinearStats):
         for lo, hi in pairwise(bounds):
             for (a, b), (beta, sigma) in zip(pairwise(edges), fits, strict=True):
                 out[lo:hi] += self._child_loglik(
-                    beta[lo:hi], sigma[lo:hi], z, y, a[lo:hi], b[lo:hi]
+                    beta[..., lo:hi], sigma[:, lo:hi], z, y, a[lo:hi], b[lo:hi]
                 )
         return out
 
@@ -311,11 +316,11 @@ class LogCDF(_LinearStats):
         zs = [np.take(z[j], pos) for j in range(1, self.p)]
         total = np.zeros(len(pos))
         for o in range(self.k):  # one model per run of positions: repeat, no gather
-            mean = np.repeat(beta[:, 0, o], lengths)
+            mean = np.repeat(beta[0, o], lengths)
             for j, zj in enumerate(zs, start=1):
-                mean += zj * np.repeat(beta[:, j, o], lengths)
+                mean += zj * np.repeat(beta[j, o], lengths)
             res = np.take(y[o], pos) - mean
-            total += log_f_cdf(res, np.repeat(sigma[:, o], lengths), self.delta[o])
+            total += log_f_cdf(res, np.repeat(sigma[o], lengths), self.delta[o])
         out = np.zeros(len(a))
         nonempty = lengths > 0
         out[nonempty] = np.add.reduceat(total, first[nonempty]) if len(total) else 0.0
@@ -323,7 +328,7 @@ class LogCDF(_LinearStats):
 
     def node_values(self, totals: np.ndarray, level: Level) -> dict:
         beta, sigma = self.fit(totals)
-        return {**self.raw_coefficients(beta, level), "sigma": sigma}
+        return {**self.raw_coefficients(beta, level), "sigma": sigma.T}
 
 
 def _chunks(lengths: np.ndarray, budget: int) -> np.ndarray:
@@ -342,7 +347,9 @@ def default_delta(Y: np.ndarray, params: TreeParams) -> np.ndarray:
     k = Y.shape[1]
     if params.delta is not None:
         values = np.atleast_1d(np.asarray(params.delta, dtype=float))
-        return np.broadcast_to(values, (k,)).copy() if values.size == 1 else values
+        if values.size not in (1, k):
+            raise ParameterError(f"TreeParams.delta has {values.size} values for {k} outputs")
+        return np.broadcast_to(values, (k,)).copy()
     std = Y.std(axis=0)
     return params.delta_scale * np.where(std > 0, std, 1.0)
 

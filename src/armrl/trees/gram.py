@@ -25,81 +25,76 @@ def vech_pairs(p: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def unvech(vech: np.ndarray, p: int) -> np.ndarray:
-    """Symmetric matrices (N, p, p) from their upper triangles (q, N), q = p (p + 1) / 2."""
+    """Symmetric matrices (p, p, N), batch last, from their upper triangles (q, N)."""
+    index = np.zeros((p, p), dtype=np.intp)
     i, j = vech_pairs(p)
-    out = np.empty((vech.shape[1], p, p))
-    out[:, i, j] = vech.T
-    out[:, j, i] = vech.T
-    return out
+    index[i, j] = np.arange(len(i))
+    index[j, i] = np.arange(len(i))
+    return vech[index]
 
 
 def cholesky(gram: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Lower Cholesky factors of PSD matrices (N, p, p), dependent columns dropped.
+    """Lower Cholesky factors of PSD matrices (p, p, N), batch last, dependent columns dropped.
 
     Returns
     -------
-    chol : (N, p, p) lower-triangular factors; a dropped column is all zero.
-    keep : (N, p) bool, False for dropped columns.
+    chol : (p, p, N) lower-triangular factors; a dropped column is all zero.
+    keep : (p, N) bool, False for dropped columns.
     """
-    n_batch, p, _ = gram.shape
+    p = gram.shape[0]
     chol = np.zeros_like(gram)
-    keep = np.zeros((n_batch, p), dtype=bool)
+    keep = np.zeros((p, gram.shape[2]), dtype=bool)
     for j in range(p):
-        row = chol[:, j, :j]
-        pivot2 = gram[:, j, j] - np.einsum("nk,nk->n", row, row)
-        ok = pivot2 > RANK_TOL * gram[:, j, j]
-        pivot = np.sqrt(np.where(ok, pivot2, 1.0))
-        chol[:, j, j] = np.where(ok, pivot, 0.0)
-        if j + 1 < p:
-            below = gram[:, j + 1 :, j] - np.einsum("nik,nk->ni", chol[:, j + 1 :, :j], row)
-            chol[:, j + 1 :, j] = np.where(ok[:, None], below / pivot[:, None], 0.0)
-        keep[:, j] = ok
+        pivot2 = gram[j, j] - np.sum(chol[j, :j] ** 2, axis=0)
+        ok = pivot2 > RANK_TOL * gram[j, j]
+        inv = np.where(ok, 1.0 / np.sqrt(np.where(ok, pivot2, 1.0)), 0.0)
+        chol[j, j] = np.where(ok, np.sqrt(np.where(ok, pivot2, 0.0)), 0.0)
+        for i in range(j + 1, p):
+            chol[i, j] = (gram[i, j] - np.sum(chol[i, :j] * chol[j, :j], axis=0)) * inv
+        keep[j] = ok
     return chol, keep
 
 
 def forward(chol: np.ndarray, keep: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """Solve ``chol @ u = rhs`` (rhs (N, p, k)), with ``u = 0`` on dropped columns."""
+    """Solve ``chol @ u = rhs`` (rhs (p, k, N)), with ``u = 0`` on dropped columns."""
     u = np.zeros_like(rhs)
-    p = chol.shape[1]
-    for j in range(p):
-        r = rhs[:, j, :] - np.einsum("nk,nko->no", chol[:, j, :j], u[:, :j, :])
-        diag = np.where(keep[:, j], chol[:, j, j], 1.0)
-        u[:, j, :] = np.where(keep[:, j, None], r / diag[:, None], 0.0)
+    for j in range(chol.shape[0]):
+        r = rhs[j] - np.einsum("jn,jkn->kn", chol[j, :j], u[:j]) if j else rhs[j]
+        u[j] = np.where(keep[j], r / np.where(keep[j], chol[j, j], 1.0), 0.0)
     return u
 
 
 def backward(chol: np.ndarray, keep: np.ndarray, u: np.ndarray) -> np.ndarray:
     """Solve ``chol.T @ beta = u``, with ``beta = 0`` on dropped columns."""
     beta = np.zeros_like(u)
-    p = chol.shape[1]
+    p = chol.shape[0]
     for j in range(p - 1, -1, -1):
-        r = u[:, j, :] - np.einsum("nk,nko->no", chol[:, j + 1 :, j], beta[:, j + 1 :, :])
-        diag = np.where(keep[:, j], chol[:, j, j], 1.0)
-        beta[:, j, :] = np.where(keep[:, j, None], r / diag[:, None], 0.0)
+        r = u[j] - np.einsum("in,ikn->kn", chol[j + 1 :, j], beta[j + 1 :])
+        beta[j] = np.where(keep[j], r / np.where(keep[j], chol[j, j], 1.0), 0.0)
     return beta
 
 
 def residual_sse(gram: np.ndarray, zty: np.ndarray, yty: np.ndarray) -> np.ndarray:
-    """Least-squares residual sum of squares per system and output.
+    """Least-squares residual sum of squares per output and system, batch last.
 
     Parameters
     ----------
-    gram : (N, p, p) ``Z^T Z``.
-    zty : (N, p, k) ``Z^T y``.
-    yty : (N, k) ``y^T y`` per output.
+    gram : (p, p, N) ``Z^T Z``.
+    zty : (p, k, N) ``Z^T y``.
+    yty : (k, N) ``y^T y`` per output.
 
     Returns
     -------
-    (N, k) residual sums of squares, clipped at 0.
+    (k, N) residual sums of squares, clipped at 0.
     """
     chol, keep = cholesky(gram)
     u = forward(chol, keep, zty)
-    return np.maximum(yty - np.einsum("npk,npk->nk", u, u), 0.0)
+    return np.maximum(yty - np.sum(u**2, axis=0), 0.0)
 
 
 def solve(gram: np.ndarray, zty: np.ndarray, yty: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Least-squares coefficients (N, p, k) and residual sums of squares (N, k)."""
+    """Least-squares coefficients (p, k, N) and residual sums of squares (k, N), batch last."""
     chol, keep = cholesky(gram)
     u = forward(chol, keep, zty)
-    sse = np.maximum(yty - np.einsum("npk,npk->nk", u, u), 0.0)
+    sse = np.maximum(yty - np.sum(u**2, axis=0), 0.0)
     return backward(chol, keep, u), sse

@@ -192,6 +192,10 @@ def segment_best(values: np.ndarray, seg: np.ndarray, n_seg: int) -> tuple[np.nd
         return best, arg
     values = np.where(np.isnan(values), -np.inf, values)
     starts = np.flatnonzero(np.r_[True, seg[1:] != seg[:-1]])
+    if len(starts) == len(values):  # one candidate per node
+        best[seg] = values
+        arg[seg] = np.arange(len(values))
+        return best, arg
     top = np.maximum.reduceat(values, starts)
     counts = np.diff(np.r_[starts, len(values)])
     index = np.where(values == np.repeat(top, counts), np.arange(len(values)), len(values))
@@ -212,11 +216,24 @@ class BestSplitter:
         self.min_leaf = min_leaf
         self.max_candidates = max_candidates
 
-    def splits(self, col, order, phi, seg_start, seg_of, ok, u, score) -> list:
-        """(candidates, scores) of one feature; ``order`` is sorted by the feature.
+    def splits(self, XT, orders, phi, seg_start, seg_of, ok, u, score):
+        """Yield ``(feature, candidates, scores)``; ``orders[f]`` is sorted by feature f.
 
-        ``score(kids, ctx)`` is the criterion's.  With a candidate set, the exact
-        thresholds between the best candidate's two neighbours are scored too.
+        ``ok`` (n_seg, d) says which nodes may split on which feature; ``score(kids,
+        ctx)`` is the criterion's.
+        """
+        for f in range(len(XT)):
+            if ok[:, f].any():
+                for cands, scores in self.feature_splits(
+                    XT[f], orders[f], phi, seg_start, seg_of, ok[:, f], score
+                ):
+                    yield f, cands, scores
+
+    def feature_splits(self, col, order, phi, seg_start, seg_of, ok, score) -> list:
+        """(candidates, scores) of one feature.
+
+        With a candidate set, the exact thresholds between the best candidate's two
+        neighbours are scored too.
         """
         xs = np.take(col, order)
         m = self.min_leaf
@@ -259,30 +276,35 @@ class RandomSplitter:
         self.min_leaf = min_leaf
         self.sorted = sample_scored
 
-    def splits(self, col, order, phi, seg_start, seg_of, ok, u, score) -> list:
-        """(candidates, scores) of one feature: one random threshold per node."""
-        xs = np.take(col, order)
+    def splits(self, XT, orders, phi, seg_start, seg_of, ok, u, score):
+        """Yield ``(feature, candidates, scores)``: one random threshold per node and feature."""
         if self.sorted:
-            cands = random_cuts(xs, seg_start, seg_of, ok, self.min_leaf, u)
-            if not len(cands):
-                return []
-            return [(cands, score(*prefix_kids(np.take(phi, order, axis=1), cands, seg_start)))]
+            for f in range(len(XT)):
+                xs = np.take(XT[f], orders[f])
+                cands = random_cuts(xs, seg_start, seg_of, ok[:, f], self.min_leaf, u[:, f])
+                if len(cands):
+                    phi_sorted = np.take(phi, orders[f], axis=1)
+                    yield f, cands, score(*prefix_kids(phi_sorted, cands, seg_start))
+            return
+        # All features at once: (d, A) values in node order, segment sums by prefix sums.
+        order = orders[0]
+        xs = np.take(XT, order, axis=1)
         starts = seg_start[:-1]
-        lo, hi = np.minimum.reduceat(xs, starts), np.maximum.reduceat(xs, starts)
-        thr = draw_threshold(lo, hi, u)
-        left = xs < thr[seg_of]
-        n_seg = len(lo)
-        n_left = np.bincount(seg_of, weights=left, minlength=n_seg)
-        n = np.diff(seg_start)
-        valid = ok & (hi > lo) & (n_left >= self.min_leaf) & (n - n_left >= self.min_leaf)
-        if not valid.any():
-            return []
+        lo, hi = np.minimum.reduceat(xs, starts, axis=1), np.maximum.reduceat(xs, starts, axis=1)
+        thr = draw_threshold(lo, hi, u.T)
         phi_g = np.take(phi, order, axis=1)
-        seg = np.flatnonzero(valid)
-        sums = [np.bincount(seg_of, weights=row, minlength=n_seg)[seg] for row in phi_g]
-        below = [np.bincount(seg_of, weights=row * left, minlength=n_seg)[seg] for row in phi_g]
-        below, total = np.array(below), np.array(sums)
-        return [(Candidates(seg, (), thr[seg]), score([below, total - below], None))]
+        prefix = np.zeros((len(xs), phi.shape[0], len(order) + 1))
+        np.cumsum((xs < thr[:, seg_of])[:, None, :] * phi_g[None], axis=2, out=prefix[..., 1:])
+        below = prefix[..., seg_start[1:]] - prefix[..., starts]  # (d, m, n_seg); row 0: count
+        total = np.add.reduceat(phi_g, starts, axis=1)
+        n_left, n = below[:, 0], total[0]
+        m = self.min_leaf
+        valid = ok.T & (hi > lo) & (n_left >= m) & (n - n_left >= m)
+        for f in range(len(XT)):
+            seg = np.flatnonzero(valid[f])
+            if len(seg):
+                kids = [below[f][:, seg], total[:, seg] - below[f][:, seg]]
+                yield f, Candidates(seg, (), thr[f, seg]), score(kids, None)
 
 
 SPLITTERS = {"best": BestSplitter, "random": RandomSplitter}
