@@ -101,12 +101,12 @@ def fit_times(sizes, repeats, Xt, yt):
         for name, params, target, r in (
             ("constant d30 leaf5", CONSTANT, y, repeats),
             ("linear r2 d20 leaf30", LINEAR, y, repeats),
-            ("lin-Gauss log_cdf d20 leaf5", LINGAUSS, y, max(1, repeats // 2)),
+            ("lin-Gauss log_cdf d20 leaf5", LINGAUSS, y, 1 if n > 15000 else max(1, repeats // 2)),
             ("class gini d20 leaf5", CLASS, labels, repeats),
         ):
             t, tree = median_time(lambda p=params, tg=target, X=X: fit_tree(X, tg, p), r)
-            extra = "" if params.criterion == "gini" else f"test MSE {mse(tree, Xt, yt):.4f}"
-            row(f"n={n} {name}", t, None, "-", "-", f"{tree.n_leaves} leaves, {extra}")
+            extra = "" if params.criterion == "gini" else f", test MSE {mse(tree, Xt, yt):.4f}"
+            row(f"n={n} {name}", t, None, "-", "-", f"{tree.n_leaves} leaves{extra}")
 
 
 def vs_sklearn_tree(sizes, repeats):
@@ -122,7 +122,7 @@ def vs_sklearn_tree(sizes, repeats):
         for split in ("binary", "ternary"):
             params = TreeParams(max_depth=30, min_samples_leaf=5, split=split)
             ours, tree = median_time(lambda p=params, X=X, y=y: fit_tree(X, y, p), repeats)
-            same = np.allclose(tree.predict(X), sk.predict(X), atol=1e-12)
+            same = np.mean(np.abs(tree.predict(X) - sk.predict(X)) <= 1e-12)
             target = "<= 2.0 @15000" if n == 15000 else ""
             row(
                 f"n={n} {split}",
@@ -130,7 +130,7 @@ def vs_sklearn_tree(sizes, repeats):
                 ref,
                 "DecisionTreeRegressor",
                 target,
-                f"same predictions: {same}",
+                f"same prediction on {100 * same:.2f}% of rows",
             )
 
 
