@@ -431,6 +431,93 @@ def fqi(samples, reward, gamma, n_init, n_fqi, max_depth, min_leaf, ensemble, ru
                f"{last['depth']}, Bellman residual {last['bellman_residual']:.4g}; wrote {output}")
 
 
+EPILOG_MODELS = """\b
+Examples:
+  armrl models add lib/ --samples k3.0.parquet --reward reward.joblib --name k3.0
+  armrl models add lib/ --samples k0.0.parquet --kind transition --model lg --inputs 3
+  armrl models match lib/ --samples a.parquet --samples b.parquet --kind transition --json
+  armrl models show lib/
+"""
+
+
+@cli.group(epilog=EPILOG_MODELS)
+def models():
+    """Model lists of past tasks: add, match against new transitions, show (Ch. 6)."""
+
+
+@models.command("add", epilog=EPILOG_MODELS)
+@click.argument("library", type=click.Path(file_okay=False))
+@click.option("--samples", multiple=True, required=True, type=click.Path(dir_okay=False),
+              help="The task's transitions (repeatable).")
+@click.option("--kind", type=click.Choice(["transition", "reward", "both"]), default="both",
+              show_default=True, help="Which models to make and add.")
+@click.option("--model", type=click.Choice(["lg-tree", "lg"]), default="lg-tree",
+              show_default=True, help="Linear-Gaussian tree, or one linear-Gaussian.")
+@click.option("--max-depth", type=int, default=3, show_default=True, help="lg-tree depth.")
+@click.option("--inputs", type=int, default=None,
+              help="lg: keep the best K inputs (best subset) [default: all].")
+@click.option("--min-leaf", type=int, default=20, show_default=True,
+              help="Smallest leaf of an lg-tree.")
+@click.option("--reject-percentile", type=float, default=30.0, show_default=True,
+              help="A batch whose median log-likelihood is below this percentile of the "
+              "model's training ones is rejected (§7.2).")
+@click.option("--max-size", type=int, default=10, show_default=True,
+              help="Models per list (a new library).")
+@click.option("--fixed-reward", is_flag=True,
+              help="A new library with the §6.4 shortcut: no reward list, policies kept.")
+@click.option("--name", default=None, help="Name in the lists [default: the first file's].")
+@click.option("--reward", default=None, metavar="REWARD.joblib|true",
+              help="Relabel the samples' rewards first.")
+@click.option("--policy", default=None, type=click.Path(dir_okay=False),
+              help="The task's best policy, kept with its transition model.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@_common
+def models_add(library, samples, kind, model, max_depth, inputs, min_leaf, reject_percentile,
+               max_size, fixed_reward, name, reward, policy, seed, verbose, quiet):
+    """Make a task's models and add them to a library (created if absent; Alg. 6.4)."""
+    from armrl.stages.models import models_add_command
+
+    notes = models_add_command(library, list(samples), reward=reward, policy=policy,
+                               seed=seed, kind=kind, model=model, max_depth=max_depth,
+                               inputs=inputs, min_leaf=min_leaf,
+                               reject_percentile=reject_percentile, max_size=max_size,
+                               fixed_reward=fixed_reward, name=name)
+    out = Output(verbose, quiet)
+    for note in notes:
+        out.result(note)
+
+
+@models.command("match", epilog=EPILOG_MODELS)
+@click.argument("library", type=click.Path(file_okay=False))
+@click.option("--samples", multiple=True, required=True, type=click.Path(dir_okay=False),
+              help="A batch of transitions to match (repeatable: one row each).")
+@click.option("--kind", type=click.Choice(["transition", "reward"]), default="transition",
+              show_default=True)
+@click.option("--reward", default=None, metavar="REWARD.joblib|true",
+              help="Relabel the batches' rewards first (reward matching).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+@_common
+def models_match(library, samples, kind, reward, as_json, verbose, quiet):
+    """Print the matching matrix: batches x models (Tables 6.1-6.4)."""
+    import json
+
+    from armrl.stages.models import models_match_command
+
+    matrix = models_match_command(library, list(samples), kind, reward)
+    out = Output(verbose, quiet)
+    out.result(json.dumps(matrix.as_dict()) if as_json else matrix.render())
+
+
+@models.command("show")
+@click.argument("library", type=click.Path(file_okay=False))
+@_common
+def models_show(library, verbose, quiet):
+    """List a library's models, their sizes and what made them."""
+    from armrl.stages.models import describe_library
+
+    Output(verbose, quiet).result(describe_library(library))
+
+
 @cli.command()
 @_env_options
 @click.option("--policy", required=True, type=click.Path(dir_okay=False),

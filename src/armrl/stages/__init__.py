@@ -1,6 +1,6 @@
 """The stage registry: name -> StageSpec.  A new stage is one module plus one line here."""
 
-from armrl.stages import evaluate, expert, fqi, irl, learn, preprocess, sample, synth_logs
+from armrl.stages import evaluate, expert, fqi, irl, learn, models, preprocess, sample, synth_logs
 from armrl.stages.base import InputSpec, StageContext, StageSpec
 
 STAGES: dict[str, StageSpec] = {
@@ -12,6 +12,7 @@ STAGES: dict[str, StageSpec] = {
     "irl": irl.STAGE,
     "expert": expert.STAGE,
     "fqi": fqi.STAGE,
+    "models": models.STAGE,
 }
 
 __all__ = ["STAGES", "InputSpec", "StageContext", "StageSpec"]

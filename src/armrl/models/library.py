@@ -1,0 +1,216 @@
+"""A model library (thesis §6.3.2, Alg. 6.3, 6.4): lists of transition and reward models.
+
+On disk, a folder::
+
+    LIB/index.json                 what is in it (the only file readers trust)
+    LIB/<name>.transition.joblib   a transition model (artifact, hash-checked)
+    LIB/<name>.samples.parquet     the transitions it was made from (FQI uses them)
+    LIB/<name>.reward.joblib       a reward model
+    LIB/<name>.policy.joblib       the task's best policy (the fixed-reward shortcut, §6.4)
+
+Every update writes a whole new folder beside the old one and swaps it in
+(:func:`armrl.io.atomic.atomic_dir`), so a crash mid-add leaves the old
+library intact.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from armrl import __version__
+from armrl.errors import ArtifactError, InputDataError, ParameterError
+from armrl.io.artifacts import load_artifact, save_artifact
+from armrl.io.atomic import atomic_dir, atomic_write_text
+from armrl.io.transitions import Transitions, read_transitions, write_transitions
+from armrl.models.model import KINDS, TaskModel
+from armrl.rl.policies import Policy, load_policy, save_policy
+
+INDEX = "index.json"
+INDEX_SCHEMA = 1
+NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+
+
+@dataclass
+class Entry:
+    """One model of a list: its name, files and what made it."""
+
+    name: str
+    kind: str
+    n_samples: int
+    source: dict = field(default_factory=dict)
+    policy: bool = False
+
+    def model_file(self) -> str:
+        return f"{self.name}.{self.kind}.joblib"
+
+    def samples_file(self) -> str:
+        return f"{self.name}.samples.parquet"
+
+    def policy_file(self) -> str:
+        return f"{self.name}.policy.joblib"
+
+
+@dataclass
+class Library:
+    """The lists of a library folder (models are loaded when asked for)."""
+
+    folder: Path
+    max_size: dict[str, int]
+    fixed_reward: bool
+    entries: dict[str, list[Entry]]
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    def model(self, entry: Entry) -> TaskModel:
+        """The model of an entry (loaded once, hash-checked)."""
+        key = entry.model_file()
+        if key not in self._cache:
+            art = load_artifact(self.folder / key, kind=f"{entry.kind}_model")
+            self._cache[key] = TaskModel.from_data(art.data)
+        return self._cache[key]
+
+    def samples(self, entry: Entry) -> Transitions:
+        """The transitions a transition model was made from."""
+        return read_transitions(self.folder / entry.samples_file())
+
+    def policy(self, entry: Entry) -> Policy | None:
+        """The task's best policy, if stored with the entry."""
+        return load_policy(self.folder / entry.policy_file()) if entry.policy else None
+
+
+def create_library(folder: str | os.PathLike, max_size: int = 10,
+                   fixed_reward: bool = False) -> Library:
+    """A new, empty library in memory (written by the first :func:`add_models`)."""
+    if max_size < 1:
+        raise ParameterError(f"max_size: must be >= 1, got {max_size}")
+    return Library(Path(folder), {k: max_size for k in KINDS}, fixed_reward,
+                   {k: [] for k in KINDS})
+
+
+def open_library(folder: str | os.PathLike) -> Library:
+    """Read a library's index; InputDataError naming the field if it is corrupt."""
+    folder = Path(folder)
+    path = folder / INDEX
+    try:
+        doc = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputDataError(f"{folder}: not a model library (no {INDEX})") from None
+    except (OSError, ValueError) as exc:
+        raise InputDataError(f"{path}: corrupt library index ({exc})") from exc
+    try:
+        if doc["schema"] > INDEX_SCHEMA:
+            raise InputDataError(f"{path}: schema {doc['schema']} is newer than this armrl")
+        entries = {k: [Entry(**e) for e in doc["lists"][k]] for k in KINDS}
+        lib = Library(folder, {k: int(doc["max_size"][k]) for k in KINDS},
+                      bool(doc["fixed_reward"]), entries)
+    except (KeyError, TypeError) as exc:
+        raise InputDataError(f"{path}: corrupt library index (field {exc})") from None
+    for kind, items in lib.entries.items():
+        for entry in items:
+            if not (folder / entry.model_file()).is_file():
+                raise InputDataError(f"{path}: lists.{kind}: model file {entry.model_file()} "
+                                     "is missing")
+    return lib
+
+
+def open_or_create(folder: str | os.PathLike, max_size: int = 10,
+                   fixed_reward: bool = False) -> Library:
+    """The library in ``folder``, or a new one if the folder holds none."""
+    if (Path(folder) / INDEX).is_file():
+        return open_library(folder)
+    if Path(folder).exists() and any(Path(folder).iterdir()):
+        raise InputDataError(f"{folder}: exists and is not a model library")
+    return create_library(folder, max_size, fixed_reward)
+
+
+@dataclass
+class NewModel:
+    """A model to add, with the batch it was fitted on (kept beside a transition model,
+    for FQI on a match) and, optionally, its task's best policy."""
+
+    name: str
+    model: TaskModel
+    batch: Transitions
+    policy: Policy | None = None
+    source: dict = field(default_factory=dict)
+
+
+def add_models(lib: Library, new: list[NewModel], out: str | os.PathLike | None = None
+               ) -> tuple[Library, list[str]]:
+    """Alg. 6.4: append each model to its list, or, if the list is full, evict the model
+    most similar to the new one (the best score of the new model's training batch).
+
+    Writes the updated library to ``out`` (default: in place) atomically; returns it and
+    one line per change.
+    """
+    out = Path(out or lib.folder)
+    entries = {k: list(v) for k, v in lib.entries.items()}
+    notes = []
+    for item in new:
+        kind = item.model.kind
+        if not NAME_RE.match(item.name):
+            raise ParameterError(f"name: {item.name!r} is not a safe name")
+        if any(e.name == item.name for e in entries[kind]):
+            raise ParameterError(f"name: the {kind} list already holds {item.name!r}")
+        entry = Entry(item.name, kind, item.model.n_train, item.source,
+                      policy=item.policy is not None)
+        if len(entries[kind]) < lib.max_size[kind]:
+            entries[kind].append(entry)
+            notes.append(f"{kind} list: added {item.name} ({len(entries[kind])}/"
+                         f"{lib.max_size[kind]})")
+            continue
+        scores = [lib.model(e).score(item.batch) for e in entries[kind]]
+        victim = int(np.argmax(scores))
+        notes.append(f"{kind} list full: {item.name} replaces {entries[kind][victim].name}, "
+                     f"the most similar (score {scores[victim]:.3f})")
+        entries[kind][victim] = entry
+    _write(lib, entries, new, out)
+    return open_library(out), notes
+
+
+def _write(lib: Library, entries: dict[str, list[Entry]], new: list[NewModel],
+           out: Path) -> None:
+    """The whole new folder, swapped in at once (evicted models are not carried over)."""
+    keep = {e.name + "." + e.kind for items in entries.values() for e in items}
+    with atomic_dir(out) as tmp:
+        if (lib.folder / INDEX).is_file():
+            for items in lib.entries.values():
+                for e in items:
+                    if e.name + "." + e.kind in keep:
+                        _link_entry(lib.folder, tmp, e)
+        for item in new:
+            entry = Entry(item.name, item.model.kind, 0)
+            save_artifact(tmp / entry.model_file(), item.model.to_data(),
+                          kind=f"{item.model.kind}_model", params=item.source)
+            if item.model.kind == "transition":
+                write_transitions(tmp / entry.samples_file(), item.batch)
+            if item.policy is not None:
+                save_policy(tmp / entry.policy_file(), item.policy, item.source)
+        doc = {"schema": INDEX_SCHEMA, "armrl_version": __version__,
+               "fixed_reward": lib.fixed_reward, "max_size": lib.max_size,
+               "lists": {k: [e.__dict__ for e in v] for k, v in entries.items()}}
+        atomic_write_text(tmp / INDEX, json.dumps(doc, indent=2, sort_keys=True) + "\n")
+
+
+def _link_entry(src: Path, dst: Path, entry: Entry) -> None:
+    """Carry an entry's files into the new folder (hard links; copies across devices)."""
+    names = [entry.model_file(), entry.model_file() + ".json"]
+    if entry.kind == "transition":
+        names.append(entry.samples_file())
+    if entry.policy:
+        names += [entry.policy_file(), entry.policy_file() + ".json"]
+    for name in names:
+        if not (src / name).is_file():
+            if name.endswith(".json") or name == entry.samples_file():
+                continue
+            raise ArtifactError(f"{src / name}: library file missing")
+        try:
+            os.link(src / name, dst / name)
+        except OSError:
+            shutil.copy2(src / name, dst / name)
