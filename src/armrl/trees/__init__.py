@@ -12,9 +12,10 @@ Seams (as in scikit-learn's tree package)
 * **leaf** (:mod:`~armrl.trees.leaves`): prediction from stored parameters;
   registry ``LEAVES`` keyed by leaf kind.  A new leaf model is one criterion
   plus one leaf class.
-* **splitter** (:mod:`~armrl.trees.splitter`): the candidate thresholds of a
-  feature: ``"best"`` (every threshold, or at most ``max_candidates``
-  rank-quantile ones) or ``"random"`` (extra-trees).
+* **splitter** (:mod:`~armrl.trees.splitter`): owns the sample orders and the
+  loop over features, proposes candidate thresholds and gets them scored:
+  ``"best"`` (every threshold, or at most ``max_candidates`` rank-quantile
+  ones) or ``"random"`` (extra-trees).
 * **builder** (:mod:`~armrl.trees.builder`): stopping rules and growth order.
 * **tree** (:mod:`~armrl.trees.tree`): flat node arrays with ``LEAF = -1``.
 
@@ -22,7 +23,9 @@ Speed
 -----
 The tree grows breadth first, one depth at a time, all nodes of a level at
 once: each feature is sorted once, and the per-node sorted order is kept by a
-stable regrouping (radix sort on the child index) at every level.  Prefix
+stable regrouping (radix sort on the child index) at every level (the random
+splitter with additive criteria needs no sorting: segment minima, maxima and
+masked prefix sums, all features at once).  Prefix
 sums of the statistics give every child of every candidate threshold by one
 subtraction; linear fits are batched Cholesky solves on Gram matrices (p = d
 + 1), with dependent columns dropped (the rank-deficient least-squares
