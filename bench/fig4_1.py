@@ -38,12 +38,11 @@ def one_seed(mass: float, seed: int) -> dict[str, float]:
     seeds = np.random.SeedSequence([seed, int(mass * 1000)]).spawn(8)
     rngs = [np.random.default_rng(s) for s in seeds]
     expert_run = learn(env, LearnParams(learners=20, cycles=100, eval_episodes=10), rngs[0])
-    learner, cycle = expert_run.best()
-    policy = expert_run.policy(expert_run.theta_best[learner])
+    policy = expert_run.best_policy()
     expert = rollout_policy(env, policy, 3000, rngs[1])
     random = sample_random(env, 3000, rngs[2])
     shape = LearnParams(learners=20, cycles=20, eval_episodes=10)
-    out = {"expert": float(expert_run.mean_return[cycle, learner])}
+    out = {"expert": expert_run.champion["mean_return"]}
     for i, (name, kw) in enumerate(VARIANTS.items()):
         reward = fit_irl(expert, random, env, IRLParams(max_depth=20, **kw), rngs[3 + i]).reward
         res = learn(env, shape, rngs[6], reward=reward.reward)
@@ -61,7 +60,7 @@ def main() -> None:
     t0 = time.perf_counter()
     cols = ["expert", *VARIANTS, "true reward"]
     print(f"Fig. 4.1: mean return over the last 5 of 20 cycles (20 learners), mean +- std over "
-          f"{args.seeds} seeds (expert: its best evaluated policy)")
+          f"{args.seeds} seeds (expert: its kept policy re-evaluated on 100 episodes)")
     print(f"{'pole mass':>9s} " + " ".join(f"{c:>17s}" for c in cols))
     verdicts = []
     for mass in args.masses:

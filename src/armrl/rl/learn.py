@@ -42,6 +42,9 @@ class LearnParams(DPGParams):
         all-zero state, the arm's real-data start), for learning and evaluation.
     w_input, w_decay : the biasing rate of eq. 6.3, when learning is biased toward a
         policy (SPEC 4.7.2's defaults; the thesis's 0.001 / 0.001 is too weak).
+    final_episodes : each learner's best and final policies are evaluated again on
+        this many episodes to choose the one kept as "best": the best of a few
+        evaluation episodes per cycle is mostly luck.
     """
 
     learners: int = 20
@@ -50,11 +53,13 @@ class LearnParams(DPGParams):
     start: str = "random"
     w_input: float = 0.01
     w_decay: float = 0.001
+    final_episodes: int = 100
 
     constraints: ClassVar = {**DPGParams.constraints, "learners": Interval(1),
                              "cycles": Interval(1), "eval_episodes": Interval(1),
                              "start": Choice(tuple(START_CHOICES)),
-                             "w_input": Interval(0.0, 1.0), "w_decay": Interval(0.0)}
+                             "w_input": Interval(0.0, 1.0), "w_decay": Interval(0.0),
+                             "final_episodes": Interval(1)}
 
 
 @dataclass
@@ -69,6 +74,8 @@ class LearnResult:
     theta_first, theta_final : (L, F, d_a) after the first and the last learning episode.
     theta_best, best_cycle : each learner's best evaluated policy and its cycle.
     theta_first_success, first_success_cycle : at the first zero-state success (-1: never).
+    champion : the policy kept as "best": ``learner``, ``which`` ("best" or "final"
+        snapshot), ``cycle``, and its re-evaluated ``mean_return`` / ``success_rate``.
     """
 
     basis: TabularBasis
@@ -87,16 +94,16 @@ class LearnResult:
     first_success_cycle: np.ndarray
     learn_time_s: float
     eval_time_s: float
+    champion: dict[str, Any]
 
     def policy(self, theta: np.ndarray) -> LinearPolicy:
         """A saveable policy from one learner's weights ``(F, d_a)``."""
         return LinearPolicy(self.basis, np.array(theta))
 
-    def best(self) -> tuple[int, int]:
-        """(learner, cycle) of the best evaluated policy overall (earliest on ties)."""
-        flat = np.nan_to_num(self.mean_return, nan=-np.inf)
-        cycle, learner = np.unravel_index(np.argmax(flat), flat.shape)
-        return int(learner), int(cycle)
+    def best_policy(self) -> LinearPolicy:
+        """The champion: the best re-evaluated of every learner's best and final policies."""
+        snap = self.theta_best if self.champion["which"] == "best" else self.theta_final
+        return self.policy(snap[self.champion["learner"]])
 
 
 def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
@@ -155,11 +162,33 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
         learn_time += t1 - t0
         if progress:
             progress(c + 1, C)
+    champion = _champion(env, basis, keep["best"], agent.theta, best_cycle, C - 1,
+                         params.final_episodes, rng, start)
     return LearnResult(
         basis=basis, settings=cfg, zero_success=zero_success, theta_first=theta_first,
         theta_final=agent.theta.copy(), theta_best=keep["best"], best_cycle=best_cycle,
         theta_first_success=keep["first_success"], first_success_cycle=first_success,
-        learn_time_s=learn_time, eval_time_s=eval_time, **curves)
+        learn_time_s=learn_time, eval_time_s=eval_time, champion=champion, **curves)
+
+
+def _champion(env: ArmrlEnv, basis: TabularBasis, theta_best: np.ndarray,
+              theta_final: np.ndarray, best_cycle: np.ndarray, last_cycle: int,
+              episodes: int, rng: np.random.Generator, start: str) -> dict[str, Any]:
+    """Evaluate every learner's best and final policy on ``episodes`` more episodes (one
+    batch) and return the best of them (earliest learner, "best" before "final", on ties)."""
+    thetas = np.concatenate([theta_best, theta_final])  # (2L, F, d_a)
+    slot = np.repeat(np.arange(len(thetas)), episodes)
+    flat = thetas.reshape(-1, thetas.shape[-1])
+    offset = slot * basis.n_features
+    ev = evaluate(env, lambda s: flat[offset + basis.index(s)], len(slot), rng, start=start,
+                  width=len(slot))
+    returns = ev.returns.reshape(len(thetas), episodes).mean(axis=1)
+    i = int(np.argmax(returns))
+    L = len(theta_best)
+    return {"learner": i % L, "which": "best" if i < L else "final",
+            "cycle": int(best_cycle[i % L]) if i < L else last_cycle,
+            "mean_return": float(returns[i]),
+            "success_rate": float(ev.success.reshape(len(thetas), episodes)[i].mean())}
 
 
 def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,

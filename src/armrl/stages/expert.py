@@ -37,14 +37,12 @@ def run(ctx: StageContext) -> dict:
     env = ctx.make_env()
     rng = ctx.rng()
     result = learn(env, ctx.params, rng)
-    learner, cycle = result.best()
-    policy = result.policy(result.theta_best[learner])
-    save_policy(ctx.outputs["policy"], policy,
-                {**params_dict(ctx.params), "learner": learner, "cycle": cycle})
+    policy = result.best_policy()
+    save_policy(ctx.outputs["policy"], policy, {**params_dict(ctx.params), **result.champion})
     demos = rollout_policy(env, policy, ctx.params.n, rng, start=START_CHOICES[ctx.params.start])
     write_transitions(ctx.outputs["transitions"], demos)
-    return {"expert_return": float(result.mean_return[cycle, learner]), "cycle": cycle,
-            **summarize(demos)}
+    return {"expert_return": result.champion["mean_return"],
+            "expert_success_rate": result.champion["success_rate"], **summarize(demos)}
 
 
 STAGE = StageSpec(

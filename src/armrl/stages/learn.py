@@ -33,16 +33,16 @@ def write_learn_outputs(env: ArmrlEnv, result: LearnResult, outputs: dict[str, P
         "mean_steps": result.mean_steps.ravel(), "zero_return": result.zero_return.ravel(),
         "zero_success": result.zero_success.ravel(), "learn_steps": result.learn_steps.ravel(),
     }, meta={"domain": env.name, "env_params": env.params, "settings": _plain(result.settings)})
-    best_learner, best_cycle = result.best()
+    champ = result.champion
+    best_learner = champ["learner"]
     final_learner = int(np.nanargmax(result.mean_return[-1]))
-    save_policy(outputs["policy_best"], result.policy(result.theta_best[best_learner]),
-                {**params, "learner": best_learner, "cycle": best_cycle})
+    save_policy(outputs["policy_best"], result.best_policy(), {**params, **champ})
     save_policy(outputs["policy_final"], result.policy(result.theta_final[final_learner]),
                 {**params, "learner": final_learner, "cycle": C - 1})
     write_transitions(outputs["trajectories"], _trajectories(env, result, best_learner))
     window = max(1, C // 10)
-    return {"best_learner": best_learner, "best_cycle": best_cycle,
-            "best_return": float(result.mean_return[best_cycle, best_learner]),
+    return {"best_learner": best_learner, "best_cycle": champ["cycle"],
+            "best_return": champ["mean_return"], "best_success_rate": champ["success_rate"],
             "last_window": window,
             "last_mean_return": float(np.nanmean(result.mean_return[-window:])),
             "last_success_rate": float(np.nanmean(result.success_rate[-window:])),
@@ -51,14 +51,15 @@ def write_learn_outputs(env: ArmrlEnv, result: LearnResult, outputs: dict[str, P
 
 
 def _trajectories(env: ArmrlEnv, result: LearnResult, learner: int):
-    """Episodes from the zero state (or the evaluation start) of one learner's policy
-    after the first episode, at its first zero-state success, and at its best (Fig. 4.3)."""
+    """Episodes from the zero state (or the evaluation start) of the champion learner's
+    policy after the first episode, at its first zero-state success, and the champion
+    policy itself (Fig. 4.3)."""
     start = "zero" if np.isfinite(result.zero_return).any() else "eval"
     snapshots = [("after_first_episode", result.theta_first[learner], 0)]
     if result.first_success_cycle[learner] >= 0:
         snapshots.append(("first_success", result.theta_first_success[learner],
                           int(result.first_success_cycle[learner])))
-    snapshots.append(("best", result.theta_best[learner], int(result.best_cycle[learner])))
+    snapshots.append(("best", result.best_policy().theta, int(result.champion["cycle"])))
     parts, labels = [], []
     for i, (label, theta, cycle) in enumerate(snapshots):
         eb = run_episodes(env, result.policy(theta).act, 1, np.random.default_rng(i),
