@@ -10,6 +10,7 @@ ParameterError that names the field.
 from __future__ import annotations
 
 import dataclasses
+import re
 import types
 import typing
 from dataclasses import dataclass
@@ -43,6 +44,18 @@ class Choice:
     def check(self, where: str, value: Any) -> None:
         if value not in self.values:
             raise ParameterError(f"{where}: expected one of {list(self.values)}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class Pattern:
+    """A string matching a regular expression (``described`` in messages)."""
+
+    regex: str
+    described: str
+
+    def check(self, where: str, value: Any) -> None:
+        if not re.fullmatch(self.regex, value):
+            raise ParameterError(f"{where}: expected {self.described}, got {value!r}")
 
 
 def build_params(cls: type[P], values: dict[str, Any] | None, where: str) -> P:

@@ -18,10 +18,13 @@ import numpy as np
 
 from armrl.envs.core import ArmrlEnv
 from armrl.errors import ParameterError
-from armrl.params import Choice, Interval
+from armrl.models import Library
+from armrl.params import Choice, Interval, Pattern
+from armrl.rl.augmented import Augmentation, schedule_steps
 from armrl.rl.basis import TabularBasis
 from armrl.rl.biasing import Biasing, policy_weights
 from armrl.rl.dpg import CopdacQ, DPGParams
+from armrl.rl.fqi import FQIParams
 from armrl.rl.policies import LinearPolicy, Policy
 from armrl.rl.rollout import evaluate
 
@@ -45,6 +48,9 @@ class LearnParams(DPGParams):
     final_episodes : each learner's best and final policies are evaluated again on
         this many episodes to choose the one kept as "best": the best of a few
         evaluation episodes per cycle is mostly luck.
+    schedule : with a model library: when each learner runs match / FQI / bias
+        (``"pow2"``: at learning steps 1, 2, 4, 8, ... as §7.2; ``"every:N"``).
+    fqi_n_init, fqi_n_fqi : the FQI run on a matched model world (Alg. 5.3 / 5.4).
     """
 
     learners: int = 20
@@ -54,12 +60,17 @@ class LearnParams(DPGParams):
     w_input: float = 0.01
     w_decay: float = 0.001
     final_episodes: int = 100
+    schedule: str = "pow2"
+    fqi_n_init: int = 20
+    fqi_n_fqi: int = 5
 
     constraints: ClassVar = {**DPGParams.constraints, "learners": Interval(1),
                              "cycles": Interval(1), "eval_episodes": Interval(1),
                              "start": Choice(tuple(START_CHOICES)),
                              "w_input": Interval(0.0, 1.0), "w_decay": Interval(0.0),
-                             "final_episodes": Interval(1)}
+                             "final_episodes": Interval(1), "fqi_n_init": Interval(0),
+                             "schedule": Pattern(r"pow2|every:[1-9][0-9]*", "pow2 or every:N"),
+                             "fqi_n_fqi": Interval(0)}
 
 
 @dataclass
@@ -76,6 +87,7 @@ class LearnResult:
     theta_first_success, first_success_cycle : at the first zero-state success (-1: never).
     champion : the policy kept as "best": ``learner``, ``which`` ("best" or "final"
         snapshot), ``cycle``, and its re-evaluated ``mean_return`` / ``success_rate``.
+    bias_log : with a model library, one row per matching decision (Alg. 6.1).
     """
 
     basis: TabularBasis
@@ -95,6 +107,7 @@ class LearnResult:
     learn_time_s: float
     eval_time_s: float
     champion: dict[str, Any]
+    bias_log: dict[str, list] | None = None
 
     def policy(self, theta: np.ndarray) -> LinearPolicy:
         """A saveable policy from one learner's weights ``(F, d_a)``."""
@@ -108,13 +121,15 @@ class LearnResult:
 
 def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
           reward: RewardFn | None = None, bias: Policy | None = None,
+          library: Library | None = None,
           progress: Callable[[int, int], None] | None = None) -> LearnResult:
     """Run ``params.cycles`` learning cycles of ``params.learners`` COPDAC-Q learners.
 
     ``reward`` replaces the environment's reward during learning (an IRL
     reward); evaluation always uses the environment's true reward.  ``bias``
     is a fixed policy every learner's gradient is biased toward (Alg. 6.2,
-    eq. 6.6; thesis Fig. 6.1).
+    eq. 6.6; thesis Fig. 6.1); ``library`` runs the model-augmented learner of
+    Alg. 6.1 instead (match, FQI, bias; see :mod:`armrl.rl.augmented`).
     """
     cfg = params.resolve(env)
     basis = TabularBasis(cfg["basis_low"], cfg["basis_high"], cfg["bins"])
@@ -122,10 +137,17 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
     agent = CopdacQ(basis, L, env.action_space.low, env.action_space.high, gamma=cfg["gamma"],
                     alpha_theta=cfg["alpha_theta"], alpha_w=cfg["alpha_w"],
                     alpha_v=cfg["alpha_v"], clamp_theta=cfg["clamp_theta"])
-    biasing = None
+    if bias is not None and library is not None:
+        raise ParameterError("bias a learner toward a fixed policy or a model library, not both")
+    biasing = Biasing(L, params.w_input, params.w_decay) if (bias or library) else None
     if bias is not None:
-        biasing = Biasing(L, params.w_input, params.w_decay)
         biasing.set_target(np.arange(L), policy_weights(bias, basis))
+    augment = None
+    if library is not None:
+        augment = Augmentation(env, library, basis, biasing,
+                               FQIParams(n_init=params.fqi_n_init, n_fqi=params.fqi_n_fqi,
+                                         gamma=cfg["gamma"], bins=cfg["bins"]),
+                               schedule_steps(params.schedule), rng)
     start = START_CHOICES[params.start]
     has_zero = _has_zero_start(env)
     curves = {k: np.full((C, L), np.nan) for k in ("mean_return", "success_rate", "mean_steps",
@@ -140,8 +162,10 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
     learn_time = eval_time = 0.0
     for c in range(C):
         t0 = time.perf_counter()
+        if augment is not None:
+            augment.cycle = c
         curves["learn_steps"][c] = _learning_episode(env, batch, agent, cfg["sigma"], rng,
-                                                     reward, start, biasing)
+                                                     reward, start, biasing, augment)
         t1 = time.perf_counter()
         ev = evaluate(env, lambda s: agent.mu(basis.index(s), slot), L * N, rng, start=start)
         curves["mean_return"][c] = ev.returns.reshape(L, N).mean(axis=1)
@@ -168,7 +192,8 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
         basis=basis, settings=cfg, zero_success=zero_success, theta_first=theta_first,
         theta_final=agent.theta.copy(), theta_best=keep["best"], best_cycle=best_cycle,
         theta_first_success=keep["first_success"], first_success_cycle=first_success,
-        learn_time_s=learn_time, eval_time_s=eval_time, champion=champion, **curves)
+        learn_time_s=learn_time, eval_time_s=eval_time, champion=champion,
+        bias_log=augment.log if augment is not None else None, **curves)
 
 
 def _champion(env: ArmrlEnv, basis: TabularBasis, theta_best: np.ndarray,
@@ -193,7 +218,8 @@ def _champion(env: ArmrlEnv, basis: TabularBasis, theta_best: np.ndarray,
 
 def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
                       rng: np.random.Generator, reward: RewardFn | None, start: str,
-                      biasing: Biasing | None = None) -> np.ndarray:
+                      biasing: Biasing | None = None,
+                      augment: Augmentation | None = None) -> np.ndarray:
     """One exploratory episode per learner with COPDAC-Q updates; returns steps taken."""
     s = batch.reset(start=start)
     cells = agent.basis.index(s)
@@ -207,6 +233,8 @@ def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
             r = reward(s, applied)
         cells2 = agent.basis.index(s2)
         agent.update(cells, a, r, cells2, terminated | ~np.isfinite(s2).all(axis=1), active)
+        if augment is not None:
+            augment.observe(s, applied, r, s2, terminated, active)  # Alg. 6.1 steps 5-10
         if biasing is not None:
             biasing.apply(agent.theta, active)  # eq. 6.6's biasing term
         steps += active
