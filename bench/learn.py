@@ -34,6 +34,27 @@ def ct_csirl_reward(tmp: str, k: float, goal: float):
     return env, fit.reward
 
 
+def numpy_walk(tree, X):
+    """The best numpy walk (what armrl.trees.route replaced), as the speed reference."""
+    node = np.zeros(len(X), dtype=np.intp)
+    active = np.flatnonzero(tree.feature[node] >= 0)
+    while len(active):
+        nd = node[active]
+        x, t = X[active, tree.feature[nd]], tree.threshold[nd]
+        node[active] = np.where(x < t, tree.children_lt[nd],
+                                np.where(x == t, tree.children_eq[nd], tree.children_gt[nd]))
+        active = active[tree.feature[node[active]] >= 0]
+    return node
+
+
+def _per_call(fn, k: int = 2000) -> float:
+    fn()
+    t0 = time.perf_counter()
+    for _ in range(k):
+        fn()
+    return (time.perf_counter() - t0) / k * 1e6
+
+
 def rates(res, eval_episodes: int) -> tuple[float, float]:
     learn_steps = np.nansum(res.learn_steps)
     eval_steps = np.nansum(res.mean_steps) * eval_episodes + np.nansum(
@@ -53,10 +74,12 @@ def main() -> None:
     print(f"CT-CSIRL reward tree: depth {tree.max_depth}, {tree.n_leaves} leaves")
     s = env.observation_space.sample(np.random.default_rng(0), 20)
     a = env.action_space.sample(np.random.default_rng(0), 20)
-    t0, k = time.perf_counter(), 2000
-    for _ in range(k):
-        reward.reward(s, a)
-    print(f"one reward query of 20 rows: {(time.perf_counter() - t0) / k * 1e6:.1f} us")
+    X = np.column_stack([s, a])
+    t_query = _per_call(lambda: reward.reward(s, a))
+    t_walk = _per_call(lambda: tree.route(X))
+    t_numpy = _per_call(lambda: numpy_walk(tree, X))
+    print(f"one reward query of 20 rows: {t_query:.1f} us; its tree walk {t_walk:.1f} us "
+          f"(compiled) vs {t_numpy:.1f} us (numpy reference walk): x{t_numpy / t_walk:.1f}")
     params = LearnParams(learners=20, cycles=args.cycles, eval_episodes=10)
     rows = []
     for label, fn in (("true reward (reference)", None), ("CT-CSIRL reward", reward.reward)):

@@ -95,16 +95,16 @@ class ArmEnv(ArmrlEnv):
                 "basis_high": (self.x_max, self.xdot_max)}
 
     def dynamics(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
-        """Eq. 3.1-3.4, then the state bounds."""
+        """Eq. 3.1-3.4, then the state bounds (ufuncs, not np.clip: this is the hot loop)."""
         x, xdot, f = s[:, 0], s[:, 1], a[:, 0]
         xddot = (f - self.resistance * xdot) / self.mass
-        xdot2 = xdot + xddot * self.dt
-        x2 = xddot * (self.dt * self.dt / 2) + xdot2 * self.dt + x
-        hit = (x2 <= self.x_min) | (x2 >= self.x_max)
         out = np.empty_like(s)
-        np.clip(x2, self.x_min, self.x_max, out=out[:, 0])
-        np.clip(xdot2, -self.xdot_max, self.xdot_max, out=out[:, 1])
-        out[hit, 1] = 0.0
+        xdot2 = np.add(xdot, xddot * self.dt, out=out[:, 1])
+        x2 = np.add(xddot * (self.dt * self.dt / 2) + xdot2 * self.dt, x, out=out[:, 0])
+        hit = (x2 <= self.x_min) | (x2 >= self.x_max)
+        np.minimum(np.maximum(x2, self.x_min, out=x2), self.x_max, out=x2)
+        np.minimum(np.maximum(xdot2, -self.xdot_max, out=xdot2), self.xdot_max, out=xdot2)
+        xdot2[hit] = 0.0
         return out
 
     def outcome(self, s: np.ndarray, a: np.ndarray,

@@ -90,7 +90,7 @@ class ArmrlEnv:
         """Actions ``(n, d_a)`` as applied: clipped to the bounds; for discrete
         actions the nearest allowed value (ties go to the larger one, so that a
         zero action still pushes: SPEC 4.7.1)."""
-        a = np.clip(a, self.action_space.low, self.action_space.high)
+        a = np.minimum(np.maximum(a, self.action_space.low), self.action_space.high)
         if self.discrete_actions is None:
             return a
         values = np.asarray(self.discrete_actions)

@@ -81,11 +81,13 @@ class Evaluation:
 
 
 def run_episodes(env: ArmrlEnv, act: ActFn, width: int, rng: np.random.Generator,
-                 horizon: int | None = None, start: str = "eval") -> EpisodeBatch:
+                 horizon: int | None = None, start: str = "eval",
+                 record: bool = True) -> EpisodeBatch:
     """Run ``width`` episodes of ``act`` in lockstep until all have ended.
 
     An episode cut by ``horizon`` (shorter than the environment's own limit)
-    ends with ``truncated = True``.
+    ends with ``truncated = True``.  ``record=False`` keeps only rewards and
+    episode ends (``s``, ``a``, ``s2`` are then empty): enough for returns.
     """
     horizon = env.max_episode_steps if horizon is None else min(int(horizon),
                                                                  env.max_episode_steps)
@@ -94,16 +96,18 @@ def run_episodes(env: ArmrlEnv, act: ActFn, width: int, rng: np.random.Generator
     batch = env.vector(width)
     batch.rng = rng
     s = batch.reset(start=start)
-    d_s, d_a = len(env.state_names), len(env.action_names)
+    d_s, d_a = (len(env.state_names), len(env.action_names)) if record else (0, 0)
     S, S2 = np.empty((horizon, width, d_s)), np.empty((horizon, width, d_s))
     A, R = np.empty((horizon, width, d_a)), np.empty((horizon, width))
     term, trunc = np.zeros((horizon, width), bool), np.zeros((horizon, width), bool)
     alive = np.zeros((horizon, width), bool)
     for t in range(horizon):
-        alive[t] = ~batch.done
-        S[t] = s
-        s, R[t], term[t], trunc[t], A[t] = batch.step(act(s))
-        S2[t] = s
+        np.logical_not(batch.done, out=alive[t])
+        if record:
+            S[t] = s
+        s, R[t], term[t], trunc[t], applied = batch.step(act(s))
+        if record:
+            A[t], S2[t] = applied, s
         if batch.done.all():
             break
     trunc[t] |= alive[t] & ~term[t]  # the horizon cuts what is left
@@ -164,7 +168,8 @@ def evaluate(env: ArmrlEnv, act: ActFn, n_episodes: int, rng: np.random.Generato
     if n_episodes < 1:
         raise ParameterError(f"episodes: need at least one, got {n_episodes}")
     width = width or min(n_episodes, 1000)
-    batches = [run_episodes(env, act, min(width, n_episodes - first), rng, start=start)
+    batches = [run_episodes(env, act, min(width, n_episodes - first), rng, start=start,
+                            record=keep is not None)
                for first in range(0, n_episodes, width)]
     if keep is not None:
         keep.extend(batches)

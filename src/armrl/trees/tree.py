@@ -16,6 +16,7 @@ import numpy as np
 
 from armrl.errors import ArtifactError, InputDataError, ParameterError
 from armrl.trees.leaves import LEAVES
+from armrl.trees.route import walk
 
 LEAF = -1
 """Child index of a leaf."""
@@ -101,19 +102,8 @@ class Tree:
 
     def route(self, X: np.ndarray, nodes: np.ndarray | None = None) -> np.ndarray:
         """Leaves reached from ``nodes`` (default: the root) by rows of a checked ``X``."""
-        node = np.zeros(len(X), dtype=np.intp) if nodes is None else nodes.copy()
-        active = np.flatnonzero(self.feature[node] >= 0)
-        while len(active):
-            nd = node[active]
-            x = X[active, self.feature[nd]]
-            t = self.threshold[nd]
-            node[active] = np.where(
-                x < t,
-                self.children_lt[nd],
-                np.where(x == t, self.children_eq[nd], self.children_gt[nd]),
-            )
-            active = active[self.feature[node[active]] >= 0]
-        return node
+        return walk(self.feature, self.threshold, self.children_lt, self.children_eq,
+                    self.children_gt, X, nodes)
 
     def _output(self, values: np.ndarray) -> np.ndarray:
         return values[:, 0] if self.output_1d else values
