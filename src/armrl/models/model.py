@@ -22,6 +22,7 @@ from armrl.params import Choice, Interval
 from armrl.trees import Tree, TreeParams, fit_tree
 
 KINDS = ("transition", "reward")
+REJECT_SLACK = 1e-9
 
 
 @dataclass(frozen=True)
@@ -84,8 +85,9 @@ class TaskModel:
         return float(np.mean(self.log_likelihood(tr)) - self.baseline)
 
     def rejects(self, tr: Transitions) -> bool:
-        """§7.2: the batch's median log-likelihood is below the model's p_reject."""
-        return bool(np.median(self.log_likelihood(tr)) < self.reject_below)
+        """§7.2: the batch's median log-likelihood is below the model's p_reject (less a
+        1e-9 that absorbs rounding where the model fits exactly and both are about 0)."""
+        return bool(np.median(self.log_likelihood(tr)) < self.reject_below - REJECT_SLACK)
 
     def to_data(self) -> dict[str, Any]:
         return {"kind": self.kind, "tree": self.tree.to_dict(), "inputs": list(self.inputs),

@@ -11,6 +11,7 @@ from armrl.envs import make_env, parse_param_strings
 from armrl.envs.core import ArmrlEnv
 from armrl.io.tables import write_table
 from armrl.io.transitions import write_transitions
+from armrl.models import open_library
 from armrl.params import build_params, params_dict
 from armrl.rl.learn import LearnParams, LearnResult, learn
 from armrl.rl.policies import load_policy, save_policy
@@ -19,7 +20,8 @@ from armrl.rl.rollout import run_episodes, to_transitions
 from armrl.stages.base import InputSpec, StageContext, StageSpec
 
 OUTPUTS = {"curve": "curve.parquet", "policy_best": "policy_best.joblib",
-           "policy_final": "policy_final.joblib", "trajectories": "trajectories.parquet"}
+           "policy_final": "policy_final.joblib", "trajectories": "trajectories.parquet",
+           "bias": "bias.parquet"}
 
 
 def write_learn_outputs(env: ArmrlEnv, result: LearnResult, outputs: dict[str, Path],
@@ -40,6 +42,9 @@ def write_learn_outputs(env: ArmrlEnv, result: LearnResult, outputs: dict[str, P
     save_policy(outputs["policy_final"], result.policy(result.theta_final[final_learner]),
                 {**params, "learner": final_learner, "cycle": C - 1})
     write_transitions(outputs["trajectories"], _trajectories(env, result, best_learner))
+    log = result.bias_log or {k: [] for k in BIAS_COLUMNS}
+    write_table(outputs["bias"], {k: np.asarray(log[k], dtype=BIAS_COLUMNS[k]) for k in log},
+                meta={"matchings": len(log["step"])})
     window = max(1, C // 10)
     return {"best_learner": best_learner, "best_cycle": champ["cycle"],
             "best_return": champ["mean_return"], "best_success_rate": champ["success_rate"],
@@ -48,6 +53,11 @@ def write_learn_outputs(env: ArmrlEnv, result: LearnResult, outputs: dict[str, P
             "last_success_rate": float(np.nanmean(result.success_rate[-window:])),
             "learn_steps_per_s": float(np.nansum(result.learn_steps) / result.learn_time_s),
             "wall_time_s": result.learn_time_s + result.eval_time_s}
+
+
+BIAS_COLUMNS = {"learner": np.int64, "cycle": np.int64, "step": np.int64,
+                "transition_model": str, "reward_model": str, "transition_score": float,
+                "reward_score": float, "biasing": bool, "lambda": float, "fqi_time_s": float}
 
 
 def _trajectories(env: ArmrlEnv, result: LearnResult, learner: int):
@@ -75,7 +85,7 @@ def _trajectories(env: ArmrlEnv, result: LearnResult, learner: int):
 
 def learn_to_folder(env_name: str, param_strings, out_dir: str | os.PathLike, *,
                     reward_path: str | None, seed: int, bias_path: str | None = None,
-                    progress=None, **values) -> dict:
+                    library_path: str | None = None, progress=None, **values) -> dict:
     """``armrl learn``: make the environment, learn, write ``out_dir``; returns the summary.
 
     Each file in ``out_dir`` is written atomically; nothing else there is touched.
@@ -84,8 +94,9 @@ def learn_to_folder(env_name: str, param_strings, out_dir: str | os.PathLike, *,
     params = build_params(LearnParams, values, "learn")
     reward = None if reward_path in (None, "true") else load_reward(reward_path).reward
     bias = load_policy(bias_path) if bias_path else None
+    library = open_library(library_path) if library_path else None
     result = learn(env, params, np.random.default_rng(seed), reward=reward, bias=bias,
-                   progress=progress)
+                   library=library, progress=progress)
     outputs = {k: Path(out_dir) / v for k, v in OUTPUTS.items()}
     return write_learn_outputs(env, result, outputs, {"seed": seed, **params_dict(params)})
 
@@ -95,7 +106,8 @@ def run(ctx: StageContext) -> dict:
     reward_path, bias_path = ctx.inputs.get("reward"), ctx.inputs.get("bias")
     reward = load_reward(reward_path).reward if reward_path else None
     bias = load_policy(bias_path) if bias_path else None
-    result = learn(env, ctx.params, ctx.rng(), reward=reward, bias=bias)
+    library = open_library(ctx.inputs["library"]) if ctx.inputs.get("library") else None
+    result = learn(env, ctx.params, ctx.rng(), reward=reward, bias=bias, library=library)
     return write_learn_outputs(env, result, ctx.outputs, params_dict(ctx.params))
 
 
@@ -111,5 +123,7 @@ STAGE = StageSpec(
     outputs=OUTPUTS,
     inputs={"reward": InputSpec("reward artifact to learn on (the true reward if absent)",
                                 optional=True),
-            "bias": InputSpec("policy to bias the gradient toward (Alg. 6.2)", optional=True)},
+            "bias": InputSpec("policy to bias the gradient toward (Alg. 6.2)", optional=True),
+            "library": InputSpec("model library: the model-augmented learner (Alg. 6.1)",
+                                 optional=True)},
 )

@@ -1,0 +1,96 @@
+import json
+
+import numpy as np
+import pytest
+
+from armrl.envs import make_env
+from armrl.errors import InputDataError
+from armrl.models import (ModelParams, NewModel, add_models, create_library, fit_model, match,
+                          matching_matrix, open_library)
+from armrl.rl.rollout import sample_random
+
+P = ModelParams()  # depth-3 linear-Gaussian trees, the thesis's
+
+
+def arm(k, seed, goal=0.0792, n=800):
+    env = make_env("arm", resistance=k, goal=goal)
+    return sample_random(env, n, np.random.default_rng(seed))
+
+
+def new(name, tr, kinds=("transition", "reward")):
+    return [NewModel(name, fit_model(tr, kind, P), tr) for kind in kinds]
+
+
+def test_add_then_match_finds_the_same_task(tmp_path):
+    lib = create_library(tmp_path / "lib", max_size=5)
+    for k in (0.0, 1.5, 3.0):  # the true reward is the same for every resistance
+        lib, _ = add_models(lib, new(f"k{k}", arm(k, 1), ("transition",)))
+    lib, _ = add_models(lib, new("k1.5", arm(1.5, 1), ("reward",)))
+    lib = open_library(tmp_path / "lib")
+    assert [e.name for e in lib.entries["transition"]] == ["k0.0", "k1.5", "k3.0"]
+    m = matching_matrix(lib, "transition", [arm(k, 2) for k in (0.0, 1.5, 3.0)],
+                        ["a", "b", "c"])
+    assert m.best == ["k0.0", "k1.5", "k3.0"]
+    assert np.all(np.argmax(m.scores, axis=1) == np.arange(3))
+    found = match(lib, arm(1.5, 3))
+    assert found.key == ("k1.5", "k1.5") and len(found.samples) == 800
+    assert np.isfinite(found.samples.r).all()
+
+
+def test_a_full_list_evicts_the_model_most_similar_to_the_new_one(tmp_path):
+    lib = create_library(tmp_path / "lib", max_size=2)
+    lib, _ = add_models(lib, new("k0.0", arm(0.0, 1), ("transition",)))
+    lib, _ = add_models(lib, new("k3.0", arm(3.0, 1), ("transition",)))
+    lib, notes = add_models(lib, new("k2.5", arm(2.5, 1), ("transition",)))
+    assert [e.name for e in lib.entries["transition"]] == ["k0.0", "k2.5"]
+    assert "k2.5 replaces k3.0" in notes[0]
+    assert not (tmp_path / "lib" / "k3.0.transition.joblib").exists()
+
+
+def test_a_crash_in_the_middle_of_add_leaves_the_old_library(tmp_path, monkeypatch):
+    lib = create_library(tmp_path / "lib")
+    lib, _ = add_models(lib, new("k0.0", arm(0.0, 1)))
+    before = sorted(p.name for p in (tmp_path / "lib").iterdir())
+    import armrl.models.library as library_mod
+
+    def crash(*args, **kwargs):
+        raise OSError("killed while writing samples")
+
+    monkeypatch.setattr(library_mod, "write_transitions", crash)
+    with pytest.raises(OSError):
+        add_models(lib, new("k3.0", arm(3.0, 1)))
+    monkeypatch.undo()
+    after = open_library(tmp_path / "lib")
+    assert [e.name for e in after.entries["transition"]] == ["k0.0"]
+    assert sorted(p.name for p in (tmp_path / "lib").iterdir()) == before
+    assert [p.name for p in tmp_path.iterdir()] == ["lib"]  # no half-written folder left
+
+
+def test_a_corrupt_index_is_a_clear_error(tmp_path):
+    lib = create_library(tmp_path / "lib")
+    add_models(lib, new("k0.0", arm(0.0, 1)))
+    index = tmp_path / "lib" / "index.json"
+    index.write_text("{not json")
+    with pytest.raises(InputDataError, match="corrupt library index"):
+        open_library(tmp_path / "lib")
+    index.write_text(json.dumps({"schema": 1}))
+    with pytest.raises(InputDataError, match="corrupt library index .field"):
+        open_library(tmp_path / "lib")
+    with pytest.raises(InputDataError, match="not a model library"):
+        open_library(tmp_path / "nothing")
+
+
+def test_fixed_reward_library_returns_the_stored_policy(tmp_path):
+    from armrl.rl.basis import TabularBasis
+    from armrl.rl.policies import LinearPolicy
+
+    lib = create_library(tmp_path / "lib", fixed_reward=True)
+    policy = LinearPolicy(TabularBasis((-0.02, -0.5), (0.15, 0.5), (12, 12)),
+                          np.full((144, 1), 0.3))
+    tr = arm(3.0, 1)
+    lib, _ = add_models(lib, [NewModel("k3.0", fit_model(tr, "transition", P), tr,
+                                       policy=policy)])
+    found = match(lib, arm(3.0, 2))
+    assert found.key == ("k3.0", None) and found.samples is None
+    np.testing.assert_array_equal(found.policy.theta, policy.theta)
+    assert match(lib, arm(0.0, 2)).key == (None, None)  # far: rejected

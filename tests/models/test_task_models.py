@@ -1,0 +1,64 @@
+import numpy as np
+import pytest
+from scipy.stats import norm
+
+from armrl.envs import make_env
+from armrl.io.transitions import Transitions
+from armrl.models import ModelParams, fit_model
+from armrl.rl.rollout import sample_random
+
+
+def batch(s, a, s2, r=None):
+    n = len(s)
+    return Transitions(episode=np.zeros(n), step=np.arange(n), s=s, a=a, s2=s2,
+                       r=np.full(n, np.nan) if r is None else r, terminated=np.zeros(n, bool),
+                       truncated=np.zeros(n, bool), state_names=("x", "v"), action_names=("u",))
+
+
+def test_score_and_baseline_of_a_known_linear_gaussian():
+    rng = np.random.default_rng(0)
+    s, a = rng.normal(size=(500, 2)), rng.normal(size=(500, 1))
+    r = 2 * s[:, 0] - a[:, 0] + rng.choice([-0.3, 0.3], size=500)
+    model = fit_model(batch(s, a, s, r), "reward", ModelParams(model="lg"))
+    design = np.column_stack([s, a, np.ones(500)])
+    beta = np.linalg.lstsq(design, r, rcond=None)[0]
+    sigma = np.sqrt(np.mean((r - design @ beta) ** 2))
+    delta = 0.1 * r.std()  # the documented default box half-width
+    res = r - design @ beta
+    ll = np.log(np.maximum(norm.cdf(res + delta, 0, sigma) - norm.cdf(res - delta, 0, sigma),
+                           1e-20))
+    assert model.baseline == pytest.approx(ll.mean(), rel=1e-9)
+    assert model.reject_below == pytest.approx(np.percentile(ll, 30), rel=1e-9)
+    assert model.score(batch(s, a, s, r)) == pytest.approx(0.0, abs=1e-12)
+    shifted = batch(s, a, s, r + 1.0)  # a different reward: far less likely
+    assert model.score(shifted) < -1.0
+
+
+def test_best_subset_drops_the_pure_noise_input():
+    rng = np.random.default_rng(1)
+    s, a = rng.normal(size=(800, 2)), rng.normal(size=(800, 1))
+    r = 3 * s[:, 0] + 2 * a[:, 0] + 0.05 * rng.normal(size=800)  # s_v is pure noise
+    model = fit_model(batch(s, a, s, r), "reward", ModelParams(model="lg", inputs=2))
+    assert model.params["inputs"] == ["s_x", "a_u"]
+    one = fit_model(batch(s, a, s, r), "reward", ModelParams(model="lg", inputs=1))
+    assert one.params["inputs"] == ["s_x"]
+
+
+def test_a_far_task_is_rejected_and_the_same_task_is_not():
+    def arm(k, seed):
+        env = make_env("arm", resistance=k, goal=0.0792)
+        return sample_random(env, 1500, np.random.default_rng(seed))
+
+    model = fit_model(arm(0.0, 1), "transition", ModelParams())  # depth-3 tree
+    assert not model.rejects(arm(0.0, 2))
+    assert model.rejects(arm(3.0, 2))
+    assert model.score(arm(0.0, 2)) > model.score(arm(3.0, 2)) + 2
+
+
+def test_reward_models_need_known_rewards():
+    from armrl.errors import InputDataError
+
+    rng = np.random.default_rng(0)
+    s = rng.normal(size=(50, 2))
+    with pytest.raises(InputDataError, match="column 'r'"):
+        fit_model(batch(s, s[:, :1], s), "reward", ModelParams())
