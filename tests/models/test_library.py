@@ -5,8 +5,16 @@ import pytest
 
 from armrl.envs import make_env
 from armrl.errors import InputDataError
-from armrl.models import (ModelParams, NewModel, add_models, create_library, fit_model, match,
-                          matching_matrix, open_library)
+from armrl.models import (
+    ModelParams,
+    NewModel,
+    add_models,
+    create_library,
+    fit_model,
+    match,
+    matching_matrix,
+    open_library,
+)
 from armrl.rl.rollout import sample_random
 
 P = ModelParams()  # depth-3 linear-Gaussian trees, the thesis's
@@ -74,7 +82,7 @@ def test_a_corrupt_index_is_a_clear_error(tmp_path):
     with pytest.raises(InputDataError, match="corrupt library index"):
         open_library(tmp_path / "lib")
     index.write_text(json.dumps({"schema": 1}))
-    with pytest.raises(InputDataError, match="corrupt library index .field"):
+    with pytest.raises(InputDataError, match=r"corrupt library index .field"):
         open_library(tmp_path / "lib")
     with pytest.raises(InputDataError, match="not a model library"):
         open_library(tmp_path / "nothing")
