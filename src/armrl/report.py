@@ -32,6 +32,8 @@ class TaskRuns:
     task: str
     curves: dict[str, Path] = field(default_factory=dict)  # stage -> curve.parquet
     trajectories: dict[str, Path] = field(default_factory=dict)  # stage -> trajectories
+    bias: dict[str, Path] = field(default_factory=dict)  # stage -> bias.parquet
+    matching: Path | None = None  # matching.json of a models stage
     demos: Path | None = None
 
 
@@ -52,6 +54,10 @@ def scan_run(run_dir: Path) -> list[TaskRuns]:
                 runs.curves[stage_dir.name] = outputs["curve"]
             if "trajectories" in outputs and "curve" in outputs:
                 runs.trajectories[stage_dir.name] = outputs["trajectories"]
+            if "bias" in outputs and _has_rows(outputs["bias"]):
+                runs.bias[stage_dir.name] = outputs["bias"]
+            if "matching" in outputs:
+                runs.matching = outputs["matching"]
             if record.get("uses") in DEMO_KINDS and runs.demos is None:
                 runs.demos = outputs.get("transitions")
         if runs.curves or runs.trajectories:
@@ -79,8 +85,12 @@ def make_report(run_dir: str | os.PathLike, out_dir: str | os.PathLike | None = 
         for stage, path in runs.trajectories.items():
             fig = plot_trajectories(path, runs.demos, f"{runs.task} / {stage}")
             pictures.append(_save(fig, out / f"{runs.task}_{stage}_trajectories.png"))
+        for stage, path in runs.bias.items():
+            pictures.append(_save(plot_biasing(path, f"{runs.task} / {stage}"),
+                                  out / f"{runs.task}_{stage}_biasing.png"))
         written += pictures
-        sections.append((runs.task, [p.name for p in pictures], _summaries(runs)))
+        sections.append((runs.task, [p.name for p in pictures],
+                         _summaries(runs) + _matching_lines(runs.matching)))
     page = out / "index.html"
     atomic_write_text(page, _html(run_dir.name, sections))
     return [*written, page]
@@ -144,6 +154,50 @@ def plot_trajectories(path: Path, demos: Path | None, title: str):
     axes[0][0].legend(fontsize=8)
     fig.tight_layout()
     return fig
+
+
+def plot_biasing(path: Path, title: str):
+    """When biasing was on (Alg. 6.1): per cycle, the share of matching decisions that
+    biased, and which transition model matched."""
+    import matplotlib.pyplot as plt
+
+    cols, _ = read_table(path, required=("cycle", "biasing", "transition_model"))
+    cycles = np.unique(cols["cycle"])
+    share = [cols["biasing"][cols["cycle"] == c].mean() for c in cycles]
+    fig, (ax, ax_m) = plt.subplots(1, 2, figsize=(11, 3.5))
+    ax.step(cycles + 1, share, where="mid")
+    ax.set(xlabel="cycle", ylabel="share of matchings that biased", ylim=(-0.02, 1.02),
+           title=f"{title}: biasing on")
+    models = sorted(set(cols["transition_model"]) - {""})
+    for i, name in enumerate(models):
+        rows = cols["transition_model"] == name
+        ax_m.scatter(cols["step"][rows], np.full(rows.sum(), i), s=8, label=name)
+    rejected = cols["transition_model"] == ""
+    ax_m.scatter(cols["step"][rejected], np.full(rejected.sum(), -1), s=8, color="0.5")
+    ax_m.set(xscale="log", xlabel="learning step k", title="matched transition model",
+             yticks=range(-1, len(models)), yticklabels=["none (rejected)", *models])
+    fig.tight_layout()
+    return fig
+
+
+def _has_rows(path: Path) -> bool:
+    try:
+        cols, _ = read_table(path)
+    except InputDataError:
+        return False
+    return bool(cols) and len(next(iter(cols.values()))) > 0
+
+
+def _matching_lines(path: Path | None) -> list[str]:
+    if path is None or not path.is_file():
+        return []
+    lines = []
+    for kind, m in json.loads(path.read_text()).items():
+        scores = ", ".join(f"{name} {score:.3f}" for name, score in
+                           zip(m["models"], m["scores"][0], strict=True))
+        lines.append(f"{kind} matching against the library before this task: {scores}; "
+                     f"best {m['best'][0] or 'none (rejected)'}")
+    return lines
 
 
 def _step_seconds(domain: str) -> float:

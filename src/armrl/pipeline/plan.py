@@ -68,6 +68,8 @@ def explain(job: Job, record: dict | None, stage_dir: Path) -> list[str]:
         reasons.append("seed changed")
     if record.get("armrl_version") != __version__:
         reasons.append(f"armrl version: {record.get('armrl_version')} -> {__version__}")
+    if set(record.get("outputs", {})) != set(job.key_material["outputs"]):
+        reasons.append("the stage kind's outputs changed")
     return reasons or ["stage definition changed"]
 
 

@@ -56,7 +56,8 @@ class Job:
         """What the stage key hashes: change any of it and the stage re-runs."""
         return {"uses": self.uses, "params": self.params,
                 "env": {"domain": self.domain, "params": self.env_params},
-                "inputs": self.input_hashes, "seed": self.seed, "armrl_version": __version__}
+                "inputs": self.input_hashes, "seed": self.seed, "armrl_version": __version__,
+                "outputs": dict(sorted(STAGES[self.uses].outputs.items()))}
 
     @property
     def key(self) -> str:

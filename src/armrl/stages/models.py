@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -11,6 +12,7 @@ import numpy as np
 
 from armrl.envs import make_env
 from armrl.errors import InputDataError
+from armrl.io.atomic import atomic_write_text
 from armrl.io.transitions import Transitions, concat_transitions, read_transitions
 from armrl.models import (
     Library,
@@ -120,11 +122,17 @@ def run(ctx: StageContext) -> dict:
     batch = read_batches(paths, ctx.inputs.get("reward") or "true")
     policy = load_policy(ctx.inputs["policy"]) if ctx.inputs.get("policy") else None
     previous = ctx.inputs.get("library")
+    matrices = {}
+    if previous:  # how this task matches the library its learners used (Tables 6.1-6.4)
+        lib = open_library(previous)
+        matrices = {kind: matching_matrix(lib, kind, [batch], [ctx.task]).as_dict()
+                    for kind in ("transition", "reward") if lib.entries[kind]}
+    atomic_write_text(ctx.outputs["matching"], json.dumps(matrices, indent=2) + "\n")
     lib_dir = previous if previous else ctx.outputs["library"]
     _, notes = add_to_library(lib_dir, batch, ctx.params, ctx.params.name or ctx.task,
                               ctx.rng(), policy, out=ctx.outputs["library"],
                               source={"task": ctx.task})
-    return {"notes": notes}
+    return {"notes": notes, "best_match": {k: m["best"][0] for k, m in matrices.items()}}
 
 
 STAGE = StageSpec(
@@ -132,7 +140,7 @@ STAGE = StageSpec(
     help="add the task's transition and reward models to the library (Alg. 6.4)",
     params=ModelsAddParams,
     run=run,
-    outputs={"library": "library"},
+    outputs={"library": "library", "matching": "matching.json"},
     inputs={"library": InputSpec("the library so far (e.g. prev/models.library)", optional=True),
             "samples": InputSpec("the task's transitions"),
             "more_samples": InputSpec("more of the task's transitions", optional=True),
