@@ -60,3 +60,30 @@ def test_biasing_toward_a_good_policy_beats_no_biasing_early():
     biased = learn(env, p, np.random.default_rng(0), bias=good)
     plain = learn(env, p, np.random.default_rng(0))
     assert biased.mean_return.mean() > plain.mean_return.mean() + 30
+
+
+def test_the_critic_is_pulled_only_when_a_critic_target_is_given():
+    b = Biasing(2, w_input=0.5, w_decay=0.0)
+    theta, w, v = np.zeros((2, 3, 1)), np.zeros((2, 3, 1)), np.zeros((2, 3))
+    b.set_target(np.array([0]), np.ones((3, 1)), {"w": np.full((3, 1), 2.0),
+                                                   "v": np.full(3, 4.0)})
+    b.set_target(np.array([1]), np.ones((3, 1)))  # no critic for learner 1
+    b.apply(theta, np.array([True, True]), w, v)
+    np.testing.assert_allclose(theta[:, :, 0], 0.5)
+    np.testing.assert_allclose(w[0], 1.0) and np.testing.assert_allclose(v[0], 2.0)
+    assert not w[1].any() and not v[1].any()
+
+
+def test_a_kept_policy_carries_its_critic_through_the_artifact(tmp_path):
+    from armrl.rl.policies import load_policy, save_policy
+
+    env = make_env("cartpole")
+    res = learn(env, LearnParams(learners=2, cycles=2, eval_episodes=1, final_episodes=2),
+                np.random.default_rng(0))
+    best = res.best_policy()
+    save_policy(tmp_path / "p.joblib", best)
+    back = load_policy(tmp_path / "p.joblib")
+    np.testing.assert_array_equal(back.critic["w"], best.critic["w"])
+    biased = learn(env, LearnParams(learners=2, cycles=1, eval_episodes=1, final_episodes=1,
+                                    bias_critic=True), np.random.default_rng(1), bias=back)
+    assert biased.mean_return.shape == (1, 2)

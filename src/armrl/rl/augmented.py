@@ -56,6 +56,7 @@ class Augmentation:
     schedule: tuple[str, int]
     rng: np.random.Generator
     capacity: int = 1024
+    bias_critic: bool = False
     log: dict[str, list] = field(default_factory=dict)
     cache: dict = field(default_factory=dict)
 
@@ -99,7 +100,8 @@ class Augmentation:
         t0 = time.perf_counter()
         theta_m = self._solve(found) if found.transition is not None else None
         if found.key != self.current[i]:  # a new match restarts lambda (§6.2.4)
-            self.biasing.set_target(np.array([i]), theta_m)
+            critic = self._critic(found) if theta_m is not None else None
+            self.biasing.set_target(np.array([i]), theta_m, critic)
             self.current[i] = found.key
         lam = float(lambda_schedule(max(self.biasing.k[i], 1), self.biasing.w_input,
                                     self.biasing.w_decay)) if theta_m is not None else 0.0
@@ -125,6 +127,14 @@ class Augmentation:
             theta = policy_weights(result.pi_tabular, self.basis)
         self.cache[found.key] = theta
         return theta
+
+    def _critic(self, found) -> dict | None:
+        """The critic kept with the matched task's policy, if asked for and on our basis."""
+        if not self.bias_critic or not found.transition.policy:
+            return None
+        policy = self.library.policy(found.transition)
+        same = getattr(policy, "basis", None) == self.basis
+        return getattr(policy, "critic", None) if same else None
 
     def _grow(self) -> None:
         self.capacity *= 2

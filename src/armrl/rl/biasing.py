@@ -47,10 +47,15 @@ class Biasing:
         self.k = np.zeros(n_learners)  # learning steps since the current theta_M was set
         self.theta_m: np.ndarray | None = None  # (L, F, d_a)
         self.on = np.zeros(n_learners, dtype=bool)
+        self.critic_m: dict[str, np.ndarray] | None = None  # "w" (L, F, d_a), "v" (L, F)
+        self.critic_on = np.zeros(n_learners, dtype=bool)
 
-    def set_target(self, learners: np.ndarray, theta_m: np.ndarray | None) -> None:
-        """Bias ``learners`` toward ``theta_m`` (F, d_a) from now on (None: stop biasing);
-        a new target restarts their lambda schedule."""
+    def set_target(self, learners: np.ndarray, theta_m: np.ndarray | None,
+                   critic: dict | None = None) -> None:
+        """Bias ``learners`` toward ``theta_m`` (F, d_a) from now on (None: stop biasing),
+        and their critic toward ``critic`` (``w``, ``v``) if given; a new target restarts
+        their lambda schedule."""
+        self.critic_on[learners] = False
         if theta_m is None:
             self.on[learners] = False
             return
@@ -59,13 +64,26 @@ class Biasing:
         self.theta_m[learners] = theta_m
         self.on[learners] = True
         self.k[learners] = 0
+        if critic is not None:
+            if self.critic_m is None:
+                self.critic_m = {"w": np.zeros_like(self.theta_m),
+                                 "v": np.zeros(self.theta_m.shape[:2])}
+            self.critic_m["w"][learners] = critic["w"]
+            self.critic_m["v"][learners] = critic["v"]
+            self.critic_on[learners] = True
 
-    def apply(self, theta: np.ndarray, active: np.ndarray) -> np.ndarray:
-        """One biasing step for the active, biased learners; returns their lambda_k (L,)."""
+    def apply(self, theta: np.ndarray, active: np.ndarray, w: np.ndarray | None = None,
+              v: np.ndarray | None = None) -> np.ndarray:
+        """One biasing step for the active, biased learners (their critic ``w``, ``v`` too
+        where a critic target is set); returns their lambda_k (L,)."""
         step = active & self.on
         self.k += step
         lam = np.where(step, lambda_schedule(np.maximum(self.k, 1), self.w_input,
                                              self.w_decay), 0.0)
         if step.any():
             theta[step] = gradient_biasing(theta[step], self.theta_m[step], lam[step])
+        critic = step & self.critic_on
+        if critic.any() and w is not None:
+            w[critic] = gradient_biasing(w[critic], self.critic_m["w"][critic], lam[critic])
+            v[critic] += lam[critic, None] * (self.critic_m["v"][critic] - v[critic])
         return lam

@@ -51,6 +51,9 @@ class LearnParams(DPGParams):
     schedule : with a model library: when each learner runs match / FQI / bias
         (``"pow2"``: at learning steps 1, 2, 4, 8, ... as §7.2; ``"every:N"``).
     fqi_n_init, fqi_n_fqi : the FQI run on a matched model world (Alg. 5.3 / 5.4).
+    bias_critic : also bias the critic (w, v) toward the critic kept with the biasing
+        policy (beyond the thesis: a learner started at a good theta forgets it while
+        its own critic is still zero).
     """
 
     learners: int = 20
@@ -63,6 +66,7 @@ class LearnParams(DPGParams):
     schedule: str = "pow2"
     fqi_n_init: int = 20
     fqi_n_fqi: int = 5
+    bias_critic: bool = False
 
     constraints: ClassVar = {**DPGParams.constraints, "learners": Interval(1),
                              "cycles": Interval(1), "eval_episodes": Interval(1),
@@ -107,6 +111,8 @@ class LearnResult:
     learn_time_s: float
     eval_time_s: float
     champion: dict[str, Any]
+    critic_best: dict[str, np.ndarray]
+    critic_final: dict[str, np.ndarray]
     bias_log: dict[str, list] | None = None
 
     def policy(self, theta: np.ndarray) -> LinearPolicy:
@@ -114,9 +120,14 @@ class LearnResult:
         return LinearPolicy(self.basis, np.array(theta))
 
     def best_policy(self) -> LinearPolicy:
-        """The champion: the best re-evaluated of every learner's best and final policies."""
-        snap = self.theta_best if self.champion["which"] == "best" else self.theta_final
-        return self.policy(snap[self.champion["learner"]])
+        """The champion: the best re-evaluated of every learner's best and final policies,
+        with that learner's critic at the time."""
+        best = self.champion["which"] == "best"
+        i = self.champion["learner"]
+        snap, critic = (self.theta_best, self.critic_best) if best else \
+            (self.theta_final, self.critic_final)
+        return LinearPolicy(self.basis, np.array(snap[i]),
+                            {"w": np.array(critic["w"][i]), "v": np.array(critic["v"][i])})
 
 
 def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
@@ -141,20 +152,24 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
         raise ParameterError("bias a learner toward a fixed policy or a model library, not both")
     biasing = Biasing(L, params.w_input, params.w_decay) if (bias or library) else None
     if bias is not None:
-        biasing.set_target(np.arange(L), policy_weights(bias, basis))
+        critic = getattr(bias, "critic", None) if params.bias_critic else None
+        biasing.set_target(np.arange(L), policy_weights(bias, basis),
+                           critic if getattr(bias, "basis", None) == basis else None)
     augment = None
     if library is not None:
         augment = Augmentation(env, library, basis, biasing,
                                FQIParams(n_init=params.fqi_n_init, n_fqi=params.fqi_n_fqi,
                                          gamma=cfg["gamma"], bins=cfg["bins"]),
-                               schedule_steps(params.schedule), rng)
+                               schedule_steps(params.schedule), rng,
+                               bias_critic=params.bias_critic)
     start = START_CHOICES[params.start]
     has_zero = _has_zero_start(env)
     curves = {k: np.full((C, L), np.nan) for k in ("mean_return", "success_rate", "mean_steps",
                                                      "zero_return", "learn_steps")}
     zero_success = np.zeros((C, L), dtype=bool)
     slot = np.repeat(np.arange(L), N)  # evaluation slot -> learner
-    keep = {"best": np.zeros_like(agent.theta), "first_success": np.zeros_like(agent.theta)}
+    keep = {"best": np.zeros_like(agent.theta), "first_success": np.zeros_like(agent.theta),
+            "best_w": np.zeros_like(agent.w), "best_v": np.zeros_like(agent.v)}
     best_return, best_cycle = np.full(L, -np.inf), np.full(L, -1)
     first_success = np.full(L, -1)
     batch = env.vector(L)
@@ -180,6 +195,7 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
         better = curves["mean_return"][c] > best_return
         best_return[better], best_cycle[better] = curves["mean_return"][c][better], c
         keep["best"][better] = agent.theta[better]
+        keep["best_w"][better], keep["best_v"][better] = agent.w[better], agent.v[better]
         if c == 0:
             theta_first = agent.theta.copy()
         eval_time += time.perf_counter() - t1
@@ -192,6 +208,8 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
         basis=basis, settings=cfg, zero_success=zero_success, theta_first=theta_first,
         theta_final=agent.theta.copy(), theta_best=keep["best"], best_cycle=best_cycle,
         theta_first_success=keep["first_success"], first_success_cycle=first_success,
+        critic_best={"w": keep["best_w"], "v": keep["best_v"]},
+        critic_final={"w": agent.w.copy(), "v": agent.v.copy()},
         learn_time_s=learn_time, eval_time_s=eval_time, champion=champion,
         bias_log=augment.log if augment is not None else None, **curves)
 
@@ -236,7 +254,7 @@ def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
         if augment is not None:
             augment.observe(s, applied, r, s2, terminated, active)  # Alg. 6.1 steps 5-10
         if biasing is not None:
-            biasing.apply(agent.theta, active)  # eq. 6.6's biasing term
+            biasing.apply(agent.theta, active, agent.w, agent.v)  # eq. 6.6's biasing term
         steps += active
         active &= ~(terminated | truncated)
         s, cells = s2, cells2

@@ -38,22 +38,29 @@ class LinearPolicy:
     ----------
     basis : the state basis phi.
     theta : (n_features, d_a) weights.
+    critic : optionally the learner's COPDAC-Q critic when the policy was kept,
+        ``{"w": (n_features, d_a), "v": (n_features,)}`` (for ``learn --bias-critic``).
     """
 
     basis: TabularBasis
     theta: np.ndarray
+    critic: dict | None = None
 
     def act(self, s: np.ndarray) -> np.ndarray:
         """mu(s): the weight row of each state's cell (phi is one-hot)."""
         return self.theta[self.basis.index(s)]
 
     def to_data(self) -> dict:
-        return {"type": "linear_tabular", "basis": self.basis.to_data(),
+        data = {"type": "linear_tabular", "basis": self.basis.to_data(),
                 "theta": np.asarray(self.theta, dtype=np.float64)}
+        if self.critic is not None:
+            data["critic"] = {k: np.asarray(v, dtype=np.float64) for k, v in self.critic.items()}
+        return data
 
     @classmethod
     def from_data(cls, data: dict) -> LinearPolicy:
-        return cls(TabularBasis.from_data(data["basis"]), np.asarray(data["theta"]))
+        return cls(TabularBasis.from_data(data["basis"]), np.asarray(data["theta"]),
+                   data.get("critic"))
 
 
 def linearize_policy(basis: TabularBasis, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
