@@ -13,6 +13,7 @@ STAGES: dict[str, StageSpec] = {
     "expert": expert.STAGE,
     "fqi": fqi.STAGE,
     "models": models.STAGE,
+    "match": models.MATCH_STAGE,
 }
 
 __all__ = ["STAGES", "InputSpec", "StageContext", "StageSpec"]

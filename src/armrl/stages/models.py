@@ -149,3 +149,39 @@ STAGE = StageSpec(
             "policy": InputSpec("the task's best policy (kept for the fixed-reward shortcut)",
                                 optional=True)},
 )
+
+
+@dataclass(frozen=True)
+class MatchParams:
+    """Parameters of the ``match`` stage.
+
+    Attributes
+    ----------
+    kind : which list to match: ``"transition"`` or ``"reward"``.
+    """
+
+    kind: str = "transition"
+
+    constraints: ClassVar = {"kind": Choice(("transition", "reward"))}
+
+
+def run_match(ctx: StageContext) -> dict:
+    batch = read_batches([ctx.inputs["samples"]], ctx.inputs.get("reward")
+                         or ("true" if ctx.params.kind == "reward" else None))
+    matrix = matching_matrix(open_library(ctx.inputs["library"]), ctx.params.kind, [batch],
+                             [ctx.task])
+    atomic_write_text(ctx.outputs["matching"], json.dumps(matrix.as_dict(), indent=2) + "\n")
+    return {"best": matrix.best[0], "rejected": matrix.rejected[0]}
+
+
+MATCH_STAGE = StageSpec(
+    name="match",
+    help="one row of a matching matrix: the task's transitions against a library",
+    params=MatchParams,
+    run=run_match,
+    outputs={"matching": "matching.json"},
+    inputs={"library": InputSpec("the model library"),
+            "samples": InputSpec("the task's transitions to match"),
+            "reward": InputSpec("reward artifact to relabel with (reward matching)",
+                                optional=True)},
+)
