@@ -123,8 +123,9 @@ def main() -> None:
             verdicts.append(f"{label}: first success ratio {ratio:.2f} (target <= {bound}, "
                             f"source {'solves' if solves else 'does not solve'} the target): "
                             f"{'met' if ok else 'NOT met'}")
+        fast = r["wall"][0] <= 3 * r["wall"][1]
         verdicts.append(f"{label}: wall time ratio {r['wall'][0] / r['wall'][1]:.2f} "
-                        f"(target <= 3): {'met' if r['wall'][0] <= 3 * r['wall'][1] else 'NOT met'}")
+                        f"(target <= 3): {'met' if fast else 'NOT met'}")
     print("\n".join(verdicts))
     print(f"total time {time.perf_counter() - t0:.0f} s")
 
