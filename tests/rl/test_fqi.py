@@ -5,9 +5,9 @@ from armrl.envs.core import ArmrlEnv
 from armrl.envs.spaces import Box
 from armrl.io.transitions import Transitions
 from armrl.rl.basis import TabularBasis
-from armrl.rl.fqi import FQIParams, fitted_q_iteration
+from armrl.rl.fqi import FQIParams, TreePolicy, fitted_q_iteration, greedy_action, leaf_actions
 from armrl.rl.policies import linearize_policy, load_policy, save_policy
-from armrl.trees import q_max
+from armrl.trees import TreeParams, argmax_action, fit_tree, q_max, reachable_leaves
 
 
 class ChainEnv(ArmrlEnv):
@@ -136,3 +136,87 @@ def test_early_stop_when_nothing_changes():
                              np.random.default_rng(0))
     assert len(out.log["phase"]) < 200
     assert out.log["changed"][-1] == 0.0 and out.log["bellman_residual"][-1] <= 1e-6
+
+
+def test_the_data_rule_acts_with_the_mean_sample_action_of_the_best_leaf():
+    # right-moves in the samples are only 0.1 and 0.2: the best box is (-0.075, 1]
+    env, samples = chain_samples([(p, m) for p in (0.0, 1.0) for m in (-0.75, -0.25, 0.1, 0.2)])
+    out = fitted_q_iteration(samples, env, FQIParams(n_init=0, n_fqi=20, min_leaf=1),
+                             np.random.default_rng(0))
+    bounds = np.array([[-1.0, 1.0]])
+    s = np.array([[0.0], [1.0]])
+    data = greedy_action(out.model, s, bounds, "data", np.random.default_rng(0),
+                         leaf_actions(out.model, np.column_stack([samples.s, samples.a]),
+                                      samples.a))
+    mid = greedy_action(out.model, s, bounds, "midpoint", np.random.default_rng(0))
+    np.testing.assert_allclose(mid, 0.4625)  # the box's midpoint: no sample acted so
+    np.testing.assert_allclose(data, 0.15)  # the mean of the leaf's 0.1 and 0.2
+    assert out.pi_tree.rule == "data"
+    np.testing.assert_array_equal(out.pi_tree.act(s), data)
+    # Alg. 6.5 on the data rule's actions: each cell's weight is their mean
+    cells = out.pi_tabular.basis.index(np.concatenate([samples.s, samples.s2]))
+    acts = out.pi_tree.act(np.concatenate([samples.s, samples.s2]))
+    for c in np.unique(cells):
+        assert out.pi_tabular.theta[c, 0] == pytest.approx(acts[cells == c, 0].mean())
+
+
+def test_leaf_actions_are_per_leaf_means_and_nan_where_empty():
+    env, samples = chain_samples(ALL, repeat=1)
+    out = fitted_q_iteration(samples, env, FQIParams(n_init=0, n_fqi=2, min_leaf=1),
+                             np.random.default_rng(0))
+    X = np.column_stack([samples.s, samples.a])
+    means = leaf_actions(out.model, X, samples.a)
+    leaf = out.model.apply(X)
+    for node in np.unique(leaf):
+        assert means[node, 0] == pytest.approx(samples.a[leaf == node, 0].mean())
+    assert np.isnan(means[~np.isin(np.arange(out.model.node_count), leaf)]).all()
+
+
+def test_a_leaf_without_samples_falls_back_to_the_midpoint():
+    env, samples = chain_samples(ALL)
+    out = fitted_q_iteration(samples, env, FQIParams(n_init=0, n_fqi=2, min_leaf=1),
+                             np.random.default_rng(0))
+    empty = np.full((out.model.node_count, 1), np.nan)
+    s = np.array([[0.0], [1.0]])
+    bounds = np.array([[-1.0, 1.0]])
+    np.testing.assert_array_equal(
+        greedy_action(out.model, s, bounds, "data", np.random.default_rng(0), empty),
+        greedy_action(out.model, s, bounds, "midpoint", np.random.default_rng(0)))
+
+
+def test_defaults_chosen_on_table5_evidence():
+    p = FQIParams()
+    assert (p.split, p.rule, p.min_leaf, p.max_depth) == ("binary", "data", 5, 30)
+
+
+def test_a_ternary_tree_turns_a_repeated_expert_action_into_a_point_box():
+    """Why binary is the default: an expert's tabular policy repeats exact action values;
+    a ternary '=' split isolates one of them, a point box Q-MAX can offer everywhere."""
+    rng = np.random.default_rng(0)
+    s = rng.uniform(0, 1, (400, 1))
+    a = np.where(np.arange(400) < 200, 0.3, rng.uniform(-1, 1, 400))[:, None]
+    y = np.where(a[:, 0] == 0.3, 1.0, 0.0) + 0.01 * rng.standard_normal(400)
+    widths = {}
+    for split in ("ternary", "binary"):
+        tree = fit_tree(np.column_stack([s, a]), y,
+                        TreeParams(criterion="sse", split=split, min_samples_leaf=5),
+                        roles=["state", "action"], rng=np.random.default_rng(0))
+        pieces = reachable_leaves(tree, s[:5], [[-1, 1]])
+        best = np.argmax(tree.node_values["value"][pieces.node, 0])
+        widths[split] = pieces.hi[best, 0] - pieces.lo[best, 0]
+        assert argmax_action(tree, s[:1], [[-1, 1]])[0, 0] == pytest.approx(0.3, abs=0.1)
+    assert widths["ternary"] == 0.0 and widths["binary"] > 0.0
+
+
+def test_pi_tree_round_trips_with_its_leaf_actions_and_old_artifacts_still_load(tmp_path):
+    env, samples = chain_samples(ALL)
+    out = fitted_q_iteration(samples, env, FQIParams(n_init=1, n_fqi=2, min_leaf=1),
+                             np.random.default_rng(0))
+    save_policy(tmp_path / "p.joblib", out.pi_tree)
+    back = load_policy(tmp_path / "p.joblib")
+    s = np.array([[0.0], [1.0]])
+    np.testing.assert_array_equal(back.act(s), out.pi_tree.act(s))
+    data = out.pi_tree.to_data()
+    del data["leaf_action"]  # written before the data rule: acts with the midpoint
+    old = TreePolicy.from_data(data)
+    np.testing.assert_array_equal(old.act(s), argmax_action(out.model, s, [[-1, 1]]))
