@@ -133,3 +133,17 @@ def _read_sidecar(path: Path) -> dict:
     if not isinstance(meta, dict) or "sha256" not in meta or "kind" not in meta:
         raise ArtifactError(f"{side}: sidecar lacks the fields 'sha256' and 'kind'")
     return meta
+
+
+def load_typed(path: str | os.PathLike, kind: str, types: dict[str, Any]) -> Any:
+    """Load a ``kind`` artifact whose data is ``{"type": NAME, ...}`` into
+    ``types[NAME].from_data(data)`` (policies, rewards: a registry per kind)."""
+    data = load_artifact(path, kind=kind).data
+    name = data.get("type") if isinstance(data, dict) else None
+    if name not in types:
+        raise ArtifactError(f"{path}: unknown {kind} type {name!r} "
+                            f"(known: {', '.join(types) or 'none'})")
+    try:
+        return types[name].from_data(data)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ArtifactError(f"{path}: malformed {name} {kind} ({exc})") from exc

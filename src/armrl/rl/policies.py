@@ -15,8 +15,7 @@ from typing import Protocol
 
 import numpy as np
 
-from armrl.errors import ArtifactError
-from armrl.io.artifacts import load_artifact, save_artifact
+from armrl.io.artifacts import load_typed, save_artifact
 from armrl.rl.basis import TabularBasis
 
 
@@ -85,13 +84,4 @@ def save_policy(path: str | os.PathLike, policy: Policy, params: dict | None = N
 
 def load_policy(path: str | os.PathLike) -> Policy:
     """Load a ``"policy"`` artifact (hash-checked) into its policy class."""
-    artifact = load_artifact(path, kind="policy")
-    data = artifact.data
-    kind = data.get("type") if isinstance(data, dict) else None
-    if kind not in POLICY_TYPES:
-        raise ArtifactError(f"{path}: unknown policy type {kind!r} "
-                            f"(known: {', '.join(POLICY_TYPES)})")
-    try:
-        return POLICY_TYPES[kind].from_data(data)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise ArtifactError(f"{path}: malformed {kind} policy ({exc})") from exc
+    return load_typed(path, "policy", POLICY_TYPES)

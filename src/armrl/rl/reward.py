@@ -13,8 +13,7 @@ from typing import Protocol
 
 import numpy as np
 
-from armrl.errors import ArtifactError
-from armrl.io.artifacts import load_artifact, save_artifact
+from armrl.io.artifacts import load_typed, save_artifact
 from armrl.rl.basis import TabularBasis
 from armrl.trees import Tree
 
@@ -39,15 +38,7 @@ def save_reward(path: str | os.PathLike, reward: Reward, params: dict | None = N
 
 def load_reward(path: str | os.PathLike) -> Reward:
     """Load a ``"reward"`` artifact (hash-checked) into its reward class."""
-    data = load_artifact(path, kind="reward").data
-    kind = data.get("type") if isinstance(data, dict) else None
-    if kind not in REWARD_TYPES:
-        raise ArtifactError(f"{path}: unknown reward type {kind!r} "
-                            f"(known: {', '.join(REWARD_TYPES) or 'none'})")
-    try:
-        return REWARD_TYPES[kind].from_data(data)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise ArtifactError(f"{path}: malformed {kind} reward ({exc})") from exc
+    return load_typed(path, "reward", REWARD_TYPES)
 
 
 class LinearReward:
