@@ -50,7 +50,8 @@ class LearnParams(DPGParams):
         evaluation episodes per cycle is mostly luck.
     schedule : with a model library: when each learner runs match / FQI / bias
         (``"pow2"``: at learning steps 1, 2, 4, 8, ... as §7.2; ``"every:N"``).
-    fqi_n_init, fqi_n_fqi : the FQI run on a matched model world (Alg. 5.3 / 5.4).
+    fqi_n_init, fqi_n_fqi : the FQI run on a matched model world (Alg. 5.3 / 5.4; 20 init
+        iterations solved a matched arm world to -298, 100 to -164: bench notes, issue 7).
     bias_critic : also bias the critic (w, v) toward the critic kept with the biasing
         policy (beyond the thesis: a learner started at a good theta forgets it while
         its own critic is still zero).
@@ -64,7 +65,7 @@ class LearnParams(DPGParams):
     w_decay: float = 0.001
     final_episodes: int = 100
     schedule: str = "pow2"
-    fqi_n_init: int = 20
+    fqi_n_init: int = 100
     fqi_n_fqi: int = 5
     bias_critic: bool = False
 
