@@ -114,9 +114,10 @@ def test_linearize_policy_is_the_least_squares_fit_on_one_hot_cells():
     np.testing.assert_allclose(theta, expected)
 
 
-def test_same_samples_and_seed_give_the_same_policies_byte_for_byte(tmp_path):
+@pytest.mark.parametrize("ensemble", [1, 4])
+def test_same_samples_and_seed_give_the_same_policies_byte_for_byte(tmp_path, ensemble):
     env, samples = chain_samples(ALL)
-    p = FQIParams(n_init=2, n_fqi=3, min_leaf=1, ensemble=4)
+    p = FQIParams(n_init=2, n_fqi=3, min_leaf=1, ensemble=ensemble)
     a = fitted_q_iteration(samples, env, p, np.random.default_rng(7))
     b = fitted_q_iteration(samples, env, p, np.random.default_rng(7))
     for name in ("pi_tree", "pi_tabular"):

@@ -2,6 +2,7 @@ import json
 
 import numpy as np
 import pyarrow.parquet as pq
+import pytest
 import yaml
 from click.testing import CliRunner
 
@@ -62,3 +63,22 @@ def test_fqi_as_a_manifest_stage(tmp_path):
     report = run(tmp_path / "m.yaml")
     assert report.ran == ["m1/random", "m1/fqi", "m1/check"], report.failed
     np.testing.assert_equal(run(tmp_path / "m.yaml").ran, [])
+
+
+def test_fqi_command_takes_the_split_and_rule_and_records_them(tmp_path):
+    from armrl.errors import ParameterError
+    from armrl.rl.policies import load_policy
+    from armrl.stages.fqi import fqi_command
+
+    invoke("sample", "--env", "cartpole", "--n", 300, "-o", tmp_path / "r.parquet")
+    fqi_command([str(tmp_path / "r.parquet")], str(tmp_path / "f"), reward="true", seed=0,
+                n_init=2, n_fqi=1, split="ternary", rule="midpoint")
+    pi = load_policy(tmp_path / "f/pi_tree.joblib")
+    assert pi.rule == "midpoint" and pi.leaf_action is not None
+    default = tmp_path / "g"
+    fqi_command([str(tmp_path / "r.parquet")], str(default), reward="true", seed=0,
+                n_init=2, n_fqi=1)
+    assert load_policy(default / "pi_tree.joblib").rule == "data"
+    with pytest.raises(ParameterError, match="split"):
+        fqi_command([str(tmp_path / "r.parquet")], str(tmp_path / "h"), reward="true",
+                    seed=0, split="quaternary")

@@ -13,7 +13,8 @@ policy's Q.  With ``ensemble = N > 1`` every Q is the mean of N extra-trees
 (binary random splits), whose Q-MAX stays exact for one action dimension
 (merged action breakpoints).  Iterations stop early once the fraction of
 states whose greedy action changed and the Bellman residual are both below
-their tolerances.
+their tolerances.  Defaults that differ from the thesis (binary splits, the
+``"data"`` action rule) are explained in :class:`FQIParams` and docs/fqi.md.
 """
 
 from __future__ import annotations
@@ -52,9 +53,22 @@ class FQIParams:
     n_init : iterations of Alg. 5.3 (state-only trees: the sampling policy's Q).
     n_fqi : Q-MAX backups of Alg. 5.4.
     max_depth : depth limit of every Q-tree (the thesis's 30, effectively unlimited).
-    min_leaf : smallest leaf (1 overfits: SPEC 4.5).
-    ensemble : 1 = one ternary tree (the thesis); N > 1 = N averaged extra-trees.
-    rule : pi_tree's action in its best interval: ``"midpoint"`` or ``"uniform"``.
+    min_leaf : smallest leaf (1 overfits: SPEC 4.5; 3 and 10 were no better than 5 over
+        5 sample sets of Tables 5.1 row 0 and 5.2, docs/fqi.md).
+    ensemble : 1 = one best-split tree (the thesis); N > 1 = N averaged extra-trees
+        (binary random splits).
+    split : the single tree's splits.  Default ``"binary"``, not the thesis's
+        ``"ternary"``: an expert's tabular policy repeats exact action values, a ternary
+        "=" split on the action isolates one of them as a point box, and Q-MAX then offers
+        that single action to every state below the node (Table 5.1 row 0, 5 sample sets:
+        pi_tabular -405 ternary vs -120 binary, random -413; docs/fqi.md).
+    rule : pi_tree's action in its best interval.  Default ``"data"``: the mean action of
+        the training samples in the best leaf (inside the interval, which the tree values
+        alike; an action the data support).  ``"midpoint"`` / ``"uniform"`` are the
+        thesis's: where no action split is reachable the midpoint is the action space's
+        centre (0), which Alg. 6.5's per-cell means then dilute (Table 5.2 over 5 sets:
+        pi_tabular 200 / 170 / 184 with ``"data"`` vs 178 / 132 / 91 with ``"midpoint"``
+        for masses 0.1 / 1.0 / 2.0).  An ensemble uses the midpoint of its best cell.
     tol_changed, tol_residual : early stop when the fraction of sample states whose
         greedy action changed, and the RMS Bellman residual, are both below these.
     bins : tabular basis of pi_tabular (default: the domain's learner basis).
