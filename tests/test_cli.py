@@ -27,9 +27,18 @@ def invoke(*args):
 
 
 def quickstart_copy(folder):
-    """configs/quickstart.yaml with its artifacts folder moved inside ``folder``."""
+    """configs/quickstart.yaml with its artifacts folder moved inside ``folder`` and tiny
+    budgets (the same stages and bindings, a few seconds instead of minutes)."""
     doc = yaml.safe_load((REPO / "configs" / "quickstart.yaml").read_text())
     doc["artifacts"] = "artifacts"
+    tiny = {"raw": {"trials": 2}, "random": {"n": 400}, "irl": {"max_depth": 6},
+            "learn": {"learners": 2, "cycles": 2, "eval_episodes": 1, "final_episodes": 2,
+                      "fqi_n_init": 3, "fqi_n_fqi": 1},
+            "learn_plain": {"learners": 2, "cycles": 2, "eval_episodes": 1,
+                            "final_episodes": 2},
+            "rollout": {"n": 200}}
+    for stage in doc["stages"]:
+        stage["params"] = {**(stage.get("params") or {}), **tiny.get(stage["name"], {})}
     path = folder / "quickstart.yaml"
     path.write_text(yaml.safe_dump(doc))
     return path
@@ -132,14 +141,14 @@ def test_quickstart_through_a_real_subprocess(tmp_path):
     first = subprocess.run([*cmd, "run", str(manifest)], capture_output=True, text=True,
                            cwd=tmp_path)
     assert first.returncode == 0, first.stderr
-    assert "10 run, 0 up to date, 0 failed" in first.stdout
+    assert "24 run, 0 up to date, 0 failed" in first.stdout
     second = subprocess.run([*cmd, "run", str(manifest)], capture_output=True, text=True)
-    assert "0 run, 10 up to date, 0 failed" in second.stdout
+    assert "0 run, 24 up to date, 0 failed" in second.stdout
     status = subprocess.run([*cmd, "status", str(manifest)], capture_output=True, text=True)
-    assert status.returncode == 0 and "all 10 stages up to date" in status.stdout
+    assert status.returncode == 0 and "all 24 stages up to date" in status.stdout
     report = subprocess.run([*cmd, "report", str(tmp_path / "artifacts" / "quickstart")],
                             capture_output=True, text=True)
-    assert report.returncode == 0 and "wrote 4 pictures" in report.stdout
+    assert report.returncode == 0 and "wrote 11 pictures" in report.stdout
     assert (tmp_path / "artifacts" / "quickstart").is_dir()
     assert (tmp_path / "quickstart.lock").is_file()
 

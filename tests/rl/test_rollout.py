@@ -90,3 +90,25 @@ def test_an_artifact_that_is_not_a_policy_is_refused(tmp_path):
     save_artifact(tmp_path / "p.joblib", {"type": "mystery"}, "policy")
     with pytest.raises(ArtifactError, match="unknown policy type"):
         load_policy(tmp_path / "p.joblib")
+
+
+@pytest.mark.parametrize(("name", "params"), [("arm", {"goal": 0.05}), ("cartpole", {})])
+def test_shrinking_evaluation_equals_the_full_lockstep_one(name, params):
+    env = make_env(name, **params)
+    d = env.dpg_defaults()
+    basis = TabularBasis(d["basis_low"], d["basis_high"], d["bins"])
+    c = basis.centers()
+    theta = (np.clip(20 * (0.05 - c[:, :1]) - 2 * c[:, 1:], -1, 1) if name == "arm"
+             else np.random.default_rng(0).uniform(-1, 1, (basis.n_features, 1)))
+    policy = LinearPolicy(basis, theta)
+    from armrl.rl.rollout import evaluate
+
+    full = evaluate(env, policy.act, 60, np.random.default_rng(3), keep=[])
+    lean = evaluate(env, policy.act, 60, np.random.default_rng(3))
+    rows = evaluate(env, None, 60, np.random.default_rng(3),
+                    act_rows=lambda s, r: policy.act(s))
+    for ev in (lean, rows):
+        np.testing.assert_array_equal(ev.returns, full.returns)
+        np.testing.assert_array_equal(ev.steps, full.steps)
+        np.testing.assert_array_equal(ev.success, full.success)
+    assert len(set(full.steps)) > 1  # episodes of different lengths: the batch did shrink

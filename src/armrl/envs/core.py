@@ -185,6 +185,14 @@ class VectorEnv:
         self.done[idx] = False
         return self.state.copy()
 
+    def subset(self, keep: np.ndarray) -> VectorEnv:
+        """A batch of the environments selected by the mask ``keep``, mid-episode, sharing
+        this batch's generator (finished episodes can leave a batch)."""
+        out = VectorEnv(self.env, int(np.count_nonzero(keep)))
+        out.rng, out.state = self.rng, self.state[keep]
+        out.elapsed, out.done = self.elapsed[keep], self.done[keep]
+        return out
+
     def step(self, actions: np.ndarray):
         """Step every environment; returns ``(obs, reward, terminated, truncated, applied)``."""
         env = self.env

@@ -111,6 +111,14 @@ class LoopVectorEnv(VectorEnv):
         self.done[idx] = False
         return self.state.copy()
 
+    def subset(self, keep: np.ndarray) -> LoopVectorEnv:
+        out = object.__new__(LoopVectorEnv)
+        VectorEnv.__init__(out, self.env, int(np.count_nonzero(keep)))
+        out.copies = [c for c, k in zip(self.copies, keep, strict=True) if k]
+        out.rng, out.state = self.rng, self.state[keep]
+        out.elapsed, out.done = self.elapsed[keep], self.done[keep]
+        return out
+
     def step(self, actions: np.ndarray):
         actions = np.asarray(actions, dtype=np.float64).reshape(self.n, -1)
         out = [copy.step(a) for copy, a in zip(self.copies, actions, strict=True)]

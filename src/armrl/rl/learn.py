@@ -183,12 +183,14 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
         curves["learn_steps"][c] = _learning_episode(env, batch, agent, cfg["sigma"], rng,
                                                      reward, start, biasing, augment)
         t1 = time.perf_counter()
-        ev = evaluate(env, lambda s: agent.mu(basis.index(s), slot), L * N, rng, start=start)
+        ev = evaluate(env, None, L * N, rng, start=start, width=L * N,
+                      act_rows=lambda s, rows: agent.mu(basis.index(s), slot[rows]))
         curves["mean_return"][c] = ev.returns.reshape(L, N).mean(axis=1)
         curves["success_rate"][c] = ev.success.reshape(L, N).mean(axis=1)
         curves["mean_steps"][c] = ev.steps.reshape(L, N).mean(axis=1)
         if has_zero:
-            zero = evaluate(env, lambda s: agent.mu(basis.index(s)), L, rng, start="zero")
+            zero = evaluate(env, None, L, rng, start="zero", width=L,
+                            act_rows=lambda s, rows: agent.mu(basis.index(s), rows))
             curves["zero_return"][c], zero_success[c] = zero.returns, zero.success
             new = zero.success & (first_success < 0)
             first_success[new] = c
@@ -224,8 +226,8 @@ def _champion(env: ArmrlEnv, basis: TabularBasis, theta_best: np.ndarray,
     slot = np.repeat(np.arange(len(thetas)), episodes)
     flat = thetas.reshape(-1, thetas.shape[-1])
     offset = slot * basis.n_features
-    ev = evaluate(env, lambda s: flat[offset + basis.index(s)], len(slot), rng, start=start,
-                  width=len(slot))
+    ev = evaluate(env, None, len(slot), rng, start=start, width=len(slot),
+                  act_rows=lambda s, rows: flat[offset[rows] + basis.index(s)])
     returns = ev.returns.reshape(len(thetas), episodes).mean(axis=1)
     i = int(np.argmax(returns))
     L = len(theta_best)

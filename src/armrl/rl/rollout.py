@@ -81,14 +81,10 @@ class Evaluation:
 
 
 def run_episodes(env: ArmrlEnv, act: ActFn, width: int, rng: np.random.Generator,
-                 horizon: int | None = None, start: str = "eval",
-                 record: bool = True) -> EpisodeBatch:
-    """Run ``width`` episodes of ``act`` in lockstep until all have ended.
-
-    An episode cut by ``horizon`` (shorter than the environment's own limit)
-    ends with ``truncated = True``.  ``record=False`` keeps only rewards and
-    episode ends (``s``, ``a``, ``s2`` are then empty): enough for returns.
-    """
+                 horizon: int | None = None, start: str = "eval") -> EpisodeBatch:
+    """Run ``width`` episodes of ``act`` in lockstep until all have ended, keeping every
+    step.  An episode cut by ``horizon`` (shorter than the environment's own limit)
+    ends with ``truncated = True``."""
     horizon = env.max_episode_steps if horizon is None else min(int(horizon),
                                                                  env.max_episode_steps)
     if horizon < 1:
@@ -96,18 +92,16 @@ def run_episodes(env: ArmrlEnv, act: ActFn, width: int, rng: np.random.Generator
     batch = env.vector(width)
     batch.rng = rng
     s = batch.reset(start=start)
-    d_s, d_a = (len(env.state_names), len(env.action_names)) if record else (0, 0)
+    d_s, d_a = len(env.state_names), len(env.action_names)
     S, S2 = np.empty((horizon, width, d_s)), np.empty((horizon, width, d_s))
     A, R = np.empty((horizon, width, d_a)), np.empty((horizon, width))
     term, trunc = np.zeros((horizon, width), bool), np.zeros((horizon, width), bool)
     alive = np.zeros((horizon, width), bool)
     for t in range(horizon):
         np.logical_not(batch.done, out=alive[t])
-        if record:
-            S[t] = s
-        s, R[t], term[t], trunc[t], applied = batch.step(act(s))
-        if record:
-            A[t], S2[t] = applied, s
+        S[t] = s
+        s, R[t], term[t], trunc[t], A[t] = batch.step(act(s))
+        S2[t] = s
         if batch.done.all():
             break
     trunc[t] |= alive[t] & ~term[t]  # the horizon cuts what is left
@@ -160,20 +154,54 @@ def to_transitions(env: ArmrlEnv, columns: dict[str, np.ndarray]) -> Transitions
                        domain=env.name, params=env.params)
 
 
-def evaluate(env: ArmrlEnv, act: ActFn, n_episodes: int, rng: np.random.Generator,
+def evaluate(env: ArmrlEnv, act: ActFn | None, n_episodes: int, rng: np.random.Generator,
              start: str = "eval", width: int | None = None,
-             keep: list[EpisodeBatch] | None = None) -> Evaluation:
+             keep: list[EpisodeBatch] | None = None,
+             act_rows: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+             ) -> Evaluation:
     """Returns (true reward, undiscounted), success and length of ``n_episodes`` episodes,
-    run ``width`` at a time (default up to 1000); the batches are appended to ``keep``."""
+    run ``width`` at a time (default up to 1000).
+
+    With ``keep`` every step is kept and the batches appended to it; otherwise
+    finished episodes leave the batch as they end, and ``act_rows(s, rows)`` (if
+    given, instead of ``act(s)``) learns which episodes (0..n-1) the rows are.
+    """
     if n_episodes < 1:
         raise ParameterError(f"episodes: need at least one, got {n_episodes}")
     width = width or min(n_episodes, 1000)
-    batches = [run_episodes(env, act, min(width, n_episodes - first), rng, start=start,
-                            record=keep is not None)
-               for first in range(0, n_episodes, width)]
+    firsts = range(0, n_episodes, width)
     if keep is not None:
+        batches = [run_episodes(env, act, min(width, n_episodes - f), rng, start=start)
+                   for f in firsts]
         keep.extend(batches)
-    return Evaluation.of(env, batches)
+        return Evaluation.of(env, batches)
+    act_rows = act_rows or (lambda s, rows: act(s))
+    parts = [_outcomes(env, act_rows, f, min(width, n_episodes - f), rng, start) for f in firsts]
+    return Evaluation(*(np.concatenate(x) for x in zip(*parts, strict=True)))
+
+
+def _outcomes(env: ArmrlEnv, act_rows, first: int, width: int, rng: np.random.Generator,
+              start: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return, success and length of ``width`` episodes; an episode leaves the batch when
+    it ends, so the batch shrinks to the episodes still running."""
+    batch = env.vector(width)
+    batch.rng = rng
+    s = batch.reset(start=start)
+    rows = np.arange(width)
+    returns, steps = np.zeros(width), np.zeros(width, dtype=np.int64)
+    success = np.zeros(width, dtype=bool)
+    while rows.size:
+        s, r, term, trunc, _ = batch.step(act_rows(s, first + rows))
+        returns[rows] += r
+        steps[rows] += 1
+        ended = term | trunc
+        if ended.any():
+            success[rows[ended]] = env.is_success(term[ended], trunc[ended])
+            running = ~ended
+            if not running.any():
+                break
+            batch, rows, s = batch.subset(running), rows[running], s[running]
+    return returns, success, steps
 
 
 def checked_act(env: ArmrlEnv, policy: Policy) -> ActFn:
