@@ -113,7 +113,11 @@ def main() -> None:
               f"{r['first_aug']:10.0f}/{r['first_plain']:<10.0f} "
               f"{r['wall'][0]:6.1f}/{r['wall'][1]:5.1f}s")
         solves = r["reuse"]["success_rate"] >= 0.9
-        ratio = r["first_aug"] / r["first_plain"] if np.isfinite(r["first_plain"]) else np.nan
+        # never reaching the goal counts as infinitely many episodes: if only the plain
+        # learners never do, the ratio is 0; if neither does, it is undefined (not met)
+        with np.errstate(invalid="ignore"):
+            ratio = (r["first_aug"] / r["first_plain"] if np.isfinite(r["first_plain"])
+                     else (0.0 if np.isfinite(r["first_aug"]) else np.nan))
         if "far" in label:
             ok = r["aug"][1] >= r["plain"][1] - 0.10 * abs(r["plain"][1])
             verdicts.append(f"{label}: last 20 within 10% of plain: {'met' if ok else 'NOT met'}")
