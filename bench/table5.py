@@ -264,7 +264,6 @@ def print_speed(sets: list[dict], ensemble: bool) -> dict:
         print(f"  {label:28s} {t:7.1f}s {t / n * 1e3:11.0f} ms {t / ref:8.3f}")
         if key == "single":
             verdicts["row 0 one tree < 10 s"] = (t, t < 10)
-            verdicts["row 0 one tree / Ernst"] = (t / ref, True)
         else:
             verdicts["row 0 ensemble <= Ernst / 5"] = (t / ref, t <= ref / 5)
     return verdicts
