@@ -405,9 +405,12 @@ Examples:
 @click.option("--min-leaf", type=int, default=5, show_default=True,
               help="Smallest leaf of the Q-trees (1 overfits).")
 @click.option("--ensemble", type=int, default=1, show_default=True,
-              help="1: one ternary tree (the thesis); N: N averaged extra-trees.")
-@click.option("--rule", type=click.Choice(["midpoint", "uniform"]), default="midpoint",
-              show_default=True, help="pi_tree's action in its best interval.")
+              help="1: one tree (binary splits by default); N: N averaged extra-trees.")
+@click.option("--split", type=click.Choice(["binary", "ternary"]), default="binary",
+              show_default=True, help="Q-tree splits (ternary: the thesis's; see docs/fqi.md).")
+@click.option("--rule", type=click.Choice(["data", "midpoint", "uniform"]), default="data",
+              show_default=True, help="pi_tree's action in its best interval: the mean sample "
+              "action of the best leaf, the midpoint, or uniform.")
 @click.option("--tol-changed", type=float, default=0.0, show_default=True,
               help="Stop early when the greedy actions changed on at most this fraction...")
 @click.option("--tol-residual", type=float, default=0.0, show_default=True,
@@ -421,7 +424,7 @@ Examples:
               help="Folder for pi_tree.joblib, pi_tabular.joblib, iterations.parquet, "
               "summary.json.")
 @_common
-def fqi(samples, reward, gamma, n_init, n_fqi, max_depth, min_leaf, ensemble, rule,
+def fqi(samples, reward, gamma, n_init, n_fqi, max_depth, min_leaf, ensemble, split, rule,
         tol_changed, tol_residual, bins, jobs, seed, output, verbose, quiet):
     """Fitted Q-Iteration with continuous actions on regression trees (Ch. 5)."""
     from armrl.stages.fqi import fqi_command
@@ -431,7 +434,8 @@ def fqi(samples, reward, gamma, n_init, n_fqi, max_depth, min_leaf, ensemble, ru
         list(samples), output, reward=reward, seed=seed,
         progress=lambda done, total: out.progress("iterations", done, total), gamma=gamma,
         n_init=n_init, n_fqi=n_fqi, max_depth=max_depth, min_leaf=min_leaf, ensemble=ensemble,
-        rule=rule, tol_changed=tol_changed, tol_residual=tol_residual, bins=bins, n_jobs=jobs)
+        split=split, rule=rule, tol_changed=tol_changed, tol_residual=tol_residual, bins=bins,
+        n_jobs=jobs)
     last = summary["last"]
     out.result(f"{summary['iterations']} iterations on {summary['transitions']} transitions in "
                f"{summary['time_s']:.1f} s; last Q-model {last['nodes']} nodes, depth "
