@@ -349,8 +349,9 @@ Examples:
 @click.option("--gamma", type=float, default=None, help="Discount [default: the domain's].")
 @click.option("--max-depth", type=int, default=20, show_default=True,
               help="Depth limit of the score and reward trees.")
-@click.option("--min-leaf", type=int, default=5, show_default=True,
-              help="Smallest leaf of the score and reward trees.")
+@click.option("--min-leaf", type=int, default=None,
+              help="Smallest leaf of the score and reward trees [default: 50 for ct-csirl, "
+              "5 otherwise].")
 @click.option("--features", type=click.Choice(["raw", "tabular"]), default="raw",
               show_default=True, help="D-CSIRL features: raw states or the one-hot basis.")
 @click.option("--preference/--no-preference", default=None,

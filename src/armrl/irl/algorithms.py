@@ -64,7 +64,7 @@ def _d_reward(ctx: Context, s: np.ndarray, a: np.ndarray, r_hat: np.ndarray):
 
 def _tree_params(ctx: Context, criterion: str) -> TreeParams:
     return TreeParams(criterion=criterion, max_depth=ctx.params.max_depth,
-                      min_samples_leaf=ctx.params.min_samples_leaf)
+                      min_samples_leaf=ctx.params.leaf())
 
 
 def _t_score(ctx: Context, s: np.ndarray, a: np.ndarray):

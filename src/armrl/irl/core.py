@@ -22,7 +22,11 @@ class IRLParams:
     algorithm : ``"d-csirl"``, ``"t-csirl"`` or ``"ct-csirl"`` (SPEC 4.3).
     gamma : discount of the inverse Bellman step (default: the domain's).
     max_depth : depth limit of the score and reward trees (the thesis's 20).
-    min_samples_leaf : smallest leaf of the score and reward trees.
+    min_samples_leaf : smallest leaf of the score and reward trees; default 50 for
+        CT-CSIRL (with 5 its linear-Gaussian score tree overfits: held-out
+        log-likelihood -22.3 / -12.8 / -18.0 vs -3.6 / -3.2 / -5.1 with 50 on three arm
+        tasks, and learners on the rewards scored -166 / -270 / -354 vs -97 / -180 / -156
+        over the last 50 of 200 cycles), 5 for D- and T-CSIRL.
     features : D-CSIRL only: ``"raw"`` states (the thesis's baseline) or the
         one-hot ``"tabular"`` basis of the domain's learners.
     preference : the heuristic expert preference of Alg. 4.2 (discrete
@@ -34,7 +38,7 @@ class IRLParams:
     algorithm: str = "ct-csirl"
     gamma: float | None = None
     max_depth: int = 20
-    min_samples_leaf: int = 5
+    min_samples_leaf: int | None = None
     features: str = "raw"
     preference: bool | None = None
     held_out: float = 0.2
@@ -43,6 +47,13 @@ class IRLParams:
         "algorithm": Choice(("d-csirl", "t-csirl", "ct-csirl")), "gamma": Interval(0.0, 1.0),
         "max_depth": Interval(1), "min_samples_leaf": Interval(1),
         "features": Choice(("raw", "tabular")), "held_out": Interval(0.0, 0.5)}
+
+
+    def leaf(self) -> int:
+        """The smallest leaf size in force (the per-algorithm default if unset)."""
+        if self.min_samples_leaf is not None:
+            return self.min_samples_leaf
+        return 50 if self.algorithm == "ct-csirl" else 5
 
 
 @dataclass
