@@ -70,7 +70,8 @@ def test_the_critic_is_pulled_only_when_a_critic_target_is_given():
     b.set_target(np.array([1]), np.ones((3, 1)))  # no critic for learner 1
     b.apply(theta, np.array([True, True]), w, v)
     np.testing.assert_allclose(theta[:, :, 0], 0.5)
-    np.testing.assert_allclose(w[0], 1.0) and np.testing.assert_allclose(v[0], 2.0)
+    np.testing.assert_allclose(w[0], 1.0)
+    np.testing.assert_allclose(v[0], 2.0)
     assert not w[1].any() and not v[1].any()
 
 
