@@ -16,7 +16,9 @@ Seams (as in scikit-learn's tree package)
   loop over features, proposes candidate thresholds and gets them scored:
   ``"best"`` (every threshold, or at most ``max_candidates`` rank-quantile
   ones) or ``"random"`` (extra-trees).
-* **builder** (:mod:`~armrl.trees.builder`): stopping rules and growth order.
+* **builder** (:mod:`~armrl.trees.builder`): stopping rules and growth order;
+  :mod:`~armrl.trees.extra` is its compiled path for extra-trees with
+  constant leaves.
 * **tree** (:mod:`~armrl.trees.tree`): flat node arrays with ``LEAF = -1``.
 
 Speed
@@ -35,8 +37,11 @@ children are fitted from Gram statistics and log f_CDF is summed over the
 node's samples, for at most ``max_candidates`` (default 255) rank-quantile
 thresholds per feature and node, then for every threshold between the best
 candidate's two neighbours (local refinement); ``thresholds="exact"`` scores
-all of them.  A numba kernel for the random splitter was measured at 1.8x on
-a whole fit (2x on the split search), below the 3x bar: numpy only.
+all of them.  Random-splitter constant-leaf trees (the FQI ensemble's) grow
+through compiled level kernels (:mod:`~armrl.trees.extra`), the same trees
+about 4.5x faster than the numpy path (a numba split search alone gave only
+1.8x: the numpy overhead on the many small nodes of deep levels is in every
+pass, so every pass is compiled).
 
 Ternary splits
 --------------

@@ -20,6 +20,7 @@ import numpy as np
 
 from armrl.errors import InputDataError, ParameterError
 from armrl.trees.criteria import CRITERIA, Criterion, Level
+from armrl.trees.extra import grow_extra_sse
 from armrl.trees.params import TreeParams
 from armrl.trees.splitter import SPLITTERS, segment_best
 from armrl.trees.tree import LEAF, ROLES, UNDEFINED, Tree
@@ -69,7 +70,9 @@ def fit_tree(
         raise ParameterError(f"roles must each be one of {ROLES}, got {tuple(roles)}")
     names = _check_names(feature_names, X.shape[1], "feature_names", default=None)
     crit = crit_cls(X, Y, params)
-    nodes = _grow(X, crit, params, np.random.default_rng(rng))
+    rng = np.random.default_rng(rng)
+    compiled = params.splitter == "random" and params.criterion == "sse"
+    nodes = _grow_extra(X, Y, params, rng) if compiled else _grow(X, crit, params, rng)
     return Tree(
         **nodes,
         leaf_info=crit.leaf_info(),
@@ -153,22 +156,10 @@ def _grow(X: np.ndarray, crit: Criterion, params: TreeParams, rng: np.random.Gen
         feat, thr, tern = _best_splits(
             XT, crit, splitter, level, orders, seg_start, seg_of, ok, rng, params.max_features
         )
-        split = feat >= 0
-        n_kids = np.where(split, np.where(tern, 3, 2), 0)
-        next_id = first_id + n_seg
-        base = next_id + np.cumsum(n_kids) - n_kids
-        levels.append(
-            {
-                "children_lt": np.where(split, base, LEAF),
-                "children_eq": np.where(split, base + 1, LEAF),
-                "children_gt": np.where(split, base + np.where(tern, 2, 1), LEAF),
-                "feature": np.where(split, feat, UNDEFINED),
-                "threshold": np.where(split, thr, np.nan),
-                "n_node_samples": lengths,
-                "node_depth": np.full(n_seg, depth),
-                "node_values": crit.node_values(totals, level),
-            }
-        )
+        nodes, base, n_kids = _level_nodes(feat, thr, tern, lengths, depth, first_id,
+                                           crit.node_values(totals, level))
+        levels.append(nodes)
+        split, next_id = feat >= 0, first_id + n_seg
         if not split.any():
             break
         # Route the samples of split nodes to their children: slot 0 "<", 1 "=", 2 ">".
@@ -182,6 +173,41 @@ def _grow(X: np.ndarray, crit: Criterion, params: TreeParams, rng: np.random.Gen
         seg_start = np.r_[0, np.cumsum(np.bincount(new_seg[moving], minlength=n_new))]
         orders = [_regroup(o, new_seg, n_new) for o in orders]
         first_id, depth = next_id, depth + 1
+    return _assemble(levels)
+
+
+def _level_nodes(feat, thr, tern, lengths, depth: int, first_id: int, values: dict):
+    """Node arrays of one level (ids from ``first_id``), its children's first ids and counts.
+
+    Children are numbered after the level, in node order, "<" then "=" then ">".
+    """
+    split = feat >= 0
+    n_kids = np.where(split, np.where(tern, 3, 2), 0)
+    base = first_id + len(feat) + np.cumsum(n_kids) - n_kids
+    return {
+        "children_lt": np.where(split, base, LEAF),
+        "children_eq": np.where(split, base + 1, LEAF),
+        "children_gt": np.where(split, base + np.where(tern, 2, 1), LEAF),
+        "feature": np.where(split, feat, UNDEFINED),
+        "threshold": np.where(split, thr, np.nan),
+        "n_node_samples": lengths,
+        "node_depth": np.full(len(feat), depth),
+        "node_values": values,
+    }, base, n_kids
+
+
+def _grow_extra(X: np.ndarray, Y: np.ndarray, params: TreeParams,
+                rng: np.random.Generator) -> dict:
+    """The compiled path of ``splitter="random"``, ``criterion="sse"`` (same tree as _grow)."""
+    levels = []
+
+    def emit(feat, thr, lengths, depth, values):
+        first_id = sum(len(level["feature"]) for level in levels)
+        tern = np.zeros(len(feat), dtype=bool)
+        levels.append(_level_nodes(feat, thr, tern, lengths, depth, first_id,
+                                   {"value": values})[0])
+
+    grow_extra_sse(X, Y, params, rng, TIE_TOL, emit)
     return _assemble(levels)
 
 

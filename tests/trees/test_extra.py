@@ -1,0 +1,67 @@
+"""The compiled extra-trees path grows the generic builder's tree, node for node."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from armrl.trees import TreeParams, builder, fit_tree
+from armrl.trees.criteria import SSE
+from armrl.trees.route import walk
+
+
+def generic_tree(X, Y, params, seed):
+    """The numpy builder's nodes for the same data, parameters and seed."""
+    return builder._grow(X, SSE(X, Y, params), params, np.random.default_rng(seed))
+
+
+def assert_same_nodes(tree, nodes, X):
+    """Same node numbering, sizes and leaf of every training row, same leaf values.
+
+    Where two features induce the same partition of a node's samples (small nodes, tied
+    labels), their scores are equal and rounding picks one: the feature and threshold may
+    differ there, the partition (what the rest of the tree and every draw depend on) not.
+    """
+    for key in ("children_lt", "children_eq", "children_gt", "n_node_samples", "node_depth"):
+        np.testing.assert_array_equal(getattr(tree, key), nodes[key], err_msg=key)
+    np.testing.assert_array_equal(tree.feature < 0, nodes["feature"] < 0)
+    arrays = [nodes[k] for k in ("feature", "threshold", "children_lt", "children_eq",
+                                 "children_gt")]
+    np.testing.assert_array_equal(tree.apply(X), walk(*arrays, X))
+    np.testing.assert_allclose(tree.node_values["value"], nodes["node_values"]["value"],
+                               rtol=1e-12, atol=1e-12)
+    same = tree.feature == nodes["feature"]
+    np.testing.assert_array_equal(tree.threshold[same], nodes["threshold"][same])
+    assert same.mean() > 0.9
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.integers(2, 400),
+    k=st.integers(1, 2),
+    min_leaf=st.integers(1, 8),
+    max_depth=st.one_of(st.none(), st.integers(0, 6)),
+    max_features=st.one_of(st.none(), st.integers(1, 3)),
+    ties=st.booleans(),
+)
+def test_compiled_extra_tree_equals_the_generic_builder(seed, n, k, min_leaf, max_depth,
+                                                        max_features, ties):
+    rng = np.random.default_rng(seed)
+    X = rng.normal(size=(n, 3))
+    if ties:  # repeated feature values and labels: pure nodes, unsplittable features
+        X = np.round(X)
+    Y = np.round(X[:, :1] * 2 + rng.normal(size=(n, k)), 0 if ties else 6)
+    params = TreeParams(splitter="random", split="binary", min_samples_leaf=min_leaf,
+                        max_depth=max_depth, max_features=max_features)
+    tree = fit_tree(X, Y, params, rng=seed)
+    assert_same_nodes(tree, generic_tree(X, Y, params, seed), X)
+
+
+def test_compiled_extra_tree_leaves_are_means_of_their_samples():
+    rng = np.random.default_rng(3)
+    X, y = rng.uniform(size=(500, 3)), rng.normal(size=500)
+    tree = fit_tree(X, y, TreeParams(splitter="random", min_samples_leaf=5), rng=1)
+    leaf = tree.apply(X)
+    for node in np.unique(leaf)[:20]:
+        assert np.isclose(tree.predict(X[leaf == node][:1])[0], y[leaf == node].mean())
+    assert tree.n_node_samples[tree.is_leaf].min() >= 5
