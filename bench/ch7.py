@@ -4,10 +4,12 @@ Runs configs/thesis/ch7_sequence.yaml (Fig. 7.1-7.3: after a similar, a medium
 and a far source task) and configs/thesis/fig7_4_zero_start.yaml (Fig. 7.4:
 from the zero state) into a scratch artifacts folder, then prints per target:
 the model-augmented learners (Alg. 6.1) beside plain ones (20 each): mean
-return over all cycles and the last 20, the median number of learning
+return over all cycles and the last 20 (with its standard error over
+learners; one manifest seed), the median number of learning
 episodes until the first success from the zero state, how often the learners
-biased, whether the source's kept policy solves the target used directly,
-and the wall time of both learners.
+biased and the median reward score of their matchings (bias.parquet), whether
+the source's kept policy solves the target used directly, and the wall time
+of both learners.
 
 Targets (issue 7): similar source, median episodes to first success at most
 half the plain learners' (thesis 13 vs 113), at most 0.6x for a source that
@@ -51,10 +53,15 @@ def first_successes(curve: Path) -> np.ndarray:
     return np.array(out, dtype=float)
 
 
-def curve_means(curve: Path) -> tuple[float, float]:
-    cols, _ = read_table(curve, required=("cycle", "mean_return"))
+def curve_means(curve: Path) -> tuple[float, float, float]:
+    """Mean return over all cycles, over the last 20, and the standard error of the
+    latter over learners."""
+    cols, _ = read_table(curve, required=("learner", "cycle", "mean_return"))
     last = cols["cycle"] >= cols["cycle"].max() - 19
-    return float(cols["mean_return"].mean()), float(cols["mean_return"][last].mean())
+    per = np.array([cols["mean_return"][last & (cols["learner"] == i)].mean()
+                    for i in np.unique(cols["learner"])])
+    return (float(cols["mean_return"].mean()), float(per.mean()),
+            float(per.std(ddof=1) / np.sqrt(per.size)))
 
 
 def run_manifest(name: str, artifacts: Path, jobs: int) -> Path:
@@ -82,6 +89,8 @@ def compare(run_dir: Path, source: str, target: str, params: dict) -> dict:
             "first_aug": np.median(first_successes(aug / "curve.parquet")),
             "first_plain": np.median(first_successes(plain / "curve.parquet")),
             "biased": float(np.mean(bias["biasing"])) if len(bias["biasing"]) else 0.0,
+            "reward_score": float(np.nanmedian(bias["reward_score"]))
+            if np.isfinite(bias["reward_score"]).any() else float("nan"),
             "reuse": reuse, "wall": wall}
 
 
@@ -103,13 +112,15 @@ def main() -> None:
                                                "start": "zero"})
     print("Chapter 7: 20 augmented (library) vs 20 plain learners per target, CT-CSIRL "
           "rewards, through armrl run")
-    print(f"{'experiment':22s} {'source reuse':>14s} {'biased':>7s} {'mean aug/plain':>16s} "
-          f"{'last 20 aug/plain':>18s} {'1st success aug/plain':>22s} {'wall aug/plain':>15s}")
+    print(f"{'experiment':22s} {'source reuse':>14s} {'biased':>7s} {'r-score':>8s} "
+          f"{'mean aug/plain':>16s} {'last 20 aug/plain (+-se)':>26s} "
+          f"{'1st success aug/plain':>22s} {'wall aug/plain':>15s}")
     verdicts = []
     for label, r in rows.items():
         print(f"{label:22s} {r['reuse']['mean_return']:7.1f}/{r['reuse']['success_rate']:4.0%} "
-              f"{r['biased']:6.0%} {r['aug'][0]:7.1f}/{r['plain'][0]:7.1f} "
-              f"{r['aug'][1]:8.1f}/{r['plain'][1]:8.1f} "
+              f"{r['biased']:6.0%} {r['reward_score']:8.2f} "
+              f"{r['aug'][0]:7.1f}/{r['plain'][0]:7.1f} "
+              f"{r['aug'][1]:6.1f}+-{r['aug'][2]:4.1f}/{r['plain'][1]:6.1f}+-{r['plain'][2]:4.1f} "
               f"{r['first_aug']:10.0f}/{r['first_plain']:<10.0f} "
               f"{r['wall'][0]:6.1f}/{r['wall'][1]:5.1f}s")
         solves = r["reuse"]["success_rate"] >= 0.9

@@ -55,6 +55,22 @@ def test_a_far_task_is_rejected_and_the_same_task_is_not():
     assert model.score(arm(0.0, 2)) > model.score(arm(3.0, 2)) + 2
 
 
+def test_the_median_test_rejects_only_when_most_of_a_batch_is_unlikely():
+    # §7.2 compares the batch's median log-likelihood with the 30th percentile of the
+    # training ones, so it rejects only when more than half the batch is below that
+    # percentile: with the rest of the batch like the training data, when more than 2/7
+    # of it is far off.  A reward far off on 20% of the batch passes (while its score is
+    # very low); off on 40%, it does not.
+    rng = np.random.default_rng(3)
+    s, a = rng.uniform(size=(2000, 2)), rng.uniform(size=(2000, 1))
+    r = s[:, 0] - a[:, 0] + 0.1 * rng.normal(size=2000)
+    model = fit_model(batch(s, a, s, r), "reward", ModelParams(model="lg"))
+    for share, rejected in ((0.2, False), (0.4, True)):
+        far = r + np.where(np.arange(2000) < share * 2000, 2.0, 0.0)
+        assert model.rejects(batch(s, a, s, far)) is rejected
+        assert model.score(batch(s, a, s, far)) < -5
+
+
 def test_reward_models_need_known_rewards():
     from armrl.errors import InputDataError
 

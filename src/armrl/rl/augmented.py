@@ -5,9 +5,16 @@ chose), the transitions that learner has seen so far are matched against
 the model library (Alg. 6.3 with §7.2's rejection); the matched model
 world's samples are solved by continuous FQI (Alg. 5.4) and linearised
 onto the learner's basis (Alg. 6.5) to theta_M, which the gradient is biased
-toward (eq. 6.6).  A new match restarts lambda; a rejection stops biasing.
-The FQI result of each (transition, reward) pair is cached: the same match
-gives the same samples, so it is solved once.
+toward (eq. 6.6).  A new match restarts lambda (§6.2.4); a rejection stops
+biasing.  A match the learner has been biased by before is not new: when it
+returns (after a rejection or another match), lambda goes on as if it had
+been running since the learner first chose it.  Beyond the thesis, which
+resets on every change: §7.3 blames exactly those resets for the far
+source's harm (Fig. 7.3; "the most impactful biasing steps are applied on
+the rare occasions that it does choose to bias"), and a returning match is
+no better informed choice among the models, the reason §6.2.4 gives for the
+reset.  The FQI result of each (transition, reward) pair is cached: the same
+match gives the same samples, so it is solved once.
 """
 
 from __future__ import annotations
@@ -68,6 +75,7 @@ class Augmentation:
                      "s2": np.empty((L, self.capacity, d_s)), "r": np.empty((L, self.capacity)),
                      "terminated": np.empty((L, self.capacity), bool)}
         self.current: list = [None] * L  # the match key each learner is biased by
+        self.first_step: list[dict] = [{} for _ in range(L)]  # match key -> step first chosen
         self.log = {k: [] for k in ("learner", "cycle", "step", "transition_model",
                                     "reward_model", "transition_score", "reward_score",
                                     "biasing", "lambda", "fqi_time_s")}
@@ -101,9 +109,10 @@ class Augmentation:
         theta_m = self._solve(found) if found.transition is not None else None
         if found.key != self.current[i]:  # a new match restarts lambda (§6.2.4)
             critic = self._critic(found) if theta_m is not None else None
-            self.biasing.set_target(np.array([i]), theta_m, critic)
+            since = n - self.first_step[i].setdefault(found.key, n)  # 0 unless it returns
+            self.biasing.set_target(np.array([i]), theta_m, critic, k=since)
             self.current[i] = found.key
-        lam = float(lambda_schedule(max(self.biasing.k[i], 1), self.biasing.w_input,
+        lam = float(lambda_schedule(self.biasing.k[i] + 1, self.biasing.w_input,
                                     self.biasing.w_decay)) if theta_m is not None else 0.0
         for key, value in (("learner", i), ("cycle", self.cycle), ("step", n),
                            ("transition_model", found.key[0] or ""),

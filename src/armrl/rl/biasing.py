@@ -6,8 +6,9 @@
 ``lambda_k`` is *not* multiplied by the learning rate (Alg. 6.2 reads so;
 with rates that learn, that makes the thesis's values do nothing: SPEC
 4.7.2).  ``k`` counts each learner's learning steps and restarts at 1 when
-the biasing policy changes (§6.2.4).  The pull applies to the whole of
-theta, every step.
+the biasing policy changes (§6.2.4), or resumes at a given step (the
+model-augmented learner's returning matches, :mod:`armrl.rl.augmented`).
+The pull applies to the whole of theta, every step.
 """
 
 from __future__ import annotations
@@ -51,10 +52,10 @@ class Biasing:
         self.critic_on = np.zeros(n_learners, dtype=bool)
 
     def set_target(self, learners: np.ndarray, theta_m: np.ndarray | None,
-                   critic: dict | None = None) -> None:
+                   critic: dict | None = None, k: np.ndarray | int = 0) -> None:
         """Bias ``learners`` toward ``theta_m`` (F, d_a) from now on (None: stop biasing),
-        and their critic toward ``critic`` (``w``, ``v``) if given; a new target restarts
-        their lambda schedule."""
+        and their critic toward ``critic`` (``w``, ``v``) if given.  Their lambda schedule
+        goes on from step ``k + 1`` (default: restarts at 1, a new target)."""
         self.critic_on[learners] = False
         if theta_m is None:
             self.on[learners] = False
@@ -63,7 +64,7 @@ class Biasing:
             self.theta_m = np.zeros((len(self.k), *theta_m.shape))
         self.theta_m[learners] = theta_m
         self.on[learners] = True
-        self.k[learners] = 0
+        self.k[learners] = k
         if critic is not None:
             if self.critic_m is None:
                 self.critic_m = {"w": np.zeros_like(self.theta_m),
