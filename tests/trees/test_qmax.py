@@ -174,3 +174,40 @@ def test_q_max_rejects_bad_requests():
     linear = fit_tree(X, y, TreeParams(criterion="r2", max_depth=2), roles=ROLES)
     with pytest.raises(ParameterError, match="constant-leaf"):
         q_max(linear, np.zeros((1, 2)))
+
+
+def test_forest_of_ternary_trees_merges_point_boxes_exactly():
+    X, y, S = qdata(4, discrete_action=True)
+    rng = np.random.default_rng(0)
+    params = TreeParams(max_depth=8, min_samples_leaf=3, split="ternary")
+    trees = [fit_tree(X[i], y[i], params, roles=ROLES)
+             for i in (rng.choice(len(X), len(X)) for _ in range(3))]
+    assert any(np.any(t.children_eq != t.children_gt) for t in trees)
+    forest = Forest(trees)
+    for bounds in [(-1.0, 1.0), (0.0, 0.0), (-0.5, 0.25)]:
+        expect, _ = brute_force_q_max(forest, S, bounds)
+        np.testing.assert_allclose(q_max(forest, S, [bounds]), expect, atol=1e-12)
+        a = argmax_action(forest, S, [bounds])
+        np.testing.assert_allclose(forest.predict(np.column_stack([S, a])), expect, atol=1e-12)
+
+
+def test_two_action_tree_q_max_equals_brute_force_over_the_grid_of_split_points():
+    rng = np.random.default_rng(5)
+    X = rng.uniform(-1, 1, size=(800, 4))
+    X[:, 3] = rng.integers(-2, 3, 800) / 2
+    y = X[:, 0] - (X[:, 2] - 0.5 * X[:, 1]) ** 2 - (X[:, 3] + 0.3) ** 2
+    tree = fit_tree(X, y, TreeParams(max_depth=9, min_samples_leaf=3),
+                    roles=("state", "state", "action", "action"))
+    bounds = [(-1.0, 1.0), (-0.75, 1.0)]
+    axes = []
+    for f, (lo, hi) in zip((2, 3), bounds, strict=True):
+        t = np.unique(tree.threshold[tree.feature == f])
+        cand = np.concatenate([t, t[:-1] / 2 + t[1:] / 2, [lo, hi]])
+        axes.append(np.unique(cand[(cand >= lo) & (cand <= hi)]))
+    grid = np.array(np.meshgrid(*axes, indexing="ij")).reshape(2, -1).T
+    S = rng.uniform(-1, 1, size=(30, 2))
+    X_all = np.column_stack([np.repeat(S, len(grid), axis=0), np.tile(grid, (len(S), 1))])
+    expect = tree.predict(X_all).reshape(len(S), len(grid)).max(axis=1)
+    np.testing.assert_allclose(q_max(tree, S, bounds), expect, atol=1e-12)
+    a = argmax_action(tree, S, bounds)
+    np.testing.assert_allclose(tree.predict(np.column_stack([S, a])), expect, atol=1e-12)

@@ -1,18 +1,21 @@
 """Q-MAX (Alg. 5.2) and argmax over actions with action-interval bookkeeping (§5.2.1).
 
 With the state fixed, a constant-leaf tree is a piecewise-constant function of
-the action.  :func:`reachable_leaves` walks every row of ``S`` down the tree
-at once (a frontier of (row, node, action box) triples, no recursion): a
-state split sends the triple to one child, an action split at ``t`` to each
-child whose part of the box is non-empty -- "<" gets ``[lo, t)``, "=" gets
-``{t}``, ">" gets ``(t, hi]`` (a binary node's ">=" child gets ``[t, hi]``).
-Open and closed ends are tracked per action dimension, so a box is empty
-exactly when it contains no action.
+the action.  :func:`reachable_leaves` walks each row of ``S`` down the tree
+(compiled, :mod:`~armrl.trees.boxes`), keeping the action box of the path: a
+state split follows one child, an action split at ``t`` every child whose
+part of the box is non-empty -- "<" gets ``[lo, t)``, "=" gets ``{t}``, ">"
+gets ``(t, hi]`` (a binary node's ">=" child gets ``[t, hi]``).  Open and
+closed ends are tracked per action dimension, so a box is empty exactly when
+it contains no action.
 
 A forest's Q is the average of its trees; for one action dimension its
-maximum is exact: the breakpoints of all trees' reachable boxes are merged by
-a sweep (+value where a box starts, -value just after it ends) and the best
-elementary cell is evaluated again with the forest itself.
+maximum is exact: one tree's boxes tile the bounds, so the forest's mean
+changes only where some tree goes from one box to the next; a sweep over
+those points, sorted, finds the best elementary cell, and the forest itself
+is evaluated again at the chosen action.  (A forest of 50 extra-trees on
+15000 states: about 3 s, against 22 s for the numpy frontier walk this
+replaced; ``bench/trees.py`` prints it beside Ernst's max over 11 actions.)
 
 Ties go to the smallest action.  The chosen action is the midpoint of the
 best box (``rule="midpoint"``) or uniform in it (``rule="uniform"``); a point
@@ -26,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from armrl.errors import InputDataError, ParameterError
-from armrl.trees.splitter import segment_best
+from armrl.trees.boxes import forest_cells, tree_pieces
 from armrl.trees.tree import Tree
 
 RULES = ("midpoint", "uniform")
@@ -105,84 +108,9 @@ def reachable_leaves(tree: Tree, S: np.ndarray, bounds=None) -> Pieces:
     bounds : (n_action, 2) action bounds, closed; ``None``: unbounded.
     """
     S = _check_states(tree, S)
-    n_act = len(tree.action_features)
-    blo, bhi = _check_bounds(bounds, n_act, required=False)
-    state_col, act_col = _roles_map(tree)
-    n = len(S)
-    front = Pieces(
-        np.arange(n),
-        np.zeros(n, dtype=np.intp),
-        np.tile(blo, (n, 1)),
-        np.tile(bhi, (n, 1)),
-        np.ones((n, n_act), dtype=bool),
-        np.ones((n, n_act), dtype=bool),
-    )
-    done = []
-    while len(front.row):
-        f = tree.feature[front.node]
-        leaf = f < 0
-        done.append(front.take(leaf))
-        front, f = front.take(~leaf), f[~leaf]
-        on_state = state_col[f] >= 0
-        moved = front.take(on_state)
-        fs = f[on_state]
-        x = S[moved.row, state_col[fs]]
-        t = tree.threshold[moved.node]
-        nd = moved.node
-        moved.node = np.where(
-            x < t,
-            tree.children_lt[nd],
-            np.where(x == t, tree.children_eq[nd], tree.children_gt[nd]),
-        )
-        front = Pieces.concat(
-            [moved, *_action_children(tree, front.take(~on_state), act_col[f[~on_state]])]
-        )
-    return Pieces.concat(done)
-
-
-def _action_children(tree: Tree, parent: Pieces, dim: np.ndarray) -> list[Pieces]:
-    """Children of action splits with their boxes narrowed along ``dim``; empty ones dropped."""
-    t = tree.threshold[parent.node]
-    nd = parent.node
-    ternary = tree.children_eq[nd] != tree.children_gt[nd]
-    rows = np.arange(len(nd))
-    out = []
-    # (child, new lower end, closed, new upper end, closed, which parents)
-    specs = (
-        (tree.children_lt[nd], None, None, t, False, np.ones(len(nd), dtype=bool)),
-        (tree.children_eq[nd], t, True, t, True, ternary),
-        (tree.children_gt[nd], t, ~ternary, None, None, np.ones(len(nd), dtype=bool)),
-    )
-    for child, lo_t, lo_c, hi_t, hi_c, which in specs:
-        kid = Pieces(
-            parent.row,
-            child,
-            parent.lo.copy(),
-            parent.hi.copy(),
-            parent.lo_closed.copy(),
-            parent.hi_closed.copy(),
-        )
-        lo, loc = kid.lo[rows, dim], kid.lo_closed[rows, dim]
-        hi, hic = kid.hi[rows, dim], kid.hi_closed[rows, dim]
-        if lo_t is not None:
-            lo, loc = _tighter(lo, loc, lo_t, lo_c, larger=True)
-        if hi_t is not None:
-            hi, hic = _tighter(hi, hic, hi_t, hi_c, larger=False)
-        kid.lo[rows, dim], kid.lo_closed[rows, dim] = lo, loc
-        kid.hi[rows, dim], kid.hi_closed[rows, dim] = hi, hic
-        nonempty = (lo < hi) | ((lo == hi) & loc & hic)
-        out.append(kid.take(which & nonempty))
-    return out
-
-
-def _tighter(end, closed, t, t_closed, larger: bool):
-    """Intersect interval ends: keep the tighter of (end, closed) and (t, t_closed)."""
-    t_closed = np.broadcast_to(t_closed, end.shape)
-    beyond = t > end if larger else t < end
-    same = t == end
-    new_end = np.where(beyond, t, end)
-    new_closed = np.where(beyond, t_closed, np.where(same, closed & t_closed, closed))
-    return new_end, new_closed
+    blo, bhi = _check_bounds(bounds, len(tree.action_features), required=False)
+    row, node, box = tree_pieces(tree, *_roles_map(tree), S, blo, bhi)
+    return Pieces(row, node, box[:, 0], box[:, 1], box[:, 2] > 0, box[:, 3] > 0)
 
 
 def _leaf_values(tree: Tree, pieces: Pieces) -> np.ndarray:
@@ -263,31 +191,14 @@ def _forest_best(forest, S, bounds, rule, rng, required: bool = False):
         raise ParameterError("forest q_max / argmax_action support exactly one action feature")
     S = _check_states(trees[0], S)
     _check_bounds(bounds, 1, required=required)
-    rows, coord, sub, delta = [], [], [], []
-    for tree in trees:
-        p = reachable_leaves(tree, S, bounds)
-        v = _leaf_values(tree, p) / len(trees)
-        # Positions on the action line: (x, 0) is the point x, (x, 1) the gap just above x.
-        # A box adds its value from (lo, 0 | 1 if open) and removes it at (hi, 1 | 0 if open).
-        rows += [p.row, p.row]
-        coord += [p.lo[:, 0], p.hi[:, 0]]
-        sub += [np.where(p.lo_closed[:, 0], 0, 1), np.where(p.hi_closed[:, 0], 1, 0)]
-        delta += [v, -v]
-    row, coord, sub, delta = (np.concatenate(a) for a in (rows, coord, sub, delta))
-    order = np.lexsort((sub, coord, row))
-    row, coord, sub = row[order], coord[order], sub[order]
-    level = np.cumsum(delta[order])
-    start = np.flatnonzero(np.r_[True, row[1:] != row[:-1]])
-    level -= np.repeat(np.r_[0.0, level[start[1:] - 1]], np.diff(np.r_[start, len(row)]))
-    same_row = row[1:] == row[:-1]
-    distinct = (coord[1:] != coord[:-1]) | (sub[1:] != sub[:-1])
-    cell = np.flatnonzero(same_row & distinct)
-    _, arg = segment_best(level[cell], row[cell], len(S))
-    i = cell[arg]
-    lo, hi = coord[i], coord[i + 1]
+    if any(t.feature_roles != trees[0].feature_roles for t in trees):
+        raise ParameterError("the trees of a forest must share their feature roles")
+    blo, bhi = _check_bounds(bounds, 1, required=False)
+    cell = forest_cells(trees, *_roles_map(trees[0]), S, blo, bhi)
+    lo, hi = cell[:, 0], cell[:, 1]
     gap = hi > lo
     lo_f = np.where(np.isfinite(lo), lo, np.where(np.isfinite(hi), hi - 1 - np.abs(hi), 0.0))
     hi_f = np.where(np.isfinite(hi), hi, lo_f + 1 + np.abs(lo_f))
-    open_ = np.zeros(len(i), dtype=bool)
+    open_ = np.zeros(len(S), dtype=bool)
     action = np.where(gap, choose_action(lo_f, hi_f, open_, open_, rule, rng), lo)[:, None]
     return forest.predict(join_features(trees[0], S, action)), action

@@ -1,0 +1,244 @@
+"""Compiled walks of action boxes down Q-trees: the kernels behind Q-MAX (Alg. 5.2, §5.2.1).
+
+:func:`row_pieces` walks one state row down one tree depth first with an
+explicit stack of (node, action box) entries: a state split follows one
+child, an action split at ``t`` pushes every child whose part of the box is
+non-empty ("<" gets ``[lo, t)``, "=" ``{t}``, ">" ``(t, hi]``, a binary
+node's ">=" child ``[t, hi]``).  Open and closed ends are tracked per action
+dimension.  :func:`tree_pieces` collects the pieces of all rows of one tree;
+:func:`forest_cells` merges, per row, the pieces of all trees of a forest on
+one action dimension (a sweep over the points where some tree changes piece,
+sorted) and returns the best cell of the forest's mean.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _tighten(end, closed, t, t_closed, larger):  # pragma: no cover - compiled
+    """The tighter of the interval ends (end, closed) and (t, t_closed)."""
+    if (t > end) if larger else (t < end):
+        return t, t_closed
+    if t == end:
+        return end, closed and t_closed
+    return end, closed
+
+
+@numba.njit(cache=True, nogil=True)
+def row_pieces(feature, threshold, lt, eq, gt, state_col, act_col, root, s, blo, bhi,
+               out_node, out_box, pos, stack_node, stack_box, kid_side,
+               kid_box):  # pragma: no cover - compiled
+    """Write the reachable leaves of state ``s`` from ``root`` at ``out_*[pos:]``; new pos.
+
+    Boxes are (4, n_action) rows: lo, hi, lo closed, hi closed (as floats).  The
+    caller guarantees room for one piece per leaf of the tree; ``stack_*`` and ``kid_*``
+    are scratch space (:func:`_stack`).
+    """
+    n_act = len(blo)
+    top = 0
+    stack_node[0] = root
+    for k in range(n_act):
+        stack_box[0, 0, k], stack_box[0, 1, k] = blo[k], bhi[k]
+        stack_box[0, 2, k], stack_box[0, 3, k] = 1.0, 1.0
+    top = 1
+    while top > 0:
+        top -= 1
+        node = stack_node[top]
+        f = feature[node]
+        if f < 0:
+            out_node[pos] = node
+            for e in range(4):
+                for kk in range(n_act):
+                    out_box[pos, e, kk] = stack_box[top, e, kk]
+            pos += 1
+            continue
+        t = threshold[node]
+        if state_col[f] >= 0:
+            x = s[state_col[f]]
+            stack_node[top] = lt[node] if x < t else (eq[node] if x == t else gt[node])
+            top += 1
+            continue
+        k = act_col[f]
+        lo, hi = stack_box[top, 0, k], stack_box[top, 1, k]
+        lo_c, hi_c = stack_box[top, 2, k] > 0, stack_box[top, 3, k] > 0
+        ternary = eq[node] != gt[node]
+        # Children ">", "=", "<" go to slots top, top + 1, ... ("<" is walked first, so
+        # pieces come out in increasing action order); the parent's box, in slot top, is
+        # copied into the higher slots before slot top is overwritten.
+        kids = 0
+        for side in range(2, -1, -1):
+            if side == 1 and not ternary:
+                continue
+            a, a_c, b, b_c = lo, lo_c, hi, hi_c
+            if side == 0:
+                b, b_c = _tighten(hi, hi_c, t, False, False)
+            elif side == 1:
+                a, a_c = _tighten(lo, lo_c, t, True, True)
+                b, b_c = _tighten(hi, hi_c, t, True, False)
+            else:
+                a, a_c = _tighten(lo, lo_c, t, not ternary, True)
+            if a < b or (a == b and a_c and b_c):
+                kid_side[kids] = side
+                kid_box[kids, 0], kid_box[kids, 1] = a, b
+                kid_box[kids, 2], kid_box[kids, 3] = 1.0 if a_c else 0.0, 1.0 if b_c else 0.0
+                kids += 1
+        for c in range(kids - 1, -1, -1):
+            slot = top + c
+            if c > 0:
+                for e in range(4):
+                    for kk in range(n_act):
+                        stack_box[slot, e, kk] = stack_box[top, e, kk]
+            side = kid_side[c]
+            stack_node[slot] = lt[node] if side == 0 else (eq[node] if side == 1 else gt[node])
+            for e in range(4):
+                stack_box[slot, e, k] = kid_box[c, e]
+        top += kids
+    return pos
+
+
+def _stack(depth: int, n_act: int) -> tuple[np.ndarray, ...]:
+    """Scratch space of :func:`row_pieces` for trees of depth ``depth``."""
+    size = 2 * depth + 3  # each level leaves at most two siblings on the stack
+    return (np.empty(size, dtype=np.int64), np.empty((size, 4, n_act)),
+            np.empty(3, dtype=np.int64), np.empty((3, 4)))
+
+
+@numba.njit(cache=True, nogil=True)
+def _tree_pieces(feature, threshold, lt, eq, gt, state_col, act_col, S, blo, bhi, n_leaves,
+                 *scratch):  # pragma: no cover - compiled
+    cap = max(16, 4 * len(S))
+    row = np.empty(cap, dtype=np.int64)
+    node = np.empty(cap, dtype=np.int64)
+    box = np.empty((cap, 4, len(blo)))
+    pos = 0
+    for i in range(len(S)):
+        if pos + n_leaves > cap:
+            cap = 2 * cap + n_leaves
+            row2, node2, box2 = np.empty(cap, np.int64), np.empty(cap, np.int64), \
+                np.empty((cap, 4, len(blo)))
+            row2[:pos], node2[:pos], box2[:pos] = row[:pos], node[:pos], box[:pos]
+            row, node, box = row2, node2, box2
+        end = row_pieces(feature, threshold, lt, eq, gt, state_col, act_col, 0, S[i], blo, bhi,
+                         node, box, pos, *scratch)
+        row[pos:end] = i
+        pos = end
+    return row[:pos], node[:pos], box[:pos]
+
+
+def tree_pieces(tree, state_col, act_col, S, blo, bhi):
+    """(row, node, box) of every leaf reachable from each row of ``S`` within the bounds.
+
+    ``box`` is (P, 4, n_action): lo, hi, lo closed, hi closed; pieces are grouped by row.
+    """
+    return _tree_pieces(tree.feature, tree.threshold, tree.children_lt, tree.children_eq,
+                        tree.children_gt, state_col, act_col, S, blo, bhi, tree.n_leaves,
+                        *_stack(tree.max_depth, len(blo)))
+
+
+CHUNK = 256
+"""Rows walked through every tree before their pieces are merged: a tree's arrays stay in
+cache for a chunk of rows, and the chunk's pieces stay small."""
+
+
+@numba.njit(cache=True, nogil=True)
+def _grow(node, box, need):  # pragma: no cover - compiled
+    if need <= len(node):
+        return node, box
+    cap = max(need, 2 * len(node))
+    node2, box2 = np.empty(cap, dtype=np.int64), np.empty((cap, 4, box.shape[2]))
+    node2[: len(node)], box2[: len(node)] = node, box
+    return node2, box2
+
+
+@numba.njit(cache=True, nogil=True)
+def _forest_cells(feature, threshold, lt, eq, gt, value, roots, n_leaves, state_col, act_col,
+                  S, blo, bhi, depth, cell):  # pragma: no cover - compiled
+    n_trees, n_chunks = len(roots), (len(S) + CHUNK - 1) // CHUNK
+    for c in range(n_chunks):
+        c0 = c * CHUNK
+        rows = min(CHUNK, len(S) - c0)
+        size = 2 * depth + 3
+        scratch = (np.empty(size, dtype=np.int64), np.empty((size, 4, 1)),
+                   np.empty(3, dtype=np.int64), np.empty((3, 4)))
+        node, box = np.empty(1024, dtype=np.int64), np.empty((1024, 4, 1))
+        start = np.empty((n_trees, rows + 1), dtype=np.int64)
+        pos = 0
+        for j in range(n_trees):
+            for r in range(rows):
+                start[j, r] = pos
+                node, box = _grow(node, box, pos + n_leaves[j])
+                pos = row_pieces(feature, threshold, lt, eq, gt, state_col, act_col, roots[j],
+                                 S[c0 + r], blo, bhi, node, box, pos, *scratch)
+            start[j, rows] = pos
+        longest = 0
+        for r in range(rows):
+            longest = max(longest, (start[:, r + 1] - start[:, r]).sum())
+        coord = np.empty(longest)
+        sub, delta = np.empty(longest, dtype=np.bool_), np.empty(longest)
+        for r in range(rows):
+            _best_cell(node, box, start, r, value, n_trees, blo[0], bhi[0], coord, sub, delta,
+                       cell[c0 + r])
+
+
+@numba.njit(cache=True, nogil=True)
+def _best_cell(node, box, start, r, value, n_trees, lo, hi, coord, sub, delta,
+               out):  # pragma: no cover - compiled
+    """Sweep one row's pieces of every tree; ``out`` = (lo, hi) of the best cell.
+
+    One tree's pieces tile the bounds in increasing order: the forest's mean changes only
+    where a tree goes from one piece to the next, at the next piece's lower end (x,
+    closed): at the point x, or (x, open) just above it.
+    """
+    m, level = 0, 0.0
+    for j in range(n_trees):
+        first = start[j, r]
+        level += value[node[first]] / n_trees
+        for p in range(first + 1, start[j, r + 1]):
+            coord[m], sub[m] = box[p, 0, 0], box[p, 2, 0] == 0.0
+            delta[m] = (value[node[p]] - value[node[p - 1]]) / n_trees
+            m += 1
+    order = np.argsort(coord[:m])
+    best, out[0] = level, lo
+    out[1] = coord[order[0]] if m else hi
+    q = 0
+    while q < m:  # groups of equal x: the point x first, then just above it
+        x, e = coord[order[q]], q
+        while e < m and coord[order[e]] == x:
+            e += 1
+        after = coord[order[e]] if e < m else hi
+        n_above = 0
+        for u in range(q, e):
+            n_above += sub[order[u]]
+        for above in (False, True):
+            for u in range(q, e):
+                if sub[order[u]] == above:
+                    level += delta[order[u]]
+            changed = n_above if above else e - q - n_above
+            if changed and level > best:  # strict: ties keep the smallest action
+                best, out[0] = level, x
+                out[1] = x if not above and n_above else after
+        q = e
+
+
+def forest_cells(trees, state_col, act_col, S, blo, bhi) -> np.ndarray:
+    """Per row of ``S``, the cell ``(lo, hi)`` of the action line where the forest's mean Q
+    is largest (``lo == hi``: the point; ties: the smallest action), (n, 2)."""
+    sizes = np.array([t.node_count for t in trees])
+    offset = np.r_[0, np.cumsum(sizes)[:-1]]
+
+    def joined(key, shift):
+        parts = [getattr(t, key) + (o if shift else 0) for t, o in zip(trees, offset, strict=True)]
+        return np.concatenate(parts)
+
+    # Children of leaves are LEAF (-1); shifted, they are never read (a leaf stops the walk).
+    arrays = [joined(k, k.startswith("children")) for k in
+              ("feature", "threshold", "children_lt", "children_eq", "children_gt")]
+    value = np.concatenate([t.node_values["value"][:, 0] for t in trees])
+    n_leaves = np.array([t.n_leaves for t in trees])
+    cell = np.empty((len(S), 2))
+    _forest_cells(*arrays, value, offset, n_leaves, state_col, act_col, S, blo, bhi,
+                  max(t.max_depth for t in trees), cell)
+    return cell
