@@ -33,7 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
-from armrl.trees import ForestParams, TreeParams, fit_forest, fit_tree
+from armrl.trees import ForestParams, TreeParams, builder, fit_forest, fit_tree, q_max
+from armrl.trees.criteria import SSE
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "trees"))
 import tree_reference
@@ -211,6 +212,33 @@ def vs_extra_trees(repeats):
         fit_forest(X, y, ForestParams(n_estimators=2), n_jobs=jobs)  # start the workers
         ours, _ = median_time(lambda j=jobs: fit_forest(X, y, params, seed=0, n_jobs=j), r)
         row(f"n_jobs={jobs}", ours, ref, "ExtraTreesRegressor", "<= 2.0")
+    compiled, _ = median_time(lambda: fit_tree(X, y, params.tree, rng=0), repeats)
+    numpy_path, _ = median_time(lambda: builder._grow(
+        X, SSE(X, y[:, None], params.tree), params.tree, np.random.default_rng(0)), repeats)
+    row("one tree, compiled kernels", compiled, numpy_path, "the numpy builder, same tree",
+        ">= 3x (numba)", f"{numpy_path / compiled:.1f}x faster")
+
+
+def forest_q_max(repeats):
+    from sklearn.ensemble import ExtraTreesRegressor
+
+    header("Q-MAX over a forest of 50 extra-trees (depth 30, min leaf 5), 15000 states")
+    X, y = make_data(15000)
+    roles = ("state", "state", "action")
+    tree = TreeParams(splitter="random", split="binary", max_depth=30, min_samples_leaf=5)
+    forest = fit_forest(X, y, ForestParams(50, tree), roles=roles, seed=0)
+    S, bounds = X[:, :2], [(-1.0, 1.0)]
+    q_max(forest, S[:10], bounds)  # compile
+    ours, q = median_time(lambda: q_max(forest, S, bounds), max(1, repeats // 2))
+    grid = np.linspace(-1, 1, 11)
+    X11 = np.column_stack([np.repeat(S, 11, axis=0), np.tile(grid, len(S))])
+    ours11, q11 = median_time(lambda: forest.predict(X11).reshape(-1, 11).max(axis=1), repeats)
+    et = ExtraTreesRegressor(50, min_samples_leaf=5, random_state=0).fit(X, y)
+    ernst, _ = median_time(lambda: et.predict(X11).reshape(-1, 11).max(axis=1), repeats)
+    gain = np.mean(q - q11)
+    row("exact q_max (merged boxes)", ours, ernst, "Ernst: sklearn max of 11", "",
+        f"exact minus 11-action max of the same forest: {gain:.4f} on average")
+    row("our forest, max over 11 actions", ours11, ernst, "Ernst: sklearn max of 11", "")
 
 
 def lingauss_exact(repeats):
@@ -241,17 +269,28 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--sizes", type=int, nargs="+", default=[2000, 5000, 15000, 50000])
     parser.add_argument("--linear-tree-python", default=os.environ.get("LINEAR_TREE_PYTHON"))
+    parser.add_argument("--only", nargs="+", choices=sorted(SECTIONS), default=sorted(SECTIONS),
+                        help="sections to run (default all)")
     args = parser.parse_args()
     Xt, yt = make_data(5000, seed=1)
     print(f"armrl tree benchmark: d = 3, medians of {args.repeats} runs unless said")
-    fit_times(args.sizes, args.repeats, Xt, yt)
-    vs_sklearn_tree(args.sizes, args.repeats)
-    vs_linear_tree(
-        [n for n in args.sizes if n <= 5000], args.repeats, args.linear_tree_python, Xt, yt
-    )
-    vs_naive(args.repeats)
-    vs_extra_trees(args.repeats)
-    lingauss_exact(args.repeats)
+    small = [n for n in args.sizes if n <= 5000]
+    calls = {
+        "fit": lambda: fit_times(args.sizes, args.repeats, Xt, yt),
+        "sklearn": lambda: vs_sklearn_tree(args.sizes, args.repeats),
+        "linear-tree": lambda: vs_linear_tree(small, args.repeats, args.linear_tree_python, Xt,
+                                              yt),
+        "naive": lambda: vs_naive(args.repeats),
+        "extra-trees": lambda: vs_extra_trees(args.repeats),
+        "q-max": lambda: forest_q_max(args.repeats),
+        "lingauss": lambda: lingauss_exact(args.repeats),
+    }
+    for name in SECTIONS:
+        if name in args.only:
+            calls[name]()
+
+
+SECTIONS = ("fit", "sklearn", "linear-tree", "naive", "extra-trees", "q-max", "lingauss")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-"""An averaging forest of trees (the FQI ensemble, SPEC 4.5), fitted in parallel with joblib.
+"""An averaging forest of trees (the FQI ensemble, SPEC 4.5), fitted in parallel with joblib
+threads (the compiled tree kernels release the GIL; processes would pickle every tree back).
 
 Tree ``i`` gets its own generator from ``np.random.SeedSequence(seed).spawn(n)``,
 so the forest is the same for every ``n_jobs``.
@@ -80,13 +81,13 @@ def fit_forest(
     X, y, roles, feature_names : as for :func:`armrl.trees.fit_tree`.
     params : forest parameters (default :class:`ForestParams`: 50 extra-trees).
     seed : root of the per-tree seeds (``SeedSequence(seed).spawn``).
-    n_jobs : joblib workers (processes); results do not depend on it.
+    n_jobs : joblib worker threads; results do not depend on it.
     """
     params = ForestParams() if params is None else params
     seeds = np.random.SeedSequence(seed).spawn(params.n_estimators)
     job = delayed(fit_tree)
     kwargs = {"roles": roles, "feature_names": feature_names}
-    trees = Parallel(n_jobs=n_jobs)(
+    trees = Parallel(n_jobs=n_jobs, prefer="threads")(
         job(X, y, params.tree, rng=np.random.default_rng(s), **kwargs) for s in seeds
     )
     return Forest(list(trees), params.to_dict())
