@@ -56,6 +56,8 @@ print(json.dumps({"times": times, "mse": mse}))
 CONSTANT = TreeParams(criterion="sse", max_depth=30, min_samples_leaf=5)
 LINEAR = TreeParams(criterion="r2", max_depth=20, min_samples_leaf=30)
 LINEAR_SSE = TreeParams(criterion="linear_sse", max_depth=20, min_samples_leaf=30)
+LINEAR_BINS = TreeParams(criterion="linear_sse", max_depth=20, min_samples_leaf=30,
+                         thresholds="bins", max_candidates=23)  # linear-tree's 25 bins
 LINGAUSS = TreeParams(criterion="log_cdf", max_depth=20, min_samples_leaf=5)
 CLASS = TreeParams(criterion="gini", max_depth=20, min_samples_leaf=5)
 
@@ -83,13 +85,13 @@ def mse(model, Xt, yt) -> float:
 def row(label: str, ours: float, ref: float | None, ref_name: str, target: str, note: str = ""):
     ratio = "" if ref is None else f"{ours / ref:7.2f}"
     ref_s = "     n/a" if ref is None else f"{ref * 1e3:8.1f}"
-    print(f"{label:34s} {ours * 1e3:9.1f} {ref_s} {ratio:>7s}  {ref_name:26s} {target:14s} {note}")
+    print(f"{label:40s} {ours * 1e3:9.1f} {ref_s} {ratio:>7s}  {ref_name:26s} {target:14s} {note}")
 
 
 def header(title: str):
     print(f"\n## {title}")
     print(
-        f"{'case':34s} {'ours ms':>9s} {'ref ms':>8s} {'ratio':>7s}  {'reference':26s} "
+        f"{'case':40s} {'ours ms':>9s} {'ref ms':>8s} {'ratio':>7s}  {'reference':26s} "
         f"{'target':14s} note"
     )
 
@@ -135,10 +137,10 @@ def vs_sklearn_tree(sizes, repeats):
             )
 
 
-def vs_linear_tree(sizes, repeats, python: str | None, Xt, yt):
+def vs_linear_tree(sizes, repeats, python: str | None, data_sets: int = 5):
     header(
         "linear-leaf tree (depth 20, min leaf 30) vs linear-tree LinearTreeRegressor "
-        "(depth 20, min leaf 30)"
+        "(depth 20, min leaf 30, its default 25 bins)"
     )
     if not python or not Path(python).exists():
         print(
@@ -146,35 +148,51 @@ def vs_linear_tree(sizes, repeats, python: str | None, Xt, yt):
             "$LINEAR_TREE_PYTHON); see this file's docstring to create it."
         )
         return
-    print(f"(linear-tree 0.3.5 runs in its own venv with scikit-learn 1.5: {python})")
+    print(f"(linear-tree 0.3.5 runs in its own venv with scikit-learn 1.5: {python}); times on "
+          f"the first data set, test MSE as mean +- sd over {data_sets} data sets "
+          "(train and test rows drawn afresh)")
     for n in sizes:
-        X, y = make_data(n)
         r = max(1, repeats // 2) if n > 5000 else repeats
-        with tempfile.TemporaryDirectory() as tmp:
-            path = os.path.join(tmp, "d.npz")
-            np.savez(path, X=X, y=y, Xt=Xt, yt=yt)
-            done = subprocess.run(
-                [python, "-c", LINEAR_TREE_SCRIPT, path, str(r)],
-                capture_output=True,
-                text=True,
-                check=False,
-            )
-        if done.returncode != 0:
-            print(f"n={n}: linear-tree failed: {done.stderr.strip().splitlines()[-1:]}")
+        sets = [(make_data(n, seed=10 + i), make_data(5000, seed=100 + i))
+                for i in range(data_sets)]
+        refs = [_linear_tree(python, X, y, Xt, yt, r if i == 0 else 1)
+                for i, ((X, y), (Xt, yt)) in enumerate(sets)]
+        if None in refs:
             continue
-        res = json.loads(done.stdout)
-        ref = float(np.median(res["times"]))
-        for params in (LINEAR, LINEAR_SSE):
-            ours, tree = median_time(lambda p=params, X=X, y=y: fit_tree(X, y, p), r)
-            target = ">= 20x @5000" if n == 5000 else ""
+        ref = float(np.median(refs[0]["times"]))
+        ref_mse = np.array([res["mse"] for res in refs])
+        for params in (LINEAR, LINEAR_SSE, LINEAR_BINS):
+            (X, y), _ = sets[0]
+            ours, _ = median_time(lambda p=params, X=X, y=y: fit_tree(X, y, p), r)
+            errs = np.array([mse(fit_tree(X, y, params), Xt, yt) for (X, y), (Xt, yt) in sets])
+            worse = int(np.sum(errs > ref_mse))
             row(
-                f"n={n} {params.criterion} (x{ref / ours:.0f} faster)",
+                f"n={n} {_label(params)} (x{ref / ours:.0f} faster)",
                 ours,
                 ref,
                 "LinearTreeRegressor",
-                target,
-                f"test MSE ours {mse(tree, Xt, yt):.4f} vs {res['mse']:.4f} (target: no worse)",
+                ">= 20x @5000" if n == 5000 else "",
+                f"test MSE {errs.mean():.4f} +- {errs.std():.4f} vs {ref_mse.mean():.4f} +- "
+                f"{ref_mse.std():.4f}, worse on {worse}/{data_sets} sets (target: no worse)",
             )
+
+
+def _label(params: TreeParams) -> str:
+    bins = f", {params.max_candidates} bins" if params.thresholds == "bins" else ""
+    return f"{params.criterion}{bins}"
+
+
+def _linear_tree(python: str, X, y, Xt, yt, repeats: int) -> dict | None:
+    """linear-tree's fit times and test MSE, from its own venv."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "d.npz")
+        np.savez(path, X=X, y=y, Xt=Xt, yt=yt)
+        done = subprocess.run([python, "-c", LINEAR_TREE_SCRIPT, path, str(repeats)],
+                              capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        print(f"n={len(X)}: linear-tree failed: {done.stderr.strip().splitlines()[-1:]}")
+        return None
+    return json.loads(done.stdout)
 
 
 def vs_naive(repeats):
@@ -278,8 +296,7 @@ def main() -> None:
     calls = {
         "fit": lambda: fit_times(args.sizes, args.repeats, Xt, yt),
         "sklearn": lambda: vs_sklearn_tree(args.sizes, args.repeats),
-        "linear-tree": lambda: vs_linear_tree(small, args.repeats, args.linear_tree_python, Xt,
-                                              yt),
+        "linear-tree": lambda: vs_linear_tree(small, args.repeats, args.linear_tree_python),
         "naive": lambda: vs_naive(args.repeats),
         "extra-trees": lambda: vs_extra_trees(args.repeats),
         "q-max": lambda: forest_q_max(args.repeats),

@@ -163,3 +163,18 @@ def test_bad_input_raises_library_errors():
         fit_tree(X, y).predict(X[:, :2])
     with pytest.raises(ParameterError, match="delta has 2 values for 1 outputs"):
         fit_tree(X, y, TreeParams(criterion="log_cdf", delta=(0.1, 0.2)))
+
+
+@pytest.mark.parametrize("criterion", ["sse", "linear_sse", "r2"])
+def test_bins_mode_splits_only_at_global_quantiles(criterion):
+    x = np.arange(100.0)
+    X = x[:, None]  # every node holds a run of integers: a cut's midpoint is k - 0.5
+    y = np.where(x < 30, 0.0, 5.0) + np.abs(x - 62) + 0.1 * np.sin(x)
+    params = {"criterion": criterion, "max_depth": 3, "split": "binary"}
+    exact = fit_tree(X, y, TreeParams(**params))
+    binned = fit_tree(X, y, TreeParams(**params, thresholds="bins", max_candidates=3))
+    # edges 24.75, 49.5, 74.25: a cut between k - 1 and k with k - 1 <= edge < k
+    allowed = {24.5, 49.5, 74.5}
+    assert not set(exact.threshold[exact.feature >= 0]) <= allowed
+    assert set(binned.threshold[binned.feature >= 0]) <= allowed
+    assert binned.n_leaves == 4

@@ -22,7 +22,7 @@ from armrl.errors import InputDataError, ParameterError
 from armrl.trees.criteria import CRITERIA, Criterion, Level
 from armrl.trees.extra import grow_extra_sse
 from armrl.trees.params import TreeParams
-from armrl.trees.splitter import SPLITTERS, segment_best
+from armrl.trees.splitter import SPLITTERS, bin_edges, segment_best
 from armrl.trees.tree import LEAF, ROLES, UNDEFINED, Tree
 
 TIE_TOL = 1e-12
@@ -119,12 +119,15 @@ def _check_names(values, d: int, what: str, default: str | None) -> list[str]:
 
 def _grow(X: np.ndarray, crit: Criterion, params: TreeParams, rng: np.random.Generator) -> dict:
     n, d = X.shape
-    exact = params.thresholds == "exact" or (params.thresholds == "auto" and not crit.sample_scored)
+    bins = params.thresholds == "bins"
+    exact = bins or params.thresholds == "exact" or (
+        params.thresholds == "auto" and not crit.sample_scored)
     splitter = SPLITTERS[params.splitter](
         params.split == "ternary",
         params.min_samples_leaf,
         None if exact else params.max_candidates,
         crit.sample_scored,
+        bin_edges(X, params.max_candidates) if bins else None,
     )
     max_depth = np.inf if params.max_depth is None else params.max_depth
     targets = crit.targets()

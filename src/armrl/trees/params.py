@@ -96,10 +96,14 @@ class TreeParams:
     """Every non-empty child of a split holds at least this many samples."""
     thresholds: str = "auto"
     """``"exact"`` scores every unique threshold, ``"candidates"`` at most
-    ``max_candidates`` rank-quantile thresholds per feature and node; ``"auto"`` is
-    ``"candidates"`` for ``log_cdf`` (no sufficient statistics) and ``"exact"`` otherwise."""
+    ``max_candidates`` rank-quantile thresholds per feature and node, ``"bins"`` only the
+    binary splits at ``max_candidates`` global quantiles of each feature (fixed before
+    growth, as linear-tree's and LightGBM's bins; ternary splits unrestricted); ``"auto"``
+    is ``"candidates"`` for ``log_cdf`` (no sufficient statistics) and ``"exact"``
+    otherwise."""
     max_candidates: int = 255
-    """Size of the candidate threshold set (per feature, node and split shape)."""
+    """Size of the candidate threshold set (per feature, node and split shape; with
+    ``"bins"``, global quantiles per feature)."""
     max_features: int | None = None
     """Features drawn at random per node; ``None``: all of them."""
     delta: float | tuple[float, ...] | None = None
@@ -128,7 +132,7 @@ _TREE_CONSTRAINTS = {
     "max_depth": Number(int, 0, none_ok=True),
     "min_samples_split": Number(int, 2),
     "min_samples_leaf": Number(int, 1),
-    "thresholds": Choice(("auto", "exact", "candidates")),
+    "thresholds": Choice(("auto", "exact", "candidates", "bins")),
     "max_candidates": Number(int, 1),
     "max_features": Number(int, 1, none_ok=True),
     "delta": PositiveFloats(),

@@ -115,6 +115,21 @@ def thin(cands: Candidates, n_seg: int, max_candidates: int) -> tuple[Candidates
     return cands.take(kept), kept
 
 
+def bin_edges(X: np.ndarray, n_edges: int) -> list[np.ndarray]:
+    """Global thresholds of ``thresholds="bins"``: per feature, its ``n_edges`` interior
+    quantiles on the whole training set (as linear-tree's ``max_bins``, LightGBM's bins)."""
+    q = np.linspace(0, 1, n_edges + 2)[1:-1]
+    return [np.unique(np.quantile(X[:, f], q)) for f in range(X.shape[1])]
+
+
+def on_edges(cands: Candidates, edges: np.ndarray) -> Candidates:
+    """The binary cuts with a global edge ``q`` between their two values,
+    ``xs[c - 1] <= q < xs[c]`` (the partition ``x <= q`` / ``x > q``)."""
+    xs, c = cands.xs, cands.cuts[0]
+    i = np.minimum(np.searchsorted(edges, xs[c - 1], side="left"), len(edges) - 1)
+    return cands.take(np.flatnonzero((edges[i] >= xs[c - 1]) & (edges[i] < xs[c])))
+
+
 def neighbours(cands: Candidates, kept: np.ndarray, winner: np.ndarray) -> np.ndarray:
     """Indices in ``cands`` strictly between the kept candidates around each winner.
 
@@ -205,16 +220,19 @@ def segment_best(values: np.ndarray, seg: np.ndarray, n_seg: int) -> tuple[np.nd
 
 
 class BestSplitter:
-    """Exact (every threshold) or candidate-set (rank quantiles) best-split search."""
+    """Best-split search over every threshold, a candidate set (rank quantiles per node), or
+    global bins (``edges``: binary cuts only where a global edge falls; ternary cuts kept)."""
 
     sorted = True
 
     def __init__(
-        self, ternary: bool, min_leaf: int, max_candidates: int | None, sample_scored: bool
+        self, ternary: bool, min_leaf: int, max_candidates: int | None, sample_scored: bool,
+        edges: list[np.ndarray] | None = None,
     ) -> None:
         self.ternary = ternary
         self.min_leaf = min_leaf
         self.max_candidates = max_candidates
+        self.edges = edges
 
     def splits(self, XT, orders, phi, seg_start, seg_of, ok, u, score):
         """Yield ``(feature, candidates, scores)``; ``orders[f]`` is sorted by feature f.
@@ -224,13 +242,14 @@ class BestSplitter:
         """
         for f in range(len(XT)):
             if ok[:, f].any():
+                edges = None if self.edges is None else self.edges[f]
                 for cands, scores in self.feature_splits(
-                    XT[f], orders[f], phi, seg_start, seg_of, ok[:, f], score
+                    XT[f], orders[f], phi, seg_start, seg_of, ok[:, f], score, edges
                 ):
                     yield f, cands, scores
 
-    def feature_splits(self, col, order, phi, seg_start, seg_of, ok, score) -> list:
-        """(candidates, scores) of one feature.
+    def feature_splits(self, col, order, phi, seg_start, seg_of, ok, score, edges=None) -> list:
+        """(candidates, scores) of one feature (``edges``: its global bins, or None).
 
         With a candidate set, the exact thresholds between the best candidate's two
         neighbours are scored too.
@@ -241,7 +260,10 @@ class BestSplitter:
         makers = (binary_cuts, ternary_cuts) if self.ternary and ties else (binary_cuts,)
         phi_sorted = None
         out = []
-        for full in (make(xs, seg_start, seg_of, ok, m) for make in makers):
+        for make in makers:
+            full = make(xs, seg_start, seg_of, ok, m)
+            if edges is not None and make is binary_cuts and len(full):
+                full = on_edges(full, edges)
             if not len(full):
                 continue
             phi_sorted = np.take(phi, order, axis=1) if phi_sorted is None else phi_sorted
@@ -271,7 +293,8 @@ class RandomSplitter:
     """
 
     def __init__(
-        self, ternary: bool, min_leaf: int, max_candidates: int | None, sample_scored: bool
+        self, ternary: bool, min_leaf: int, max_candidates: int | None, sample_scored: bool,
+        edges: list[np.ndarray] | None = None,
     ) -> None:
         self.min_leaf = min_leaf
         self.sorted = sample_scored
