@@ -173,3 +173,28 @@ def test_tree_reward_round_trip_through_the_artifact(tmp_path):
     back = load_reward(tmp_path / "r.joblib")
     assert isinstance(back.tree, Tree)
     np.testing.assert_array_equal(back.reward(X[:, :2], X[:, 2:]), tree.predict(X))
+
+
+def test_tree_min_leaf_defaults_per_tree_and_explicit_value_for_both():
+    t, ct = IRLParams(algorithm="t-csirl"), IRLParams(algorithm="ct-csirl")
+    assert (t.leaf("score"), t.leaf("reward")) == (5, 50)
+    assert (ct.leaf("score"), ct.leaf("reward")) == (50, 50)
+    both = IRLParams(algorithm="t-csirl", min_samples_leaf=7)
+    assert (both.leaf("score"), both.leaf("reward")) == (7, 7)
+
+
+def test_t_csirl_reward_tree_does_not_extrapolate_beyond_its_targets():
+    """Linear leaves on a handful of samples extrapolate wildly (a leaf of 5 gave |r| up to
+    89 beside r_hat in [-1.9, 1] on Fig. 4.1 data); the default reward leaf keeps the reward
+    over the sampling box near the range of its training targets."""
+    env, expert, random = _cartpole_data(n=1500)
+    result = fit_irl(expert, random, env, IRLParams(algorithm="t-csirl", max_depth=20),
+                     np.random.default_rng(0))
+    assert result.report["reward_tree"]["min_leaf"] == 50
+    assert result.report["score_tree"]["min_leaf"] == 5
+    grid = np.stack(np.meshgrid(np.linspace(-0.2, 0.2, 41), np.linspace(-2, 2, 41)),
+                    axis=-1).reshape(-1, 2)
+    lo, hi = result.report["r_hat_range"]
+    for act in (-1.0, 1.0):
+        r = result.reward.reward(grid, np.full((len(grid), 1), act))
+        assert r.min() > lo - 0.5 and r.max() < hi + 0.5, (act, r.min(), r.max())

@@ -61,17 +61,18 @@ def fit_irl(expert: Transitions, random: Transitions, env: ArmrlEnv, params: IRL
         "reward_range": [float(fitted.min()), float(fitted.max())],
         "reward_fit_rmse": float(np.sqrt(np.mean((fitted - r_hat) ** 2))),
         "fit_time_s": time.perf_counter() - t0,
-        **_tree_sizes(score, reward),
+        **_tree_sizes(score, reward, params),
     }
     return IRLResult(reward=reward, report=report)
 
 
-def _tree_sizes(score, reward) -> dict:
+def _tree_sizes(score, reward, params: IRLParams) -> dict:
     out = {}
     for label, model in (("score", score), ("reward", reward)):
         tree = getattr(model, "tree", None)
         if tree is not None:
-            out[f"{label}_tree"] = {"depth": int(tree.max_depth), "leaves": int(tree.n_leaves)}
+            out[f"{label}_tree"] = {"depth": int(tree.max_depth), "leaves": int(tree.n_leaves),
+                                    "min_leaf": params.leaf(label)}
     return out
 
 

@@ -62,27 +62,27 @@ def _d_reward(ctx: Context, s: np.ndarray, a: np.ndarray, r_hat: np.ndarray):
     return LinearReward.fit(s, a, r_hat, ctx.params.features, basis, ctx.actions)
 
 
-def _tree_params(ctx: Context, criterion: str) -> TreeParams:
+def _tree_params(ctx: Context, criterion: str, tree: str) -> TreeParams:
     return TreeParams(criterion=criterion, max_depth=ctx.params.max_depth,
-                      min_samples_leaf=ctx.params.leaf())
+                      min_samples_leaf=ctx.params.leaf(tree))
 
 
 def _t_score(ctx: Context, s: np.ndarray, a: np.ndarray):
     labels = ctx.actions[action_index(ctx.actions, a)]
-    tree = fit_tree(s, labels, _tree_params(ctx, "gini"), feature_names=ctx.env.state_names,
-                    rng=ctx.rng)
+    tree = fit_tree(s, labels, _tree_params(ctx, "gini", "score"),
+                    feature_names=ctx.env.state_names, rng=ctx.rng)
     return ProbabilityScore.class_tree(tree)
 
 
 def _ct_score(ctx: Context, s: np.ndarray, a: np.ndarray):
-    tree = fit_tree(s, a, _tree_params(ctx, "log_cdf"), feature_names=ctx.env.state_names,
-                    rng=ctx.rng)
+    tree = fit_tree(s, a, _tree_params(ctx, "log_cdf", "score"),
+                    feature_names=ctx.env.state_names, rng=ctx.rng)
     return GaussianTreeScore(tree)
 
 
 def _tree_reward(ctx: Context, s: np.ndarray, a: np.ndarray, r_hat: np.ndarray):
     env = ctx.env
-    tree = fit_tree(np.column_stack([s, a]), r_hat, _tree_params(ctx, "r2"),
+    tree = fit_tree(np.column_stack([s, a]), r_hat, _tree_params(ctx, "r2", "reward"),
                     roles=["state"] * s.shape[1] + ["action"] * a.shape[1],
                     feature_names=env.state_names + env.action_names, rng=ctx.rng)
     return TreeReward(tree)

@@ -22,11 +22,19 @@ class IRLParams:
     algorithm : ``"d-csirl"``, ``"t-csirl"`` or ``"ct-csirl"`` (SPEC 4.3).
     gamma : discount of the inverse Bellman step (default: the domain's).
     max_depth : depth limit of the score and reward trees (the thesis's 20).
-    min_samples_leaf : smallest leaf of the score and reward trees; default 50 for
-        CT-CSIRL (with 5 its linear-Gaussian score tree overfits: held-out
-        log-likelihood -22.3 / -12.8 / -18.0 vs -3.6 / -3.2 / -5.1 with 50 on three arm
-        tasks, and learners on the rewards scored -166 / -270 / -354 vs -97 / -180 / -156
-        over the last 50 of 200 cycles), 5 for D- and T-CSIRL.
+    min_samples_leaf : smallest leaf of the score and reward trees (both, when set).
+        Unset, each tree takes its default: 50 for the reward trees of T- and CT-CSIRL
+        and for CT-CSIRL's score tree, 5 for T-CSIRL's score tree.  Evidence, CT-CSIRL
+        (three arm tasks): with 5 its linear-Gaussian score tree overfits (held-out
+        log-likelihood -22.3 / -12.8 / -18.0 vs -3.6 / -3.2 / -5.1 with 50) and learners
+        on the rewards scored -166 / -270 / -354 vs -97 / -180 / -156 over the last 50
+        of 200 cycles.  T-CSIRL (discrete cart-pole, masses 0.1 / 1.0 / 2.0 x 5 seeds,
+        Fig. 4.1 data): a reward tree with leaves of 5 samples fits four linear
+        coefficients to five points and extrapolates wildly (held-out RMSE on r_hat 1.62,
+        up to 6.2; |reward| up to 89 beside an r_hat range of [-1.9, 1]) where 50 gives
+        0.18 (at most 0.23; |reward| at most 2.5); the classification score tree is best
+        held out with 5 (log-likelihood -0.009 vs -0.025 with 50, probabilities floored
+        at 1e-3).
     features : D-CSIRL only: ``"raw"`` states (the thesis's baseline) or the
         one-hot ``"tabular"`` basis of the domain's learners.
     preference : the heuristic expert preference of Alg. 4.2 (discrete
@@ -49,11 +57,11 @@ class IRLParams:
         "features": Choice(("raw", "tabular")), "held_out": Interval(0.0, 0.5)}
 
 
-    def leaf(self) -> int:
-        """The smallest leaf size in force (the per-algorithm default if unset)."""
+    def leaf(self, tree: str) -> int:
+        """The smallest leaf size in force for the ``"score"`` or ``"reward"`` tree."""
         if self.min_samples_leaf is not None:
             return self.min_samples_leaf
-        return 50 if self.algorithm == "ct-csirl" else 5
+        return 5 if (tree, self.algorithm) == ("score", "t-csirl") else 50
 
 
 @dataclass
