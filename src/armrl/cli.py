@@ -403,8 +403,9 @@ Examples:
 @click.option("--n-fqi", type=int, default=5, show_default=True,
               help="Q-MAX backups of Alg. 5.4.")
 @click.option("--max-depth", type=int, default=30, show_default=True)
-@click.option("--min-leaf", type=int, default=5, show_default=True,
-              help="Smallest leaf of the Q-trees (1 overfits).")
+@click.option("--min-leaf", type=int, default=None,
+              help="Smallest leaf of the Q-trees [default: 5 for one tree (1 overfits), 1 for "
+              "an ensemble (fully grown extra-trees)].")
 @click.option("--ensemble", type=int, default=1, show_default=True,
               help="1: one tree (binary splits by default); N: N averaged extra-trees.")
 @click.option("--split", type=click.Choice(["binary", "ternary"]), default="binary",

@@ -187,7 +187,18 @@ def test_a_leaf_without_samples_falls_back_to_the_midpoint():
 
 def test_defaults_chosen_on_table5_evidence():
     p = FQIParams()
-    assert (p.split, p.rule, p.min_leaf, p.max_depth) == ("binary", "data", 5, 30)
+    assert (p.split, p.rule, p.leaf_size, p.max_depth) == ("binary", "data", 5, 30)
+    assert FQIParams(ensemble=50).leaf_size == 1  # fully grown extra-trees
+    assert FQIParams(ensemble=50, min_leaf=3).leaf_size == 3
+
+
+def test_an_ensemble_grows_its_trees_to_the_default_leaf_size():
+    env, samples = chain_samples(ALL)
+    for ensemble, leaf in ((3, 1), (1, 5)):
+        out = fitted_q_iteration(samples, env, FQIParams(n_init=1, n_fqi=1, ensemble=ensemble),
+                                 np.random.default_rng(0))
+        trees = out.model.trees if ensemble > 1 else [out.model]
+        assert {t.params["min_samples_leaf"] for t in trees} == {leaf}
 
 
 def test_a_ternary_tree_turns_a_repeated_expert_action_into_a_point_box():

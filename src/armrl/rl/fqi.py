@@ -53,8 +53,11 @@ class FQIParams:
     n_init : iterations of Alg. 5.3 (state-only trees: the sampling policy's Q).
     n_fqi : Q-MAX backups of Alg. 5.4.
     max_depth : depth limit of every Q-tree (the thesis's 30, effectively unlimited).
-    min_leaf : smallest leaf (1 overfits: SPEC 4.5; 3 and 10 were no better than 5 over
-        5 sample sets of Tables 5.1 row 0 and 5.2, docs/fqi.md).
+    min_leaf : smallest leaf; ``None``: 5 for one tree (1 overfits: SPEC 4.5; 3 and 10
+        were no better than 5 over 5 sample sets of Tables 5.1 row 0 and 5.2), 1 for an
+        ensemble (fully grown extra-trees, Geurts et al. 2006's n_min = 2 for regression:
+        averaging removes the variance; Table 5.1 row 0, pi_tree / pi_tabular -33 / -38
+        with leaf 1 vs -64 / -108 with leaf 5 on the same samples).  docs/fqi.md.
     ensemble : 1 = one best-split tree (the thesis); N > 1 = N averaged extra-trees
         (binary random splits).
     split : the single tree's splits.  Default ``"binary"``, not the thesis's
@@ -79,7 +82,7 @@ class FQIParams:
     n_init: int = 100
     n_fqi: int = 5
     max_depth: int = 30
-    min_leaf: int = 5
+    min_leaf: int | None = None
     ensemble: int = 1
     split: str = "binary"
     rule: str = "data"
@@ -87,6 +90,13 @@ class FQIParams:
     tol_residual: float = 0.0
     bins: tuple[int, ...] | None = None
     n_jobs: int = 1
+
+    @property
+    def leaf_size(self) -> int:
+        """The Q-trees' smallest leaf (``min_leaf`` or its default for the model kind)."""
+        if self.min_leaf is not None:
+            return self.min_leaf
+        return 5 if self.ensemble == 1 else 1
 
     constraints: ClassVar = {
         "gamma": Interval(0.0, 1.0), "n_init": Interval(0), "n_fqi": Interval(0),
@@ -231,10 +241,10 @@ def _fitter(env: ArmrlEnv, params: FQIParams, rng: np.random.Generator):
         roles = ["state"] * len(names_s) + (["action"] * len(names_a) if with_actions else [])
         if params.ensemble == 1:
             tree = TreeParams(criterion="sse", split=params.split, max_depth=params.max_depth,
-                              min_samples_leaf=params.min_leaf)
+                              min_samples_leaf=params.leaf_size)
             return fit_tree(X, y, tree, roles=roles, feature_names=names, rng=rng)
         tree = TreeParams(criterion="sse", splitter="random", split="binary",
-                          max_depth=params.max_depth, min_samples_leaf=params.min_leaf)
+                          max_depth=params.max_depth, min_samples_leaf=params.leaf_size)
         return fit_forest(X, y, ForestParams(n_estimators=params.ensemble, tree=tree),
                           roles=roles, feature_names=names, seed=int(rng.integers(2**31)),
                           n_jobs=params.n_jobs)
