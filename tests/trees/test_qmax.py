@@ -10,6 +10,7 @@ from armrl.trees import (
     argmax_action,
     fit_forest,
     fit_tree,
+    max_and_argmax,
     q_max,
     reachable_leaves,
 )
@@ -211,3 +212,15 @@ def test_two_action_tree_q_max_equals_brute_force_over_the_grid_of_split_points(
     np.testing.assert_allclose(q_max(tree, S, bounds), expect, atol=1e-12)
     a = argmax_action(tree, S, bounds)
     np.testing.assert_allclose(tree.predict(np.column_stack([S, a])), expect, atol=1e-12)
+
+
+def test_max_and_argmax_is_q_max_and_argmax_action_from_one_walk():
+    X, y, S = qdata(2, discrete_action=True)
+    tree = fit_tree(X, y, TreeParams(max_depth=8, min_samples_leaf=3), roles=ROLES)
+    forest = fit_forest(X, y, ForestParams(n_estimators=3, tree=TreeParams(
+        splitter="random", max_depth=8, min_samples_leaf=3)), roles=ROLES, seed=0)
+    for model in (tree, forest):
+        q, a = max_and_argmax(model, S, [(-1, 1)])
+        np.testing.assert_array_equal(q, q_max(model, S, [(-1, 1)]))
+        np.testing.assert_array_equal(a, argmax_action(model, S, [(-1, 1)]))
+        np.testing.assert_allclose(model.predict(np.column_stack([S, a])), q, atol=1e-12)

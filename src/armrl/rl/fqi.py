@@ -37,10 +37,14 @@ from armrl.trees import (
     argmax_action,
     fit_forest,
     fit_tree,
-    q_max,
+    max_and_argmax,
     reachable_leaves,
 )
 from armrl.trees.params import ForestParams
+
+CHANGED = 0.01
+"""A greedy action "changed" when it moved by more than this share of the action range (a
+refitted forest's best cell moves a little at every iteration)."""
 
 
 @dataclass(frozen=True)
@@ -72,8 +76,10 @@ class FQIParams:
         centre (0), which Alg. 6.5's per-cell means then dilute (Table 5.2 over 5 sets:
         pi_tabular 200 / 170 / 184 with ``"data"`` vs 178 / 132 / 91 with ``"midpoint"``
         for masses 0.1 / 1.0 / 2.0).  An ensemble uses the midpoint of its best cell.
-    tol_changed, tol_residual : early stop when the fraction of sample states whose
-        greedy action changed, and the RMS Bellman residual, are both below these.
+    tol_changed, tol_residual : early stop when the fraction of the samples' next states
+        whose greedy action changed (moved by more than ``CHANGED`` of the action range;
+        it comes with Q-MAX on those states), and the RMS Bellman residual, are both below
+        these.
     bins : tabular basis of pi_tabular (default: the domain's learner basis).
     n_jobs : workers fitting an ensemble's trees (same result for any value).
     """
@@ -208,10 +214,10 @@ def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
         t0 = time.perf_counter()
         y = r + gamma * np.where(not_end, q_next, 0.0)
         model = fit(sa, y, with_actions=True)
-        q_next = q_max(model, s2, bounds)
-        new_greedy = argmax_action(model, s, bounds, rule="midpoint")
+        q_next, new_greedy = max_and_argmax(model, s2, bounds)  # one walk for both
         changed = np.nan if greedy is None else float(np.mean(
-            np.any(np.abs(new_greedy - greedy) > 1e-12, axis=1)))
+            np.any(np.abs(new_greedy - greedy) > CHANGED * (bounds[:, 1] - bounds[:, 0]),
+                   axis=1)))
         greedy = new_greedy
         residual_target = r + gamma * np.where(not_end, q_next, 0.0)
         _record(log, "fqi", k, model, residual_target, model.predict(sa), changed, t0)

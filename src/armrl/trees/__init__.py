@@ -78,7 +78,7 @@ from armrl.trees.forest import Forest, fit_forest
 from armrl.trees.leaves import LEAVES
 from armrl.trees.params import ForestParams, TreeParams
 from armrl.trees.persist import load_tree, save_tree
-from armrl.trees.qmax import argmax_action, q_max, reachable_leaves
+from armrl.trees.qmax import argmax_action, max_and_argmax, q_max, reachable_leaves
 from armrl.trees.tree import LEAF, UNDEFINED, Tree
 
 __all__ = [
@@ -94,6 +94,7 @@ __all__ = [
     "fit_forest",
     "fit_tree",
     "load_tree",
+    "max_and_argmax",
     "q_max",
     "reachable_leaves",
     "save_tree",

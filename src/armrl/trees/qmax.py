@@ -163,15 +163,25 @@ def argmax_action(model, S: np.ndarray, bounds, rule: str = "midpoint", rng=None
     rule : ``"midpoint"`` of the best action interval or ``"uniform"`` in it.
     rng : generator or seed for ``"uniform"``.
     """
+    return max_and_argmax(model, S, bounds, rule, rng)[1]
+
+
+def max_and_argmax(model, S: np.ndarray, bounds, rule: str = "midpoint",
+                   rng=None) -> tuple[np.ndarray, np.ndarray]:
+    """Q-MAX (Alg. 5.2) and the greedy action (§5.2.1) of each state row from one walk,
+    ``(n,)`` and ``(n, n_action)``; arguments as for :func:`argmax_action`."""
     if not isinstance(model, Tree):
-        return _forest_best(model, S, bounds, rule, rng, required=True)[1]
+        return _forest_best(model, S, bounds, rule, rng, required=True)
     _check_q_tree(model)
     if len(model.action_features) == 0:
         raise ParameterError("argmax_action needs a tree with at least one action feature")
     _check_bounds(bounds, len(model.action_features), required=True)
     pieces = reachable_leaves(model, S, bounds)
-    best = pieces.take(_best_piece(pieces, _leaf_values(model, pieces)))
-    return choose_action(best.lo, best.hi, best.lo_closed, best.hi_closed, rule, rng)
+    values = _leaf_values(model, pieces)
+    pick = _best_piece(pieces, values)
+    best = pieces.take(pick)
+    return values[pick], choose_action(best.lo, best.hi, best.lo_closed, best.hi_closed, rule,
+                                       rng)
 
 
 def join_features(tree: Tree, S: np.ndarray, A: np.ndarray) -> np.ndarray:
