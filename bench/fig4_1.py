@@ -7,13 +7,17 @@ Protocol per pole mass and seed: a DPG expert trained on the true reward
 raw features (the thesis's baseline) and D-CSIRL on the tabular basis
 (SPEC 4.3); then 20 learners x 20 cycles x 10 evaluation episodes on each
 reward and on the true reward.  Printed: mean return over the last 5 cycles
-(mean over learners), as mean +- std over seeds.
+(mean over learners), as mean +- std over seeds; then per seed the expert's
+return, its demonstrations' mean |state| and T-CSIRL's result (the spread
+over seeds follows the expert: a kept expert that survives by large swings,
+mean |thetadot| 0.19-0.47 instead of 0.11-0.16, is hard to imitate in 20
+cycles, even on an exact imitation reward of its own policy).
 
 Targets (issue 5): T-CSIRL >= 175 for every mass; D-CSIRL (raw) at least 30
 lower.  A prototype measured T-CSIRL 177-199, D-CSIRL raw 15-25, D-CSIRL
 tabular 165-185.
 
-    python bench/fig4_1.py [--seeds 5] [--masses 0.1 1.0 2.0]
+    python bench/fig4_1.py [--seeds 5] [--first-seed 0] [--masses 0.1 1.0 2.0]
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ VARIANTS = {"T-CSIRL": {"algorithm": "t-csirl"},
             "D-CSIRL tabular": {"algorithm": "d-csirl", "features": "tabular"}}
 
 
-def one_seed(mass: float, seed: int) -> dict[str, float]:
+def one_seed(mass: float, seed: int) -> dict[str, float | np.ndarray]:
     env = make_env("cartpole", pole_mass=mass, discrete=True)
     seeds = np.random.SeedSequence([seed, int(mass * 1000)]).spawn(8)
     rngs = [np.random.default_rng(s) for s in seeds]
@@ -42,7 +46,8 @@ def one_seed(mass: float, seed: int) -> dict[str, float]:
     expert = rollout_policy(env, policy, 3000, rngs[1])
     random = sample_random(env, 3000, rngs[2])
     shape = LearnParams(learners=20, cycles=20, eval_episodes=10)
-    out = {"expert": expert_run.champion["mean_return"]}
+    out = {"expert": expert_run.champion["mean_return"],
+           "expert |s|": np.abs(expert.s).mean(axis=0)}
     for i, (name, kw) in enumerate(VARIANTS.items()):
         reward = fit_irl(expert, random, env, IRLParams(max_depth=20, **kw), rngs[3 + i]).reward
         res = learn(env, shape, rngs[6], reward=reward.reward)
@@ -55,6 +60,8 @@ def one_seed(mass: float, seed: int) -> dict[str, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--first-seed", type=int, default=0,
+                        help="seeds first-seed .. first-seed + seeds - 1 (fresh seeds: 5)")
     parser.add_argument("--masses", type=float, nargs="+", default=[0.1, 1.0, 2.0])
     args = parser.parse_args()
     t0 = time.perf_counter()
@@ -62,13 +69,21 @@ def main() -> None:
     print(f"Fig. 4.1: mean return over the last 5 of 20 cycles (20 learners), mean +- std over "
           f"{args.seeds} seeds (expert: its kept policy re-evaluated on 100 episodes)")
     print(f"{'pole mass':>9s} " + " ".join(f"{c:>17s}" for c in cols))
-    verdicts = []
+    verdicts, details = [], []
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
     for mass in args.masses:
-        runs = [one_seed(mass, seed) for seed in range(args.seeds)]
+        runs = [one_seed(mass, seed) for seed in seeds]
+        details += [(mass, seed, r) for seed, r in zip(seeds, runs, strict=True)]
         stats = {c: (np.mean([r[c] for r in runs]), np.std([r[c] for r in runs])) for c in cols}
         print(f"{mass:9.1f} " + " ".join(f"{m:10.1f} +- {s:4.1f}" for m, s in stats.values()))
         t, d = stats["T-CSIRL"][0], stats["D-CSIRL raw"][0]
         verdicts.append((mass, t >= 175, t - d >= 30, t, d))
+    names = make_env("cartpole").state_names
+    print(f"per seed: expert return, its demonstrations' mean |{'|, |'.join(names)}|, T-CSIRL")
+    for mass, seed, r in details:
+        spread = ", ".join(f"{v:.3f}" for v in r["expert |s|"])
+        print(f"  mass {mass:.1f} seed {seed}: expert {r['expert']:6.1f}  |s| {spread}  "
+              f"T-CSIRL {r['T-CSIRL']:6.1f}")
     for mass, ok_t, ok_gap, t, d in verdicts:
         print(f"mass {mass}: T-CSIRL >= 175: {'met' if ok_t else 'NOT met'} ({t:.1f}); "
               f"D-CSIRL raw at least 30 lower: {'met' if ok_gap else 'NOT met'} "

@@ -32,7 +32,9 @@ class IRLParams:
         Fig. 4.1 data): a reward tree with leaves of 5 samples fits four linear
         coefficients to five points and extrapolates wildly (held-out RMSE on r_hat 1.62,
         up to 6.2; |reward| up to 89 beside an r_hat range of [-1.9, 1]) where 50 gives
-        0.18 (at most 0.23; |reward| at most 2.5); the classification score tree is best
+        0.18 (at most 0.23; |reward| at most 2.5), and learners on the rewards scored
+        155 / 175 / 187 vs 178 / 182 / 186 (last 5 of 20 cycles, seeds 0-4; fresh seeds
+        5-9: 173 / 140 / 148 vs 183 / 147 / 174); the classification score tree is best
         held out with 5 (log-likelihood -0.009 vs -0.025 with 50, probabilities floored
         at 1e-3).
     features : D-CSIRL only: ``"raw"`` states (the thesis's baseline) or the
