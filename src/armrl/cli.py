@@ -350,8 +350,8 @@ Examples:
 @click.option("--max-depth", type=int, default=20, show_default=True,
               help="Depth limit of the score and reward trees.")
 @click.option("--min-leaf", type=int, default=None,
-              help="Smallest leaf of the score and reward trees [default: 50 for ct-csirl, "
-              "5 otherwise].")
+              help="Smallest leaf of the score and reward trees [default: 50, except 5 for "
+              "t-csirl's score tree].")
 @click.option("--features", type=click.Choice(["raw", "tabular"]), default="raw",
               show_default=True, help="D-CSIRL features: raw states or the one-hot basis.")
 @click.option("--preference/--no-preference", default=None,
