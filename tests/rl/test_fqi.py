@@ -5,7 +5,14 @@ from armrl.envs.core import ArmrlEnv
 from armrl.envs.spaces import Box
 from armrl.io.transitions import Transitions
 from armrl.rl.basis import TabularBasis
-from armrl.rl.fqi import FQIParams, TreePolicy, fitted_q_iteration, greedy_action, leaf_actions
+from armrl.rl.fqi import (
+    FQIParams,
+    TreePolicy,
+    changed_share,
+    fitted_q_iteration,
+    greedy_action,
+    leaf_actions,
+)
 from armrl.rl.policies import linearize_policy, load_policy, save_policy
 from armrl.trees import TreeParams, argmax_action, fit_tree, q_max, reachable_leaves
 
@@ -137,6 +144,13 @@ def test_early_stop_when_nothing_changes():
                              np.random.default_rng(0))
     assert len(out.log["phase"]) < 200
     assert out.log["changed"][-1] == 0.0 and out.log["bellman_residual"][-1] <= 1e-6
+
+
+def test_changed_counts_actions_that_moved_more_than_a_percent_of_the_range():
+    bounds = np.array([[-1.0, 1.0], [0.0, 10.0]])
+    old = np.zeros((4, 2))
+    new = np.array([[0.01, 0.0], [0.03, 0.0], [0.0, 0.09], [0.0, 0.11]])
+    assert changed_share(new, old, bounds) == 0.5  # rows 1 and 3: beyond 0.02 and 0.1
 
 
 def test_the_data_rule_acts_with_the_mean_sample_action_of_the_best_leaf():

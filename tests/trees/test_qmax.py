@@ -224,3 +224,30 @@ def test_max_and_argmax_is_q_max_and_argmax_action_from_one_walk():
         np.testing.assert_array_equal(q, q_max(model, S, [(-1, 1)]))
         np.testing.assert_array_equal(a, argmax_action(model, S, [(-1, 1)]))
         np.testing.assert_allclose(model.predict(np.column_stack([S, a])), q, atol=1e-12)
+
+
+def test_a_deep_chain_of_ternary_action_splits_whatever_its_stored_depths():
+    # a < k / 8 -> leaf k, a == k / 8 -> leaf, a > k / 8 -> next split; node_depth all 0
+    rows, k = [], 0
+    for k in range(6):
+        base = len(rows)
+        rows.append((1, k / 8, base + 1, base + 2, base + 3, 0))
+        rows += [(-2, np.nan, L, L, L, k), (-2, np.nan, L, L, L, 10 + k)]
+    rows.append((-2, np.nan, L, L, L, 5.5))
+    tree = hand_tree(rows)
+    q, a = max_and_argmax(tree, np.zeros((4, 1)), [(-1.0, 1.0)])
+    np.testing.assert_array_equal(q, 15.0)
+    np.testing.assert_array_equal(a[:, 0], 5 / 8)  # the point box {5/8}
+    np.testing.assert_array_equal(q_max(Forest([tree, tree]), np.zeros((2, 1)), [(-1, 1)]), 15.0)
+
+
+def test_forest_ties_go_to_the_smallest_action():
+    trees = [hand_tree([(1, t, 1, 2, 2, 0), (-2, np.nan, L, L, L, lo), (-2, np.nan, L, L, L, hi)])
+             for t, lo, hi in ((0.0, 0.5, 0.0), (0.5, -0.5, 2.6), (0.5, 1.6, -1.0))]
+    forest = Forest(trees)  # cells a < 0, [0, 0.5), >= 0.5: means 1.6/3, 1.1/3, 1.6/3
+    np.testing.assert_allclose(argmax_action(forest, np.zeros((1, 1)), [(-1, 1)]), [[-0.5]])
+
+
+def test_an_empty_batch_of_states_gives_empty_answers():
+    q, a = max_and_argmax(TREE, np.zeros((0, 1)), [(-1, 1)])
+    assert q.shape == (0,) and a.shape == (0, 1)

@@ -43,3 +43,8 @@ def test_forest_params_and_round_trip():
 
 def test_registry_covers_every_criterion_name():
     assert tuple(CRITERIA) == CRITERION_NAMES
+
+
+def test_a_threshold_set_with_the_random_splitter_is_an_error():
+    with pytest.raises(ParameterError, match="no effect with splitter 'random'"):
+        TreeParams(splitter="random", thresholds="bins")

@@ -215,9 +215,7 @@ def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
         y = r + gamma * np.where(not_end, q_next, 0.0)
         model = fit(sa, y, with_actions=True)
         q_next, new_greedy = max_and_argmax(model, s2, bounds)  # one walk for both
-        changed = np.nan if greedy is None else float(np.mean(
-            np.any(np.abs(new_greedy - greedy) > CHANGED * (bounds[:, 1] - bounds[:, 0]),
-                   axis=1)))
+        changed = np.nan if greedy is None else changed_share(new_greedy, greedy, bounds)
         greedy = new_greedy
         residual_target = r + gamma * np.where(not_end, q_next, 0.0)
         _record(log, "fqi", k, model, residual_target, model.predict(sa), changed, t0)
@@ -236,6 +234,12 @@ def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
         model, states, bounds, params.rule, np.random.default_rng(seed), leaf_action))
     return FQIResult(model, pi_tree, LinearPolicy(basis, theta), log,
                      {"gamma": gamma, "bins": list(basis.bins), "iterations": len(log["phase"])})
+
+
+def changed_share(new: np.ndarray, old: np.ndarray, bounds: np.ndarray) -> float:
+    """Share of rows whose action moved by more than ``CHANGED`` of the action range."""
+    moved = np.abs(new - old) > CHANGED * (bounds[:, 1] - bounds[:, 0])
+    return float(np.mean(np.any(moved, axis=1)))
 
 
 def _fitter(env: ArmrlEnv, params: FQIParams, rng: np.random.Generator):

@@ -99,10 +99,14 @@ def row_pieces(feature, threshold, lt, eq, gt, state_col, act_col, root, s, blo,
     return pos
 
 
-def _stack(depth: int, n_act: int) -> tuple[np.ndarray, ...]:
-    """Scratch space of :func:`row_pieces` for trees of depth ``depth``."""
-    size = 2 * depth + 3  # each level leaves at most two siblings on the stack
-    return (np.empty(size, dtype=np.int64), np.empty((size, 4, n_act)),
+def _stack(n_nodes: int, n_act: int) -> tuple[np.ndarray, ...]:
+    """Scratch space of :func:`row_pieces` for trees of at most ``n_nodes`` nodes.
+
+    The stack holds distinct nodes of one tree, so ``n_nodes`` entries always suffice
+    (sized by the node count, not by the stored depths, which a hand-built tree may get
+    wrong: the kernel does not check bounds).
+    """
+    return (np.empty(n_nodes, dtype=np.int64), np.empty((n_nodes, 4, n_act)),
             np.empty(3, dtype=np.int64), np.empty((3, 4)))
 
 
@@ -135,8 +139,12 @@ def tree_pieces(tree, state_col, act_col, S, blo, bhi):
     """
     return _tree_pieces(tree.feature, tree.threshold, tree.children_lt, tree.children_eq,
                         tree.children_gt, state_col, act_col, S, blo, bhi, tree.n_leaves,
-                        *_stack(tree.max_depth, len(blo)))
+                        *_stack(tree.node_count, len(blo)))
 
+
+TIE_TOL = 1e-12
+"""A later cell must beat the best so far by this relative margin (the running level's
+rounding differs from the forest's own mean)."""
 
 CHUNK = 256
 """Rows walked through every tree before their pieces are merged: a tree's arrays stay in
@@ -155,13 +163,12 @@ def _grow(node, box, need):  # pragma: no cover - compiled
 
 @numba.njit(cache=True, nogil=True)
 def _forest_cells(feature, threshold, lt, eq, gt, value, roots, n_leaves, state_col, act_col,
-                  S, blo, bhi, depth, cell):  # pragma: no cover - compiled
+                  S, blo, bhi, n_nodes, cell):  # pragma: no cover - compiled
     n_trees, n_chunks = len(roots), (len(S) + CHUNK - 1) // CHUNK
     for c in range(n_chunks):
         c0 = c * CHUNK
         rows = min(CHUNK, len(S) - c0)
-        size = 2 * depth + 3
-        scratch = (np.empty(size, dtype=np.int64), np.empty((size, 4, 1)),
+        scratch = (np.empty(n_nodes, dtype=np.int64), np.empty((n_nodes, 4, 1)),
                    np.empty(3, dtype=np.int64), np.empty((3, 4)))
         node, box = np.empty(1024, dtype=np.int64), np.empty((1024, 4, 1))
         start = np.empty((n_trees, rows + 1), dtype=np.int64)
@@ -217,7 +224,8 @@ def _best_cell(node, box, start, r, value, n_trees, lo, hi, coord, sub, delta,
                 if sub[order[u]] == above:
                     level += delta[order[u]]
             changed = n_above if above else e - q - n_above
-            if changed and level > best:  # strict: ties keep the smallest action
+            # Ties (up to the rounding of the running sum) keep the smallest action.
+            if changed and level > best + TIE_TOL * abs(best):
                 best, out[0] = level, x
                 out[1] = x if not above and n_above else after
         q = e
@@ -240,5 +248,5 @@ def forest_cells(trees, state_col, act_col, S, blo, bhi) -> np.ndarray:
     n_leaves = np.array([t.n_leaves for t in trees])
     cell = np.empty((len(S), 2))
     _forest_cells(*arrays, value, offset, n_leaves, state_col, act_col, S, blo, bhi,
-                  max(t.max_depth for t in trees), cell)
+                  int(sizes.max()), cell)
     return cell

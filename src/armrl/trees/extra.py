@@ -8,7 +8,9 @@ its "<" child's sums, the partition into children), and numpy's per-call
 overhead on the many small nodes of the deep levels dominates.  Here each
 pass is one numba kernel over all nodes of the level; the level loop, the
 random draws and the node arrays stay those of the generic builder, so the
-tree is the same (``tests/trees/test_extra.py`` checks it node for node).
+tree partitions the samples the same way (``tests/trees/test_extra.py``
+checks it node for node; only where two features give the same partition
+can rounding pick the other one).
 ``bench/trees.py`` prints the gain (the 3x bar of the house style).
 """
 

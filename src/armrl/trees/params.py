@@ -116,6 +116,9 @@ class TreeParams:
 
     def __post_init__(self) -> None:
         _validate(self, _TREE_CONSTRAINTS)
+        if self.splitter == "random" and self.thresholds in ("candidates", "bins"):
+            raise ParameterError(f"TreeParams.thresholds {self.thresholds!r} has no effect with "
+                                 "splitter 'random' (one drawn threshold per feature)")
 
     def to_dict(self) -> dict:
         """JSON-able dict of the fields."""

@@ -14,8 +14,9 @@ maximum is exact: one tree's boxes tile the bounds, so the forest's mean
 changes only where some tree goes from one box to the next; a sweep over
 those points, sorted, finds the best elementary cell, and the forest itself
 is evaluated again at the chosen action.  (A forest of 50 extra-trees on
-15000 states: about 3 s, against 22 s for the numpy frontier walk this
-replaced; ``bench/trees.py`` prints it beside Ernst's max over 11 actions.)
+15000 states took about 3 s, against 22 s for the numpy frontier walk this
+replaced, measured once when it was replaced; ``bench/trees.py`` prints it
+beside Ernst's max over 11 actions.)
 
 Ties go to the smallest action.  The chosen action is the midpoint of the
 best box (``rule="midpoint"``) or uniform in it (``rule="uniform"``); a point
@@ -48,11 +49,6 @@ class Pieces:
 
     def take(self, keep: np.ndarray) -> Pieces:
         return Pieces(*(getattr(self, k)[keep] for k in self.__dataclass_fields__))
-
-    @staticmethod
-    def concat(parts: list[Pieces]) -> Pieces:
-        keys = Pieces.__dataclass_fields__
-        return Pieces(*(np.concatenate([getattr(p, k) for p in parts]) for k in keys))
 
 
 def _roles_map(tree: Tree) -> tuple[np.ndarray, np.ndarray]:
@@ -132,8 +128,8 @@ def choose_action(lo, hi, lo_closed, hi_closed, rule: str, rng) -> np.ndarray:
 def _best_piece(pieces: Pieces, values: np.ndarray) -> np.ndarray:
     """Index of the best piece per row (ties: smallest action)."""
     order = np.lexsort((~pieces.lo_closed[:, 0], pieces.lo[:, 0], -values, pieces.row))
-    first = np.r_[True, pieces.row[order][1:] != pieces.row[order][:-1]]
-    return order[first]
+    row = pieces.row[order]
+    return order[np.r_[True, row[1:] != row[:-1]][: len(row)]]
 
 
 def q_max(model, S: np.ndarray, bounds=None) -> np.ndarray:
@@ -200,15 +196,15 @@ def _forest_best(forest, S, bounds, rule, rng, required: bool = False):
     if len(trees[0].action_features) != 1:
         raise ParameterError("forest q_max / argmax_action support exactly one action feature")
     S = _check_states(trees[0], S)
-    _check_bounds(bounds, 1, required=required)
+    blo, bhi = _check_bounds(bounds, 1, required=required)
     if any(t.feature_roles != trees[0].feature_roles for t in trees):
         raise ParameterError("the trees of a forest must share their feature roles")
-    blo, bhi = _check_bounds(bounds, 1, required=False)
     cell = forest_cells(trees, *_roles_map(trees[0]), S, blo, bhi)
     lo, hi = cell[:, 0], cell[:, 1]
     gap = hi > lo
-    lo_f = np.where(np.isfinite(lo), lo, np.where(np.isfinite(hi), hi - 1 - np.abs(hi), 0.0))
-    hi_f = np.where(np.isfinite(hi), hi, lo_f + 1 + np.abs(lo_f))
+    with np.errstate(invalid="ignore"):  # unbounded cells: a finite stand-in end
+        lo_f = np.where(np.isfinite(lo), lo, np.where(np.isfinite(hi), hi - 1 - np.abs(hi), 0.0))
+        hi_f = np.where(np.isfinite(hi), hi, lo_f + 1 + np.abs(lo_f))
     open_ = np.zeros(len(S), dtype=bool)
     action = np.where(gap, choose_action(lo_f, hi_f, open_, open_, rule, rng), lo)[:, None]
     return forest.predict(join_features(trees[0], S, action)), action
