@@ -38,10 +38,11 @@ node's samples, for at most ``max_candidates`` (default 255) rank-quantile
 thresholds per feature and node, then for every threshold between the best
 candidate's two neighbours (local refinement); ``thresholds="exact"`` scores
 all of them.  Random-splitter constant-leaf trees (the FQI ensemble's) grow
-through compiled level kernels (:mod:`~armrl.trees.extra`), the same trees
-about 4.5x faster than the numpy path (a numba split search alone gave only
-1.8x: the numpy overhead on the many small nodes of deep levels is in every
-pass, so every pass is compiled).
+through one compiled level loop (:mod:`~armrl.trees.extra`), the same trees
+about 8x faster than the numpy path (a numba split search alone gave only
+1.8x, compiled passes under a Python level loop 3-4.5x: the overhead on the
+many small nodes of deep levels is in every step, so all of it is compiled;
+the loop releases the GIL, so a forest's trees grow in parallel threads).
 
 Ternary splits
 --------------

@@ -72,7 +72,8 @@ def fit_tree(
     crit = crit_cls(X, Y, params)
     rng = np.random.default_rng(rng)
     compiled = params.splitter == "random" and params.criterion == "sse"
-    nodes = _grow_extra(X, Y, params, rng) if compiled else _grow(X, crit, params, rng)
+    nodes = grow_extra_sse(X, Y, params, rng, TIE_TOL) if compiled else _grow(
+        X, crit, params, rng)
     return Tree(
         **nodes,
         leaf_info=crit.leaf_info(),
@@ -197,21 +198,6 @@ def _level_nodes(feat, thr, tern, lengths, depth: int, first_id: int, values: di
         "node_depth": np.full(len(feat), depth),
         "node_values": values,
     }, base, n_kids
-
-
-def _grow_extra(X: np.ndarray, Y: np.ndarray, params: TreeParams,
-                rng: np.random.Generator) -> dict:
-    """The compiled path of ``splitter="random"``, ``criterion="sse"`` (same tree as _grow)."""
-    levels = []
-
-    def emit(feat, thr, lengths, depth, values):
-        first_id = sum(len(level["feature"]) for level in levels)
-        tern = np.zeros(len(feat), dtype=bool)
-        levels.append(_level_nodes(feat, thr, tern, lengths, depth, first_id,
-                                   {"value": values})[0])
-
-    grow_extra_sse(X, Y, params, rng, TIE_TOL, emit)
-    return _assemble(levels)
 
 
 def _best_splits(

@@ -5,10 +5,10 @@ any splitter in numpy, one depth at a time.  For ``splitter="random"`` with
 ``criterion="sse"`` the work per level is three passes over the active
 samples (node statistics, one random threshold per node and feature with
 its "<" child's sums, the partition into children), and numpy's per-call
-overhead on the many small nodes of the deep levels dominates.  Here each
-pass is one numba kernel over all nodes of the level; the level loop, the
-random draws and the node arrays stay those of the generic builder, so the
-tree partitions the samples the same way (``tests/trees/test_extra.py``
+overhead on the many small nodes of the deep levels dominates.  Here the
+whole level loop is compiled (numba draws from the same ``numpy.random.
+Generator``, in the generic builder's order, so the stream is the same):
+the tree partitions the samples the same way (``tests/trees/test_extra.py``
 checks it node for node; only where two features give the same partition
 can rounding pick the other one).
 ``bench/trees.py`` prints the gain (the 3x bar of the house style).
@@ -127,41 +127,68 @@ def _partition(Xs, Ys, seg_start, feat, thr, size_lt):  # pragma: no cover - com
     return X_out, Y_out, starts
 
 
-def grow_extra_sse(X: np.ndarray, Y: np.ndarray, params: TreeParams, rng: np.random.Generator,
-                   tie_tol: float, emit) -> None:
-    """Grow a random-splitter constant-leaf tree level by level.
-
-    ``emit(feat, thr, lengths, depth, values)`` receives each level's nodes (the
-    builder turns them into node arrays); random draws are the generic builder's.
-    """
+@numba.njit(cache=True, nogil=True)
+def _grow(X, Y, rng, min_split, min_leaf, max_depth, max_features,
+          tie_tol):  # pragma: no cover - compiled
+    """The level loop: node arrays numbered breadth first, as the generic builder's."""
     n, d = X.shape
-    max_depth = np.inf if params.max_depth is None else params.max_depth
-    draw_features = params.max_features is not None and params.max_features < d
-    order = np.argsort(X[:, 0], kind="stable")
+    k = Y.shape[1]
+    cap = 2 * n  # a binary split needs two samples: at most 2n - 1 nodes
+    lt, gt = np.full(cap, -1, dtype=np.int64), np.full(cap, -1, dtype=np.int64)
+    feature, threshold = np.full(cap, -2, dtype=np.int64), np.full(cap, np.nan)
+    size, depth_of = np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64)
+    value = np.empty((cap, k))
+    order = np.argsort(X[:, 0], kind="mergesort")
     Xs, Ys = X[order], Y[order]  # the active rows, grouped by node
     seg_start = np.array([0, n], dtype=np.int64)
-    depth = 0
+    first, depth = 0, 0
     while True:
         n_seg = len(seg_start) - 1
-        lengths = np.diff(seg_start)
-        values = np.empty((n_seg, Y.shape[1]))
-        pure = np.empty(n_seg, dtype=bool)
+        lengths = seg_start[1:] - seg_start[:-1]
+        values = value[first:first + n_seg]
+        pure = np.empty(n_seg, dtype=np.bool_)
         _node_stats(Ys, seg_start, values, pure)
-        ok = (~pure & (lengths >= params.min_samples_split)
-              & (lengths >= 2 * params.min_samples_leaf) & (depth < max_depth))
-        feat = np.full(n_seg, -1, dtype=np.intp)
-        thr = np.full(n_seg, np.nan)
+        ok = ~pure & (lengths >= min_split) & (lengths >= 2 * min_leaf) & (depth < max_depth)
+        feat, thr = np.full(n_seg, -1, dtype=np.int64), np.full(n_seg, np.nan)
         size_lt = np.zeros(n_seg, dtype=np.int64)
         if ok.any():
-            allowed = np.repeat(ok[:, None], d, axis=1)
-            if draw_features:
+            allowed = np.empty((n_seg, d), dtype=np.bool_)
+            for s in range(n_seg):
+                allowed[s] = ok[s]
+            if max_features < d:  # the features with the max_features smallest keys
                 keys = rng.random((n_seg, d))
-                allowed &= np.argsort(np.argsort(keys, axis=1), axis=1) < params.max_features
+                for s in range(n_seg):
+                    rank = np.argsort(np.argsort(keys[s]))
+                    allowed[s] &= rank < max_features
             u = rng.random((n_seg, d))
-            _random_splits(Xs, Ys, seg_start, allowed, u, values,
-                           params.min_samples_leaf, tie_tol, feat, thr, size_lt)
-        emit(feat, thr, lengths, depth, values)
-        if not (feat >= 0).any():
-            return
+            _random_splits(Xs, Ys, seg_start, allowed, u, values, min_leaf, tie_tol, feat, thr,
+                           size_lt)
+        child = first + n_seg
+        for s in range(n_seg):
+            node = first + s
+            size[node], depth_of[node] = lengths[s], depth
+            if feat[s] >= 0:
+                feature[node], threshold[node] = feat[s], thr[s]
+                lt[node], gt[node] = child, child + 1
+                child += 2
+        if child == first + n_seg:
+            return (lt[:child], gt[:child], feature[:child], threshold[:child], size[:child],
+                    depth_of[:child], value[:child])
         Xs, Ys, seg_start = _partition(Xs, Ys, seg_start, feat, thr, size_lt)
-        depth += 1
+        first, depth = first + n_seg, depth + 1
+
+
+def grow_extra_sse(X: np.ndarray, Y: np.ndarray, params: TreeParams, rng: np.random.Generator,
+                   tie_tol: float) -> dict:
+    """Node arrays of a random-splitter constant-leaf tree (:class:`~armrl.trees.Tree`
+    fields); ``rng`` is drawn from exactly as the generic builder draws."""
+    big = np.iinfo(np.int64).max
+    max_depth = big if params.max_depth is None else params.max_depth
+    max_features = big if params.max_features is None else params.max_features
+    lt, gt, feature, threshold, size, depth, value = _grow(
+        np.ascontiguousarray(X, dtype=np.float64), np.ascontiguousarray(Y, dtype=np.float64),
+        rng, params.min_samples_split, params.min_samples_leaf, max_depth, max_features,
+        tie_tol)
+    return {"children_lt": lt, "children_eq": gt.copy(), "children_gt": gt, "feature": feature,
+            "threshold": threshold, "n_node_samples": size, "node_depth": depth,
+            "node_values": {"value": value}}
