@@ -98,9 +98,11 @@ def test_a_hasty_person_is_held_to_the_force_and_speed_limits(k):
     quiet = replace(MODEL, motor_noise=0.0)  # without noise the limits hold exactly
     for seed in range(3):
         tr = trial(goal=0.1081, k=k, seed=seed, model=quiet, person=hasty).truth
-        assert np.abs(tr["f"]).max() <= MODEL.peak_force * 1.001
-        assert np.abs(tr["xdot"]).max() <= MODEL.peak_speed * 1.001
-    assert np.abs(tr["xdot"]).max() > 0.9 * MODEL.peak_speed or k > 0  # the limit binds
+        force = np.abs(tr["f"]).max() / MODEL.peak_force
+        speed = np.abs(tr["xdot"]).max() / MODEL.peak_speed
+        assert force <= 1.001 and speed <= 1.001
+        # the case tests something: a limit nearly binds (free arm: speed; resisted: force)
+        assert (speed if k == 0 else force) > 0.9
 
 
 def test_sensor_readings_integrate_to_the_joint_angles(far_fast):
