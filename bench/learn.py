@@ -12,7 +12,9 @@ reward query of 20 rows.  Targets: >= 200,000 learning steps/s and
 from __future__ import annotations
 
 import argparse
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -23,6 +25,9 @@ from armrl.rl.rollout import sample_random
 from armrl.stages.preprocess import PreprocessParams, preprocess
 from armrl.stages.synth_logs import SynthLogsParams, synth_logs
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "trees"))
+from tree_reference import numpy_walk  # the numpy walk the compiled one replaced
+
 
 def ct_csirl_reward(tmp: str, k: float, goal: float):
     synth_logs(f"{tmp}/raw", SynthLogsParams(goals=(goal,), resistances=(k,), trials=10))
@@ -32,19 +37,6 @@ def ct_csirl_reward(tmp: str, k: float, goal: float):
     fit = fit_irl(demos, random, env, IRLParams(algorithm="ct-csirl", max_depth=20),
                   np.random.default_rng(2))
     return env, fit.reward
-
-
-def numpy_walk(tree, X):
-    """The best numpy walk (what armrl.trees.route replaced), as the speed reference."""
-    node = np.zeros(len(X), dtype=np.intp)
-    active = np.flatnonzero(tree.feature[node] >= 0)
-    while len(active):
-        nd = node[active]
-        x, t = X[active, tree.feature[nd]], tree.threshold[nd]
-        node[active] = np.where(x < t, tree.children_lt[nd],
-                                np.where(x == t, tree.children_eq[nd], tree.children_gt[nd]))
-        active = active[tree.feature[node[active]] >= 0]
-    return node
 
 
 def _per_call(fn, k: int = 2000) -> float:

@@ -3,21 +3,10 @@
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from tree_reference import numpy_walk
 
 from armrl.trees import TreeParams, fit_tree
 from armrl.trees.route import walk
-
-
-def numpy_walk(tree, X):
-    node = np.zeros(len(X), dtype=np.intp)
-    active = np.flatnonzero(tree.feature[node] >= 0)
-    while len(active):
-        nd = node[active]
-        x, t = X[active, tree.feature[nd]], tree.threshold[nd]
-        node[active] = np.where(x < t, tree.children_lt[nd],
-                                np.where(x == t, tree.children_eq[nd], tree.children_gt[nd]))
-        active = active[tree.feature[node[active]] >= 0]
-    return node
 
 
 @settings(max_examples=20, deadline=None)

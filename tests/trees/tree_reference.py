@@ -1,6 +1,7 @@
 """A deliberately naive tree builder: every threshold, every child refitted with np.linalg.lstsq.
 
 O(n^2) per node and written for obviousness, not speed; the engine must agree with it.
+Also the plain numpy walk down a fitted tree (the reference of the compiled walk).
 """
 
 from __future__ import annotations
@@ -108,3 +109,16 @@ def predict(node, X):
             n = n["kids"][slot]
         out[i] = n["leaf"](row[None, :])[0]
     return np.array(out)
+
+
+def numpy_walk(tree, X):
+    """The plain numpy walk that armrl.trees.route replaced: the leaf of each row of X."""
+    node = np.zeros(len(X), dtype=np.intp)
+    active = np.flatnonzero(tree.feature[node] >= 0)
+    while len(active):
+        nd = node[active]
+        x, t = X[active, tree.feature[nd]], tree.threshold[nd]
+        node[active] = np.where(x < t, tree.children_lt[nd],
+                                np.where(x == t, tree.children_eq[nd], tree.children_gt[nd]))
+        active = active[tree.feature[node[active]] >= 0]
+    return node
