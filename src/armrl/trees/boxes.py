@@ -38,7 +38,6 @@ def row_pieces(feature, threshold, lt, eq, gt, state_col, act_col, root, s, blo,
     are scratch space (:func:`_stack`).
     """
     n_act = len(blo)
-    top = 0
     stack_node[0] = root
     for k in range(n_act):
         stack_box[0, 0, k], stack_box[0, 1, k] = blo[k], bhi[k]
@@ -111,25 +110,28 @@ def _stack(n_nodes: int, n_act: int) -> tuple[np.ndarray, ...]:
 
 
 @numba.njit(cache=True, nogil=True)
+def _room(node, box, need):  # pragma: no cover - compiled
+    """``node`` and ``box`` with room for ``need`` pieces (doubling)."""
+    if need <= len(node):
+        return node, box
+    cap = max(need, 2 * len(node))
+    node2, box2 = np.empty(cap, dtype=np.int64), np.empty((cap, 4, box.shape[2]))
+    node2[: len(node)], box2[: len(node)] = node, box
+    return node2, box2
+
+
+@numba.njit(cache=True, nogil=True)
 def _tree_pieces(feature, threshold, lt, eq, gt, state_col, act_col, S, blo, bhi, n_leaves,
                  *scratch):  # pragma: no cover - compiled
-    cap = max(16, 4 * len(S))
-    row = np.empty(cap, dtype=np.int64)
-    node = np.empty(cap, dtype=np.int64)
-    box = np.empty((cap, 4, len(blo)))
+    node, box = np.empty(16, dtype=np.int64), np.empty((16, 4, len(blo)))
+    count = np.empty(len(S), dtype=np.int64)
     pos = 0
     for i in range(len(S)):
-        if pos + n_leaves > cap:
-            cap = 2 * cap + n_leaves
-            row2, node2, box2 = np.empty(cap, np.int64), np.empty(cap, np.int64), \
-                np.empty((cap, 4, len(blo)))
-            row2[:pos], node2[:pos], box2[:pos] = row[:pos], node[:pos], box[:pos]
-            row, node, box = row2, node2, box2
+        node, box = _room(node, box, pos + n_leaves)
         end = row_pieces(feature, threshold, lt, eq, gt, state_col, act_col, 0, S[i], blo, bhi,
                          node, box, pos, *scratch)
-        row[pos:end] = i
-        pos = end
-    return row[:pos], node[:pos], box[:pos]
+        count[i], pos = end - pos, end
+    return count, node[:pos], box[:pos]
 
 
 def tree_pieces(tree, state_col, act_col, S, blo, bhi):
@@ -137,9 +139,10 @@ def tree_pieces(tree, state_col, act_col, S, blo, bhi):
 
     ``box`` is (P, 4, n_action): lo, hi, lo closed, hi closed; pieces are grouped by row.
     """
-    return _tree_pieces(tree.feature, tree.threshold, tree.children_lt, tree.children_eq,
-                        tree.children_gt, state_col, act_col, S, blo, bhi, tree.n_leaves,
-                        *_stack(tree.node_count, len(blo)))
+    count, node, box = _tree_pieces(
+        tree.feature, tree.threshold, tree.children_lt, tree.children_eq, tree.children_gt,
+        state_col, act_col, S, blo, bhi, tree.n_leaves, *_stack(tree.node_count, len(blo)))
+    return np.repeat(np.arange(len(S)), count), node, box
 
 
 TIE_TOL = 1e-12
@@ -149,16 +152,6 @@ rounding differs from the forest's own mean)."""
 CHUNK = 256
 """Rows walked through every tree before their pieces are merged: a tree's arrays stay in
 cache for a chunk of rows, and the chunk's pieces stay small."""
-
-
-@numba.njit(cache=True, nogil=True)
-def _grow(node, box, need):  # pragma: no cover - compiled
-    if need <= len(node):
-        return node, box
-    cap = max(need, 2 * len(node))
-    node2, box2 = np.empty(cap, dtype=np.int64), np.empty((cap, 4, box.shape[2]))
-    node2[: len(node)], box2[: len(node)] = node, box
-    return node2, box2
 
 
 @numba.njit(cache=True, nogil=True)
@@ -176,7 +169,7 @@ def _forest_cells(feature, threshold, lt, eq, gt, value, roots, n_leaves, state_
         for j in range(n_trees):
             for r in range(rows):
                 start[j, r] = pos
-                node, box = _grow(node, box, pos + n_leaves[j])
+                node, box = _room(node, box, pos + n_leaves[j])
                 pos = row_pieces(feature, threshold, lt, eq, gt, state_col, act_col, roots[j],
                                  S[c0 + r], blo, bhi, node, box, pos, *scratch)
             start[j, rows] = pos
@@ -231,9 +224,9 @@ def _best_cell(node, box, start, r, value, n_trees, lo, hi, coord, sub, delta,
         q = e
 
 
-def forest_cells(trees, state_col, act_col, S, blo, bhi) -> np.ndarray:
-    """Per row of ``S``, the cell ``(lo, hi)`` of the action line where the forest's mean Q
-    is largest (``lo == hi``: the point; ties: the smallest action), (n, 2)."""
+def flatten_forest(trees) -> tuple:
+    """One set of node arrays for all trees (child ids shifted), with each tree's root,
+    leaf count and the largest node count: what :func:`forest_cells` walks."""
     sizes = np.array([t.node_count for t in trees])
     offset = np.r_[0, np.cumsum(sizes)[:-1]]
 
@@ -246,7 +239,17 @@ def forest_cells(trees, state_col, act_col, S, blo, bhi) -> np.ndarray:
               ("feature", "threshold", "children_lt", "children_eq", "children_gt")]
     value = np.concatenate([t.node_values["value"][:, 0] for t in trees])
     n_leaves = np.array([t.n_leaves for t in trees])
+    return (*arrays, value, offset, n_leaves, int(sizes.max()))
+
+
+def forest_cells(flat: tuple, state_col, act_col, S, blo, bhi) -> np.ndarray:
+    """Per row of ``S``, the cell ``(lo, hi)`` of the action line where the forest's mean Q
+    is largest (``lo == hi``: the point; ties: the smallest action), (n, 2).
+
+    ``flat`` is :func:`flatten_forest` of the trees (computed once per forest).
+    """
+    *arrays, value, offset, n_leaves, n_nodes = flat
     cell = np.empty((len(S), 2))
-    _forest_cells(*arrays, value, offset, n_leaves, state_col, act_col, S, blo, bhi,
-                  int(sizes.max()), cell)
+    _forest_cells(*arrays, value, offset, n_leaves, state_col, act_col, S, blo, bhi, n_nodes,
+                  cell)
     return cell

@@ -9,11 +9,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from joblib import Parallel, delayed
 
 from armrl.errors import ArtifactError
+from armrl.trees.boxes import flatten_forest
 from armrl.trees.builder import fit_tree
 from armrl.trees.params import ForestParams
 from armrl.trees.tree import Tree
@@ -33,6 +35,12 @@ class Forest:
     @property
     def feature_roles(self) -> tuple:
         return self.trees[0].feature_roles
+
+    @cached_property
+    def flat(self) -> tuple:
+        """The trees' node arrays joined for the compiled Q-MAX walk (computed once: a
+        policy acting with the forest walks it at every step)."""
+        return flatten_forest(self.trees)
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         """Mean prediction of the trees, shaped like one tree's."""

@@ -199,7 +199,7 @@ def _forest_best(forest, S, bounds, rule, rng, required: bool = False):
     blo, bhi = _check_bounds(bounds, 1, required=required)
     if any(t.feature_roles != trees[0].feature_roles for t in trees):
         raise ParameterError("the trees of a forest must share their feature roles")
-    cell = forest_cells(trees, *_roles_map(trees[0]), S, blo, bhi)
+    cell = forest_cells(forest.flat, *_roles_map(trees[0]), S, blo, bhi)
     lo, hi = cell[:, 0], cell[:, 1]
     gap = hi > lo
     with np.errstate(invalid="ignore"):  # unbounded cells: a finite stand-in end
