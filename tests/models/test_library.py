@@ -43,6 +43,17 @@ def test_add_then_match_finds_the_same_task(tmp_path):
     found = match(lib, arm(1.5, 3))
     assert found.key == ("k1.5", "k1.5") and len(found.samples) == 800
     assert np.isfinite(found.samples.r).all()
+    assert found.transition_margin >= 0 and found.reward_margin >= 0  # accepted: not below
+
+
+def test_a_rejected_match_reports_the_negative_margin(tmp_path):
+    lib = create_library(tmp_path / "lib")
+    lib, _ = add_models(lib, new("k0.0", arm(0.0, 1)))
+    found = match(lib, arm(3.0, 2))  # the resistance differs: the transition list rejects
+    assert found.key == (None, None) and found.transition_margin < 0
+    assert np.isnan(found.reward_margin)  # the reward list is not reached
+    model = lib.model(lib.entries["transition"][0])
+    assert found.transition_margin == pytest.approx(model.margin(arm(3.0, 2)))
 
 
 def test_a_full_list_evicts_the_model_most_similar_to_the_new_one(tmp_path):

@@ -52,6 +52,10 @@ def test_a_far_task_is_rejected_and_the_same_task_is_not():
     model = fit_model(arm(0.0, 1), "transition", ModelParams())  # depth-3 tree
     assert not model.rejects(arm(0.0, 2))
     assert model.rejects(arm(3.0, 2))
+    same, far = arm(0.0, 2), arm(3.0, 2)
+    assert model.margin(same) > 0 > model.margin(far)  # what bias.parquet logs
+    assert model.margin(far) == pytest.approx(
+        np.median(model.log_likelihood(far)) - model.reject_below)
     assert model.score(arm(0.0, 2)) > model.score(arm(3.0, 2)) + 2
 
 

@@ -1,5 +1,6 @@
 import json
 
+import numpy as np
 import yaml
 from click.testing import CliRunner
 
@@ -63,6 +64,10 @@ def test_a_library_grows_along_a_task_sequence_and_the_next_task_uses_it(tmp_pat
 
     bias, _ = read_table(base / "b/learn/bias.parquet")
     assert len(bias["step"]) > 0 and set(bias["transition_model"]) <= {"a", ""}
+    # the logged rejection margins agree with the decisions (§7.2: below 0 rejects)
+    tested = np.isfinite(bias["reward_margin"])
+    assert (bias["biasing"] == (tested & (bias["reward_margin"] >= -1e-9))).all()
+    assert (bias["transition_margin"][~bias["biasing"] & ~tested] < 0).all()
     first, _ = read_table(base / "a/learn/bias.parquet")
     assert len(first["step"]) == 0  # the first task has no library
     row = json.loads((base / "a/match/matching.json").read_text())

@@ -9,6 +9,7 @@ import numpy as np
 from armrl.errors import ParameterError
 from armrl.io.transitions import Transitions
 from armrl.models.library import Entry, Library
+from armrl.models.model import rejected
 from armrl.rl.policies import Policy
 
 
@@ -68,7 +69,9 @@ def matching_matrix(lib: Library, kind: str, batches: list[Transitions],
 class Match:
     """What Alg. 6.3 returns for a batch: the matched models and the model world's
     samples (the transition model's stored samples, rewards from the reward model),
-    or, with the fixed-reward shortcut (§6.4), the stored policy."""
+    or, with the fixed-reward shortcut (§6.4), the stored policy.  The margins are the
+    best models' median log-likelihood minus their p_reject (below 0: rejected; NaN: not
+    tested)."""
 
     transition: Entry | None
     reward: Entry | None
@@ -76,6 +79,8 @@ class Match:
     policy: Policy | None = None
     transition_score: float = float("nan")
     reward_score: float = float("nan")
+    transition_margin: float = float("nan")
+    reward_margin: float = float("nan")
 
     @property
     def key(self) -> tuple[str | None, str | None]:
@@ -88,24 +93,30 @@ def match(lib: Library, batch: Transitions, with_samples: bool = True) -> Match:
     """Alg. 6.3 with §7.2's rejection: no match if the best model rejects the batch."""
     if not lib.entries["transition"]:
         return Match(None, None)
-    t_scores = [lib.model(e).score(batch) for e in lib.entries["transition"]]
-    t_entry = lib.entries["transition"][int(np.argmax(t_scores))]
-    if lib.model(t_entry).rejects(batch):
-        return Match(None, None, transition_score=max(t_scores))
+    t_entry, t_score, t_margin = _best(lib, "transition", batch)
+    found = {"transition_score": t_score, "transition_margin": t_margin}
+    if rejected(t_margin):
+        return Match(None, None, **found)
     if lib.fixed_reward:
-        return Match(t_entry, None, policy=lib.policy(t_entry),
-                     transition_score=max(t_scores))
+        return Match(t_entry, None, policy=lib.policy(t_entry), **found)
     if not lib.entries["reward"]:
-        return Match(None, None, transition_score=max(t_scores))
-    r_scores = [lib.model(e).score(batch) for e in lib.entries["reward"]]
-    r_entry = lib.entries["reward"][int(np.argmax(r_scores))]
-    if lib.model(r_entry).rejects(batch):
-        return Match(None, None, transition_score=max(t_scores), reward_score=max(r_scores))
+        return Match(None, None, **found)
+    r_entry, r_score, r_margin = _best(lib, "reward", batch)
+    found.update(reward_score=r_score, reward_margin=r_margin)
+    if rejected(r_margin):
+        return Match(None, None, **found)
     samples = None
     if with_samples:
         samples = lib.samples(t_entry)
         reward_model = lib.model(r_entry)
         samples.r = reward_model.tree.predict(
             np.column_stack([samples.s, samples.a])[:, list(reward_model.inputs)]).ravel()
-    return Match(t_entry, r_entry, samples=samples, transition_score=max(t_scores),
-                 reward_score=max(r_scores))
+    return Match(t_entry, r_entry, samples=samples, **found)
+
+
+def _best(lib: Library, kind: str, batch: Transitions) -> tuple[Entry, float, float]:
+    """The best-scoring model of one list, its score and its rejection margin."""
+    scores = [lib.model(e).score(batch) for e in lib.entries[kind]]
+    i = int(np.argmax(scores))
+    entry = lib.entries[kind][i]
+    return entry, scores[i], lib.model(entry).margin(batch)

@@ -84,10 +84,15 @@ class TaskModel:
         """Baseline-adjusted mean log-likelihood per sample (Tables 6.1-6.4)."""
         return float(np.mean(self.log_likelihood(tr)) - self.baseline)
 
+    def margin(self, tr: Transitions) -> float:
+        """The batch's median log-likelihood minus the model's p_reject: what §7.2's
+        rejection tests (below zero rejects)."""
+        return float(np.median(self.log_likelihood(tr)) - self.reject_below)
+
     def rejects(self, tr: Transitions) -> bool:
         """§7.2: the batch's median log-likelihood is below the model's p_reject (less a
         1e-9 that absorbs rounding where the model fits exactly and both are about 0)."""
-        return bool(np.median(self.log_likelihood(tr)) < self.reject_below - REJECT_SLACK)
+        return rejected(self.margin(tr))
 
     def to_data(self) -> dict[str, Any]:
         return {"kind": self.kind, "tree": self.tree.to_dict(), "inputs": list(self.inputs),
@@ -99,6 +104,11 @@ class TaskModel:
         return cls(data["kind"], Tree.from_dict(data["tree"]), tuple(data["inputs"]),
                    float(data["baseline"]), float(data["reject_below"]), int(data["n_train"]),
                    dict(data["params"]))
+
+
+def rejected(margin: float) -> bool:
+    """§7.2's rejection of a batch with this :meth:`TaskModel.margin`."""
+    return bool(margin < -REJECT_SLACK)
 
 
 def fit_model(tr: Transitions, kind: str, params: ModelParams,

@@ -78,6 +78,7 @@ class Augmentation:
         self.first_step: list[dict] = [{} for _ in range(L)]  # match key -> step first chosen
         self.log = {k: [] for k in ("learner", "cycle", "step", "transition_model",
                                     "reward_model", "transition_score", "reward_score",
+                                    "transition_margin", "reward_margin",
                                     "biasing", "lambda", "fqi_time_s")}
         self.cycle = 0
 
@@ -119,6 +120,8 @@ class Augmentation:
                            ("reward_model", found.key[1] or ""),
                            ("transition_score", found.transition_score),
                            ("reward_score", found.reward_score),
+                           ("transition_margin", found.transition_margin),
+                           ("reward_margin", found.reward_margin),
                            ("biasing", theta_m is not None), ("lambda", lam),
                            ("fqi_time_s", time.perf_counter() - t0)):
             self.log[key].append(value)

@@ -55,9 +55,12 @@ def write_learn_outputs(env: ArmrlEnv, result: LearnResult, outputs: dict[str, P
             "wall_time_s": result.learn_time_s + result.eval_time_s}
 
 
+# one row per matching decision; a margin is the best model's median log-likelihood minus
+# its p_reject (below 0 rejected, §7.2; NaN where that list was not reached)
 BIAS_COLUMNS = {"learner": np.int64, "cycle": np.int64, "step": np.int64,
                 "transition_model": str, "reward_model": str, "transition_score": float,
-                "reward_score": float, "biasing": bool, "lambda": float, "fqi_time_s": float}
+                "reward_score": float, "transition_margin": float, "reward_margin": float,
+                "biasing": bool, "lambda": float, "fqi_time_s": float}
 
 
 def _trajectories(env: ArmrlEnv, result: LearnResult, learner: int):
