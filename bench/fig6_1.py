@@ -14,7 +14,14 @@ Targets (issue 7): near source, cycles 1-100 at least 25% better than no
 biasing with the interval above zero, on every source set; far source, last 20
 cycles within 10% of no biasing (pooled over sets).
 
+``--variant`` (repeatable) runs the biased learners once per variant, each a
+comma-separated list of LearnParams settings (``""``: the defaults; e.g.
+``bias_critic=1,actor_warmup=3000``, both beyond the thesis); the unbiased
+learners and the source policies are shared.  ``--seed`` shifts every seed (fresh
+source sets and learners).
+
     python bench/fig6_1.py [--learners 120] [--source-sets 2] [--cycles 200]
+                           [--variant SETTINGS ...] [--seed 0]
 """
 
 from __future__ import annotations
@@ -31,14 +38,24 @@ from armrl.rl.rollout import evaluate
 SOURCES = {"near 0.0726": 0.0726, "medium 0.0528": 0.0528, "far 0.1017": 0.1017}
 
 
-def learners(env, n: int, cycles: int, seed: int, bias=None, w_input=0.01) -> np.ndarray:
+def learners(env, n: int, cycles: int, seed: int, bias=None, **settings) -> np.ndarray:
     """(cycles, n) mean evaluation returns of n learners, in batches of 40."""
     out = []
     for b, first in enumerate(range(0, n, 40)):
         p = LearnParams(learners=min(40, n - first), cycles=cycles, eval_episodes=10,
-                        w_input=w_input, final_episodes=1)
+                        final_episodes=1, **settings)
         out.append(learn(env, p, np.random.default_rng([seed, b]), bias=bias).mean_return)
     return np.concatenate(out, axis=1)
+
+
+def parse_variant(text: str) -> dict:
+    """``"bias_critic=1,actor_warmup=3000"`` -> LearnParams settings."""
+    out = {}
+    for item in filter(None, text.split(",")):
+        key, _, value = item.partition("=")
+        kind = type(getattr(LearnParams, key))
+        out[key] = bool(int(value)) if kind is bool else kind(value)
+    return out
 
 
 def bootstrap_gain(curves: np.ndarray, base: np.ndarray, rng, n_boot: int = 2000):
@@ -56,42 +73,52 @@ def main() -> None:
     parser.add_argument("--learners", type=int, default=120)
     parser.add_argument("--source-sets", type=int, default=2)
     parser.add_argument("--cycles", type=int, default=200)
+    parser.add_argument("--variant", action="append", default=None,
+                        help="LearnParams settings of the biased learners (repeatable)")
+    parser.add_argument("--seed", type=int, default=0, help="shifts every seed")
     args = parser.parse_args()
+    variants = {v or "defaults": parse_variant(v) for v in (args.variant or [""])}
     t0 = time.perf_counter()
     target = make_env("arm", resistance=3.0, goal=0.0792)
-    rng = np.random.default_rng(0)
-    base = learners(target, args.learners, args.cycles, seed=1)
+    rng = np.random.default_rng(args.seed)
+    base = learners(target, args.learners, args.cycles, seed=1 + 1000 * args.seed)
     early, late = slice(0, min(100, args.cycles)), slice(max(0, args.cycles - 20), None)
     print(f"Fig. 6.1: target k 3.0 goal 0.0792; {args.learners} learners per condition x "
-          f"{args.cycles} cycles x 10 evaluation episodes; true reward")
-    print(f"{'condition':24s} {'reuse on target':>16s} {'cycles 1-100':>13s} "
+          f"{args.cycles} cycles x 10 evaluation episodes; true reward; seed {args.seed}")
+    print(f"{'condition':44s} {'reuse on target':>16s} {'cycles 1-100':>13s} "
           f"{'gain [95% CI]':>24s} {'last 20':>9s} {'gain':>7s}")
-    print(f"{'no biasing':24s} {'':>16s} {base[early].mean():13.1f} {'':>24s} "
+    print(f"{'no biasing':44s} {'':>16s} {base[early].mean():13.1f} {'':>24s} "
           f"{base[late].mean():9.1f}")
-    verdict_near, far_late = [], []
+    verdict_near = {name: [] for name in variants}
+    far_late = {name: [] for name in variants}
     for s in range(args.source_sets):
         for label, goal in SOURCES.items():
             src = make_env("arm", resistance=3.0, goal=goal)
             res = learn(src, LearnParams(learners=20, cycles=300, eval_episodes=5),
-                        np.random.default_rng([100 + s, int(goal * 1e4)]))
+                        np.random.default_rng([100 + s + 1000 * args.seed, int(goal * 1e4)]))
             policy = res.best_policy()
             reuse = evaluate(target, policy.act, 200, np.random.default_rng(5)).summary()
-            curves = learners(target, args.learners, args.cycles, seed=10 + s, bias=policy)
-            g, ci = bootstrap_gain(curves[early].mean(axis=0), base[early].mean(axis=0), rng)
-            g_late = (curves[late].mean() - base[late].mean()) / abs(base[late].mean())
-            print(f"{f'set {s} {label}':24s} {reuse['mean_return']:9.1f} / "
-                  f"{reuse['success_rate']:3.0%} {curves[early].mean():13.1f} "
-                  f"{g:+8.1%} [{ci[0]:+6.1%}, {ci[1]:+6.1%}] {curves[late].mean():9.1f} "
-                  f"{g_late:+7.1%}")
-            if label.startswith("near"):
-                verdict_near.append(g >= 0.25 and ci[0] > 0)
-            if label.startswith("far"):
-                far_late.append(curves[late].mean())
-    far_gap = (np.mean(far_late) - base[late].mean()) / abs(base[late].mean())
-    print(f"target near source >= 25% better over cycles 1-100, interval above 0, every set: "
-          f"{'met' if all(verdict_near) else 'NOT met'} ({verdict_near})")
-    print(f"target far source last 20 cycles within 10% of no biasing (pooled): "
-          f"{'met' if far_gap >= -0.10 else 'NOT met'} ({far_gap:+.1%})")
+            for name, settings in variants.items():
+                curves = learners(target, args.learners, args.cycles,
+                                  seed=10 + s + 1000 * args.seed, bias=policy, **settings)
+                g, ci = bootstrap_gain(curves[early].mean(axis=0), base[early].mean(axis=0),
+                                       rng)
+                g_late = (curves[late].mean() - base[late].mean()) / abs(base[late].mean())
+                print(f"{f'set {s} {label} [{name}]':44s} {reuse['mean_return']:9.1f} / "
+                      f"{reuse['success_rate']:3.0%} {curves[early].mean():13.1f} "
+                      f"{g:+8.1%} [{ci[0]:+6.1%}, {ci[1]:+6.1%}] {curves[late].mean():9.1f} "
+                      f"{g_late:+7.1%}", flush=True)
+                if label.startswith("near"):
+                    verdict_near[name].append(bool(g >= 0.25 and ci[0] > 0))
+                if label.startswith("far"):
+                    far_late[name].append(curves[late].mean())
+    for name in variants:
+        far_gap = (np.mean(far_late[name]) - base[late].mean()) / abs(base[late].mean())
+        near = verdict_near[name]
+        print(f"[{name}] near source >= 25% better over cycles 1-100, interval above 0, "
+              f"every set: {'met' if all(near) else 'NOT met'} ({near})")
+        print(f"[{name}] far source last 20 cycles within 10% of no biasing (pooled): "
+              f"{'met' if far_gap >= -0.10 else 'NOT met'} ({far_gap:+.1%})")
     print(f"total time {time.perf_counter() - t0:.0f} s")
 
 

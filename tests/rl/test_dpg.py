@@ -31,6 +31,21 @@ def test_one_copdac_q_update_by_hand():
     assert not ag.theta[1].any() and not ag.w[1].any() and not ag.v[1].any()
 
 
+def test_actor_warmup_holds_theta_while_the_critic_learns():
+    ag = agent(2, actor_warmup=2)
+    ag.theta[:, 1, 0], ag.w[:, 1, 0] = 0.2, 0.4
+    cells, a, r = np.array([1, 1]), np.array([[0.7], [0.7]]), np.array([-1.0, -1.0])
+    both, first = np.array([True, True]), np.array([True, False])
+    no_end = np.array([False, False])
+    for _ in range(2):  # learner 0 makes two updates, learner 1 none
+        ag.update(cells, a, r, cells, no_end, first)
+        w_before = ag.w[:, 1, 0].copy()
+        assert (ag.theta[:, 1, 0] == 0.2).all() and ag.w[0, 1, 0] != 0.4  # critic moves
+    ag.update(cells, a, r, cells, no_end, both)  # learner 0's third update: the actor steps
+    assert ag.theta[0, 1, 0] == pytest.approx(0.2 + 0.5 * w_before[0])
+    assert ag.theta[1, 1, 0] == 0.2 and list(ag.updates) == [3, 1]  # 1 is still warming up
+
+
 def test_terminal_transitions_never_bootstrap():
     ag = agent(1)
     ag.v[0, 3] = 100.0

@@ -69,3 +69,17 @@ def test_a_manifest_chains_learn_expert_samples_and_evaluation(tmp_path):
     evaluation = json.loads((tmp_path / "artifacts/chain/m1/check/evaluation.json").read_text())
     assert evaluation["mean_return"] > 40  # better than a zero policy's ~33
     assert run(tmp_path / "m.yaml").ran == []
+
+
+def test_learn_actor_warmup_keeps_the_actor_still(tmp_path):
+    from armrl.rl.policies import load_policy
+
+    thetas = {}
+    for warmup in (0, 10**6):  # 10**6 steps: longer than the whole run
+        out = tmp_path / str(warmup)
+        result = invoke("learn", "--env", "arm", "--reward", "true", "--learners", 2,
+                        "--cycles", 2, "--eval-episodes", 1, "--actor-warmup", warmup,
+                        "--seed", 0, "-o", out)
+        assert result.exit_code == 0, result.output
+        thetas[warmup] = load_policy(out / "policy_final.joblib").theta
+    assert np.abs(thetas[0]).max() > 0 and not thetas[10**6].any()

@@ -11,6 +11,11 @@ Per learner, with phi(s) the one-hot cell of s (so grad_theta mu(s) = phi(s)):
     w       += alpha_w * delta * phi(s) (a - mu(s))             eq. 2.12
     v       += alpha_v * delta * phi(s)
 
+Beyond the thesis, ``actor_warmup`` holds the actor still for each learner's first
+that many updates while the critic learns (eq. 2.13 is skipped; eq. 2.12 and the
+baseline are not): a zero critic's first estimates are noise, and they pull a learner
+that starts from a good policy (gradient biasing, Fig. 6.1) away from it.
+
 ``a`` is the exploratory action *before* the environment clips it (SPEC
 4.7.1: the clipped one biases ``a - mu(s)`` when mu saturates, and theta runs
 away); theta is clamped to the action bounds.  Truncation is not
@@ -76,11 +81,12 @@ class CopdacQ:
     ----------
     theta, w : (n_learners, n_features, d_a) actor and critic weights.
     v : (n_learners, n_features) baseline weights.
+    updates : (n_learners,) updates each learner has made (``actor_warmup`` counts them).
     """
 
     def __init__(self, basis: TabularBasis, n_learners: int, action_low: np.ndarray,
                  action_high: np.ndarray, *, gamma: float, alpha_theta: float, alpha_w: float,
-                 alpha_v: float, clamp_theta: bool = True) -> None:
+                 alpha_v: float, clamp_theta: bool = True, actor_warmup: int = 0) -> None:
         self.basis = basis
         d_a = len(action_low)
         self.theta = np.zeros((n_learners, basis.n_features, d_a))
@@ -90,6 +96,8 @@ class CopdacQ:
             alpha_w, alpha_v
         self.low, self.high = np.asarray(action_low), np.asarray(action_high)
         self.clamp_theta = clamp_theta
+        self.actor_warmup = actor_warmup
+        self.updates = np.zeros(n_learners, dtype=np.int64)  # each learner's updates so far
         self._offset = np.arange(n_learners) * basis.n_features
         # flat views: one index per (learner, cell) is cheaper than two on the hot path
         self._theta = self.theta.reshape(-1, d_a)
@@ -118,7 +126,9 @@ class CopdacQ:
         q = ((a - mu) * w).sum(axis=1) + self._v.take(at)
         bootstrap = np.where(terminated, 0.0, self._v.take(at2))  # no bootstrap at the end
         delta = np.where(active, r + self.gamma * bootstrap - q, 0.0)
-        theta = mu + (self.alpha_theta * active)[:, None] * w  # eq. 2.13: w before its update
+        self.updates += active
+        actor = active & (self.updates > self.actor_warmup)
+        theta = mu + (self.alpha_theta * actor)[:, None] * w  # eq. 2.13: w before its update
         if self.clamp_theta:
             np.clip(theta, self.low, self.high, out=theta)
         self._theta[at] = theta

@@ -55,6 +55,9 @@ class LearnParams(DPGParams):
     bias_critic : also bias the critic (w, v) toward the critic kept with the biasing
         policy (beyond the thesis: a learner started at a good theta forgets it while
         its own critic is still zero).
+    actor_warmup : each learner's first that many learning steps update only its critic
+        (beyond the thesis; meant for learners biased toward a policy, whose cold
+        critic's first gradients pull them off it: :mod:`armrl.rl.dpg`).  0: none.
     """
 
     learners: int = 20
@@ -68,6 +71,7 @@ class LearnParams(DPGParams):
     fqi_n_init: int = 100
     fqi_n_fqi: int = 5
     bias_critic: bool = False
+    actor_warmup: int = 0
 
     constraints: ClassVar = {**DPGParams.constraints, "learners": Interval(1),
                              "cycles": Interval(1), "eval_episodes": Interval(1),
@@ -75,7 +79,7 @@ class LearnParams(DPGParams):
                              "w_input": Interval(0.0, 1.0), "w_decay": Interval(0.0),
                              "final_episodes": Interval(1), "fqi_n_init": Interval(0),
                              "schedule": Pattern(r"pow2|every:[1-9][0-9]*", "pow2 or every:N"),
-                             "fqi_n_fqi": Interval(0)}
+                             "fqi_n_fqi": Interval(0), "actor_warmup": Interval(0)}
 
 
 @dataclass
@@ -148,7 +152,8 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
     L, N, C = params.learners, params.eval_episodes, params.cycles
     agent = CopdacQ(basis, L, env.action_space.low, env.action_space.high, gamma=cfg["gamma"],
                     alpha_theta=cfg["alpha_theta"], alpha_w=cfg["alpha_w"],
-                    alpha_v=cfg["alpha_v"], clamp_theta=cfg["clamp_theta"])
+                    alpha_v=cfg["alpha_v"], clamp_theta=cfg["clamp_theta"],
+                    actor_warmup=params.actor_warmup)
     if bias is not None and library is not None:
         raise ParameterError("bias a learner toward a fixed policy or a model library, not both")
     biasing = Biasing(L, params.w_input, params.w_decay) if (bias or library) else None
