@@ -76,3 +76,37 @@ def test_the_log_gives_the_lambda_of_the_next_step(monkeypatch):
     assert log["biasing"] == [True, False, True]
     assert log["lambda"][0] == pytest.approx(lams[9]) and log["lambda"][1] == 0.0
     assert log["lambda"][2] == pytest.approx(lams[29])
+
+
+def test_own_reward_labels_the_matched_samples_and_solves_once_per_transition(monkeypatch):
+    from armrl.io.transitions import Transitions
+    from armrl.rl.policies import LinearPolicy
+
+    env = make_env("arm", resistance=3.0, goal=0.0726)
+    basis = TabularBasis((-0.02, -0.5), (0.15, 0.5), (3, 3))
+    s = np.random.default_rng(0).uniform(size=(6, 2))
+    stored = Transitions(episode=np.zeros(6), step=np.arange(6), s=s, a=np.zeros((6, 1)),
+                         s2=s, r=np.full(6, np.nan), terminated=np.zeros(6, bool),
+                         truncated=np.zeros(6, bool), state_names=env.state_names,
+                         action_names=env.action_names)
+
+    class Lib:  # only the stored samples: the reward model must not be used
+        def samples(self, entry):
+            return stored
+
+    labels = []
+
+    def fake_fqi(samples, env, params, rng, reward=None):
+        labels.append(reward)
+        return type("R", (), {"pi_tabular": LinearPolicy(basis, np.ones((9, 1)))})()
+
+    monkeypatch.setattr(augmented, "fitted_q_iteration", fake_fqi)
+    aug = augmented.Augmentation(env, library=Lib(), basis=basis, biasing=Biasing(1, 0.1, 0.0),
+                                 fqi=FQIParams(), schedule=("every", 10),
+                                 rng=np.random.default_rng(0),
+                                 own_reward=lambda tr: 10 * tr.s[:, 0])
+    for reward_model in ("r1", "r2"):  # another reward model: the same own-reward world
+        theta = aug._solve(Match(Entry("A", "transition", 6), Entry(reward_model, "reward", 6)))
+        assert theta.shape == (9, 1)
+    assert len(labels) == 1 and np.allclose(labels[0], 10 * s[:, 0])
+    assert list(aug.cache) == [("A", "own")]

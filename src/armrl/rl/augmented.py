@@ -15,11 +15,17 @@ the rare occasions that it does choose to bias"), and a returning match is
 no better informed choice among the models, the reason §6.2.4 gives for the
 reset.  The FQI result of each (transition, reward) pair is cached: the same
 match gives the same samples, so it is solved once.
+
+``own_reward`` (beyond the thesis, off by default) labels the matched world's samples
+with the learner's own reward (the reward it learns on) instead of the matched reward
+model's: only the transition knowledge (the samples, their ends) is transferred, and the
+reward list then only decides whether to bias.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -64,6 +70,7 @@ class Augmentation:
     rng: np.random.Generator
     capacity: int = 1024
     bias_critic: bool = False
+    own_reward: Callable[[Transitions], np.ndarray] | None = None
     log: dict[str, list] = field(default_factory=dict)
     cache: dict = field(default_factory=dict)
 
@@ -128,16 +135,18 @@ class Augmentation:
 
     def _solve(self, found) -> np.ndarray:
         """theta_M of a match: FQI on the model world, linearised (cached per pair)."""
-        if found.key in self.cache:
-            return self.cache[found.key]
+        key = (found.key[0], "own") if self.own_reward and found.policy is None else found.key
+        if key in self.cache:
+            return self.cache[key]
         if found.policy is not None:  # the fixed-reward shortcut (§6.4)
             theta = policy_weights(found.policy, self.basis)
         else:
-            samples = _world_samples(self.library, found)
-            result = fitted_q_iteration(samples, self.env, self.fqi, self.rng,
-                                        reward=samples.r)
+            samples = self.library.samples(found.transition) if self.own_reward else \
+                _world_samples(self.library, found)
+            reward = self.own_reward(samples) if self.own_reward else samples.r
+            result = fitted_q_iteration(samples, self.env, self.fqi, self.rng, reward=reward)
             theta = policy_weights(result.pi_tabular, self.basis)
-        self.cache[found.key] = theta
+        self.cache[key] = theta
         return theta
 
     def _critic(self, found) -> dict | None:

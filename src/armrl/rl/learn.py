@@ -18,6 +18,7 @@ import numpy as np
 
 from armrl.envs.core import ArmrlEnv
 from armrl.errors import ParameterError
+from armrl.io.transitions import Transitions
 from armrl.models import Library
 from armrl.params import Choice, Interval, Pattern
 from armrl.rl.augmented import Augmentation, schedule_steps
@@ -55,6 +56,9 @@ class LearnParams(DPGParams):
     bias_critic : also bias the critic (w, v) toward the critic kept with the biasing
         policy (beyond the thesis: a learner started at a good theta forgets it while
         its own critic is still zero).
+    world_reward : with a model library, what labels the matched world's samples for
+        FQI: ``"model"`` (the matched reward model, Alg. 6.3) or ``"own"`` (the reward
+        this learner learns on; beyond the thesis: :mod:`armrl.rl.augmented`).
     actor_warmup : each learner's first that many learning steps update only its critic
         (beyond the thesis; meant for learners biased toward a policy, whose cold
         critic's first gradients pull them off it: :mod:`armrl.rl.dpg`).  0: none.
@@ -71,6 +75,7 @@ class LearnParams(DPGParams):
     fqi_n_init: int = 100
     fqi_n_fqi: int = 5
     bias_critic: bool = False
+    world_reward: str = "model"
     actor_warmup: int = 0
 
     constraints: ClassVar = {**DPGParams.constraints, "learners": Interval(1),
@@ -79,7 +84,8 @@ class LearnParams(DPGParams):
                              "w_input": Interval(0.0, 1.0), "w_decay": Interval(0.0),
                              "final_episodes": Interval(1), "fqi_n_init": Interval(0),
                              "schedule": Pattern(r"pow2|every:[1-9][0-9]*", "pow2 or every:N"),
-                             "fqi_n_fqi": Interval(0), "actor_warmup": Interval(0)}
+                             "fqi_n_fqi": Interval(0), "actor_warmup": Interval(0),
+                             "world_reward": Choice(("model", "own"))}
 
 
 @dataclass
@@ -167,7 +173,9 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
                                FQIParams(n_init=params.fqi_n_init, n_fqi=params.fqi_n_fqi,
                                          gamma=cfg["gamma"], bins=cfg["bins"]),
                                schedule_steps(params.schedule), rng,
-                               bias_critic=params.bias_critic)
+                               bias_critic=params.bias_critic,
+                               own_reward=_labeller(env, reward) if params.world_reward == "own"
+                               else None)
     start = START_CHOICES[params.start]
     has_zero = _has_zero_start(env)
     curves = {k: np.full((C, L), np.nan) for k in ("mean_return", "success_rate", "mean_steps",
@@ -267,6 +275,13 @@ def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
         active &= ~(terminated | truncated)
         s, cells = s2, cells2
     return steps
+
+
+def _labeller(env: ArmrlEnv, reward: RewardFn | None) -> Callable[[Transitions], np.ndarray]:
+    """Samples -> the learner's own reward for them (``reward``, else the environment's)."""
+    if reward is not None:
+        return lambda tr: np.asarray(reward(tr.s, tr.a), dtype=float)
+    return lambda tr: env.outcome(tr.s, tr.a, tr.s2)[0]
 
 
 def _has_zero_start(env: ArmrlEnv) -> bool:
