@@ -301,6 +301,10 @@ Examples:
               help="When each learner runs the matching: pow2 (steps 1, 2, 4, ...) or every:N.")
 @click.option("--bias-critic", is_flag=True,
               help="Also bias the critic toward the one kept with the biasing policy.")
+@click.option("--world-reward", type=click.Choice(["model", "own"]), default="model",
+              show_default=True,
+              help="With --models: label the matched world's samples with the matched reward "
+                   "model (Alg. 6.3) or the learner's own reward (beyond the thesis).")
 @click.option("--actor-warmup", type=int, default=0, show_default=True,
               help="Learning steps per learner that update only the critic (beyond the "
                    "thesis; for learners biased toward a policy).")
@@ -313,8 +317,8 @@ Examples:
               help="Folder for curve.parquet, policy_best/final.joblib, trajectories.parquet.")
 @_common
 def learn(env_name, params, reward, learners, cycles, eval_episodes, start, gamma, alpha_theta,
-          alpha_w, alpha_v, sigma, bins, bias, library, schedule, bias_critic, actor_warmup,
-          w_input, w_decay, seed, output, verbose, quiet):
+          alpha_w, alpha_v, sigma, bins, bias, library, schedule, bias_critic, world_reward,
+          actor_warmup, w_input, w_decay, seed, output, verbose, quiet):
     """Learn policies with COPDAC-Q deterministic policy gradient (tabular basis)."""
     from armrl.stages.learn import learn_to_folder
 
@@ -323,7 +327,7 @@ def learn(env_name, params, reward, learners, cycles, eval_episodes, start, gamm
         env_name, params, output, reward_path=reward, seed=seed, bias_path=bias,
         library_path=library, progress=lambda done, total: out.progress("cycles", done, total),
         w_input=w_input, w_decay=w_decay, schedule=schedule, bias_critic=bias_critic,
-        actor_warmup=actor_warmup,
+        world_reward=world_reward, actor_warmup=actor_warmup,
         learners=learners, cycles=cycles, eval_episodes=eval_episodes, start=start,
         gamma=gamma, alpha_theta=alpha_theta, alpha_w=alpha_w, alpha_v=alpha_v, sigma=sigma,
         bins=bins)

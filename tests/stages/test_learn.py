@@ -83,3 +83,21 @@ def test_learn_actor_warmup_keeps_the_actor_still(tmp_path):
         assert result.exit_code == 0, result.output
         thetas[warmup] = load_policy(out / "policy_final.joblib").theta
     assert np.abs(thetas[0]).max() > 0 and not thetas[10**6].any()
+
+
+def test_learn_with_a_library_and_the_learners_own_reward(tmp_path):
+    invoke("sample", "--env", "arm", "--param", "resistance=3.0", "--n", 600, "--seed", 1,
+           "-o", tmp_path / "train.parquet")
+    added = invoke("models", "add", tmp_path / "lib", "--samples", tmp_path / "train.parquet",
+                   "--reward", "true", "--name", "k3")
+    assert added.exit_code == 0, added.output
+    bad = invoke("learn", "--env", "arm", "--models", tmp_path / "lib", "--world-reward",
+                 "mine", "-o", tmp_path / "bad")
+    assert bad.exit_code != 0 and "mine" in bad.output
+    out = tmp_path / "out"
+    result = invoke("learn", "--env", "arm", "--param", "resistance=3.0", "--reward", "true",
+                    "--models", tmp_path / "lib", "--world-reward", "own", "--learners", 2,
+                    "--cycles", 1, "--eval-episodes", 1, "--seed", 0, "-o", out)
+    assert result.exit_code == 0, result.output
+    bias, _ = read_table(out / "bias.parquet")
+    assert len(bias["step"]) > 0 and set(bias["transition_model"]) <= {"k3", ""}
