@@ -23,12 +23,16 @@ P = TypeVar("P")
 
 @dataclass(frozen=True)
 class Interval:
-    """A number in ``[low, high]`` (either end may be None, meaning unbounded)."""
+    """A number in ``[low, high]`` (either end may be None, meaning unbounded; ``low``
+    itself excluded when ``open_low``)."""
 
     low: float | None = None
     high: float | None = None
+    open_low: bool = False
 
     def check(self, where: str, value: Any) -> None:
+        if self.open_low and value <= self.low:
+            raise ParameterError(f"{where}: must be > {self.low}, got {value}")
         if self.low is not None and value < self.low:
             raise ParameterError(f"{where}: must be >= {self.low}, got {value}")
         if self.high is not None and value > self.high:
@@ -76,6 +80,20 @@ def build_params(cls: type[P], values: dict[str, Any] | None, where: str) -> P:
         if name in constraints and values[name] is not None:
             constraints[name].check(f"{where}: parameter '{name}'", values[name])
     return cls(**values)
+
+
+def validate_fields(params: Any, where: str) -> None:
+    """Check a params dataclass instance against its type hints and ``constraints`` (for
+    classes validated at construction, in ``__post_init__``): messages name
+    ``where.field``; command-line strings are converted in place, as by :func:`build_params`."""
+    hints = typing.get_type_hints(type(params))
+    constraints = getattr(type(params), "constraints", {})
+    for item in dataclasses.fields(params):
+        name = f"{where}.{item.name}"
+        value = coerce(name, hints[item.name], getattr(params, item.name))
+        if item.name in constraints and value is not None:
+            constraints[item.name].check(name, value)
+        object.__setattr__(params, item.name, value)
 
 
 def params_dict(params: Any) -> dict[str, Any]:

@@ -10,69 +10,28 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field, fields
-from numbers import Integral, Real
-from typing import Any
+from numbers import Real
+from typing import Any, ClassVar
 
 from armrl.errors import ParameterError
+from armrl.params import Choice, Interval, validate_fields
 
 CRITERION_NAMES = ("sse", "r2", "linear_sse", "log_cdf", "gini", "entropy")
-
-
-@dataclass(frozen=True)
-class Choice:
-    """The value must be one of ``options``."""
-
-    options: tuple
-
-    def check(self, value: Any) -> str | None:
-        if value in self.options:
-            return None
-        return f"must be one of {', '.join(map(repr, self.options))}, got {value!r}"
-
-
-@dataclass(frozen=True)
-class Number:
-    """A number in ``[low, high]`` (``low`` excluded when ``open_low``); ``None`` if allowed."""
-
-    kind: type
-    low: float = -math.inf
-    high: float = math.inf
-    open_low: bool = False
-    none_ok: bool = False
-
-    def check(self, value: Any) -> str | None:
-        if value is None:
-            return None if self.none_ok else "must not be None"
-        wanted = Integral if self.kind is int else Real
-        if isinstance(value, bool) or not isinstance(value, wanted):
-            return f"must be {'an integer' if self.kind is int else 'a number'}, got {value!r}"
-        below = value <= self.low if self.open_low else value < self.low
-        if below or value > self.high or (isinstance(value, float) and math.isnan(value)):
-            low = "(" if self.open_low else "["
-            return f"must be in {low}{self.low}, {self.high}], got {value!r}"
-        return None
 
 
 @dataclass(frozen=True)
 class PositiveFloats:
     """``None``, a positive number, or a non-empty sequence of positive numbers."""
 
-    def check(self, value: Any) -> str | None:
-        if value is None:
-            return None
+    def check(self, where: str, value: Any) -> None:
         values = value if isinstance(value, tuple | list) else (value,)
         ok = len(values) > 0 and all(
             isinstance(v, Real) and not isinstance(v, bool) and math.isfinite(v) and v > 0
             for v in values
         )
-        return None if ok else f"must be None, a positive number or positive numbers, got {value!r}"
-
-
-def _validate(params: Any, table: dict) -> None:
-    for item in fields(params):
-        message = table[item.name].check(getattr(params, item.name))
-        if message is not None:
-            raise ParameterError(f"{type(params).__name__}.{item.name} {message}")
+        if not ok:
+            raise ParameterError(f"{where}: must be None, a positive number or positive "
+                                 f"numbers, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -114,8 +73,23 @@ class TreeParams:
     sigma_floor: float = 1e-3
     """Leaf standard deviations are floored at ``sigma_floor * delta`` (exact fits)."""
 
+    constraints: ClassVar = {
+        "criterion": Choice(CRITERION_NAMES),
+        "split": Choice(("ternary", "binary")),
+        "splitter": Choice(("best", "random")),
+        "max_depth": Interval(0),
+        "min_samples_split": Interval(2),
+        "min_samples_leaf": Interval(1),
+        "thresholds": Choice(("auto", "exact", "candidates", "bins")),
+        "max_candidates": Interval(1),
+        "max_features": Interval(1),
+        "delta": PositiveFloats(),
+        "delta_scale": Interval(0.0, open_low=True),
+        "sigma_floor": Interval(0.0, open_low=True),
+    }
+
     def __post_init__(self) -> None:
-        _validate(self, _TREE_CONSTRAINTS)
+        validate_fields(self, "TreeParams")
         if self.splitter == "random" and self.thresholds in ("candidates", "bins"):
             raise ParameterError(f"TreeParams.thresholds {self.thresholds!r} has no effect with "
                                  "splitter 'random' (one drawn threshold per feature)")
@@ -128,24 +102,15 @@ class TreeParams:
         return out
 
 
-_TREE_CONSTRAINTS = {
-    "criterion": Choice(CRITERION_NAMES),
-    "split": Choice(("ternary", "binary")),
-    "splitter": Choice(("best", "random")),
-    "max_depth": Number(int, 0, none_ok=True),
-    "min_samples_split": Number(int, 2),
-    "min_samples_leaf": Number(int, 1),
-    "thresholds": Choice(("auto", "exact", "candidates", "bins")),
-    "max_candidates": Number(int, 1),
-    "max_features": Number(int, 1, none_ok=True),
-    "delta": PositiveFloats(),
-    "delta_scale": Number(float, 0.0, open_low=True),
-    "sigma_floor": Number(float, 0.0, open_low=True),
-}
-
-
 def _extra_trees() -> TreeParams:
     return TreeParams(splitter="random", split="binary")
+
+
+@dataclass(frozen=True)
+class _IsTreeParams:
+    def check(self, where: str, value: Any) -> None:
+        if not isinstance(value, TreeParams):
+            raise ParameterError(f"{where}: must be a TreeParams, got {type(value).__name__}")
 
 
 @dataclass(frozen=True)
@@ -157,22 +122,14 @@ class ForestParams:
     tree: TreeParams = field(default_factory=_extra_trees)
     """Parameters of every tree (default: extra-trees, binary random splits)."""
 
+    constraints: ClassVar = {"n_estimators": Interval(1), "tree": _IsTreeParams()}
+
     def __post_init__(self) -> None:
-        _validate(self, _FOREST_CONSTRAINTS)
+        validate_fields(self, "ForestParams")
 
     def to_dict(self) -> dict:
         """JSON-able dict of the fields."""
         return {"n_estimators": self.n_estimators, "tree": self.tree.to_dict()}
-
-
-@dataclass(frozen=True)
-class _IsTreeParams:
-    def check(self, value: Any) -> str | None:
-        ok = isinstance(value, TreeParams)
-        return None if ok else f"must be a TreeParams, got {type(value).__name__}"
-
-
-_FOREST_CONSTRAINTS = {"n_estimators": Number(int, 1), "tree": _IsTreeParams()}
 
 
 def tree_params_from_dict(data: dict) -> TreeParams:

@@ -1,0 +1,43 @@
+"""The one validation vocabulary (armrl.params): at the edge and at construction."""
+
+import re
+from dataclasses import dataclass
+from typing import ClassVar
+
+import pytest
+
+from armrl.errors import ParameterError
+from armrl.params import Choice, Interval, build_params, validate_fields
+
+
+@dataclass(frozen=True)
+class Checked:
+    rate: float = 0.5
+    depth: int | None = None
+    kind: str = "a"
+    constraints: ClassVar = {"rate": Interval(0.0, 1.0, open_low=True),
+                             "depth": Interval(1), "kind": Choice(("a", "b"))}
+
+    def __post_init__(self) -> None:
+        validate_fields(self, "Checked")
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"rate": 0.0}, "Checked.rate: must be > 0.0, got 0.0"),
+    ({"rate": 1.5}, "Checked.rate: must be <= 1.0"),
+    ({"depth": 0}, "Checked.depth: must be >= 1, got 0"),
+    ({"depth": 2.5}, "Checked.depth: expected an integer"),
+    ({"depth": True}, "Checked.depth: expected an integer"),
+    ({"kind": "c"}, "Checked.kind: expected one of"),
+])
+def test_construction_names_the_field(kwargs, message):
+    with pytest.raises(ParameterError, match=re.escape(message)):
+        Checked(**kwargs)
+
+
+def test_strings_are_converted_and_none_is_allowed():
+    checked = Checked(rate="0.25", depth="none")
+    assert checked.rate == 0.25 and checked.depth is None
+    assert build_params(Checked, {"depth": "3"}, "stage 'x'").depth == 3
+    with pytest.raises(ParameterError, match=r"stage 'x': parameter 'rate': must be > 0\.0"):
+        build_params(Checked, {"rate": 0}, "stage 'x'")
