@@ -15,6 +15,7 @@ class Checked:
     rate: float = 0.5
     depth: int | None = None
     kind: str = "a"
+    pair: tuple[float, int] = (0.5, 2)
     constraints: ClassVar = {"rate": Interval(0.0, 1.0, open_low=True),
                              "depth": Interval(1), "kind": Choice(("a", "b"))}
 
@@ -23,12 +24,13 @@ class Checked:
 
 
 @pytest.mark.parametrize(("kwargs", "message"), [
-    ({"rate": 0.0}, "Checked.rate: must be > 0.0, got 0.0"),
-    ({"rate": 1.5}, "Checked.rate: must be <= 1.0"),
-    ({"depth": 0}, "Checked.depth: must be >= 1, got 0"),
-    ({"depth": 2.5}, "Checked.depth: expected an integer"),
-    ({"depth": True}, "Checked.depth: expected an integer"),
-    ({"kind": "c"}, "Checked.kind: expected one of"),
+    ({"rate": 0.0}, "Checked: parameter 'rate': must be > 0.0, got 0.0"),
+    ({"rate": 1.5}, "Checked: parameter 'rate': must be <= 1.0"),
+    ({"depth": 0}, "Checked: parameter 'depth': must be >= 1, got 0"),
+    ({"depth": 2.5}, "Checked: parameter 'depth': expected an integer"),
+    ({"depth": True}, "Checked: parameter 'depth': expected an integer"),
+    ({"kind": "c"}, "Checked: parameter 'kind': expected one of"),
+    ({"pair": (1.0,)}, "Checked: parameter 'pair': expected 2 values, got 1"),
 ])
 def test_construction_names_the_field(kwargs, message):
     with pytest.raises(ParameterError, match=re.escape(message)):
@@ -38,6 +40,7 @@ def test_construction_names_the_field(kwargs, message):
 def test_strings_are_converted_and_none_is_allowed():
     checked = Checked(rate="0.25", depth="none")
     assert checked.rate == 0.25 and checked.depth is None
+    assert Checked(pair="1.5, 3").pair == (1.5, 3)
     assert build_params(Checked, {"depth": "3"}, "stage 'x'").depth == 3
     with pytest.raises(ParameterError, match=r"stage 'x': parameter 'rate': must be > 0\.0"):
         build_params(Checked, {"rate": 0}, "stage 'x'")

@@ -13,6 +13,7 @@ import dataclasses
 import re
 import types
 import typing
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
@@ -62,6 +63,28 @@ class Pattern:
             raise ParameterError(f"{where}: expected {self.described}, got {value!r}")
 
 
+@dataclass(frozen=True)
+class Items:
+    """A tuple of at least ``min_len`` items of type ``kind``, each satisfying ``rule``.
+
+    A comma-separated string (from the command line) is split first.
+    """
+
+    rule: Interval | Choice | None = None
+    min_len: int = 1
+    kind: type = float
+
+    def check(self, where: str, value: tuple | list | str) -> None:
+        items = _split(where, value)
+        if len(items) < self.min_len:
+            raise ParameterError(f"{where}: needs at least {self.min_len} value(s), got "
+                                 f"{len(items)}")
+        for item in items:
+            item = coerce(where, self.kind, item)
+            if self.rule is not None:
+                self.rule.check(where, item)
+
+
 def build_params(cls: type[P], values: dict[str, Any] | None, where: str) -> P:
     """An instance of the params dataclass ``cls`` from ``values``, checked.
 
@@ -82,18 +105,19 @@ def build_params(cls: type[P], values: dict[str, Any] | None, where: str) -> P:
     return cls(**values)
 
 
-def validate_fields(params: Any, where: str) -> None:
-    """Check a params dataclass instance against its type hints and ``constraints`` (for
-    classes validated at construction, in ``__post_init__``): messages name
-    ``where.field``; command-line strings are converted in place, as by :func:`build_params`."""
-    hints = typing.get_type_hints(type(params))
-    constraints = getattr(type(params), "constraints", {})
-    for item in dataclasses.fields(params):
-        name = f"{where}.{item.name}"
-        value = coerce(name, hints[item.name], getattr(params, item.name))
-        if item.name in constraints and value is not None:
-            constraints[item.name].check(name, value)
-        object.__setattr__(params, item.name, value)
+def validate_fields(obj: Any, where: str) -> None:
+    """Coerce every field of the frozen dataclass ``obj`` to its type hint and check it
+    against the class's ``constraints`` (for classes checked on construction, from
+    ``__post_init__``: the same rules as :func:`build_params` then hold for an instance
+    built directly in Python).  Raises ParameterError naming ``where`` and the field."""
+    hints = typing.get_type_hints(type(obj))
+    constraints = getattr(obj, "constraints", {})
+    for f in dataclasses.fields(obj):
+        label = f"{where}: parameter '{f.name}'"
+        value = coerce(label, hints[f.name], getattr(obj, f.name))
+        if f.name in constraints and value is not None:
+            constraints[f.name].check(label, value)
+        object.__setattr__(obj, f.name, value)
 
 
 def params_dict(params: Any) -> dict[str, Any]:
@@ -116,7 +140,14 @@ def coerce(where: str, hint: Any, value: Any) -> Any:
         options = [a for a in args if a is not type(None)]
         return coerce(where, options[0], value) if len(options) == 1 else value
     if typing.get_origin(hint) is tuple:
-        return _coerce_tuple(where, typing.get_args(hint)[0], value)
+        return _coerce_tuple(where, typing.get_args(hint), value)
+    if dataclasses.is_dataclass(hint):
+        if isinstance(value, Mapping):
+            return build_params(hint, dict(value), where)
+        if not isinstance(value, hint):
+            raise ParameterError(f"{where}: expected a mapping of {hint.__name__} fields, "
+                                 f"got {value!r}")
+        return value
     if isinstance(value, str) and hint in _FROM_STRING:
         value = _FROM_STRING[hint](where, value)
     if hint is bool:
@@ -138,13 +169,26 @@ def coerce(where: str, hint: Any, value: Any) -> Any:
     return value
 
 
-def _coerce_tuple(where: str, item: type, value: Any) -> tuple:
-    """A tuple from a YAML list or a comma-separated CLI string (``"12,12"``)."""
+def _coerce_tuple(where: str, args: tuple, value: Any) -> tuple:
+    """A tuple from a YAML list or a comma-separated CLI string (``"12,12"``), for
+    ``tuple[X, ...]`` or a fixed ``tuple[X, Y]``."""
+    value = _split(where, value)
+    if len(args) == 2 and args[1] is Ellipsis:
+        kinds = [args[0]] * len(value)
+    elif len(value) == len(args):
+        kinds = list(args)
+    else:
+        raise ParameterError(f"{where}: expected {len(args)} values, got {len(value)}")
+    return tuple(coerce(f"{where}[{i}]", kind, v)
+                 for i, (kind, v) in enumerate(zip(kinds, value, strict=True)))
+
+
+def _split(where: str, value: Any) -> list | tuple:
     if isinstance(value, str):
-        value = [v.strip() for v in value.split(",") if v.strip()]
+        return [v.strip() for v in value.split(",") if v.strip()]
     if not isinstance(value, (list, tuple)):
         raise ParameterError(f"{where}: expected a list, got {value!r}")
-    return tuple(coerce(f"{where}[{i}]", item, v) for i, v in enumerate(value))
+    return value
 
 
 def _parse_number(kind: type) -> typing.Callable[[str, str], Any]:

@@ -26,15 +26,18 @@ from armrl.trees.params import CRITERION_NAMES, tree_params_from_dict
     ],
 )
 def test_bad_values_name_their_field(field, value):
-    with pytest.raises(ParameterError, match=f"TreeParams.{field}"):
+    with pytest.raises(ParameterError, match=f"TreeParams: parameter '{field}'"):
         TreeParams(**{field: value})
 
 
 def test_forest_params_and_round_trip():
     with pytest.raises(ParameterError, match="n_estimators"):
         ForestParams(n_estimators=0)
-    with pytest.raises(ParameterError, match="tree"):
-        ForestParams(tree={"criterion": "sse"})
+    assert ForestParams(tree={"criterion": "r2"}).tree == TreeParams(criterion="r2")
+    with pytest.raises(ParameterError, match="parameter 'tree'"):
+        ForestParams(tree="sse")
+    with pytest.raises(ParameterError, match="parameter 'depth'"):
+        ForestParams(tree={"depth": 3})
     p = TreeParams(criterion="log_cdf", delta=(0.1, 0.2), max_depth=3)
     assert tree_params_from_dict(p.to_dict()) == p
     with pytest.raises(ParameterError, match="unknown"):

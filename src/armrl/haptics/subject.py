@@ -45,7 +45,6 @@ from typing import ClassVar
 import numpy as np
 from scipy.integrate import cumulative_trapezoid, trapezoid
 
-from armrl.haptics.fields import Items, validate_fields
 from armrl.haptics.kinematics import (
     DEFAULT_GEOMETRY,
     PhantomGeometry,
@@ -60,7 +59,7 @@ from armrl.haptics.minjerk import (
 )
 from armrl.haptics.noise import smooth_noise
 from armrl.haptics.sensors import DEFAULT_ENCODER, SlotEncoder, sense_joint_velocities
-from armrl.params import Interval
+from armrl.params import Interval, Items, validate_fields
 
 PEN_MASS = 0.0843  # kg (thesis §3.3.4)
 GOAL_HALF_WIDTH = 0.0054  # m (thesis §3.3.5)

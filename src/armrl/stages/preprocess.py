@@ -29,13 +29,12 @@ from scipy.ndimage import uniform_filter1d
 
 from armrl.envs.arm import ArmEnv
 from armrl.errors import InputDataError, ParameterError
-from armrl.haptics.fields import Items, validate_fields
 from armrl.haptics.kinematics import PhantomGeometry, cartesian_velocity
 from armrl.haptics.subject import PEN_MASS
 from armrl.io.atomic import atomic_dir
 from armrl.io.rawlogs import LogChecks, RawTrial, SkippedTrial, TrialEntry, read_raw_logs
 from armrl.io.transitions import Transitions, write_transitions
-from armrl.params import Choice, Interval, build_params
+from armrl.params import Choice, Interval, Items, build_params, validate_fields
 from armrl.stages.base import InputSpec, StageContext, StageSpec
 
 STATE_NAMES = ("x", "xdot")

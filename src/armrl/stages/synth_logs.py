@@ -23,12 +23,11 @@ import pyarrow.parquet as pq
 
 from armrl import __version__
 from armrl.errors import InputDataError
-from armrl.haptics.fields import Items, validate_fields
 from armrl.haptics.kinematics import PhantomGeometry
 from armrl.haptics.subject import PEN_MASS, SubjectModel, draw_person, simulate_trial
 from armrl.io.atomic import atomic_dir, atomic_write_text
 from armrl.io.rawlogs import TrialData, TrialEntry, write_index, write_trial
-from armrl.params import Choice, Interval, build_params
+from armrl.params import Choice, Interval, Items, build_params, validate_fields
 from armrl.stages.base import StageContext, StageSpec
 
 GOALS = (0.0528, 0.0726, 0.0792, 0.1017, 0.1081)  # m (thesis §3.3.6)

@@ -107,13 +107,6 @@ def _extra_trees() -> TreeParams:
 
 
 @dataclass(frozen=True)
-class _IsTreeParams:
-    def check(self, where: str, value: Any) -> None:
-        if not isinstance(value, TreeParams):
-            raise ParameterError(f"{where}: must be a TreeParams, got {type(value).__name__}")
-
-
-@dataclass(frozen=True)
 class ForestParams:
     """An averaging ensemble of randomised trees (the FQI ensemble, SPEC 4.5)."""
 
@@ -122,7 +115,7 @@ class ForestParams:
     tree: TreeParams = field(default_factory=_extra_trees)
     """Parameters of every tree (default: extra-trees, binary random splits)."""
 
-    constraints: ClassVar = {"n_estimators": Interval(1), "tree": _IsTreeParams()}
+    constraints: ClassVar = {"n_estimators": Interval(1)}  # tree: its type hint
 
     def __post_init__(self) -> None:
         validate_fields(self, "ForestParams")
