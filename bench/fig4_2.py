@@ -13,7 +13,8 @@ Targets (issue 5): averaged over the combinations, CT-CSIRL learners >= -150
 with success >= 90%, and no worse than the true-reward learners; from the
 zero state the goal is reached; the whole protocol in < 15 min.
 
-    python bench/fig4_2.py [--cycles 500] [--jobs 2] [--combos all|3]
+    python bench/fig4_2.py [--cycles 500] [--jobs 2] [--combos all|3|3.0:0.0726,0.5:0.0726]
+    [--seed 0]
 """
 
 from __future__ import annotations
@@ -78,30 +79,39 @@ def zero_start(cycles: int, seed: int) -> dict:
             "best_steps": float(np.min(res.mean_steps))}
 
 
+def chosen_combos(text: str) -> list[tuple[float, float]]:
+    """``all``, a number of combinations taken evenly, or ``k:goal,k:goal,...``."""
+    combos = list(itertools.product(RESISTANCES, GOALS))
+    if text == "all":
+        return combos
+    if ":" in text:
+        return [(float(k), float(g)) for k, g in (pair.split(":") for pair in text.split(","))]
+    return combos[:: max(1, len(combos) // int(text))][: int(text)]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cycles", type=int, default=500)
     parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--combos", default="all", help="'all' (25) or a number taken evenly")
+    parser.add_argument("--combos", default="all",
+                        help="'all' (25), a number taken evenly, or k:goal pairs, comma-separated")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    combos = list(itertools.product(RESISTANCES, GOALS))
-    if args.combos != "all":
-        combos = combos[:: max(1, len(combos) // int(args.combos))][: int(args.combos)]
+    combos = chosen_combos(args.combos)
     t0 = time.perf_counter()
-    rows = Parallel(n_jobs=args.jobs)(delayed(combination)(k, g, args.cycles, args.seed)
-                                      for k, g in combos)
-    zero = zero_start(2 * args.cycles, args.seed)
-    total = time.perf_counter() - t0
     window = min(50, args.cycles)
     print(f"Fig. 4.2(a): 20 learners x {args.cycles} cycles x 10 evaluation episodes, random "
-          f"starts; last {window} cycles (return / success)")
+          f"starts; last {window} cycles (return / success); rows as they finish")
     print(f"{'k':>4s} {'goal':>7s} {'demo steps':>10s} {'CT-CSIRL':>16s} {'true reward':>16s}"
-          f" {'time':>6s}")
-    for r in rows:
+          f" {'time':>6s}", flush=True)
+    rows = []
+    for r in Parallel(n_jobs=args.jobs, return_as="generator_unordered")(
+            delayed(combination)(k, g, args.cycles, args.seed) for k, g in combos):
+        rows.append(r)
         print(f"{r['k']:4.1f} {r['goal']:7.4f} {r['demo_steps']:10.0f} "
               f"{r['ct_return']:8.1f} / {r['ct_success']:4.0%} "
-              f"{r['true_return']:8.1f} / {r['true_success']:4.0%} {r['time_s']:5.0f}s")
+              f"{r['true_return']:8.1f} / {r['true_success']:4.0%} {r['time_s']:5.0f}s",
+              flush=True)
     mean = {key: np.mean([r[key] for r in rows]) for key in rows[0] if key != "k"}
     spread = {key: np.std([r[key] for r in rows]) for key in ("ct_return", "true_return")}
     print(f"mean over {len(rows)} combinations: CT-CSIRL {mean['ct_return']:.1f} "
@@ -112,6 +122,8 @@ def main() -> None:
     print(f"target CT-CSIRL >= -150 with >= 90% success: {'met' if ok else 'NOT met'}; "
           f"floor CT-CSIRL >= true reward: "
           f"{'met' if mean['ct_return'] >= mean['true_return'] else 'NOT met'}")
+    zero = zero_start(2 * args.cycles, args.seed)
+    total = time.perf_counter() - t0
     print(f"Fig. 4.2(b) zero state, k 3.0, goal 0.1017, 2 learners x {2 * args.cycles} cycles: "
           f"first success at cycles {zero['first_success']} (-1 = never), last-50 return "
           f"{zero['last_return']:.1f}, best evaluation {zero['best_steps']:.0f} steps "
