@@ -12,6 +12,7 @@ the zero state: the cycle of the first success.
 Targets (issue 5): averaged over the combinations, CT-CSIRL learners >= -150
 with success >= 90%, and no worse than the true-reward learners; from the
 zero state the goal is reached; the whole protocol in < 15 min.
+configs/thesis/fig4_2_arm.yaml is the same protocol as an ``armrl run`` manifest.
 
     python bench/fig4_2.py [--cycles 500] [--jobs 2] [--combos all|3|3.0:0.0726,0.5:0.0726]
     [--seed 0]
