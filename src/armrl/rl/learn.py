@@ -62,6 +62,16 @@ class LearnParams(DPGParams):
     actor_warmup : each learner's first that many learning steps update only its critic
         (beyond the thesis; meant for learners biased toward a policy, whose cold
         critic's first gradients pull them off it: :mod:`armrl.rl.dpg`).  0: none.
+
+    Fig. 6.1 (``bench/fig6_1.py --seed 1``: fresh seeds, 120 learners per condition, two
+    source sets; gain over no biasing in mean return over cycles 1-100), near source
+    set 0 / set 1: defaults -4.2% / +31.5%, ``bias_critic`` +12.7% / +41.3%,
+    ``actor_warmup=3000`` +7.4% / +39.0%, both +22.1% / +43.4%; both were also the best
+    for the medium and far sources over cycles 1-100, and far sources' last 20 cycles
+    stay within 10% of no biasing with each (pooled -0.6% / +1.3% / -0.3% / +2.3%).  The
+    head start still fades: a warmed critic does not stop the drift off a good policy
+    once lambda has decayed.  Both stay off by default: with a model library (Ch. 7)
+    ``bias_critic`` was worse on Fig. 7.1's last 20 cycles (-306.7 vs -247.0, one seed).
     """
 
     learners: int = 20
