@@ -86,6 +86,11 @@ def _env_options(f):
     return f
 
 
+_seed = click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+_gamma = click.option("--gamma", type=float, default=None,
+                      help="Discount [default: the domain's].")
+
+
 def _common(f):
     f = click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")(f)
     f = click.option("-v", "--verbose", count=True, help="Print more (repeat for more).")(f)
@@ -115,7 +120,7 @@ def cli(debug: bool) -> None:
               "samples) or evaluation range (policy rollouts).")
 @click.option("--policy", type=click.Path(dir_okay=False), default=None,
               help="Roll out this policy artifact instead of random actions.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@_seed
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
               help="Transitions Parquet file to write.")
 @_common
@@ -156,7 +161,7 @@ Examples:
 @click.option("--format", "fmt", type=click.Choice(["csv", "parquet"]), default="csv",
               show_default=True, help="Trial file format.")
 @click.option("--angles", is_flag=True, help="Also log the joint angles q1..q3.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@_seed
 @_common
 def synth_logs(output, goals, resistances, trials, subjects, fmt, angles, seed, verbose, quiet):
     """Write raw haptic logs of simulated people reaching for goals (synthetic)."""
@@ -286,7 +291,7 @@ Examples:
               help="Evaluation episodes per learner per cycle (true reward).")
 @click.option("--start", type=click.Choice(["random", "zero"]), default="random",
               show_default=True, help="Start states: the domain's evaluation starts, or (0, 0).")
-@click.option("--gamma", type=float, default=None, help="Discount [default: the domain's].")
+@_gamma
 @click.option("--alpha-theta", type=float, default=None, help="Actor step size [domain's].")
 @click.option("--alpha-w", type=float, default=None, help="Critic step size [domain's].")
 @click.option("--alpha-v", type=float, default=None, help="Baseline step size [domain's].")
@@ -312,7 +317,7 @@ Examples:
               help="Biasing rate at the start (eq. 6.3).")
 @click.option("--w-decay", type=float, default=0.001, show_default=True,
               help="Decay of the biasing rate per learning step (eq. 6.3).")
-@click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@_seed
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
               help="Folder for curve.parquet, policy_best/final.joblib, trajectories.parquet.")
 @_common
@@ -354,7 +359,7 @@ Examples:
               help="Random transitions from the simulator, Parquet.")
 @click.option("--algorithm", type=click.Choice(["d-csirl", "t-csirl", "ct-csirl"]),
               default="ct-csirl", show_default=True, help="CSIRL variant (SPEC 4.3).")
-@click.option("--gamma", type=float, default=None, help="Discount [default: the domain's].")
+@_gamma
 @click.option("--max-depth", type=int, default=20, show_default=True,
               help="Depth limit of the score and reward trees.")
 @click.option("--min-leaf", type=int, default=None,
@@ -364,7 +369,7 @@ Examples:
               show_default=True, help="D-CSIRL features: raw states or the one-hot basis.")
 @click.option("--preference/--no-preference", default=None,
               help="Heuristic expert preference, Alg. 4.2 [default: on for d-/t-csirl].")
-@click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@_seed
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
               help="Reward artifact to write (.joblib).")
 @_common
@@ -405,7 +410,7 @@ Examples:
 @click.option("--reward", default=None, metavar="REWARD.joblib|true",
               help="Relabel rewards with a reward artifact or the true reward "
               "[default: the samples' own].")
-@click.option("--gamma", type=float, default=None, help="Discount [default: the domain's].")
+@_gamma
 @click.option("--n-init", type=int, default=100, show_default=True,
               help="Iterations of Alg. 5.3 (state-only trees).")
 @click.option("--n-fqi", type=int, default=5, show_default=True,
@@ -429,7 +434,7 @@ Examples:
               help="pi_tabular's basis [default: the domain's learner basis].")
 @click.option("--jobs", "-j", type=int, default=1, show_default=True,
               help="Workers fitting an ensemble's trees.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@_seed
 @click.option("-o", "--output", required=True, type=click.Path(file_okay=False),
               help="Folder for pi_tree.joblib, pi_tabular.joblib, iterations.parquet, "
               "summary.json.")
@@ -491,7 +496,7 @@ def models():
               help="Relabel the samples' rewards first.")
 @click.option("--policy", default=None, type=click.Path(dir_okay=False),
               help="The task's best policy, kept with its transition model.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@_seed
 @_common
 def models_add(library, samples, kind, model, max_depth, inputs, min_leaf, reject_percentile,
                max_size, fixed_reward, name, reward, policy, seed, verbose, quiet):
@@ -546,7 +551,7 @@ def models_show(library, verbose, quiet):
 @click.option("--episodes", type=int, default=100, show_default=True)
 @click.option("--start", type=click.Choice(["random", "zero"]), default="random",
               show_default=True, help="Start states: the domain's evaluation starts, or (0, 0).")
-@click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@_seed
 @click.option("--json", "as_json", is_flag=True,
               help="Print one JSON object (mean_return, success_rate, mean_steps, ...).")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
