@@ -93,7 +93,7 @@ def test_learn_with_a_library_and_the_learners_own_reward(tmp_path):
     assert added.exit_code == 0, added.output
     bad = invoke("learn", "--env", "arm", "--models", tmp_path / "lib", "--world-reward",
                  "mine", "-o", tmp_path / "bad")
-    assert bad.exit_code != 0 and "mine" in bad.output
+    assert bad.exit_code == 2 and "mine" in bad.output
     out = tmp_path / "out"
     result = invoke("learn", "--env", "arm", "--param", "resistance=3.0", "--reward", "true",
                     "--models", tmp_path / "lib", "--world-reward", "own", "--learners", 2,

@@ -9,7 +9,7 @@ import numpy as np
 from armrl.errors import ParameterError
 from armrl.io.transitions import Transitions
 from armrl.models.library import Entry, Library
-from armrl.models.model import rejected
+from armrl.models.model import rejected as is_rejected
 from armrl.rl.policies import Policy
 
 
@@ -55,11 +55,12 @@ def matching_matrix(lib: Library, kind: str, batches: list[Transitions],
     if not entries:
         raise ParameterError(f"{lib.folder}: the {kind} list is empty")
     models = [lib.model(e) for e in entries]
-    scores = np.array([[m.score(b) for m in models] for b in batches])
+    assessed = np.array([[m.assess(b) for m in models] for b in batches])  # (B, M, 2)
+    scores = assessed[..., 0]
     best, rejected = [], []
-    for i, batch in enumerate(batches):
+    for i in range(len(batches)):
         j = int(np.argmax(scores[i]))
-        rej = models[j].rejects(batch)
+        rej = is_rejected(assessed[i, j, 1])
         rejected.append(rej)
         best.append(None if rej else entries[j].name)
     return MatchingMatrix(kind, [e.name for e in entries], names, scores, best, rejected)
@@ -95,7 +96,7 @@ def match(lib: Library, batch: Transitions, with_samples: bool = True) -> Match:
         return Match(None, None)
     t_entry, t_score, t_margin = _best(lib, "transition", batch)
     found = {"transition_score": t_score, "transition_margin": t_margin}
-    if rejected(t_margin):
+    if is_rejected(t_margin):
         return Match(None, None, **found)
     if lib.fixed_reward:
         return Match(t_entry, None, policy=lib.policy(t_entry), **found)
@@ -103,7 +104,7 @@ def match(lib: Library, batch: Transitions, with_samples: bool = True) -> Match:
         return Match(None, None, **found)
     r_entry, r_score, r_margin = _best(lib, "reward", batch)
     found.update(reward_score=r_score, reward_margin=r_margin)
-    if rejected(r_margin):
+    if is_rejected(r_margin):
         return Match(None, None, **found)
     samples = None
     if with_samples:
@@ -116,7 +117,6 @@ def match(lib: Library, batch: Transitions, with_samples: bool = True) -> Match:
 
 def _best(lib: Library, kind: str, batch: Transitions) -> tuple[Entry, float, float]:
     """The best-scoring model of one list, its score and its rejection margin."""
-    scores = [lib.model(e).score(batch) for e in lib.entries[kind]]
-    i = int(np.argmax(scores))
-    entry = lib.entries[kind][i]
-    return entry, scores[i], lib.model(entry).margin(batch)
+    assessed = [lib.model(e).assess(batch) for e in lib.entries[kind]]
+    i = int(np.argmax([score for score, _ in assessed]))
+    return lib.entries[kind][i], *assessed[i]

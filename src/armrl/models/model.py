@@ -80,6 +80,11 @@ class TaskModel:
         X = np.column_stack([tr.s, tr.a])[:, list(self.inputs)]
         return self.tree.log_prob(X, targets(tr, self.kind))
 
+    def assess(self, tr: Transitions) -> tuple[float, float]:
+        """:meth:`score` and :meth:`margin` of a batch from one log-likelihood pass."""
+        ll = self.log_likelihood(tr)
+        return float(np.mean(ll) - self.baseline), float(np.median(ll) - self.reject_below)
+
     def score(self, tr: Transitions) -> float:
         """Baseline-adjusted mean log-likelihood per sample (Tables 6.1-6.4)."""
         return float(np.mean(self.log_likelihood(tr)) - self.baseline)
@@ -87,7 +92,7 @@ class TaskModel:
     def margin(self, tr: Transitions) -> float:
         """The batch's median log-likelihood minus the model's p_reject: what §7.2's
         rejection tests (below zero rejects)."""
-        return float(np.median(self.log_likelihood(tr)) - self.reject_below)
+        return self.assess(tr)[1]
 
     def rejects(self, tr: Transitions) -> bool:
         """§7.2: the batch's median log-likelihood is below the model's p_reject (less a
