@@ -4,20 +4,30 @@ from __future__ import annotations
 
 import numpy as np
 
+from armrl.errors import ParameterError
+
 
 class Box:
     """A box ``[low, high]`` in R^d (float64), like ``gymnasium.spaces.Box``.
 
     Parameters
     ----------
-    low, high : (d,) bounds, ``low <= high``.
+    low, high : (d,) bounds of equal shape, ``low <= high`` (infinite bounds are allowed,
+        NaN is not).
+
+    Raises
+    ------
+    ParameterError
+        If the shapes differ, a bound is NaN or ``low > high`` somewhere.
     """
 
     def __init__(self, low, high) -> None:
         self.low = np.asarray(low, dtype=np.float64).ravel()
         self.high = np.asarray(high, dtype=np.float64).ravel()
-        if self.low.shape != self.high.shape or np.any(self.low > self.high):
-            raise ValueError(f"Box needs low <= high of equal shape, got {self.low}, {self.high}")
+        if (self.low.shape != self.high.shape or np.isnan(self.low).any()
+                or np.isnan(self.high).any() or np.any(self.low > self.high)):
+            raise ParameterError(f"Box: low {self.low.tolist()} and high {self.high.tolist()} "
+                                 "must have the same shape, no NaN and low <= high")
         self.shape = self.low.shape
         self.dtype = np.dtype(np.float64)
 
