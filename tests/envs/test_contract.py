@@ -6,6 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from armrl.envs import ENVS, make_env
+from armrl.errors import ParameterError
 
 CONFIGS = [
     ("arm", {"resistance": 3.0, "goal": 0.0792, "start": "random"}),
@@ -116,3 +117,17 @@ def test_truncation_at_the_time_limit(name, params):
     _, _, terminated, truncated, _ = batch.step(np.zeros((3, len(env.action_names))))
     assert np.all(terminated | truncated)
     assert batch.done.all()
+
+
+@pytest.mark.parametrize(("name", "params"), CONFIGS, ids=IDS)
+def test_the_batch_draws_from_the_generator_passed_in(name, params):
+    env = make_env(name, **params)
+    rng = np.random.default_rng(4)
+    batch = env.vector(6, rng=rng)
+    assert batch.rng is rng and batch.subset(np.arange(6) < 3).rng is rng
+    s = batch.reset(start="sampling")
+    np.testing.assert_array_equal(s, env.vector(6, rng=np.random.default_rng(4)).reset(
+        start="sampling"))
+    np.testing.assert_array_equal(s, env.vector(6).reset(seed=4, start="sampling"))
+    with pytest.raises(ParameterError, match="rng: expected a numpy Generator"):
+        env.vector(2, rng=4)

@@ -143,9 +143,10 @@ class ArmrlEnv:
         self._state = s2[0]
         return self._state.copy(), reward, terminated, truncated, {"action": a[0]}
 
-    def vector(self, n: int) -> VectorEnv:
-        """The batch form: ``n`` copies of this environment stepped together."""
-        return VectorEnv(self, n)
+    def vector(self, n: int, rng: np.random.Generator | None = None) -> VectorEnv:
+        """The batch form: ``n`` copies of this environment stepped together, drawing their
+        starts from ``rng`` (a fresh unseeded generator if None; see :class:`VectorEnv`)."""
+        return VectorEnv(self, n, rng)
 
     def __repr__(self) -> str:
         args = ", ".join(f"{k}={v!r}" for k, v in self.params.items())
@@ -158,14 +159,24 @@ class VectorEnv:
     There is no auto-reset: after an environment's episode ends, the caller
     resets it (``reset(mask=...)``) or ignores its further output.
     ``done`` tracks which episodes have ended since their last reset.
+
+    Parameters
+    ----------
+    env : the environment copied ``n`` times.
+    n : number of environments, at least 1.
+    rng : the generator every start is drawn from (kept as ``self.rng``, used
+        as given, not copied); None: a fresh unseeded one.  As in Gymnasium,
+        ``reset(seed=...)`` replaces it by ``np.random.default_rng(seed)``.
     """
 
-    def __init__(self, env: ArmrlEnv, n: int) -> None:
+    def __init__(self, env: ArmrlEnv, n: int, rng: np.random.Generator | None = None) -> None:
         if n < 1:
             raise ParameterError(f"n: a batch needs at least one environment, got {n}")
+        if rng is not None and not isinstance(rng, np.random.Generator):
+            raise ParameterError(f"rng: expected a numpy Generator or None, got {rng!r}")
         self.env = env
         self.n = n
-        self.rng = np.random.default_rng()
+        self.rng = np.random.default_rng() if rng is None else rng
         self.state = np.zeros((n, len(env.state_names)))
         self.elapsed = np.zeros(n, dtype=np.int64)
         self.done = np.zeros(n, dtype=bool)
@@ -188,8 +199,8 @@ class VectorEnv:
     def subset(self, keep: np.ndarray) -> VectorEnv:
         """A batch of the environments selected by the mask ``keep``, mid-episode, sharing
         this batch's generator (finished episodes can leave a batch)."""
-        out = VectorEnv(self.env, int(np.count_nonzero(keep)))
-        out.rng, out.state = self.rng, self.state[keep]
+        out = VectorEnv(self.env, int(np.count_nonzero(keep)), self.rng)
+        out.state = self.state[keep]
         out.elapsed, out.done = self.elapsed[keep], self.done[keep]
         return out
 

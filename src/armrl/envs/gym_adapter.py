@@ -84,15 +84,15 @@ class GymnasiumEnv(ArmrlEnv):
         flag = terminated if self._options["success"] == "terminated" else truncated
         return np.asarray(flag, dtype=bool)
 
-    def vector(self, n: int) -> VectorEnv:
-        return LoopVectorEnv(self, n)
+    def vector(self, n: int, rng: np.random.Generator | None = None) -> VectorEnv:
+        return LoopVectorEnv(self, n, rng)
 
 
 class LoopVectorEnv(VectorEnv):
     """The batch form of a wrapped Gymnasium environment: ``n`` copies in a Python loop."""
 
-    def __init__(self, env: GymnasiumEnv, n: int) -> None:
-        super().__init__(env, n)
+    def __init__(self, env: GymnasiumEnv, n: int, rng: np.random.Generator | None = None) -> None:
+        super().__init__(env, n, rng)
         self.copies = [GymnasiumEnv(env.env_id, **env._options, **env._make_kwargs)
                        for _ in range(n)]
 
@@ -113,9 +113,9 @@ class LoopVectorEnv(VectorEnv):
 
     def subset(self, keep: np.ndarray) -> LoopVectorEnv:
         out = object.__new__(LoopVectorEnv)
-        VectorEnv.__init__(out, self.env, int(np.count_nonzero(keep)))
+        VectorEnv.__init__(out, self.env, int(np.count_nonzero(keep)), self.rng)
         out.copies = [c for c, k in zip(self.copies, keep, strict=True) if k]
-        out.rng, out.state = self.rng, self.state[keep]
+        out.state = self.state[keep]
         out.elapsed, out.done = self.elapsed[keep], self.done[keep]
         return out
 

@@ -89,8 +89,7 @@ def run_episodes(env: ArmrlEnv, act: ActFn, width: int, rng: np.random.Generator
                                                                  env.max_episode_steps)
     if horizon < 1:
         raise ParameterError(f"episode_steps: must be >= 1, got {horizon}")
-    batch = env.vector(width)
-    batch.rng = rng
+    batch = env.vector(width, rng=rng)
     s = batch.reset(start=start)
     d_s, d_a = len(env.state_names), len(env.action_names)
     S, S2 = np.empty((horizon, width, d_s)), np.empty((horizon, width, d_s))
@@ -184,8 +183,7 @@ def _outcomes(env: ArmrlEnv, act_rows, first: int, width: int, rng: np.random.Ge
               start: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Return, success and length of ``width`` episodes; an episode leaves the batch when
     it ends, so the batch shrinks to the episodes still running."""
-    batch = env.vector(width)
-    batch.rng = rng
+    batch = env.vector(width, rng=rng)
     s = batch.reset(start=start)
     rows = np.arange(width)
     returns, steps = np.zeros(width), np.zeros(width, dtype=np.int64)
