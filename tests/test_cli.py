@@ -1,5 +1,6 @@
 """The command line: help, version, errors as one line with exit code 2, a real subprocess."""
 
+import json
 import shutil
 import subprocess
 import sys
@@ -167,3 +168,56 @@ def test_a_bad_parquet_file_is_one_line_naming_file_and_column(tmp_path):
         assert result.exit_code == 2
         line = result.stderr.strip()
         assert "\n" not in line and message in line and name in line
+
+
+def _stage_commands():
+    from armrl.cli import models
+    from armrl.stages import STAGES
+
+    for spec in STAGES.values():
+        if spec.command:
+            group = models if spec.command.name.startswith("models ") else cli
+            yield spec, group.commands[spec.command.name.split()[-1]]
+
+
+@pytest.mark.parametrize(("spec", "command"), list(_stage_commands()),
+                         ids=lambda x: getattr(x, "name", ""))
+def test_each_stage_commands_options_are_its_params_fields_with_no_default_of_their_own(
+        spec, command):
+    import dataclasses
+    import typing
+
+    from armrl.params import field_docs
+
+    hints = typing.get_type_hints(spec.params)
+    offered = {f.name: f for f in dataclasses.fields(spec.params)
+               if f.name not in spec.command.fixed and not dataclasses.is_dataclass(hints[f.name])}
+    options = {p.name[2:]: p for p in command.params if p.name.startswith("p_")}
+    assert set(options) == set(offered)
+    docs = field_docs(spec.params)
+    for name, option in options.items():
+        assert option.default is None, name  # absent: the dataclass default, not the CLI's
+        assert docs.get(name), f"{spec.params.__name__}.{name} has no docstring entry"
+        default = offered[name].default
+        if default not in (None, dataclasses.MISSING, ()):
+            assert "[default: " in option.help, name
+    inputs = {p.name[2:] for p in command.params if p.name.startswith("i_")}
+    assert inputs == {k for k, v in spec.inputs.items() if not v.manifest_only}
+    rest = {p.name for p in command.params if not p.name.startswith(("p_", "i_"))}
+    assert rest <= {"output", "env", "param", "seed", "as_json", "verbose", "quiet"}
+
+
+def test_quiet_and_verbose_work_before_the_command_too(tmp_path):
+    loud = invoke("sample", "--env", "arm", "--n", 10, "-o", tmp_path / "a.parquet")
+    quiet = invoke("-q", "sample", "--env", "arm", "--n", 10, "-o", tmp_path / "b.parquet")
+    assert loud.exit_code == quiet.exit_code == 0
+    assert "wrote 10 transitions" in loud.stdout and quiet.stdout == ""
+    assert (tmp_path / "b.parquet").read_bytes() == (tmp_path / "a.parquet").read_bytes()
+
+
+def test_a_given_option_overrides_the_dataclass_default_and_json_prints_the_summary(tmp_path):
+    result = invoke("sample", "--env", "mountaincar", "--n", 25, "--episode-steps", 5,
+                    "--json", "-o", tmp_path / "t.parquet")
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert summary["transitions"] == 25 and summary["episodes"] == 5

@@ -32,7 +32,7 @@ class Interval:
     open_low: bool = False
 
     def check(self, where: str, value: Any) -> None:
-        if self.open_low and value <= self.low:
+        if self.low is not None and self.open_low and value <= self.low:
             raise ParameterError(f"{where}: must be > {self.low}, got {value}")
         if self.low is not None and value < self.low:
             raise ParameterError(f"{where}: must be >= {self.low}, got {value}")
@@ -118,6 +118,71 @@ def validate_fields(obj: Any, where: str) -> None:
         if f.name in constraints and value is not None:
             constraints[f.name].check(label, value)
         object.__setattr__(obj, f.name, value)
+
+
+def field_docs(cls: type) -> dict[str, str]:
+    """Each field's text in the numpydoc ``Attributes`` sections of ``cls`` and its bases.
+
+    An entry is ``name : text`` (or ``a, b : text`` for several fields), continued
+    on more indented lines.  Where a subclass documents a field again, its text wins.
+    """
+    docs: dict[str, str] = {}
+    for klass in reversed(cls.__mro__):
+        docs.update(_attributes(klass.__dict__.get("__doc__") or ""))
+    return docs
+
+
+def first_sentence(text: str) -> str:
+    """The text up to its first full stop outside parentheses (for one-line help)."""
+    depth = 0
+    for i, ch in enumerate(text):
+        depth += {"(": 1, ")": -1}.get(ch, 0)
+        if ch == "." and depth == 0 and _SENTENCE_END.match(text, i + 1):
+            return text[: i + 1]
+    return text
+
+
+def _attributes(doc: str) -> dict[str, str]:
+    lines = doc.expandtabs().splitlines()
+    heads = [i for i, line in enumerate(lines[:-1])
+             if line.strip() == "Attributes" and set(lines[i + 1].strip()) == {"-"}]
+    out: dict[str, str] = {}
+    if not heads:
+        return out
+    names: list[str] = []
+    base = None
+    for line in lines[heads[0] + 2:]:
+        if not line.strip():
+            break
+        indent = len(line) - len(line.lstrip())
+        entry = _ENTRY.match(line.strip())
+        if entry and (base is None or indent == base):
+            base = indent
+            names = [n.strip() for n in entry.group(1).split(",")]
+            out.update(dict.fromkeys(names, entry.group(2).strip()))
+        elif names and indent > (base or 0):
+            for n in names:
+                out[n] += " " + line.strip()
+        else:
+            break
+    return _unpack({k: " ".join(v.replace("``", "").split()) for k, v in out.items()})
+
+
+def _unpack(docs: dict[str, str]) -> dict[str, str]:
+    """Split entries packed on one line (``mass : pen mass (kg); l1, l2 : link lengths``)."""
+    out = {}
+    for names, text in docs.items():
+        parts = _PACKED.split(text)
+        out[names] = parts[0].rstrip(";").strip()
+        for more, rest in zip(parts[1::2], parts[2::2], strict=True):
+            out.update(dict.fromkeys([n.strip() for n in more.split(",")],
+                                     rest.rstrip(";").strip()))
+    return out
+
+
+_SENTENCE_END = re.compile(r"$|\s+[A-Z(]")
+_PACKED = re.compile(r";\s+([a-z_]\w*(?:,\s*[a-z_]\w*)*)\s+:\s+")
+_ENTRY = re.compile(r"^([A-Za-z_]\w*(?:\s*,\s*[A-Za-z_]\w*)*)\s+:\s+(.*)$")
 
 
 def params_dict(params: Any) -> dict[str, Any]:

@@ -35,7 +35,7 @@ def test_fqi_command_writes_both_policies_that_evaluate_accepts(tmp_path):
         assert smp.exit_code == 0
 
 
-def test_fqi_refuses_samples_with_unknown_rewards_unless_relabelled(tmp_path):
+def test_fqi_refuses_unknown_own_rewards_and_recomputes_the_true_ones_by_default(tmp_path):
     invoke("sample", "--env", "arm", "--n", 100, "-o", tmp_path / "t.parquet")
     table = pq.read_table(tmp_path / "t.parquet")
     import pyarrow as pa
@@ -43,12 +43,15 @@ def test_fqi_refuses_samples_with_unknown_rewards_unless_relabelled(tmp_path):
     col = table.column_names.index("r")
     table = table.set_column(col, "r", pa.array([None] * 100, pa.float64()))
     pq.write_table(table, tmp_path / "demos.parquet")
-    result = invoke("fqi", "--samples", tmp_path / "demos.parquet", "-o", tmp_path / "f")
+    result = invoke("fqi", "--samples", tmp_path / "demos.parquet", "--reward", "own",
+                    "-o", tmp_path / "f")
     assert result.exit_code == 2 and "row 0, column 'r': unknown reward" in result.stderr
     assert not (tmp_path / "f").exists()
-    again = invoke("fqi", "--samples", tmp_path / "demos.parquet", "--reward", "true",
-                   "--n-init", 1, "--n-fqi", 0, "-o", tmp_path / "f")
-    assert again.exit_code == 0, again.output
+    for reward in (["--reward", "true"], []):  # the true reward is the default
+        again = invoke("fqi", "--samples", tmp_path / "demos.parquet", *reward,
+                       "--n-init", 1, "--n-fqi", 0, "-o", tmp_path / "f", "--json")
+        assert again.exit_code == 0, again.output
+        assert json.loads(again.stdout)["transitions"] == 100
 
 
 def test_fqi_as_a_manifest_stage(tmp_path):
@@ -68,17 +71,20 @@ def test_fqi_as_a_manifest_stage(tmp_path):
 def test_fqi_command_takes_the_split_and_rule_and_records_them(tmp_path):
     from armrl.errors import ParameterError
     from armrl.rl.policies import load_policy
-    from armrl.stages.fqi import fqi_command
+    from armrl.stages import STAGES, command_context
+
+    def fqi(out, **values):
+        ctx = command_context(STAGES["fqi"], {"n_init": 2, "n_fqi": 1, **values},
+                              {"samples": (str(tmp_path / "r.parquet"),), "reward": "true"},
+                              output=str(out))
+        return STAGES["fqi"].run(ctx)
 
     invoke("sample", "--env", "cartpole", "--n", 300, "-o", tmp_path / "r.parquet")
-    fqi_command([str(tmp_path / "r.parquet")], str(tmp_path / "f"), reward="true", seed=0,
-                n_init=2, n_fqi=1, split="ternary", rule="midpoint")
+    fqi(tmp_path / "f", split="ternary", rule="midpoint")
     pi = load_policy(tmp_path / "f/pi_tree.joblib")
     assert pi.rule == "midpoint" and pi.leaf_action is not None
-    default = tmp_path / "g"
-    fqi_command([str(tmp_path / "r.parquet")], str(default), reward="true", seed=0,
-                n_init=2, n_fqi=1)
-    assert load_policy(default / "pi_tree.joblib").rule == "data"
+    fqi(tmp_path / "g")
+    assert load_policy(tmp_path / "g/pi_tree.joblib").rule == "data"
     with pytest.raises(ParameterError, match="split"):
-        fqi_command([str(tmp_path / "r.parquet")], str(tmp_path / "h"), reward="true",
-                    seed=0, split="quaternary")
+        fqi(tmp_path / "h", split="quaternary")
+    assert not (tmp_path / "h").exists()

@@ -1,7 +1,7 @@
 """The stage registry: name -> StageSpec.  A new stage is one module plus one line here."""
 
 from armrl.stages import evaluate, expert, fqi, irl, learn, models, preprocess, sample, synth_logs
-from armrl.stages.base import InputSpec, StageContext, StageSpec
+from armrl.stages.base import Command, InputSpec, StageContext, StageSpec, command_context
 
 STAGES: dict[str, StageSpec] = {
     "synth_logs": synth_logs.STAGE,
@@ -16,4 +16,4 @@ STAGES: dict[str, StageSpec] = {
     "match": models.MATCH_STAGE,
 }
 
-__all__ = ["STAGES", "InputSpec", "StageContext", "StageSpec"]
+__all__ = ["STAGES", "Command", "InputSpec", "StageContext", "StageSpec", "command_context"]

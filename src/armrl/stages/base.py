@@ -1,30 +1,51 @@
-"""What a stage is: declared parameters, inputs and outputs, and a function.
+"""What a stage is: declared parameters, inputs and outputs, one ``run``, and its command.
 
-A stage module defines a frozen params dataclass, a plain library function
-(inputs and params to outputs), and one :class:`StageSpec` that adapts it
-to the runner.  Adding a stage = one module plus one line in
-``armrl.stages.STAGES``.
+A stage module defines a frozen params dataclass, a ``run(ctx) -> summary`` and
+one :class:`StageSpec`.  The manifest runner and the command line call the same
+``run``: the runner with the task's context and paths inside the stage folder,
+the command line with the paths the user named (:func:`command_context`).  The
+command's options are generated from the params dataclass (``armrl.cli``), so a
+default exists once.  Adding a stage with its command is one module plus one line
+in ``armrl.stages.STAGES``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import json
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from armrl.envs import make_env
+from armrl.envs import make_env, parse_param_strings
 from armrl.envs.core import ArmrlEnv
+from armrl.errors import ParameterError
+from armrl.params import build_params
+
+InputValue = Path | tuple[Path, ...] | str | None
+Progress = Callable[[int, int], None]  # (done, total)
 
 
 @dataclass(frozen=True)
 class InputSpec:
-    """A named input of a stage: a file or folder produced upstream or given by the user."""
+    """A named input of a stage: a file or folder produced upstream or given by the user.
+
+    Attributes
+    ----------
+    help : what the input is.
+    optional : the stage runs without it.
+    many : on the command line the option may be repeated (the files are joined in order).
+    words : words accepted instead of a path (e.g. ``"true"``: the true reward).
+    manifest_only : not offered on the command line (where a repeated option says it).
+    """
 
     help: str
     optional: bool = False
+    many: bool = False
+    words: tuple[str, ...] = ()
+    manifest_only: bool = False
 
 
 @dataclass(frozen=True)
@@ -33,29 +54,84 @@ class StageContext:
 
     Attributes
     ----------
-    task : task name; domain, env_params : the task's environment.
+    task : task name (None on the command line); domain, env_params : the task's
+        environment (domain None when the stage was given none).
     params : the stage's validated params dataclass.
-    inputs : input name -> path (None for an unbound optional input).
-    outputs : output name -> path to write (inside a temporary folder that
-        the runner renames into place once the stage succeeds).
-    seed : this stage's seed, derived from the manifest seed, task and stage.
+    inputs : input name -> path, tuple of paths (a repeated option), one of the
+        input's ``words``, or None (an unbound optional input).
+    outputs : output name -> path to write, or None where nobody asked for it (the
+        command line writes only what ``-o`` names); the manifest runner gives every
+        output, inside a temporary folder renamed into place once the stage succeeds.
+    seed : this stage's seed (the manifest's derives from its seed, task and stage).
+    progress : called as ``progress(done, total)`` by long loops, if given.
     """
 
-    task: str
-    domain: str
+    task: str | None
+    domain: str | None
     env_params: dict[str, Any]
     params: Any
-    inputs: dict[str, Path | None]
-    outputs: dict[str, Path]
+    inputs: dict[str, InputValue]
+    outputs: dict[str, Path | None]
     seed: int
+    progress: Progress | None = None
 
     def make_env(self) -> ArmrlEnv:
         """The task's environment."""
+        if self.domain is None:
+            raise ParameterError("this stage needs an environment (--env NAME --param K=V)")
         return make_env(self.domain, **self.env_params)
 
     def rng(self) -> np.random.Generator:
         """A fresh generator from this stage's seed."""
         return np.random.default_rng(self.seed)
+
+    def paths(self, *names: str) -> list[Path]:
+        """Every path bound to the inputs ``names``, in order (unbound ones skipped)."""
+        out: list[Path] = []
+        for name in names:
+            value = self.inputs.get(name)
+            out += list(value) if isinstance(value, tuple) else [value] if value else []
+        return out
+
+
+@dataclass(frozen=True)
+class Command:
+    """How a stage is offered as an ``armrl`` subcommand.
+
+    Attributes
+    ----------
+    name : the command (``"synth-logs"``; ``"models add"`` inside a group).
+    examples : the examples printed under ``--help``.
+    output : the output that ``-o`` names; ``"*"``: ``-o`` is a folder holding every
+        output under its stage file name; None: no ``-o``.
+    output_help : help of ``-o``; output_required : whether ``-o`` must be given.
+    env : the command takes ``--env NAME`` and ``--param KEY=VALUE``.
+    argument : the input given as a positional argument.
+    in_place : the argument is a folder the stage updates in place (its input if it
+        exists, and its output).
+    fixed : params the command sets itself and does not offer (e.g. no task to select).
+    options : param or input name -> option name, where it is not ``--<name>``.
+    seeded : the command takes ``--seed``.
+    render : ``render(summary, ctx)``, the run's summary as printed (default: JSON).
+    """
+
+    name: str
+    examples: str = ""
+    output: str | None = None
+    output_help: str = ""
+    output_required: bool = True
+    env: bool = False
+    argument: str | None = None
+    in_place: bool = False
+    fixed: Mapping[str, Any] = field(default_factory=dict)
+    options: Mapping[str, str] = field(default_factory=dict)
+    seeded: bool = True
+    render: Callable[[dict, StageContext], str] = lambda summary, ctx: json.dumps(
+        summary, sort_keys=True)
+
+    def option(self, name: str) -> str:
+        """The command-line option of a param or input."""
+        return self.options.get(name, "--" + name.replace("_", "-"))
 
 
 @dataclass(frozen=True)
@@ -65,10 +141,12 @@ class StageSpec:
     Attributes
     ----------
     name : registry name, used by ``uses:`` in manifests.
+    help : one line on what it computes (the command's help too).
     params : frozen dataclass of parameters (with defaults and ``constraints``).
     run : ``run(ctx) -> summary`` (a small JSON-able dict recorded in stage.json).
     outputs : output name -> file or folder name inside the stage folder.
     inputs : input name -> InputSpec.
+    command : how it is offered on the command line (None: manifests only).
     """
 
     name: str
@@ -77,3 +155,43 @@ class StageSpec:
     run: Callable[[StageContext], dict]
     outputs: dict[str, str]
     inputs: dict[str, InputSpec] = field(default_factory=dict)
+    command: Command | None = None
+
+
+def command_context(spec: StageSpec, values: Mapping[str, Any],
+                    inputs: Mapping[str, str | Iterable[str] | None], *,
+                    output: str | None = None, env: str | None = None,
+                    env_params: Iterable[str] = (), seed: int = 0,
+                    progress: Progress | None = None) -> StageContext:
+    """The context of one stage run from the command line.
+
+    Parameters
+    ----------
+    values : the params the user gave (strings are converted; absent: the default).
+    inputs : input name -> path, repeated paths or one of the input's words.
+    output : the ``-o`` path (see :attr:`Command.output`).
+    env, env_params : ``--env`` and its ``--param KEY=VALUE`` strings.
+    """
+    cmd = spec.command
+    params = build_params(spec.params, {**values, **cmd.fixed}, f"armrl {cmd.name}")
+    bound = {name: _input(spec.inputs[name], value) for name, value in inputs.items()}
+    outputs: dict[str, Path | None] = dict.fromkeys(spec.outputs)
+    if cmd.in_place:
+        folder = Path(bound[cmd.argument])
+        bound[cmd.argument] = folder if folder.exists() else None
+        outputs[cmd.output] = folder
+    elif output is not None and cmd.output == "*":
+        outputs = {name: Path(output) / rel for name, rel in spec.outputs.items()}
+    elif output is not None:
+        outputs[cmd.output] = Path(output)
+    env_kwargs = parse_param_strings(env_params) if env else {}
+    return StageContext(task=None, domain=env, env_params=env_kwargs, params=params,
+                        inputs=bound, outputs=outputs, seed=seed, progress=progress)
+
+
+def _input(spec: InputSpec, value: str | Iterable[str] | None) -> InputValue:
+    if value is None or value == ():
+        return None
+    if isinstance(value, str):
+        return value if value in spec.words else Path(value)
+    return tuple(Path(v) for v in value)

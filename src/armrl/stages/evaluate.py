@@ -9,15 +9,14 @@ from typing import ClassVar
 
 import numpy as np
 
-from armrl.envs import make_env, parse_param_strings
 from armrl.envs.core import ArmrlEnv
 from armrl.io.atomic import atomic_write_text
 from armrl.io.transitions import write_transitions
-from armrl.params import Choice, Interval, build_params
+from armrl.params import Choice, Interval
 from armrl.rl.learn import START_CHOICES
 from armrl.rl.policies import load_policy
 from armrl.rl.rollout import EpisodeBatch, checked_act, evaluate, to_transitions
-from armrl.stages.base import InputSpec, StageContext, StageSpec
+from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
 
 
 @dataclass(frozen=True)
@@ -54,26 +53,30 @@ def evaluate_policy(env: ArmrlEnv, policy_path: str | os.PathLike, params: Evalu
             "min_return": float(ev.returns.min()), "max_return": float(ev.returns.max())}
 
 
-def evaluate_to_files(env_name: str, param_strings, policy_path: str, *, seed: int,
-                      trajectories: str | None = None, **values) -> dict:
-    """``armrl evaluate``."""
-    env = make_env(env_name, **parse_param_strings(param_strings))
-    params = build_params(EvaluateParams, values, "evaluate")
-    return evaluate_policy(env, policy_path, params, np.random.default_rng(seed), trajectories)
-
-
 def run(ctx: StageContext) -> dict:
     summary = evaluate_policy(ctx.make_env(), ctx.inputs["policy"], ctx.params, ctx.rng(),
-                              ctx.outputs["trajectories"])
-    atomic_write_text(ctx.outputs["evaluation"], json.dumps(summary, indent=2) + "\n")
+                              ctx.outputs.get("trajectories"))
+    if ctx.outputs.get("evaluation"):
+        atomic_write_text(ctx.outputs["evaluation"], json.dumps(summary, indent=2) + "\n")
     return summary
+
+
+def _render(summary: dict, ctx: StageContext) -> str:
+    return (f"{summary['episodes']} episodes: mean return {summary['mean_return']:.2f} "
+            f"(min {summary['min_return']:.1f}, max {summary['max_return']:.1f}), "
+            f"success {summary['success_rate']:.0%}, mean steps {summary['mean_steps']:.1f}")
 
 
 STAGE = StageSpec(
     name="evaluate",
-    help="evaluate a policy on the task's true reward",
+    help="Evaluate a saved policy on the true reward: return, success rate, steps.",
     params=EvaluateParams,
     run=run,
     outputs={"evaluation": "evaluation.json", "trajectories": "trajectories.parquet"},
-    inputs={"policy": InputSpec("policy artifact to evaluate")},
+    inputs={"policy": InputSpec("policy artifact (from learn, fqi or models)")},
+    command=Command(
+        "evaluate", env=True, output="trajectories", output_required=False, render=_render,
+        output_help="Write the evaluation episodes as transitions (Parquet).", examples="""\
+  armrl evaluate --policy out/policy_best.joblib --env arm --param resistance=3.0 \\
+      --param goal=0.0792 --episodes 100 --json"""),
 )

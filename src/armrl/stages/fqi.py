@@ -1,89 +1,69 @@
-"""Stage ``fqi``: continuous-action Fitted Q-Iteration on stored transitions (SPEC 4.5)."""
+"""Stage ``fqi``: continuous-action Fitted Q-Iteration on stored transitions (Alg. 5.3, 5.4)."""
 
 from __future__ import annotations
 
 import json
-import os
-from pathlib import Path
 
 import numpy as np
 
-from armrl.envs import make_env
-from armrl.envs.core import ArmrlEnv
-from armrl.errors import InputDataError
 from armrl.io.atomic import atomic_write_text
 from armrl.io.tables import write_table
-from armrl.io.transitions import Transitions, concat_transitions, read_transitions
-from armrl.params import build_params, params_dict
+from armrl.params import params_dict
 from armrl.rl.fqi import FQIParams, fitted_q_iteration
 from armrl.rl.policies import save_policy
-from armrl.rl.reward import load_reward
-from armrl.stages.base import InputSpec, StageContext, StageSpec
-
-OUTPUTS = {"pi_tree": "pi_tree.joblib", "pi_tabular": "pi_tabular.joblib",
-           "iterations": "iterations.parquet", "summary": "summary.json"}
-
-
-def rewards_for(samples: Transitions, env: ArmrlEnv, reward: str | os.PathLike | None,
-                where: str) -> np.ndarray:
-    """The rewards FQI backs up: a reward artifact's, the environment's true reward
-    (``"true"``), or the samples' own (``None``; every one must then be known)."""
-    if reward is None:
-        missing = np.flatnonzero(~np.isfinite(samples.r))
-        if missing.size:
-            raise InputDataError(f"{where}: row {missing[0]}, column 'r': unknown reward; give "
-                                 "--reward REWARD.joblib or --reward true to relabel")
-        return samples.r
-    if str(reward) == "true":
-        return env.outcome(samples.s, samples.a, samples.s2)[0]
-    return load_reward(reward).reward(samples.s, samples.a)
-
-
-def fqi_to_folder(sample_paths: list, out_dir: str | os.PathLike, params: FQIParams,
-                  rng: np.random.Generator, reward: str | os.PathLike | None = None,
-                  progress=None) -> dict:
-    """Read and join the samples, relabel, run FQI, write the outputs; returns the summary."""
-    samples = concat_transitions([read_transitions(p) for p in sample_paths],
-                                 [str(p) for p in sample_paths])
-    if not samples.domain:
-        raise InputDataError(f"{sample_paths[0]}: metadata names no domain")
-    env = make_env(samples.domain, **samples.params)
-    r = rewards_for(samples, env, reward, str(sample_paths[0]))
-    result = fitted_q_iteration(samples, env, params, rng, reward=r, progress=progress)
-    out = {k: Path(out_dir) / v for k, v in OUTPUTS.items()}
-    meta = {**params_dict(params), "samples": [str(p) for p in sample_paths],
-            "reward": None if reward is None else str(reward)}
-    save_policy(out["pi_tree"], result.pi_tree, meta)
-    save_policy(out["pi_tabular"], result.pi_tabular, meta)
-    write_table(out["iterations"], result.log, meta=meta)
-    summary = {"transitions": len(samples), "domain": env.name, "env_params": env.params,
-               **result.settings, "time_s": float(np.sum(result.log["time_s"])),
-               "last": {k: v[-1] for k, v in result.log.items()}}
-    atomic_write_text(out["summary"], json.dumps(summary, indent=2) + "\n")
-    return summary
-
-
-def fqi_command(samples: list[str], out_dir: str, *, reward: str | None, seed: int,
-                progress=None, **values) -> dict:
-    """``armrl fqi``."""
-    params = build_params(FQIParams, values, "fqi")
-    return fqi_to_folder(samples, out_dir, params, np.random.default_rng(seed), reward, progress)
+from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
+from armrl.stages.samples import REWARD_HELP, REWARD_WORDS, read_samples, rewards_for, samples_env
 
 
 def run(ctx: StageContext) -> dict:
-    paths = [p for key in ("samples", "more_samples") if (p := ctx.inputs.get(key))]
-    return fqi_to_folder(paths, ctx.outputs["pi_tree"].parent, ctx.params, ctx.rng(),
-                         ctx.inputs.get("reward") or "true")
+    """Read and join the samples, relabel them, run FQI, write the outputs; returns the
+    summary."""
+    paths = ctx.paths("samples", "more_samples")
+    samples = read_samples(paths)
+    env = samples_env(samples)
+    reward = ctx.inputs.get("reward")
+    r = rewards_for(samples, env, reward, str(paths[0]))
+    result = fitted_q_iteration(samples, env, ctx.params, ctx.rng(), reward=r,
+                                progress=ctx.progress)
+    meta = {**params_dict(ctx.params), "samples": [str(p) for p in paths],
+            "reward": "true" if reward is None else str(reward)}
+    save_policy(ctx.outputs["pi_tree"], result.pi_tree, meta)
+    save_policy(ctx.outputs["pi_tabular"], result.pi_tabular, meta)
+    write_table(ctx.outputs["iterations"], result.log, meta=meta)
+    summary = {"transitions": len(samples), "domain": env.name, "env_params": env.params,
+               **result.settings, "time_s": float(np.sum(result.log["time_s"])),
+               "last": {k: v[-1] for k, v in result.log.items()}}
+    atomic_write_text(ctx.outputs["summary"], json.dumps(summary, indent=2) + "\n")
+    return summary
+
+
+def _render(summary: dict, ctx: StageContext) -> str:
+    last = summary["last"]
+    return (f"{summary['iterations']} iterations on {summary['transitions']} transitions in "
+            f"{summary['time_s']:.1f} s; last Q-model {last['nodes']} nodes, depth "
+            f"{last['depth']}, Bellman residual {last['bellman_residual']:.4g}; wrote "
+            f"{ctx.outputs['summary'].parent}")
 
 
 STAGE = StageSpec(
     name="fqi",
-    help="continuous-action FQI on transitions: pi_tree and pi_tabular",
+    help="Fitted Q-Iteration with continuous actions on regression trees (Ch. 5): pi_tree "
+         "and pi_tabular.",
     params=FQIParams,
     run=run,
-    outputs=OUTPUTS,
-    inputs={"samples": InputSpec("transitions (e.g. random samples)"),
-            "more_samples": InputSpec("more transitions (e.g. expert samples)", optional=True),
-            "reward": InputSpec("reward artifact to relabel with (else the true reward)",
-                                optional=True)},
+    outputs={"pi_tree": "pi_tree.joblib", "pi_tabular": "pi_tabular.joblib",
+             "iterations": "iterations.parquet", "summary": "summary.json"},
+    inputs={"samples": InputSpec("transitions (repeatable: random and expert samples are "
+                                 "joined)", many=True),
+            "more_samples": InputSpec("more transitions (e.g. expert samples)", optional=True,
+                                      manifest_only=True),
+            "reward": InputSpec(REWARD_HELP, optional=True, words=REWARD_WORDS)},
+    command=Command(
+        "fqi", output="*", render=_render, options={"n_jobs": "--jobs"},
+        output_help="Folder for pi_tree.joblib, pi_tabular.joblib, iterations.parquet, "
+                    "summary.json.",
+        examples="""\
+  armrl fqi --samples random.parquet --samples expert.parquet --reward reward.joblib \\
+      --gamma 0.99 --n-init 100 --n-fqi 5 --max-depth 30 -o fqi/
+  armrl fqi --samples random.parquet --ensemble 50 --jobs 2 -o fqi/"""),
 )

@@ -3,45 +3,31 @@
 from __future__ import annotations
 
 import json
-import os
-
-import numpy as np
 
 from armrl.envs import make_env
 from armrl.errors import InputDataError
 from armrl.io.atomic import atomic_write_text
 from armrl.io.transitions import Transitions, read_transitions
 from armrl.irl import IRLParams, fit_irl
-from armrl.params import build_params, params_dict
+from armrl.params import params_dict
 from armrl.rl.reward import save_reward
-from armrl.stages.base import InputSpec, StageContext, StageSpec
-
-
-def irl_from_files(expert_path: str | os.PathLike, random_path: str | os.PathLike,
-                   params: IRLParams, rng: np.random.Generator, output: str | os.PathLike
-                   ) -> dict:
-    """Read both transition files, fit the reward, save it (with the report in its
-    sidecar params); returns the report."""
-    expert, random = read_transitions(expert_path), read_transitions(random_path)
-    env = _env_of(expert, random, expert_path, random_path)
-    result = fit_irl(expert, random, env, params, rng)
-    save_reward(output, result.reward, {**params_dict(params), "report": result.report,
-                                        "domain": env.name, "env_params": env.params,
-                                        "expert": str(expert_path), "random": str(random_path)})
-    return result.report
-
-
-def irl_command(expert: str, random: str, output: str, *, seed: int, **values) -> dict:
-    """``armrl irl``."""
-    params = build_params(IRLParams, values, "irl")
-    return irl_from_files(expert, random, params, np.random.default_rng(seed), output)
+from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
 
 
 def run(ctx: StageContext) -> dict:
-    report = irl_from_files(ctx.inputs["expert"], ctx.inputs["random"], ctx.params, ctx.rng(),
-                            ctx.outputs["reward"])
-    atomic_write_text(ctx.outputs["report"], json.dumps(report, indent=2) + "\n")
-    return report
+    """Read both transition files, fit the reward, save it (with the fit report in its
+    sidecar params); returns the report."""
+    expert_path, random_path = ctx.inputs["expert"], ctx.inputs["random"]
+    expert, random = read_transitions(expert_path), read_transitions(random_path)
+    env = _env_of(expert, random, expert_path, random_path)
+    result = fit_irl(expert, random, env, ctx.params, ctx.rng())
+    save_reward(ctx.outputs["reward"], result.reward,
+                {**params_dict(ctx.params), "report": result.report, "domain": env.name,
+                 "env_params": env.params, "expert": str(expert_path),
+                 "random": str(random_path)})
+    if ctx.outputs.get("report"):
+        atomic_write_text(ctx.outputs["report"], json.dumps(result.report, indent=2) + "\n")
+    return result.report
 
 
 def _env_of(expert: Transitions, random: Transitions, expert_path, random_path):
@@ -56,12 +42,33 @@ def _env_of(expert: Transitions, random: Transitions, expert_path, random_path):
     return make_env(domain, **params)
 
 
+def _render(report: dict, ctx: StageContext) -> str:
+    ll = report["score_held_out_log_likelihood"]
+    sizes = "; ".join(f"{k.replace('_', ' ')}: depth {v['depth']}, {v['leaves']} leaves"
+                      for k, v in report.items() if k.endswith("_tree"))
+    return "\n".join([
+        f"{ctx.params.algorithm}: {report['expert_transitions']} expert + "
+        f"{report['random_transitions']} random transitions, gamma {report['gamma']}",
+        f"  score held-out log-likelihood per sample: {'n/a' if ll is None else f'{ll:.4f}'} "
+        f"(train {report['score_train_log_likelihood']:.4f})",
+        f"  reward range [{report['reward_range'][0]:.4g}, {report['reward_range'][1]:.4g}], "
+        f"fit RMSE {report['reward_fit_rmse']:.4g}" + (f"; {sizes}" if sizes else ""),
+        f"  wrote {ctx.outputs['reward']} ({report['fit_time_s']:.2f} s)"])
+
+
 STAGE = StageSpec(
     name="irl",
-    help="inverse RL (D-, T-, CT-CSIRL): a reward from expert and random transitions",
+    help="Learn a reward from demonstrations with cascaded supervised IRL (D-, T-, CT-CSIRL).",
     params=IRLParams,
     run=run,
     outputs={"reward": "reward.joblib", "report": "report.json"},
-    inputs={"expert": InputSpec("expert transitions (demonstrations)"),
-            "random": InputSpec("random transitions from the task's simulator")},
+    inputs={"expert": InputSpec("expert transitions (demonstrations), Parquet"),
+            "random": InputSpec("random transitions from the task's simulator, Parquet")},
+    command=Command(
+        "irl", output="reward", output_help="Reward artifact to write (.joblib).",
+        options={"min_samples_leaf": "--min-leaf"}, render=_render, examples="""\
+  armrl irl --expert demos.parquet --random random.parquet --algorithm ct-csirl \\
+      --gamma 0.99 --max-depth 20 -o reward.joblib
+  armrl irl --expert expert.parquet --random random.parquet --algorithm d-csirl \\
+      --features tabular -o reward.joblib"""),
 )

@@ -10,10 +10,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from armrl.envs import make_env
-from armrl.errors import InputDataError
 from armrl.io.atomic import atomic_write_text
-from armrl.io.transitions import Transitions, concat_transitions, read_transitions
+from armrl.io.transitions import Transitions
 from armrl.models import (
     Library,
     MatchingMatrix,
@@ -25,10 +23,16 @@ from armrl.models import (
     open_library,
     open_or_create,
 )
-from armrl.params import Choice, Interval, build_params
+from armrl.params import Choice, Interval
 from armrl.rl.policies import load_policy
-from armrl.stages.base import InputSpec, StageContext, StageSpec
-from armrl.stages.fqi import rewards_for
+from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
+from armrl.stages.samples import REWARD_HELP, REWARD_WORDS, read_samples, rewards_for, samples_env
+
+EXAMPLES = """\
+  armrl models add lib/ --samples k3.0.parquet --reward reward.joblib --name k3.0
+  armrl models add lib/ --samples k0.0.parquet --kind transition --model lg --inputs 3
+  armrl models match lib/ --samples a.parquet --samples b.parquet --kind transition --json
+  armrl models show lib/"""
 
 
 @dataclass(frozen=True)
@@ -55,13 +59,10 @@ class ModelsAddParams(ModelParams):
 
 
 def read_batches(paths: list, reward: str | os.PathLike | None = None) -> Transitions:
-    """Join transition files, relabelled with a reward artifact or ``"true"`` if given."""
-    tr = concat_transitions([read_transitions(p) for p in paths], [str(p) for p in paths])
-    if reward is not None:
-        if not tr.domain:
-            raise InputDataError(f"{paths[0]}: metadata names no domain")
-        env = make_env(tr.domain, **{k: v for k, v in tr.params.items() if k != "tasks"})
-        tr.r = rewards_for(tr, env, reward, str(paths[0]))
+    """Join transition files, their rewards relabelled as the ``reward`` input says
+    (:mod:`armrl.stages.samples`)."""
+    tr = read_samples(paths)
+    tr.r = rewards_for(tr, samples_env(tr), reward, str(paths[0]))
     return tr
 
 
@@ -78,26 +79,6 @@ def add_to_library(lib_dir: str | os.PathLike, batch: Transitions, params: Model
                     policy=policy if kind == "transition" else None, source=source or {})
            for kind in kinds]
     return add_models(lib, new, out)
-
-
-def models_add_command(lib_dir: str, samples: list[str], *, reward: str | None,
-                       policy: str | None, seed: int, **values) -> list[str]:
-    """``armrl models add``."""
-    params = build_params(ModelsAddParams, values, "models add")
-    name = params.name or Path(samples[0]).stem
-    pol = load_policy(policy) if policy else None
-    _, notes = add_to_library(lib_dir, read_batches(samples, reward), params, name,
-                              np.random.default_rng(seed), pol,
-                              source={"samples": samples, "reward": reward, "policy": policy})
-    return notes
-
-
-def models_match_command(lib_dir: str, samples: list[str], kind: str,
-                         reward: str | None = None) -> MatchingMatrix:
-    """``armrl models match``: one row per sample file."""
-    lib = open_library(lib_dir)
-    batches = [read_batches([p], reward) for p in samples]
-    return matching_matrix(lib, kind, batches, [Path(p).stem for p in samples])
 
 
 def describe_library(lib_dir: str) -> str:
@@ -118,36 +99,46 @@ def describe_library(lib_dir: str) -> str:
 
 
 def run(ctx: StageContext) -> dict:
-    paths = [p for key in ("samples", "more_samples") if (p := ctx.inputs.get(key))]
-    batch = read_batches(paths, ctx.inputs.get("reward") or "true")
+    paths = ctx.paths("samples", "more_samples")
+    batch = read_batches(paths, ctx.inputs.get("reward"))
     policy = load_policy(ctx.inputs["policy"]) if ctx.inputs.get("policy") else None
     previous = ctx.inputs.get("library")
     matrices = {}
     if previous:  # how this task matches the library its learners used (Tables 6.1-6.4)
         lib = open_library(previous)
-        matrices = {kind: matching_matrix(lib, kind, [batch], [ctx.task]).as_dict()
+        matrices = {kind: matching_matrix(lib, kind, [batch], [ctx.task or "batch"]).as_dict()
                     for kind in ("transition", "reward") if lib.entries[kind]}
-    atomic_write_text(ctx.outputs["matching"], json.dumps(matrices, indent=2) + "\n")
-    lib_dir = previous if previous else ctx.outputs["library"]
-    _, notes = add_to_library(lib_dir, batch, ctx.params, ctx.params.name or ctx.task,
-                              ctx.rng(), policy, out=ctx.outputs["library"],
-                              source={"task": ctx.task})
+    if ctx.outputs.get("matching"):
+        atomic_write_text(ctx.outputs["matching"], json.dumps(matrices, indent=2) + "\n")
+    source = {"task": ctx.task} if ctx.task else {
+        "samples": [str(p) for p in paths], "reward": _text(ctx.inputs.get("reward")),
+        "policy": _text(ctx.inputs.get("policy"))}
+    _, notes = add_to_library(previous or ctx.outputs["library"], batch, ctx.params,
+                              ctx.params.name or ctx.task or Path(paths[0]).stem, ctx.rng(),
+                              policy, out=ctx.outputs["library"], source=source)
     return {"notes": notes, "best_match": {k: m["best"][0] for k, m in matrices.items()}}
+
+
+def _text(value) -> str | None:
+    return None if value is None else str(value)
 
 
 STAGE = StageSpec(
     name="models",
-    help="add the task's transition and reward models to the library (Alg. 6.4)",
+    help="Make a task's models and add them to a library (created if absent; Alg. 6.4).",
     params=ModelsAddParams,
     run=run,
     outputs={"library": "library", "matching": "matching.json"},
     inputs={"library": InputSpec("the library so far (e.g. prev/models.library)", optional=True),
-            "samples": InputSpec("the task's transitions"),
-            "more_samples": InputSpec("more of the task's transitions", optional=True),
-            "reward": InputSpec("the task's reward artifact (else the true reward)",
-                                optional=True),
-            "policy": InputSpec("the task's best policy (kept for the fixed-reward shortcut)",
+            "samples": InputSpec("the task's transitions (repeatable)", many=True),
+            "more_samples": InputSpec("more of the task's transitions", optional=True,
+                                      manifest_only=True),
+            "reward": InputSpec(REWARD_HELP, optional=True, words=REWARD_WORDS),
+            "policy": InputSpec("the task's best policy, kept with its transition model",
                                 optional=True)},
+    command=Command(
+        "models add", argument="library", in_place=True, output="library",
+        render=lambda summary, ctx: "\n".join(summary["notes"]), examples=EXAMPLES),
 )
 
 
@@ -166,22 +157,38 @@ class MatchParams:
 
 
 def run_match(ctx: StageContext) -> dict:
-    batch = read_batches([ctx.inputs["samples"]], ctx.inputs.get("reward")
-                         or ("true" if ctx.params.kind == "reward" else None))
-    matrix = matching_matrix(open_library(ctx.inputs["library"]), ctx.params.kind, [batch],
-                             [ctx.task])
-    atomic_write_text(ctx.outputs["matching"], json.dumps(matrix.as_dict(), indent=2) + "\n")
-    return {"best": matrix.best[0], "rejected": matrix.rejected[0]}
+    """One row of the matching matrix per sample file."""
+    reward = ctx.inputs.get("reward") or ("true" if ctx.params.kind == "reward" else "own")
+    paths = ctx.paths("samples")
+    batches = [_match_batch(p, reward, ctx.params.kind) for p in paths]
+    names = [ctx.task] if ctx.task else [Path(p).stem for p in paths]
+    matrix = matching_matrix(open_library(ctx.inputs["library"]), ctx.params.kind, batches,
+                             names).as_dict()
+    if ctx.outputs.get("matching"):
+        atomic_write_text(ctx.outputs["matching"], json.dumps(matrix, indent=2) + "\n")
+    return matrix
+
+
+def _match_batch(path, reward, kind: str) -> Transitions:
+    """A batch to match; transition matching reads no rewards (they may be unknown)."""
+    return read_batches([path], reward) if kind == "reward" else read_samples([path])
+
+
+def _render_matrix(matrix: dict, ctx: StageContext) -> str:
+    return MatchingMatrix(**{**matrix, "scores": np.array(matrix["scores"])}).render()
 
 
 MATCH_STAGE = StageSpec(
     name="match",
-    help="one row of a matching matrix: the task's transitions against a library",
+    help="Print the matching matrix: batches x models (Tables 6.1-6.4).",
     params=MatchParams,
     run=run_match,
     outputs={"matching": "matching.json"},
     inputs={"library": InputSpec("the model library"),
-            "samples": InputSpec("the task's transitions to match"),
-            "reward": InputSpec("reward artifact to relabel with (reward matching)",
-                                optional=True)},
+            "samples": InputSpec("a batch of transitions to match (repeatable: one row each)",
+                                 many=True),
+            "reward": InputSpec(REWARD_HELP + "; for reward matching", optional=True,
+                                words=REWARD_WORDS)},
+    command=Command("models match", argument="library", seeded=False, render=_render_matrix,
+                    examples=EXAMPLES),
 )

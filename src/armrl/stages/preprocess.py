@@ -34,8 +34,8 @@ from armrl.haptics.subject import PEN_MASS
 from armrl.io.atomic import atomic_dir
 from armrl.io.rawlogs import LogChecks, RawTrial, SkippedTrial, TrialEntry, read_raw_logs
 from armrl.io.transitions import Transitions, write_transitions
-from armrl.params import Choice, Interval, Items, build_params, validate_fields
-from armrl.stages.base import InputSpec, StageContext, StageSpec
+from armrl.params import Choice, Interval, Items, validate_fields
+from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
 
 STATE_NAMES = ("x", "xdot")
 ACTION_NAMES = ("f",)
@@ -61,6 +61,9 @@ class PreprocessParams:
     t_tolerance : largest deviation of a raw time step, as a fraction of the period.
     max_joint_speed : largest plausible |dq| (rad/s); above it the log is
         taken to be in degrees and refused.
+    select : in a manifest, ``"task"`` keeps the trials of the task's resistance and
+        goal (the default, for a folder holding a whole collection); ``"all"`` keeps
+        every trial.
     """
 
     action: str = "applied"
@@ -76,8 +79,10 @@ class PreprocessParams:
     home: tuple[float, float, float] = (0.0, 0.0, 0.0)
     t_tolerance: float = 0.1
     max_joint_speed: float = 10.0
+    select: str = "task"
 
     constraints: ClassVar = {
+        "select": Choice(("task", "all")),
         "action": Choice(("applied", "net")), "window": Interval(1, 1000),
         "rate": Interval(1.0, 100_000.0), "drop": Interval(0), "on_error": Choice(("fail", "skip")),
         "split_by": Items(Choice(SPLIT_KEYS), 0, str), "sample_rate": Interval(1.0, 1_000_000.0),
@@ -136,31 +141,44 @@ class PreprocessReport:
         return len(self.trials) + len(self.skipped)
 
     def as_dict(self) -> dict:
-        """A JSON-able summary (for stage records)."""
+        """A JSON-able summary (for stage records), with one row per task."""
         steps = np.array([s.steps for s in self.trials])
-        return {"trials_read": self.trials_read, "trials_kept": len(self.trials),
+        return {"folder": str(self.folder), "trials_read": self.trials_read,
+                "trials_kept": len(self.trials),
                 "skipped": [{"file": s.file, "reason": s.reason} for s in self.skipped],
                 "transitions": int(steps.sum()),
                 "median_steps": float(np.median(steps)) if steps.size else None,
-                "outputs": [str(p) for p in self.outputs]}
+                "tasks": [_task_row(k, g, group)
+                          for (k, g), group in _by_task(self.trials).items()]}
 
     def render(self) -> str:
         """The summary table: per task, trials, steps, time to goal, peak velocity; skips."""
-        lines = [f"{self.folder}: {self.trials_read} trials read, {len(self.trials)} kept, "
-                 f"{len(self.skipped)} skipped"]
-        header = (f"{'resistance':>10} {'goal':>7} {'trials':>6} {'steps (min-max)':>17} "
-                  f"{'to goal s':>9} {'peak m/s':>8}")
-        lines.append(header)
-        for (k, g), group in _by_task(self.trials).items():
-            steps = np.array([s.steps for s in group])
-            reach = np.array([s.time_to_goal for s in group])
-            peak = np.array([s.peak_velocity for s in group])
-            to_goal = f"{np.nanmedian(reach):9.2f}" if np.isfinite(reach).any() else f"{'-':>9}"
-            lines.append(f"{k:10g} {g:7g} {len(group):6d} "
-                         f"{f'{np.median(steps):.0f} ({steps.min()}-{steps.max()})':>17} "
-                         f"{to_goal} {np.median(peak):8.3f}")
-        lines.extend(f"skipped {s.file}: {s.reason}" for s in self.skipped)
-        return "\n".join(lines)
+        return render_report(self.as_dict())
+
+
+def render_report(d: dict) -> str:
+    """:meth:`PreprocessReport.as_dict` as the summary table printed by ``armrl preprocess``."""
+    lines = [f"{d['folder']}: {d['trials_read']} trials read, {d['trials_kept']} kept, "
+             f"{len(d['skipped'])} skipped",
+             f"{'resistance':>10} {'goal':>7} {'trials':>6} {'steps (min-max)':>17} "
+             f"{'to goal s':>9} {'peak m/s':>8}"]
+    for row in d["tasks"]:
+        to_goal = f"{'-':>9}" if row["to_goal_s"] is None else f"{row['to_goal_s']:9.2f}"
+        steps = f"{row['median_steps']:.0f} ({row['min_steps']}-{row['max_steps']})"
+        lines.append(f"{row['resistance']:10g} {row['goal']:7g} {row['trials']:6d} "
+                     f"{steps:>17} {to_goal} {row['peak_m_s']:8.3f}")
+    lines.extend(f"skipped {s['file']}: {s['reason']}" for s in d["skipped"])
+    return "\n".join(lines)
+
+
+def _task_row(k: float, g: float, group: list[TrialSummary]) -> dict:
+    steps = np.array([s.steps for s in group])
+    reach = np.array([s.time_to_goal for s in group])
+    return {"resistance": k, "goal": g, "trials": len(group),
+            "median_steps": float(np.median(steps)), "min_steps": int(steps.min()),
+            "max_steps": int(steps.max()),
+            "to_goal_s": float(np.nanmedian(reach)) if np.isfinite(reach).any() else None,
+            "peak_m_s": float(np.median([s.peak_velocity for s in group]))}
 
 
 def preprocess(raw_dir: str | os.PathLike, params: PreprocessParams = PreprocessParams()
@@ -414,55 +432,51 @@ def _label(value: object) -> str:
     return str(value)
 
 
-@dataclass(frozen=True)
-class PreprocessStageParams(PreprocessParams):
-    """``preprocess`` as a manifest stage (one output file; no ``split_by``).
-
-    Attributes
-    ----------
-    select : ``"task"`` keeps the trials of the task's resistance and goal (the
-        default, for a folder holding a whole collection); ``"all"`` keeps every trial.
-    """
-
-    select: str = "task"
-
-    constraints: ClassVar = {**PreprocessParams.constraints,
-                             "select": Choice(("task", "all"))}
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if self.split_by:
-            raise ParameterError("preprocess: parameter 'split_by': a manifest stage writes "
-                                 "one file; give each task its own stage instead")
-
-
 def run(ctx: StageContext) -> dict:
     params = ctx.params
+    if params.split_by and ctx.task is not None:
+        raise ParameterError("preprocess: parameter 'split_by': a manifest stage writes one "
+                             "file; give each task its own stage instead")
     tr, report = preprocess(ctx.inputs["raw"], params)
     if params.select == "task":
-        k, g = ctx.env_params["resistance"], ctx.env_params["goal"]
-        rows = np.flatnonzero(np.isclose(tr.extra["resistance"], k)
-                              & np.isclose(tr.extra["goal"], g))
-        if not rows.size:
-            raise InputDataError(f"{ctx.inputs['raw']}: no trial with resistance {k:g} and "
-                                 f"goal {g:g} (task {ctx.task})")
-        tr = _take(tr, rows)
-    write_transitions(ctx.outputs["transitions"], tr)
-    return {"trials": len(np.unique(tr.episode)), "transitions": len(tr),
-            "skipped": [f"{s.file}: {s.reason}" for s in report.skipped]}
+        tr = _task_trials(tr, ctx)
+    written = write_demonstrations(tr, ctx.outputs["transitions"], params.split_by)
+    return {**report.as_dict(), "episodes_written": tr.n_episodes,
+            "transitions_written": len(tr), "files_written": len(written)}
+
+
+def _task_trials(tr: Transitions, ctx: StageContext) -> Transitions:
+    """The trials of the manifest task's resistance and goal."""
+    if ctx.task is None:
+        raise ParameterError("preprocess: parameter 'select': 'task' needs a manifest task")
+    k, g = ctx.env_params["resistance"], ctx.env_params["goal"]
+    rows = np.flatnonzero(np.isclose(tr.extra["resistance"], k) & np.isclose(tr.extra["goal"], g))
+    if not rows.size:
+        raise InputDataError(f"{ctx.inputs['raw']}: no trial with resistance {k:g} and "
+                             f"goal {g:g} (task {ctx.task})")
+    return _take(tr, rows)
+
+
+def _render(summary: dict, ctx: StageContext) -> str:
+    out = ctx.outputs["transitions"]
+    return render_report(summary) + "\n" + (
+        f"wrote {out}" if summary["files_written"] == 1 and not ctx.params.split_by
+        else f"wrote {summary['files_written']} files to {out}")
 
 
 STAGE = StageSpec(
     name="preprocess",
-    help="demonstration transitions from raw haptic logs (SPEC 4.1)",
-    params=PreprocessStageParams,
+    help="Turn raw haptic logs (joint velocities at 1 kHz) into demonstration transitions.",
+    params=PreprocessParams,
     run=run,
     outputs={"transitions": "transitions.parquet"},
     inputs={"raw": InputSpec("raw log folder (trials.csv + trial files)")},
+    command=Command(
+        "preprocess", argument="raw", output="transitions", fixed={"select": "all"},
+        seeded=False, render=_render,
+        output_help="Demonstrations Parquet file (a folder with --split-by).",
+        examples="""\
+  armrl preprocess raw/ -o demos.parquet
+  armrl preprocess raw/ -o demos/ --split-by resistance,goal --on-error skip
+  armrl preprocess raw/ -o demos.parquet --action net --window 10 --rate 200 --drop 30"""),
 )
-
-
-def preprocess_command(raw_dir: str | os.PathLike, out: str | os.PathLike,
-                       **values) -> PreprocessReport:
-    """``armrl preprocess``."""
-    return run_preprocess(raw_dir, out, build_params(PreprocessParams, values, "preprocess"))

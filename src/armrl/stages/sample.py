@@ -8,13 +8,12 @@ from typing import ClassVar
 
 import numpy as np
 
-from armrl.envs import make_env, parse_param_strings
-from armrl.envs.core import ArmrlEnv
+from armrl.envs.core import STARTS, ArmrlEnv
 from armrl.io.transitions import Transitions, write_transitions
-from armrl.params import Choice, Interval, build_params
+from armrl.params import Choice, Interval
 from armrl.rl.policies import load_policy
 from armrl.rl.rollout import rollout_policy, sample_random
-from armrl.stages.base import InputSpec, StageContext, StageSpec
+from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
 
 
 @dataclass(frozen=True)
@@ -26,8 +25,9 @@ class SampleParams:
     n : number of transitions; the last episode is cut there.
     episode_steps : episode length limit; default 10 for random samples
         (§5.3.2), the environment's own limit for policy rollouts.
-    start : ``"auto"`` (sampling starts for random samples, evaluation starts
-        for policy rollouts), ``"eval"`` or ``"sampling"``.
+    start : where episodes start: ``"auto"`` (``"sampling"`` for random samples,
+        ``"eval"`` for policy rollouts) or one of the environments' starts
+        (``"eval"``, ``"sampling"``, ``"zero"``).
     """
 
     n: int = 3000
@@ -35,7 +35,7 @@ class SampleParams:
     start: str = "auto"
 
     constraints: ClassVar = {"n": Interval(1), "episode_steps": Interval(1),
-                             "start": Choice(("auto", "eval", "sampling"))}
+                             "start": Choice(("auto", *STARTS))}
 
 
 def sample(env: ArmrlEnv, params: SampleParams, rng: np.random.Generator,
@@ -63,23 +63,25 @@ def run(ctx: StageContext) -> dict:
     return summarize(tr)
 
 
+def _render(summary: dict, ctx: StageContext) -> str:
+    return (f"wrote {summary['transitions']} transitions ({summary['episodes']} episodes, "
+            f"{summary['terminated']} reaching a terminal state) to "
+            f"{ctx.outputs['transitions']}")
+
+
 STAGE = StageSpec(
     name="sample",
-    help="transitions from the task's simulator: uniform random, or rollouts of a policy",
+    help="Write simulator transitions: uniform random actions, or rollouts of a policy.",
     params=SampleParams,
     run=run,
     outputs={"transitions": "transitions.parquet"},
-    inputs={"policy": InputSpec("policy artifact to roll out (random actions if absent)",
+    inputs={"policy": InputSpec("policy artifact to roll out instead of random actions",
                                 optional=True)},
+    command=Command(
+        "sample", env=True, output="transitions", output_help="Transitions Parquet file.",
+        render=_render, examples="""\
+  armrl sample --env arm --param resistance=3.0 --param goal=0.0792 \\
+      --n 3000 --episode-steps 10 --seed 0 -o random.parquet
+  armrl sample --env cartpole --param pole_mass=0.1 --param discrete=true \\
+      --policy expert.joblib --n 3000 -o expert.parquet"""),
 )
-
-
-def sample_to_file(env_name: str, param_strings: tuple[str, ...] | list[str],
-                   output: str | os.PathLike, *, seed: int = 0,
-                   policy_path: str | os.PathLike | None = None, **values) -> dict:
-    """``armrl sample``: make the environment, sample, write ``output``; returns the summary."""
-    env = make_env(env_name, **parse_param_strings(param_strings))
-    params = build_params(SampleParams, values, "sample")
-    tr = sample(env, params, np.random.default_rng(seed), policy_path)
-    write_transitions(output, tr)
-    return summarize(tr)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import ClassVar
 
@@ -22,13 +22,13 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from armrl import __version__
-from armrl.errors import InputDataError
+from armrl.errors import InputDataError, ParameterError
 from armrl.haptics.kinematics import PhantomGeometry
 from armrl.haptics.subject import PEN_MASS, SubjectModel, draw_person, simulate_trial
 from armrl.io.atomic import atomic_dir, atomic_write_text
 from armrl.io.rawlogs import TrialData, TrialEntry, write_index, write_trial
-from armrl.params import Choice, Interval, Items, build_params, validate_fields
-from armrl.stages.base import StageContext, StageSpec
+from armrl.params import Choice, Interval, Items, validate_fields
+from armrl.stages.base import Command, StageContext, StageSpec
 
 GOALS = (0.0528, 0.0726, 0.0792, 0.1017, 0.1081)  # m (thesis §3.3.6)
 RESISTANCES = (0.0, 0.5, 1.5, 2.5, 3.0)  # N s/m (thesis §3.3.6)
@@ -52,6 +52,8 @@ class SynthLogsParams:
     sample_rate : logging rate (Hz).
     mass : pen mass (kg); l1, l2 : link lengths (m).
     model : the simulated person's population parameters.
+    collection : in a manifest, ``"task"`` (only the task's own goal and resistance, the
+        default) or ``"all"`` (every goal x resistance of the parameters).
     """
 
     goals: tuple[float, ...] = GOALS
@@ -66,8 +68,10 @@ class SynthLogsParams:
     l1: float = PhantomGeometry.l1
     l2: float = PhantomGeometry.l2
     model: SubjectModel = field(default_factory=SubjectModel)
+    collection: str = "task"
 
     constraints: ClassVar = {
+        "collection": Choice(("task", "all")),
         "goals": Items(Interval(0.005, 0.14)), "resistances": Items(Interval(0.0, 10.0)),
         "trials": Interval(1, 10_000), "subjects": Interval(1, 99), "seed": Interval(0),
         "format": Choice(("csv", "parquet")), "sample_rate": Interval(100.0, 100_000.0),
@@ -111,11 +115,15 @@ class SynthLogsSummary:
 
     def render(self) -> str:
         """A few lines for the terminal."""
-        d = self.as_dict()
-        return (f"wrote {d['trials']} synthetic trials ({d['samples']} samples) to {self.folder}\n"
-                f"button press after {d['median_button_time_s']:.2f} s (median); "
-                f"{d['corrected_trials']} trials with a corrective sub-movement; "
-                f"max |f| {d['max_force_n']:.2f} N, max |xdot| {d['max_speed_m_s']:.2f} m/s")
+        return render_summary(self.as_dict())
+
+
+def render_summary(d: dict) -> str:
+    """:meth:`SynthLogsSummary.as_dict` as a few lines for the terminal."""
+    return (f"wrote {d['trials']} synthetic trials ({d['samples']} samples) to {d['folder']}\n"
+            f"button press after {d['median_button_time_s']:.2f} s (median); "
+            f"{d['corrected_trials']} trials with a corrective sub-movement; "
+            f"max |f| {d['max_force_n']:.2f} N, max |xdot| {d['max_speed_m_s']:.2f} m/s")
 
 
 def synth_logs(out_dir: str | os.PathLike, params: SynthLogsParams = SynthLogsParams()
@@ -130,6 +138,7 @@ def synth_logs(out_dir: str | os.PathLike, params: SynthLogsParams = SynthLogsPa
     -------
     SynthLogsSummary
     """
+    _refuse_foreign(Path(out_dir))
     geometry = PhantomGeometry(params.l1, params.l2)
     entries, stats = [], []
     with atomic_dir(out_dir) as tmp:
@@ -179,50 +188,41 @@ def _write_truth(path: Path, truth: dict[str, np.ndarray]) -> None:
     pq.write_table(table, path)
 
 
+def _refuse_foreign(out: Path) -> None:
+    """synth-logs replaces its output folder whole: never one that holds other data."""
+    if out.is_file() or (out.is_dir() and any(out.iterdir())
+                         and not (out / LABEL_NAME).is_file()):
+        raise InputDataError(f"{out}: exists and is not a synth-logs folder; choose a new "
+                             "folder (synth-logs replaces its output folder whole)")
+
+
 def _rng(seed: int, *key: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
 
 
-@dataclass(frozen=True)
-class SynthLogsStageParams(SynthLogsParams):
-    """``synth_logs`` as a manifest stage.
-
-    Attributes
-    ----------
-    collection : ``"task"`` (only the task's own goal and resistance, the
-        default) or ``"all"`` (every goal x resistance of the parameters).
-    """
-
-    collection: str = "task"
-
-    constraints: ClassVar = {**SynthLogsParams.constraints,
-                             "collection": Choice(("task", "all"))}
-
-
 def run(ctx: StageContext) -> dict:
     params = ctx.params
-    values = {f.name: getattr(params, f.name) for f in fields(SynthLogsParams)}
     if params.collection == "task":
-        values.update(goals=(ctx.env_params["goal"],),
-                      resistances=(ctx.env_params["resistance"],))
-    summary = synth_logs(ctx.outputs["raw"], SynthLogsParams(**values))
+        if ctx.task is None:
+            raise ParameterError("synth_logs: parameter 'collection': 'task' needs a manifest "
+                                 "task; give 'all' with goals and resistances")
+        params = replace(params, goals=(ctx.env_params["goal"],),
+                         resistances=(ctx.env_params["resistance"],))
+    summary = synth_logs(ctx.outputs["raw"], params)
     return {k: v for k, v in summary.as_dict().items() if not isinstance(v, list)}
 
 
 STAGE = StageSpec(
     name="synth_logs",
-    help="raw haptic logs of simulated people (synthetic, SPEC 3.2)",
-    params=SynthLogsStageParams,
+    help="Write raw haptic logs of simulated people reaching for goals (synthetic).",
+    params=SynthLogsParams,
     run=run,
     outputs={"raw": "raw"},
+    command=Command(
+        "synth-logs", output="raw", fixed={"collection": "all"}, seeded=False,
+        render=lambda summary, ctx: render_summary(summary),
+        output_help="Raw log folder to write (replaced whole; refused if it holds other data).",
+        examples="""\
+  armrl synth-logs -o raw/                       # the thesis's 5 goals x 5 resistances x 10
+  armrl synth-logs -o raw/ --goals 0.0528,0.1081 --resistances 3.0 --trials 5 --seed 1"""),
 )
-
-
-def synth_logs_command(out_dir: str | os.PathLike, **values) -> SynthLogsSummary:
-    """``armrl synth-logs``: refuses to replace a non-empty folder that it did not write."""
-    out = Path(out_dir)
-    if out.is_file() or (out.is_dir() and any(out.iterdir())
-                         and not (out / LABEL_NAME).is_file()):
-        raise InputDataError(f"{out}: exists and is not a synth-logs folder; choose a new "
-                             "folder (synth-logs replaces its output folder whole)")
-    return synth_logs(out, build_params(SynthLogsParams, values, "synth-logs"))

@@ -1,0 +1,56 @@
+"""Transition inputs shared by the stages that read stored samples (fqi, models, match).
+
+The rewards such a stage uses are chosen by its ``reward`` input, one vocabulary for
+every stage and the command line: a reward artifact (from ``irl``), the word
+``"true"`` (the domain's true reward, recomputed from each transition; also what an
+unbound input means), or ``"own"`` (the rewards stored in the samples, every one of
+which must then be known).  Recomputing is the default because demonstrations carry
+no reward (``preprocess`` stores NaN) while simulator samples store exactly the true
+reward, so ``"true"`` works on both.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+
+import numpy as np
+
+from armrl.envs import make_env
+from armrl.envs.core import ArmrlEnv
+from armrl.errors import InputDataError
+from armrl.io.transitions import Transitions, concat_transitions, read_transitions
+from armrl.rl.reward import load_reward
+
+REWARD_WORDS = ("true", "own")
+REWARD_HELP = ("rewards: a reward artifact, 'true' (the domain's true reward; the default) "
+               "or 'own' (the samples' stored rewards)")
+
+
+def read_samples(paths: Sequence[str | os.PathLike]) -> Transitions:
+    """Join transition files (episode ids renumbered), checking they come from one domain."""
+    if not paths:
+        raise InputDataError("no transitions given (--samples)")
+    tr = concat_transitions([read_transitions(p) for p in paths], [str(p) for p in paths])
+    if not tr.domain:
+        raise InputDataError(f"{paths[0]}: metadata names no domain")
+    return tr
+
+
+def samples_env(tr: Transitions) -> ArmrlEnv:
+    """The environment the samples come from (their metadata)."""
+    return make_env(tr.domain, **{k: v for k, v in tr.params.items() if k != "tasks"})
+
+
+def rewards_for(samples: Transitions, env: ArmrlEnv, reward: str | os.PathLike | None,
+                where: str) -> np.ndarray:
+    """The rewards of ``samples`` chosen by a ``reward`` input (module docstring)."""
+    if reward is None or str(reward) == "true":
+        return env.outcome(samples.s, samples.a, samples.s2)[0]
+    if str(reward) == "own":
+        missing = np.flatnonzero(~np.isfinite(samples.r))
+        if missing.size:
+            raise InputDataError(f"{where}: row {missing[0]}, column 'r': unknown reward; give "
+                                 "a reward artifact or 'true' to relabel")
+        return samples.r
+    return load_reward(reward).reward(samples.s, samples.a)
