@@ -137,7 +137,7 @@ def main() -> None:
         if raw is None:
             raw = Path(tmp) / "RAW"
             t0 = time.perf_counter()
-            summary = synth_logs(raw, SynthLogsParams(seed=args.seed))
+            summary = synth_logs(raw, SynthLogsParams(), args.seed)
             print(f"synth_logs (default collection, seed {args.seed}): "
                   f"{time.perf_counter() - t0:.2f} s; {summary.render()}")
         t_read, rows = median_time(lambda: read_only(raw), args.repeats)

@@ -40,7 +40,7 @@ THESIS = {
 
 def irl_reward(k: float, goal: float, seed: int):
     with tempfile.TemporaryDirectory() as tmp:
-        synth_logs(f"{tmp}/raw", SynthLogsParams(goals=(goal,), resistances=(k,), seed=seed))
+        synth_logs(f"{tmp}/raw", SynthLogsParams(goals=(goal,), resistances=(k,)), seed)
         demos, _ = preprocess(f"{tmp}/raw", PreprocessParams())
     env = make_env("arm", resistance=k, goal=goal)
     random = sample_random(env, 3000, np.random.default_rng(seed))

@@ -33,7 +33,7 @@ def raw(tmp_path_factory):
     """A synthetic collection: the thesis's goals and resistances, two trials each (50 trials)."""
     folder = tmp_path_factory.mktemp("pre") / "RAW"
     seed = int(os.environ.get("ARMRL_TEST_SEED", "0"))  # to check other seeds by hand
-    synth_logs(folder, SynthLogsParams(goals=GOALS, resistances=RESISTANCES, trials=2, seed=seed))
+    synth_logs(folder, SynthLogsParams(goals=GOALS, resistances=RESISTANCES, trials=2), seed)
     return folder
 
 
@@ -166,7 +166,7 @@ def larger(tmp_path_factory):
     """Four trials per task (100 trials), for statistics."""
     folder = tmp_path_factory.mktemp("stats") / "RAW"
     seed = int(os.environ.get("ARMRL_TEST_SEED", "0"))
-    synth_logs(folder, SynthLogsParams(trials=4, seed=seed + 100))
+    synth_logs(folder, SynthLogsParams(trials=4), seed + 100)
     return preprocess(folder)
 
 

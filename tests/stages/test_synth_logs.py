@@ -61,7 +61,7 @@ def test_same_seed_same_bytes_other_seed_other_bytes(small, tmp_path):
     folder, _ = small
     synth_logs(tmp_path / "again", SMALL)
     assert files_of(tmp_path / "again") == files_of(folder)
-    synth_logs(tmp_path / "other", SynthLogsParams(**{**SMALL.__dict__, "seed": 1}))
+    synth_logs(tmp_path / "other", SMALL, seed=1)
     other = files_of(tmp_path / "other")
     assert other[INDEX_NAME] == files_of(folder)[INDEX_NAME]
     assert other["s01_k0_g0.0528_t01.csv"] != files_of(folder)["s01_k0_g0.0528_t01.csv"]
@@ -73,6 +73,28 @@ def test_a_trial_does_not_change_when_the_collection_grows(small, tmp_path):
                                                   resistances=(0.0, 3.0), trials=3))
     name = "s01_k3_g0.1081_t02.csv"
     assert (tmp_path / "more" / name).read_bytes() == (folder / name).read_bytes()
+
+
+def test_a_trial_does_not_change_when_another_goal_or_resistance_is_dropped(small, tmp_path):
+    folder, _ = small
+    synth_logs(tmp_path / "one", SynthLogsParams(goals=(0.1081,), resistances=(3.0,), trials=2))
+    name = "s01_k3_g0.1081_t02.csv"
+    assert (tmp_path / "one" / name).read_bytes() == (folder / name).read_bytes()
+
+
+def test_the_manifest_stage_draws_from_its_own_seed(tmp_path):
+    from armrl.stages import STAGES, StageContext
+
+    def run(seed, goal):
+        out = tmp_path / f"raw_{seed}_{goal}"
+        ctx = StageContext(task="t", domain="arm", env_params={"resistance": 3.0, "goal": goal},
+                           params=SynthLogsParams(trials=1), inputs={},
+                           outputs={"raw": out}, seed=seed)
+        STAGES["synth_logs"].run(ctx)
+        return read_truth(next(out.glob("*.truth.parquet")))["f"]
+
+    assert not np.array_equal(run(1, 0.0792), run(2, 0.0792))  # the seed is used
+    np.testing.assert_array_equal(run(1, 0.0792), run(1, 0.0792))
 
 
 def test_parquet_with_angles_and_several_subjects(tmp_path):
@@ -121,7 +143,6 @@ def test_bad_parameters_name_the_field(values, field):
 
 
 def test_parameters_from_strings_as_the_cli_gives_them():
-    p = build_params(SynthLogsParams, {"goals": "0.05, 0.07", "trials": "3", "seed": "4"},
-                     "synth_logs")
-    assert p.goals == (0.05, 0.07) and p.trials == 3 and p.seed == 4
+    p = build_params(SynthLogsParams, {"goals": "0.05, 0.07", "trials": "3"}, "synth_logs")
+    assert p.goals == (0.05, 0.07) and p.trials == 3
     assert SynthLogsParams(model={"fitts_a": 0.3}).model.fitts_a == 0.3

@@ -11,6 +11,7 @@ folder is written atomically.  The simulated person is
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 from dataclasses import asdict, dataclass, field, replace
@@ -46,7 +47,6 @@ class SynthLogsParams:
     resistances : resistance constants k (N s/m); default the thesis's five.
     trials : trials per subject, goal and resistance.
     subjects : number of simulated people (ids s01, s02, ...).
-    seed : seed of every random choice; same seed, same bytes.
     format : trial file format, ``"csv"`` or ``"parquet"``.
     angles : also log the joint angles ``q1..q3`` (SPEC 3.2 makes them optional).
     sample_rate : logging rate (Hz).
@@ -60,7 +60,6 @@ class SynthLogsParams:
     resistances: tuple[float, ...] = RESISTANCES
     trials: int = 10
     subjects: int = 1
-    seed: int = 0
     format: str = "csv"
     angles: bool = False
     sample_rate: float = 1000.0
@@ -73,7 +72,7 @@ class SynthLogsParams:
     constraints: ClassVar = {
         "collection": Choice(("task", "all")),
         "goals": Items(Interval(0.005, 0.14)), "resistances": Items(Interval(0.0, 10.0)),
-        "trials": Interval(1, 10_000), "subjects": Interval(1, 99), "seed": Interval(0),
+        "trials": Interval(1, 10_000), "subjects": Interval(1, 99),
         "format": Choice(("csv", "parquet")), "sample_rate": Interval(100.0, 100_000.0),
         "mass": Interval(1e-4, 10.0), "l1": Interval(0.01, 2.0), "l2": Interval(0.01, 2.0),
     }
@@ -126,13 +125,15 @@ def render_summary(d: dict) -> str:
             f"max |f| {d['max_force_n']:.2f} N, max |xdot| {d['max_speed_m_s']:.2f} m/s")
 
 
-def synth_logs(out_dir: str | os.PathLike, params: SynthLogsParams = SynthLogsParams()
-               ) -> SynthLogsSummary:
-    """Write a synthetic raw log folder (SPEC 3.2) to ``out_dir``, atomically.
+def synth_logs(out_dir: str | os.PathLike, params: SynthLogsParams = SynthLogsParams(),
+               seed: int = 0) -> SynthLogsSummary:
+    """Write a synthetic raw log folder to ``out_dir``, atomically (format:
+    docs/raw_logs.md).
 
     Trials are ordered by subject, resistance, goal, trial.  Each trial's
-    random stream is keyed by (seed, subject, resistance index, goal index,
-    trial), so a trial does not change when others are added.
+    random stream is keyed by (seed, subject, resistance, goal, trial): by the
+    values (in micro-units), not their positions in the lists, so a trial does
+    not change when other goals or resistances are added or removed.
 
     Returns
     -------
@@ -143,28 +144,21 @@ def synth_logs(out_dir: str | os.PathLike, params: SynthLogsParams = SynthLogsPa
     entries, stats = [], []
     with atomic_dir(out_dir) as tmp:
         for si in range(params.subjects):
-            subject = f"s{si + 1:02d}"
-            person = draw_person(params.model, _rng(params.seed, si))
-            for ri, k in enumerate(params.resistances):
-                for gi, goal in enumerate(params.goals):
-                    for ti in range(params.trials):
-                        name = f"{subject}_k{k:g}_g{goal:g}_t{ti + 1:02d}"
-                        trial = simulate_trial(goal, k, person, _rng(params.seed, si, ri, gi, ti),
-                                               params.model, geometry, params.mass,
-                                               params.sample_rate)
-                        file = f"{name}.{params.format}"
-                        write_trial(tmp / file, TrialData(trial.t, trial.dq, trial.button,
-                                                          trial.q if params.angles else None))
-                        _write_truth(tmp / f"{name}{TRUTH_SUFFIX}", trial.truth)
-                        entries.append(TrialEntry(file, subject, float(k), float(goal), ti + 1,
-                                                  row=len(entries)))
-                        stats.append((len(trial.t), trial.events["button_time"],
-                                      trial.events["corrections"],
-                                      np.abs(trial.truth["f"]).max(),
-                                      np.abs(trial.truth["xdot"]).max()))
+            person = draw_person(params.model, _rng(seed, si))
+            for k, goal, ti in itertools.product(params.resistances, params.goals,
+                                                 range(params.trials)):
+                rng = _rng(seed, si, _micro(k), _micro(goal), ti)
+                trial = simulate_trial(goal, k, person, rng, params.model, geometry,
+                                       params.mass, params.sample_rate)
+                entries.append(_write(tmp, trial, params, TrialEntry(
+                    f"s{si + 1:02d}_k{k:g}_g{goal:g}_t{ti + 1:02d}.{params.format}",
+                    f"s{si + 1:02d}", float(k), float(goal), ti + 1, row=len(entries))))
+                stats.append((len(trial.t), trial.events["button_time"],
+                              trial.events["corrections"], np.abs(trial.truth["f"]).max(),
+                              np.abs(trial.truth["xdot"]).max()))
         write_index(tmp, entries)
         label = {"synthetic": True, "generator": "armrl synth-logs",
-                 "armrl_version": __version__, "params": asdict(params)}
+                 "armrl_version": __version__, "params": asdict(params), "seed": seed}
         atomic_write_text(tmp / LABEL_NAME, json.dumps(label, indent=2, sort_keys=True) + "\n")
     columns = np.array(stats, dtype=np.float64).T
     return SynthLogsSummary(Path(out_dir), entries, columns[0].astype(np.int64), columns[1],
@@ -183,6 +177,14 @@ def truth_path(trial_path: str | os.PathLike) -> Path:
     return trial_path.with_name(trial_path.stem + TRUTH_SUFFIX)
 
 
+def _write(folder: Path, trial, params: SynthLogsParams, entry: TrialEntry) -> TrialEntry:
+    """One trial's log file and its ground truth beside it."""
+    write_trial(folder / entry.file, TrialData(trial.t, trial.dq, trial.button,
+                                               trial.q if params.angles else None))
+    _write_truth(truth_path(folder / entry.file), trial.truth)
+    return entry
+
+
 def _write_truth(path: Path, truth: dict[str, np.ndarray]) -> None:
     table = pa.table({name: pa.array(values, pa.float64()) for name, values in truth.items()})
     pq.write_table(table, path)
@@ -194,6 +196,11 @@ def _refuse_foreign(out: Path) -> None:
                          and not (out / LABEL_NAME).is_file()):
         raise InputDataError(f"{out}: exists and is not a synth-logs folder; choose a new "
                              "folder (synth-logs replaces its output folder whole)")
+
+
+def _micro(value: float) -> int:
+    """A goal (m) or resistance (N s/m) as a whole number of micro-units, for stream keys."""
+    return round(value * 1e6)
 
 
 def _rng(seed: int, *key: int) -> np.random.Generator:
@@ -208,7 +215,7 @@ def run(ctx: StageContext) -> dict:
                                  "task; give 'all' with goals and resistances")
         params = replace(params, goals=(ctx.env_params["goal"],),
                          resistances=(ctx.env_params["resistance"],))
-    summary = synth_logs(ctx.outputs["raw"], params)
+    summary = synth_logs(ctx.outputs["raw"], params, ctx.seed)
     return {k: v for k, v in summary.as_dict().items() if not isinstance(v, list)}
 
 
@@ -219,7 +226,7 @@ STAGE = StageSpec(
     run=run,
     outputs={"raw": "raw"},
     command=Command(
-        "synth-logs", output="raw", fixed={"collection": "all"}, seeded=False,
+        "synth-logs", output="raw", fixed={"collection": "all"},
         render=lambda summary, ctx: render_summary(summary),
         output_help="Raw log folder to write (replaced whole; refused if it holds other data).",
         examples="""\
