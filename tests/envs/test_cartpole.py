@@ -8,7 +8,8 @@ gymnasium = pytest.importorskip("gymnasium")
 
 @pytest.mark.parametrize("pole_mass", [0.1, 1.0, 2.0])
 def test_angular_dynamics_match_gymnasium_cartpole(pole_mass):
-    """SPEC 2.2: our (theta, thetadot) step equals Gymnasium's CartPoleEnv's."""
+    """Our (theta, thetadot) step equals Gymnasium's CartPoleEnv's (docs/design.md: the
+    thesis's eq. 3.5/3.6 are garbled)."""
     ours = make_env("cartpole", pole_mass=pole_mass)
     theirs = gymnasium.make("CartPole-v1").unwrapped
     theirs.masspole = pole_mass

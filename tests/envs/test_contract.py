@@ -1,12 +1,15 @@
-"""One contract test over every registered environment (STYLE: Gymnasium classic control)."""
+"""The environment contract (ArmrlEnv's docstring) over every registered environment:
+``check_env`` on each, its single checks over many seeds, and broken environments it
+must catch."""
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from armrl.envs import ENVS, make_env
-from armrl.errors import ParameterError
+from armrl.envs import ENVS, STARTS, ArmEnv, Box, EnvContractError, MountainCarEnv, make_env
+from armrl.envs.check import check_batch_equals_singles, check_bounds, check_env
+from armrl.errors import ArmrlError, ParameterError
 
 CONFIGS = [
     ("arm", {"resistance": 3.0, "goal": 0.0792, "start": "random"}),
@@ -22,101 +25,53 @@ def test_every_registered_environment_is_covered():
     assert {name for name, _ in CONFIGS} == set(ENVS)
 
 
-def _rollout(env, seed, steps=60):
-    rng = np.random.default_rng(seed)
-    obs, _ = env.reset(seed=seed)
-    out = [obs]
-    for _ in range(steps):
-        obs, reward, terminated, truncated, _ = env.step(env.sample_actions(rng, 1)[0])
-        out.append(np.r_[obs, reward, terminated, truncated])
-        if terminated or truncated:
-            break
-    return out
+@pytest.mark.parametrize(("name", "params"), CONFIGS, ids=IDS)
+def test_every_registered_environment_keeps_the_contract(name, params):
+    check_env(make_env(name, **params))
+
+
+def test_the_start_vocabulary_is_exported_once():
+    from armrl.envs import core
+
+    assert STARTS == ("eval", "sampling", "zero") and core.STARTS is STARTS
+
+
+@pytest.mark.parametrize(("name", "dt"), [("arm", 0.005), ("cartpole", 0.02),
+                                          ("mountaincar", None)])
+def test_every_environment_declares_its_time_step(name, dt):
+    assert ENVS[name].cls.dt == dt and make_env(name).dt == dt
 
 
 @pytest.mark.parametrize(("name", "params"), CONFIGS, ids=IDS)
-def test_api_shapes_and_types(name, params):
+def test_another_seed_gives_another_rollout(name, params):
+    """check_env checks that the same seed repeats; here another seed must not."""
     env = make_env(name, **params)
-    obs, info = env.reset(seed=0)
-    assert obs.shape == env.observation_space.shape == (len(env.state_names),)
-    assert isinstance(info, dict)
-    obs, reward, terminated, truncated, info = env.step(env.action_space.sample(env._rng))
-    assert obs.shape == (len(env.state_names),)
-    assert isinstance(reward, float)
-    assert isinstance(terminated, bool) and isinstance(truncated, bool)
-    assert env.action_space.shape == (len(env.action_names),)
-    assert 0 < env.gamma <= 1 and env.max_episode_steps > 0
-    assert make_env(name, **env.params).params == env.params
-
-
-@pytest.mark.parametrize(("name", "params"), CONFIGS, ids=IDS)
-def test_same_seed_gives_the_same_rollout(name, params):
-    a = _rollout(make_env(name, **params), seed=7)
-    b = _rollout(make_env(name, **params), seed=7)
-    c = _rollout(make_env(name, **params), seed=8)
-    assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
-    assert not (len(a) == len(c) and all(np.array_equal(x, y) for x, y in zip(a, c, strict=True)))
+    rollouts = []
+    for seed in (7, 8):
+        rng = np.random.default_rng(seed)
+        obs, _ = env.reset(seed=seed)
+        out = [obs]
+        for _ in range(60):
+            obs, reward, terminated, truncated, _ = env.step(env.sample_actions(rng, 1)[0])
+            out.append(np.r_[obs, reward])
+            if terminated or truncated:
+                break
+        rollouts.append(np.concatenate(out))
+    assert not np.array_equal(*rollouts)
 
 
 @pytest.mark.parametrize(("name", "params"), CONFIGS, ids=IDS)
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), scale=st.floats(0.0, 50.0))
-def test_states_stay_in_bounds(name, params, seed, scale):
-    env = make_env(name, **params)
-    batch = env.vector(64)
-    rng = np.random.default_rng(seed)
-    s = batch.reset(seed=seed, start="sampling")
-    assert env.observation_space.contains(s)
-    for _ in range(env.max_episode_steps // 4):
-        # actions far outside the bounds are clipped, so states must stay inside
-        s, *_ = batch.step(scale * rng.standard_normal((64, len(env.action_names))))
-        assert env.observation_space.contains(s)
+def test_states_stay_in_bounds_for_any_seed(name, params, seed, scale):
+    check_bounds(make_env(name, **params), seed, scale=scale)
 
 
 @pytest.mark.parametrize(("name", "params"), CONFIGS, ids=IDS)
 @settings(max_examples=20, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1))
-def test_batch_equals_n_single_environments(name, params, seed):
-    env = make_env(name, **params)
-    n = 5
-    batch = env.vector(n)
-    starts = batch.reset(seed=seed, start="sampling")
-    singles = [make_env(name, **params) for _ in range(n)]
-    for single, start in zip(singles, starts, strict=True):
-        single.reset(options={"state": start})
-    rng = np.random.default_rng(seed)
-    for _ in range(30):
-        actions = env.sample_actions(rng, n)
-        s2, reward, terminated, truncated, applied = batch.step(actions)
-        for i, single in enumerate(singles):
-            obs, r, term, trunc, info = single.step(actions[i])
-            np.testing.assert_array_equal(obs, s2[i])
-            assert (r, term, trunc) == (reward[i], terminated[i], truncated[i])
-            np.testing.assert_array_equal(info["action"], applied[i])
-
-
-@pytest.mark.parametrize(("name", "params"), CONFIGS, ids=IDS)
-def test_reset_draws_from_the_start_boxes(name, params):
-    env = make_env(name, **params)
-    batch = env.vector(500)
-    for start, box in (("eval", env.start_space), ("sampling", env.sampling_space)):
-        s = batch.reset(seed=1, start=start)
-        assert box.contains(s)
-    assert np.all(env.sampling_space.low <= env.start_space.low)
-    assert np.all(env.sampling_space.high >= env.start_space.high)
-
-
-@pytest.mark.parametrize(("name", "params"), CONFIGS, ids=IDS)
-def test_truncation_at_the_time_limit(name, params):
-    env = make_env(name, **params)
-    batch = env.vector(3)
-    batch.reset(seed=0)
-    for _ in range(env.max_episode_steps - 1):
-        _, _, _, truncated, _ = batch.step(np.zeros((3, len(env.action_names))))
-        assert not truncated.any()
-    _, _, terminated, truncated, _ = batch.step(np.zeros((3, len(env.action_names))))
-    assert np.all(terminated | truncated)
-    assert batch.done.all()
+def test_batch_equals_n_single_environments_for_any_seed(name, params, seed):
+    check_batch_equals_singles(make_env(name, **params), seed)
 
 
 @pytest.mark.parametrize(("name", "params"), CONFIGS, ids=IDS)
@@ -131,3 +86,90 @@ def test_the_batch_draws_from_the_generator_passed_in(name, params):
     np.testing.assert_array_equal(s, env.vector(6).reset(seed=4, start="sampling"))
     with pytest.raises(ParameterError, match="rng: expected a numpy Generator"):
         env.vector(2, rng=4)
+
+
+# -- broken environments check_env must catch -------------------------------------------
+class WrongObsShape(ArmEnv):
+    """reset returns one entry too many."""
+
+    def reset(self, *, seed=None, options=None):
+        obs, info = super().reset(seed=seed, options=options)
+        return np.r_[obs, 0.0], info
+
+
+class LeavesBounds(MountainCarEnv):
+    """Neither the action nor the velocity is clipped: an action far outside the action
+    bounds pushes the state out of the state bounds."""
+
+    def control(self, a):
+        return a
+
+    def dynamics(self, s, a):
+        p, v = s[:, 0], s[:, 1]
+        v2 = v + a[:, 0] * self.power - self.hill * np.cos(3 * p)
+        return np.column_stack([np.clip(p + v2, self.p_min, self.p_max), v2])
+
+
+class BatchDiffers(ArmEnv):
+    """The dynamics depend on how many rows are stepped together."""
+
+    def dynamics(self, s, a):
+        return self.observation_space.clip(super().dynamics(s, a) + 1e-4 * (len(s) - 1))
+
+
+class NoTimeStep(MountainCarEnv):
+    """Declares no dt (the base class has none)."""
+
+    def __getattribute__(self, name):
+        if name == "dt":
+            raise AttributeError(name)
+        return super().__getattribute__(name)
+
+
+class IgnoresTheSeed(ArmEnv):
+    """Draws its starts from a fresh generator whatever the seed."""
+
+    def reset(self, *, seed=None, options=None):
+        return super().reset(seed=None, options=options)
+
+
+class NumpyBools(ArmEnv):
+    """step returns numpy bools, not Python bools."""
+
+    def step(self, action):
+        obs, r, term, trunc, info = super().step(action)
+        return obs, r, np.bool_(term), np.bool_(trunc), info
+
+
+class StartOutside(ArmEnv):
+    """Evaluation starts wider than the sampling starts."""
+
+    def __init__(self):
+        super().__init__()
+        self.sampling_space = Box([0.0, 0.0], [0.1, 0.1])
+
+
+@pytest.mark.parametrize(("broken", "message"), [
+    (WrongObsShape, r"reset and step: reset's obs has shape \(3,\), expected \(2,\)"),
+    (LeavesBounds, r"bounds: the states after step 1 .* outside Box"),
+    (BatchDiffers, r"batch equals singles: row 0 of the batch differs"),
+    (NoTimeStep, r"declarations: declares no dt"),
+    (IgnoresTheSeed, r"same seed: two rollouts after reset\(seed=0\)"),
+    (NumpyBools, r"reset and step: step's terminated and truncated must be bool"),
+    (StartOutside, r"start boxes: start_space .* is not inside sampling_space"),
+])
+def test_check_env_names_what_a_broken_environment_breaks(broken, message):
+    with pytest.raises(EnvContractError, match=message) as caught:
+        check_env(broken())
+    assert isinstance(caught.value, ArmrlError) and broken.__name__ in str(caught.value)
+
+
+def test_an_exception_inside_the_environment_is_named_and_chained():
+    class Crashes(ArmEnv):
+        def outcome(self, s, a, s2):
+            raise RuntimeError("boom")
+
+    with pytest.raises(EnvContractError, match="reset and step: the environment raised "
+                                               "RuntimeError: boom") as caught:
+        check_env(Crashes())
+    assert isinstance(caught.value.__cause__, RuntimeError)

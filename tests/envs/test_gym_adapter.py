@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from armrl.envs import make_env
+from armrl.envs import check_env, make_env
 from armrl.errors import ParameterError
 
 pytest.importorskip("gymnasium")
@@ -30,3 +30,23 @@ def test_discrete_gymnasium_environment_is_refused():
 def test_unknown_gymnasium_id_is_a_parameter_error():
     with pytest.raises(ParameterError, match="cannot make it"):
         make_env("gym:NoSuchEnv-v0")
+
+
+@pytest.mark.parametrize("env_id", ["Pendulum-v1", "MountainCarContinuous-v0"])
+def test_a_wrapped_environment_keeps_the_contract(env_id):
+    check_env(make_env(f"gym:{env_id}"))
+
+
+def test_the_time_step_is_the_wrapped_environments():
+    assert make_env("gym:Pendulum-v1").dt == 0.05  # Pendulum's unwrapped.dt
+    assert make_env("gym:MountainCarContinuous-v0").dt is None  # it has none
+
+
+def test_the_zero_start_is_refused_since_the_wrapped_reset_draws_every_start():
+    env = make_env("gym:Pendulum-v1")
+    for reset in (lambda: env.reset(options={"start": "zero"}),
+                  lambda: env.vector(2).reset(start="zero")):
+        with pytest.raises(ParameterError, match="cannot start from the zero state"):
+            reset()
+    with pytest.raises(ParameterError, match="start: expected one of"):
+        env.reset(options={"start": "middle"})

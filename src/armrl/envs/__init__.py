@@ -1,11 +1,15 @@
-"""Environments (SPEC 2): arm, cart-pole, mountain car, and a Gymnasium adapter."""
+"""Environments: arm, cart-pole, mountain car (thesis §3.3.5, §3.3.7, §4.2.1), and a
+Gymnasium adapter; :func:`check_env` checks any of them, or your own, against the contract
+documented in :class:`ArmrlEnv`."""
 
 from armrl.envs.arm import ArmEnv
 from armrl.envs.cartpole import CartPoleEnv
-from armrl.envs.core import ArmrlEnv, VectorEnv
+from armrl.envs.check import EnvContractError, check_env
+from armrl.envs.core import STARTS, ArmrlEnv, VectorEnv
 from armrl.envs.mountaincar import MountainCarEnv
 from armrl.envs.registry import ENVS, make_env, parse_param_strings, resolve_params
 from armrl.envs.spaces import Box
 
-__all__ = ["ENVS", "ArmEnv", "ArmrlEnv", "Box", "CartPoleEnv", "MountainCarEnv", "VectorEnv",
-           "make_env", "parse_param_strings", "resolve_params"]
+__all__ = ["ENVS", "STARTS", "ArmEnv", "ArmrlEnv", "Box", "CartPoleEnv", "EnvContractError",
+           "MountainCarEnv", "VectorEnv", "check_env", "make_env", "parse_param_strings",
+           "resolve_params"]

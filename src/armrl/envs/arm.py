@@ -1,4 +1,4 @@
-"""The arm simulator of the thesis (§3.3.5, SPEC 2.1): a pen moved along one axis."""
+"""The arm simulator of the thesis (§3.3.5, eq. 3.1-3.4): a pen moved along one axis."""
 
 from __future__ import annotations
 
@@ -30,17 +30,22 @@ class ArmEnv(ArmrlEnv):
         1     xdot        m/s    -0.5    0.5
         ====  ==========  =====  ======  =====
 
-        Bounds are armrl's (the thesis gives none).  The state is clipped to
-        them, and the velocity is zeroed when the position hits a bound.
+        Bounds are armrl's (the thesis gives none; docs/design.md).  The state
+        is clipped to them, and the velocity is zeroed when the position hits
+        a bound.
 
     Rewards
         -1 per step, 0 on the step that reaches the goal (the "true" sparse
         reward used for evaluation); a full failure scores -500.
 
     Starting State
-        ``start="random"``: uniform over the state bounds; ``start="zero"``:
-        (0, 0), the configuration the recordings were made in.  Random samples
-        (SPEC 4.2) start uniformly over the state bounds.
+        The task parameter ``start`` is the task's evaluation start
+        distribution, i.e. the box a reset with the start ``"eval"`` (the
+        default word of :data:`~armrl.envs.STARTS`) draws from:
+        ``"random"``, uniform over the state bounds; ``"zero"``, (0, 0), the
+        configuration the recordings were made in.  Whatever it is, the reset
+        start ``"sampling"`` (random samples, thesis §5.3.2) draws uniformly
+        over the state bounds and the reset start ``"zero"`` gives (0, 0).
 
     Episode End
         Termination: ``|x - goal| <= 0.0054`` and ``|xdot| <= 0.01``.
@@ -49,9 +54,11 @@ class ArmEnv(ArmrlEnv):
     Arguments
         ``resistance`` k (N s/m, thesis values 0.0, 0.5, 1.5, 2.5, 3.0),
         ``goal`` (m from home, thesis values 0.0528, 0.0726, 0.0792, 0.1017,
-        0.1081), ``start`` ("random" or "zero").
+        0.1081), ``start`` ("random" or "zero": the evaluation starts, see
+        Starting State; not a word of the reset vocabulary).
 
-    Transition equations (eq. 3.1-3.4), with dt the step::
+    Transition equations (eq. 3.1-3.4), with ``dt = 0.005`` s per step
+    (200 Hz, the preprocess stage's default rate for the recordings)::
 
         f_r    = f - k * xdot
         xddot  = f_r / m
@@ -70,7 +77,7 @@ class ArmEnv(ArmrlEnv):
     x_min, x_max = -0.02, 0.15  # m
     xdot_max = 0.5  # m/s
     force_max = 1.0  # N
-    gamma = 0.99  # not given by the thesis (SPEC 2.1)
+    gamma = 0.99  # not given by the thesis: armrl's choice (docs/design.md)
     max_episode_steps = 500
 
     def __init__(self, resistance: float = 0.0, goal: float = 0.0792,
@@ -89,7 +96,8 @@ class ArmEnv(ArmrlEnv):
         return {"resistance": self.resistance, "goal": self.goal, "start": self.start}
 
     def dpg_defaults(self) -> dict[str, Any]:
-        """SPEC 4.7.1: measured to learn (the thesis's 0.001 reach under 20% success)."""
+        """Measured to learn (docs/design.md): the thesis's 0.001 rates reach under 20%
+        success."""
         return {"alpha_theta": 0.003, "alpha_w": 0.1, "alpha_v": 0.5, "sigma": 1.0,
                 "bins": (12, 12), "basis_low": (self.x_min, -self.xdot_max),
                 "basis_high": (self.x_max, self.xdot_max)}

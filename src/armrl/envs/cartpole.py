@@ -1,4 +1,4 @@
-"""Cart-pole, angle part only (§3.3.7, SPEC 2.2), continuous or discrete force."""
+"""Cart-pole, angle part only (thesis §3.3.7), continuous or discrete force."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ class CartPoleEnv(ArmrlEnv):
         The classic Barto, Sutton & Anderson (1983) cart-pole, restricted to
         the pole's angle and angular velocity as in the thesis.  The thesis's
         eq. 3.5/3.6 are garbled; these are Gymnasium's CartPoleEnv dynamics
-        (a test pins them against it).
+        (a test pins them against it; docs/design.md).
 
     Action Space
         ``Box(-1, 1, (1,))``; the force on the cart is ``10 * a`` N.  With
@@ -40,8 +40,9 @@ class CartPoleEnv(ArmrlEnv):
         200.  A non-finite state counts as fallen.
 
     Starting State
-        Evaluation: uniform in [-0.05, 0.05] for both variables.  Random
-        samples (SPEC 4.2): theta in [-pi/15, pi/15], thetadot in [-2, 2].
+        Reset start ``"eval"``: uniform in [-0.05, 0.05] for both variables.
+        ``"sampling"`` (random samples, thesis §5.3.2): theta in
+        [-pi/15, pi/15], thetadot in [-2, 2].  ``"zero"``: (0, 0).
 
     Episode End
         Termination: ``|theta| > pi/15`` (or a non-finite state).
@@ -50,14 +51,14 @@ class CartPoleEnv(ArmrlEnv):
     Arguments
         ``pole_mass`` m_p (kg, thesis range 0.1-2.0), ``discrete`` (bool).
 
-    Transition equations (Euler, tau the step)::
+    Transition equations (one Euler step of ``dt = 0.02`` s, Gymnasium's ``tau``)::
 
         F        = 10 * a
         temp     = (F + m_p*l*thetadot**2*sin(theta)) / (m_c + m_p)
         thetaacc = (g*sin(theta) - cos(theta)*temp)
                    / (l*(4/3 - m_p*cos(theta)**2/(m_c + m_p)))
-        theta'    = theta + tau*thetadot
-        thetadot' = thetadot + tau*thetaacc
+        theta'    = theta + dt*thetadot
+        thetadot' = thetadot + dt*thetaacc
     """
 
     name = "cartpole"
@@ -68,7 +69,7 @@ class CartPoleEnv(ArmrlEnv):
     cart_mass = 1.0  # kg
     half_length = 0.5  # m, half the pole's length
     force_scale = 10.0  # N per unit action
-    tau = 0.02  # s per step
+    dt = 0.02  # s per step (Gymnasium calls it tau)
     theta_limit = np.pi / 15  # rad, the pole has fallen beyond this
     gamma = 0.9
     max_episode_steps = 200
@@ -88,7 +89,8 @@ class CartPoleEnv(ArmrlEnv):
         return {"pole_mass": self.pole_mass, "discrete": self.discrete}
 
     def dpg_defaults(self) -> dict[str, Any]:
-        """SPEC 4.7.1: 4 x 20 bins; the thesis's 0.001 rates learn nothing in 20 cycles."""
+        """4 x 20 bins (docs/design.md); the thesis's 0.001 rates learn nothing in 20
+        cycles."""
         if self.discrete:
             return {"alpha_theta": 0.03, "alpha_w": 0.03, "alpha_v": 1.0, "sigma": 1.0,
                     "bins": (4, 20), "basis_low": (-self.theta_limit, -6.0),
@@ -107,8 +109,8 @@ class CartPoleEnv(ArmrlEnv):
         thetaacc = (self.gravity * sin - cos * temp) / (
             self.half_length * (4.0 / 3.0 - self.pole_mass * cos**2 / total_mass))
         out = np.empty_like(s)
-        out[:, 0] = theta + self.tau * thetadot
-        out[:, 1] = thetadot + self.tau * thetaacc
+        out[:, 0] = theta + self.dt * thetadot
+        out[:, 1] = thetadot + self.dt * thetaacc
         return self.observation_space.clip(out)
 
     def outcome(self, s: np.ndarray, a: np.ndarray,

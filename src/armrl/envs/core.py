@@ -17,22 +17,51 @@ import numpy as np
 from armrl.envs.spaces import Box
 from armrl.errors import ParameterError
 
-STARTS = ("eval", "sampling", "zero")
+STARTS = ("eval", "sampling", "zero")  # where a reset draws its start: see ArmrlEnv
 
 
 class ArmrlEnv:
     """Base class: Gymnasium's API over vectorised dynamics.
 
     Subclasses set the class attributes below and the spaces in ``__init__``,
-    and implement :meth:`dynamics`, :meth:`outcome` and :meth:`is_success`.
+    and implement :meth:`dynamics`, :meth:`outcome`, :meth:`is_success` and
+    :attr:`params`.  :func:`armrl.envs.check_env` checks an environment
+    against this contract.
 
     Attributes
     ----------
+    name : the registry name; ``make_env(name, **params)`` makes it again.
+    state_names, action_names : one name per state / action dimension.
+    gamma : the discount, in (0, 1].
+    max_episode_steps : the time limit; the step that reaches it is truncated.
+    dt : seconds of physical time per step, or None for an environment
+        without physical time (its dynamics are defined per step).  Declared
+        by every environment; the report's time axes use it ("step" if None).
+    discrete_actions : None, or the allowed action values (actions are
+        mapped to the nearest one).
     observation_space : Box of the state bounds (states are kept inside it).
     action_space : Box of the action bounds (actions are clipped to it).
-    start_space : Box the evaluation starts are drawn from (uniformly).
-    sampling_space : Box the random-sample starts are drawn from (SPEC 4.2);
-        wider than ``start_space``.
+    start_space : Box the ``"eval"`` starts are drawn from (uniformly).
+    sampling_space : Box the ``"sampling"`` starts are drawn from; it
+        contains ``start_space``.
+
+    Notes
+    -----
+    :data:`STARTS` = ``("eval", "sampling", "zero")`` is the one vocabulary
+    of where a reset draws its start state from (``reset(options={"start":
+    ...})``, ``VectorEnv.reset(start=...)``, :meth:`start_box`):
+
+    ``"eval"`` (the default)
+        ``start_space``, the task's evaluation starts.
+    ``"sampling"``
+        ``sampling_space``, the starts of random samples (thesis §5.3.2), at
+        least as wide as the evaluation starts (README, Environments).
+    ``"zero"``
+        the all-zero state (the arm's recordings start there); a
+        ParameterError if it lies outside the state bounds.
+
+    A task parameter may choose what ``"eval"`` means for a task (the arm's
+    ``start``); it does not add words to this vocabulary.
     """
 
     name: ClassVar[str]
@@ -40,6 +69,7 @@ class ArmrlEnv:
     action_names: ClassVar[tuple[str, ...]]
     gamma: float
     max_episode_steps: int
+    dt: float | None
     discrete_actions: tuple[float, ...] | None = None
     observation_space: Box
     action_space: Box
@@ -71,7 +101,7 @@ class ArmrlEnv:
         raise NotImplementedError
 
     def dpg_defaults(self) -> dict[str, Any]:
-        """Per-domain COPDAC-Q defaults that learn (SPEC 4.7.1): step sizes
+        """Per-domain COPDAC-Q defaults that learn (docs/design.md): step sizes
         ``alpha_theta``, ``alpha_w``, ``alpha_v``, exploration ``sigma``, and
         the tabular basis (``bins``, ``basis_low``, ``basis_high``).
 
@@ -89,7 +119,7 @@ class ArmrlEnv:
     def control(self, a: np.ndarray) -> np.ndarray:
         """Actions ``(n, d_a)`` as applied: clipped to the bounds; for discrete
         actions the nearest allowed value (ties go to the larger one, so that a
-        zero action still pushes: SPEC 4.7.1)."""
+        zero action still pushes: docs/design.md)."""
         a = np.minimum(np.maximum(a, self.action_space.low), self.action_space.high)
         if self.discrete_actions is None:
             return a
@@ -104,8 +134,8 @@ class ArmrlEnv:
         return rng.choice(np.asarray(self.discrete_actions), size=(n, len(self.action_names)))
 
     def start_box(self, start: str) -> Box:
-        """The box reset draws from: ``"eval"``, ``"sampling"`` or ``"zero"`` (the all-zero
-        state, the arm's real-data start) starts."""
+        """The box a reset with ``start`` (one of :data:`STARTS`, see the class notes)
+        draws from; a ParameterError for any other word."""
         if start not in STARTS:
             raise ParameterError(f"start: expected one of {STARTS}, got {start!r}")
         if start == "zero":
@@ -118,8 +148,9 @@ class ArmrlEnv:
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Start an episode; returns ``(obs, info)``.
 
-        ``options`` may hold ``"state"`` (an explicit start state) or
-        ``"start"`` (``"eval"``, the default, or ``"sampling"``).
+        ``options`` may hold ``"state"`` (an explicit start state, clipped to
+        the bounds) or ``"start"`` (one of :data:`STARTS`, default ``"eval"``).
+        ``seed`` reseeds the environment's generator, as in Gymnasium.
         """
         if seed is not None:
             self._rng = np.random.default_rng(seed)
@@ -183,7 +214,11 @@ class VectorEnv:
 
     def reset(self, *, seed: int | None = None, mask: np.ndarray | None = None,
               start: str = "eval", state: np.ndarray | None = None) -> np.ndarray:
-        """(Re)start the episodes selected by ``mask`` (default all); returns ``(n, d_s)``."""
+        """(Re)start the episodes selected by ``mask`` (default all); returns ``(n, d_s)``.
+
+        Starts are ``state`` (clipped to the bounds) or drawn from the box of
+        ``start`` (one of :data:`STARTS`); ``seed`` replaces ``self.rng``.
+        """
         if seed is not None:
             self.rng = np.random.default_rng(seed)
         idx = np.arange(self.n) if mask is None else np.flatnonzero(mask)

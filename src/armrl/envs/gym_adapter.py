@@ -20,12 +20,39 @@ _ADAPTER_KEYS = {"gamma": 0.99, "success": "terminated"}
 class GymnasiumEnv(ArmrlEnv):
     """A Gymnasium environment behind armrl's environment contract.
 
-    Arguments: the Gymnasium id, ``gamma`` (default 0.99), ``success``
-    (``"terminated"`` or ``"truncated"``: which episode end counts as a
-    success, default ``"terminated"``), and any keyword argument of
-    ``gymnasium.make``.  Both spaces must be ``Box``.  Starts (evaluation and
-    sampling alike) come from the wrapped environment's own ``reset``; the
-    reward is its reward.  Its batch form steps ``n`` copies in a loop.
+    Description
+        The wrapped environment, stepped through armrl's API; its batch form
+        steps ``n`` copies in a Python loop.
+
+    Action Space
+        The wrapped ``Box`` action space, flattened; actions are clipped to it.
+
+    Observation Space
+        The wrapped ``Box`` observation space, flattened and read as float64,
+        named ``o0, o1, ...`` (units: the wrapped environment's).
+
+    Rewards
+        The wrapped environment's reward.
+
+    Starting State
+        The wrapped environment's own ``reset`` draws every start: the reset
+        starts ``"eval"`` and ``"sampling"`` are the same (their box is the
+        state bounds); ``"zero"`` and a given start state are refused with a
+        ParameterError.
+
+    Episode End
+        The wrapped environment's termination and truncation, and
+        truncation at its ``max_episode_steps`` (1000 if it declares none).
+
+    Arguments
+        The Gymnasium id, ``gamma`` (default 0.99), ``success``
+        (``"terminated"`` or ``"truncated"``: which episode end counts as a
+        success, default ``"terminated"``), and any keyword argument of
+        ``gymnasium.make``.  Both spaces must be ``Box``.
+
+    Transition equations
+        The wrapped environment's; ``dt`` is its ``unwrapped.dt`` (seconds
+        per step) if it has one, else None.
     """
 
     def __init__(self, env_id: str, **params: Any) -> None:
@@ -54,6 +81,8 @@ class GymnasiumEnv(ArmrlEnv):
         self.action_space = Box(act.low.ravel(), act.high.ravel())
         self.start_space = self.sampling_space = self.observation_space
         self.gamma = float(self._options["gamma"])
+        dt = getattr(self.gym_env.unwrapped, "dt", None)
+        self.dt = None if dt is None else float(dt)
         spec = self.gym_env.spec
         self.max_episode_steps = int(spec.max_episode_steps) if spec and spec.max_episode_steps \
             else 1000
@@ -63,9 +92,18 @@ class GymnasiumEnv(ArmrlEnv):
     def params(self) -> dict[str, Any]:
         return {**self._options, **self._make_kwargs}
 
+    def start_box(self, start: str) -> Box:
+        """The state bounds for ``"eval"`` and ``"sampling"``; ``"zero"`` is refused (the
+        wrapped environment's own reset draws every start)."""
+        if start == "zero":
+            raise ParameterError(f"{self.name}: cannot start from the zero state (the wrapped "
+                                 "environment's reset draws every start)")
+        return super().start_box(start)
+
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         if options and ("state" in options):
             raise ParameterError(f"gym:{self.env_id}: cannot start from a given state")
+        self.start_box((options or {}).get("start", "eval"))  # validates the word
         obs, info = self.gym_env.reset(seed=seed)
         self._elapsed = 0
         return np.asarray(obs, dtype=np.float64).ravel(), info

@@ -1,4 +1,4 @@
-"""Continuous mountain car with the thesis's non-smooth reward (§4.2.1, SPEC 2.3)."""
+"""Continuous mountain car with the thesis's non-smooth reward (thesis §4.2.1)."""
 
 from __future__ import annotations
 
@@ -22,31 +22,35 @@ class MountainCarEnv(ArmrlEnv):
         ``Box(-1, 1, (1,))``: the acceleration ``acc``.
 
     Observation Space
-        ====  ====  =====  ======  =====
-        idx   name  unit   min     max
-        ====  ====  =====  ======  =====
-        0     p     -      -1.2    0.6
-        1     v     -      -0.07   0.07
-        ====  ====  =====  ======  =====
+        ====  ====  ======  ======  =====
+        idx   name  unit    min     max
+        ====  ====  ======  ======  =====
+        0     p     -       -1.2    0.6
+        1     v     1/step  -0.07   0.07
+        ====  ====  ======  ======  =====
 
-        (The thesis's 0.7 for v is a typo.)  Velocity and position are
-        clipped as in Gymnasium; at the left wall a leftward velocity is zeroed.
+        Position and velocity have no physical unit: v is the position change
+        per step.  (The thesis's 0.7 for v is a typo.)  Velocity and position
+        are clipped as in Gymnasium; at the left wall a leftward velocity is
+        zeroed.
 
     Rewards
         0 if ``0.5 <= p <= 0.6``, else -1 (on the state reached).
 
     Starting State
-        Evaluation: p uniform in [-0.6, -0.4], v = 0 (Gymnasium's).  Random
-        samples: uniform over the state bounds.
+        Reset start ``"eval"``: p uniform in [-0.6, -0.4], v = 0
+        (Gymnasium's).  ``"sampling"`` (random samples): uniform over the
+        state bounds.  ``"zero"``: (0, 0).
 
     Episode End
         Termination: ``p >= 0.5`` (the rewarded plateau; armrl's choice, the
-        thesis does not say).  Truncation: after 999 steps (Gymnasium's).
+        thesis does not say: docs/design.md).  Truncation: after 999 steps (Gymnasium's).
 
     Arguments
         None.
 
-    Transition equations::
+    Transition equations, one step each; there is no physical time step
+    (``dt = None``: plots count steps)::
 
         v' = clip(v + acc*power - 0.0025*cos(3p), -0.07, 0.07)
         p' = clip(p + v', -1.2, 0.6);  v' = 0 if p' = -1.2 and v' < 0
@@ -61,8 +65,9 @@ class MountainCarEnv(ArmrlEnv):
     p_min, p_max = -1.2, 0.6
     v_max = 0.07
     goal_position = 0.5  # start of the rewarded plateau
-    gamma = 0.99  # not given by the thesis
+    gamma = 0.99  # not given by the thesis: armrl's choice (docs/design.md)
     max_episode_steps = 999
+    dt = None  # no physical time: the dynamics are defined per step
 
     def __init__(self) -> None:
         super().__init__()

@@ -49,8 +49,8 @@ ENVS: dict[str, EnvEntry] = {
         EnvParam("resistance", float, 0.0, "resistance constant k (N s/m)", Interval(0.0)),
         EnvParam("goal", float, 0.0792, "goal position (m from home)",
                  Interval(ArmEnv.x_min, ArmEnv.x_max)),
-        EnvParam("start", str, "random", "evaluation start: uniform over the bounds or (0, 0)",
-                 Choice(("random", "zero"))),
+        EnvParam("start", str, "random", "evaluation starts (what the reset start 'eval' draws): "
+                 "uniform over the bounds or (0, 0)", Choice(("random", "zero"))),
     ), "pen moved to a goal against a resistance (thesis §3.3.5)"),
     "cartpole": EnvEntry(CartPoleEnv, (
         EnvParam("pole_mass", float, 1.0, "pole mass (kg)", Interval(1e-6)),
