@@ -1,7 +1,12 @@
+import numpy as np
+import pytest
 import yaml
 
+from armrl.envs import make_env
+from armrl.io.transitions import write_transitions
 from armrl.pipeline import run
-from armrl.report import curve_stats, make_report
+from armrl.report import curve_stats, make_report, plot_trajectories
+from armrl.rl.rollout import sample_random
 
 
 def test_report_draws_curves_and_trajectories_of_a_run(tmp_path):
@@ -26,3 +31,20 @@ def test_report_draws_curves_and_trajectories_of_a_run(tmp_path):
     cycles, median, q25, q75, mean = curve_stats(
         tmp_path / "artifacts/r/k0/learn/curve.parquet")
     assert cycles.tolist() == [0, 1, 2] and (q25 <= median).all() and (median <= q75).all()
+
+
+@pytest.mark.parametrize(("domain", "params", "dt"), [
+    ("arm", {}, 0.005), ("cartpole", {}, 0.02), ("mountaincar", {}, None),
+    ("gym:Pendulum-v1", {}, 0.05),
+])
+def test_trajectory_time_axes_use_the_declared_time_step(tmp_path, domain, params, dt):
+    if domain.startswith("gym:"):
+        pytest.importorskip("gymnasium")
+    env = make_env(domain, **params)
+    path = tmp_path / "trajectories.parquet"
+    write_transitions(path, sample_random(env, 40, np.random.default_rng(0), episode_steps=20))
+    fig = plot_trajectories(path, None, domain)
+    ax = fig.axes[0]
+    x = np.concatenate([line.get_xdata() for line in ax.get_lines()])
+    assert ax.get_xlabel() == ("step" if dt is None else "time (s)")
+    np.testing.assert_allclose(x.max(), 19 * (1.0 if dt is None else dt))

@@ -1,10 +1,11 @@
-"""``armrl report RUN_DIR``: learning curves, trajectories and an HTML page (SPEC 4.9).
+"""``armrl report RUN_DIR``: learning curves, trajectories and an HTML page (docs/design.md).
 
 Reads what the stages of a run wrote (``<task>/<stage>/stage.json`` tells
 each stage's kind): every ``curve.parquet`` becomes a learning curve (mean
 and interquartile band over learners), every learner's ``trajectories.parquet``
 a position / velocity plot against time beside the task's demonstrations
-(the first stage of kind ``preprocess`` or ``expert``).
+(the first stage of kind ``preprocess`` or ``expert``).  Time is the steps
+times the environment's declared ``dt``; steps where it declares ``dt = None``.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from armrl.errors import InputDataError
+from armrl.errors import ArmrlError, InputDataError
 from armrl.io.atomic import atomic_path, atomic_write_text
 from armrl.io.tables import read_table
 from armrl.io.transitions import read_transitions
@@ -133,13 +134,14 @@ def plot_trajectories(path: Path, demos: Path | None, title: str):
     tr = read_transitions(path)
     d = len(tr.state_names)
     fig, axes = plt.subplots(1, d, figsize=(5.5 * d, 4), squeeze=False)
-    dt = _step_seconds(tr.domain)
+    dt = _step_seconds(tr.domain, tr.params)
+    seconds = 1.0 if dt is None else dt
     if demos is not None and Path(demos).is_file():
         demo = read_transitions(demos)
         for i, ep in enumerate(np.unique(demo.episode)[:10]):
             rows = demo.episode == ep
             for j, ax in enumerate(axes[0]):
-                ax.plot(demo.step[rows] * dt, demo.s[rows, j], color="0.6", lw=0.8,
+                ax.plot(demo.step[rows] * seconds, demo.s[rows, j], color="0.6", lw=0.8,
                         label="demonstrations" if i == 0 else None)
     labels = tr.extra.get("label", np.full(len(tr), "policy"))
     for ep in np.unique(tr.episode):
@@ -148,9 +150,10 @@ def plot_trajectories(path: Path, demos: Path | None, title: str):
         if "cycle" in tr.extra:
             label += f" (cycle {int(tr.extra['cycle'][rows][0]) + 1})"
         for j, ax in enumerate(axes[0]):
-            ax.plot(tr.step[rows] * dt, tr.s[rows, j], lw=1.6, label=label)
+            ax.plot(tr.step[rows] * seconds, tr.s[rows, j], lw=1.6, label=label)
     for j, ax in enumerate(axes[0]):
-        ax.set(xlabel="time (s)" if dt != 1 else "step", ylabel=tr.state_names[j], title=title)
+        ax.set(xlabel="step" if dt is None else "time (s)", ylabel=tr.state_names[j],
+               title=title)
     axes[0][0].legend(fontsize=8)
     fig.tight_layout()
     return fig
@@ -200,11 +203,17 @@ def _matching_lines(path: Path | None) -> list[str]:
     return lines
 
 
-def _step_seconds(domain: str) -> float:
-    from armrl.envs import ENVS
+def _step_seconds(domain: str, params: dict) -> float | None:
+    """The declared ``dt`` of ``domain`` (seconds per step), or None: it has no physical
+    time, or it is not an environment this installation can make."""
+    from armrl.envs import ENVS, make_env
 
-    cls = ENVS[domain].cls if domain in ENVS else None
-    return float(getattr(cls, "dt", getattr(cls, "tau", 1.0))) if cls else 1.0
+    if domain in ENVS:
+        return ENVS[domain].cls.dt
+    try:
+        return make_env(domain, **params).dt
+    except ArmrlError:
+        return None
 
 
 def _save(fig, path: Path) -> Path:
