@@ -1,0 +1,140 @@
+"""Cascaded supervised IRL, top to bottom (thesis Alg. 4.1; Alg. 4.4 for CT-CSIRL).
+
+1. score: a classifier (D-, T-CSIRL) or a linear-Gaussian tree (CT-CSIRL) of the
+   expert's action given the state, fitted on the demonstrations;
+2. its Q function, ``q(s, a)``, read off the score;
+3. the inverse Bellman step over expert AND random transitions (§4.1.2),
+   ``r_hat = q(s, a) - gamma * q(s', pi_C(s'))`` (the thesis lost the minus sign);
+4. optionally the heuristic expert preference (Alg. 4.2) for discrete actions;
+5. a regression of ``r_hat`` on ``(s, a)``: the reward.
+
+What each variant uses as score and reward is :data:`armrl.irl.algorithms.IRL`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from armrl.envs.core import ArmrlEnv
+from armrl.errors import InputDataError, ParameterError
+from armrl.io.transitions import Transitions
+from armrl.irl.algorithms import IRL, Context, IRLParams
+
+
+@dataclass
+class IRLResult:
+    """A fitted reward, and what the fit report shows."""
+
+    reward: Any
+    report: dict[str, Any] = field(default_factory=dict)
+
+
+def fit_irl(expert: Transitions, random: Transitions, env: ArmrlEnv, params: IRLParams,
+            rng: np.random.Generator) -> IRLResult:
+    """Alg. 4.1 / 4.4: score from the expert, inverse Bellman over expert and random
+    transitions, (preference,) reward regression.  Returns the reward and a fit report."""
+    _check_compatible(expert, random, env)
+    variant = IRL[params.algorithm]
+    actions = discrete_actions(env, expert, params.algorithm) if variant.discrete else None
+    preference = variant.preference if params.preference is None else params.preference
+    if preference and actions is None:
+        raise ParameterError("preference: the heuristic expert preference (Alg. 4.2) needs "
+                             "discrete actions")
+    ctx = Context(params, env, actions, rng)
+    t0 = time.perf_counter()
+    train, test = split_episodes(expert, params.held_out, rng)
+    held_out_ll = None
+    if test.any():  # report only: the score used below is fitted on every expert episode
+        probe = variant.fit_score(ctx, expert.s[train], expert.a[train])
+        held_out_ll = float(np.mean(probe.log_likelihood(expert.s[test], expert.a[test])))
+    score = variant.fit_score(ctx, expert.s, expert.a)
+    # the inverse Bellman step runs over expert AND random transitions (§4.1.2)
+    s, a, s2 = (np.concatenate([expert.s, random.s]), np.concatenate([expert.a, random.a]),
+                np.concatenate([expert.s2, random.s2]))
+    terminated = np.concatenate([expert.terminated, random.terminated])
+    gamma = env.gamma if params.gamma is None else params.gamma
+    r_hat = inverse_bellman(score, s, a, s2, terminated, gamma)
+    if preference:
+        s, a, r_hat = heuristic_expert_preference(s, a, r_hat, expert.s, expert.a, actions)
+    reward = variant.fit_reward(ctx, s, a, r_hat)
+    fitted = reward.reward(s, a)
+    report = {
+        "algorithm": params.algorithm, "gamma": gamma, "expert_transitions": len(expert),
+        "random_transitions": len(random), "preference": bool(preference),
+        "score_held_out_log_likelihood": held_out_ll,
+        "score_train_log_likelihood": float(np.mean(score.log_likelihood(expert.s, expert.a))),
+        "r_hat_range": [float(r_hat.min()), float(r_hat.max())],
+        "reward_range": [float(fitted.min()), float(fitted.max())],
+        "reward_fit_rmse": float(np.sqrt(np.mean((fitted - r_hat) ** 2))),
+        "fit_time_s": time.perf_counter() - t0,
+        **_tree_sizes(score, reward, params),
+    }
+    return IRLResult(reward=reward, report=report)
+
+
+def _tree_sizes(score, reward, params: IRLParams) -> dict:
+    out = {}
+    for label, model in (("score", score), ("reward", reward)):
+        tree = getattr(model, "tree", None)
+        if tree is not None:
+            out[f"{label}_tree"] = {"depth": int(tree.max_depth), "leaves": int(tree.n_leaves),
+                                    "min_leaf": params.leaf(label)}
+    return out
+
+
+def _check_compatible(expert: Transitions, random: Transitions, env: ArmrlEnv) -> None:
+    for label, tr in (("expert", expert), ("random", random)):
+        if len(tr) == 0:
+            raise InputDataError(f"{label} transitions: the file holds no transitions")
+        if tr.state_names != env.state_names or tr.action_names != env.action_names:
+            raise InputDataError(
+                f"{label} transitions: states {tr.state_names} / actions {tr.action_names} do "
+                f"not match {env.name}'s {env.state_names} / {env.action_names}")
+
+
+def inverse_bellman(score, s: np.ndarray, a: np.ndarray, s2: np.ndarray,
+                    terminated: np.ndarray, gamma: float) -> np.ndarray:
+    """r_hat = Q(s, a) - gamma * Q(s', pi_C(s')) (Alg. 4.1 step 3, with the minus sign the
+    thesis lost); a terminal transition has no bootstrap term."""
+    bootstrap = np.where(terminated, 0.0, score.q_best(s2))
+    return score.q(s, a) - gamma * bootstrap
+
+
+def heuristic_expert_preference(s: np.ndarray, a: np.ndarray, r_hat: np.ndarray,
+                                expert_s: np.ndarray, expert_a: np.ndarray,
+                                actions: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Alg. 4.2: every action the expert did not take in an expert state gets
+    r_min = min(r_hat) - 1, added as extra training samples."""
+    r_min = r_hat.min() - 1.0
+    others = [(expert_s[expert_a[:, 0] != act], act) for act in actions]
+    extra_s = np.concatenate([s_ for s_, _ in others])
+    extra_a = np.concatenate([np.full((len(s_), 1), act) for s_, act in others])
+    return (np.concatenate([s, extra_s]), np.concatenate([a, extra_a]),
+            np.concatenate([r_hat, np.full(len(extra_s), r_min)]))
+
+
+def discrete_actions(env: ArmrlEnv, expert: Transitions, algorithm: str) -> np.ndarray:
+    """The action set of a discrete-action variant, or ParameterError."""
+    if env.discrete_actions is not None:
+        return np.asarray(env.discrete_actions, dtype=float)
+    values = np.unique(expert.a)
+    if expert.a.shape[1] != 1 or len(values) > 10:
+        raise ParameterError(f"algorithm {algorithm}: needs discrete actions, but "
+                             f"{env.name} has continuous ones; use ct-csirl")
+    return values
+
+
+def split_episodes(tr: Transitions, fraction: float,
+                   rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Row masks (train, held out) holding out ``fraction`` of the episodes (at least one
+    episode stays in training)."""
+    episodes = np.unique(tr.episode)
+    n_out = min(round(fraction * len(episodes)), len(episodes) - 1)
+    if n_out <= 0:
+        return np.ones(len(tr), dtype=bool), np.zeros(len(tr), dtype=bool)
+    out = np.isin(tr.episode, rng.choice(episodes, size=n_out, replace=False))
+    return ~out, out
