@@ -5,7 +5,7 @@ Protocol per pole mass and seed: a DPG expert trained on the true reward
 (whole episodes from the evaluation starts) and 3000 random transitions
 (10-step episodes from the sampling starts); T-CSIRL (depth 20), D-CSIRL on
 raw features (the thesis's baseline) and D-CSIRL on the tabular basis
-(SPEC 4.3); then 20 learners x 20 cycles x 10 evaluation episodes on each
+(docs/design.md §7); then 20 learners x 20 cycles x 10 evaluation episodes on each
 reward and on the true reward.  Printed: mean return over the last 5 cycles
 (mean over learners), as mean +- std over seeds; then per seed the expert's
 return, its demonstrations' mean |state| and T-CSIRL's result (the spread

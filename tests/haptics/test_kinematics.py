@@ -1,4 +1,4 @@
-"""PHANToM kinematics (SPEC 4.1): hand-computed poses, Jacobian, inverse, over the workspace."""
+"""PHANToM kinematics (docs/design.md §4.1): hand-computed poses, Jacobian, inverse, workspace."""
 
 import numpy as np
 import pytest

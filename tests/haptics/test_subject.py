@@ -84,7 +84,7 @@ def test_y_and_z_stay_near_zero_inside_the_walls(far_fast):
 
 @pytest.mark.parametrize(("goal", "k"), [(0.1081, 0.0), (0.1081, 3.0), (0.0528, 3.0)])
 def test_forces_and_speeds_stay_inside_the_simulator_bounds(goal, k):
-    # the arm simulator clips f to [-1, 1] N and xdot to [-0.5, 0.5] m/s (SPEC 2.1)
+    # the arm simulator clips f to [-1, 1] N and xdot to [-0.5, 0.5] m/s (docs/design.md §2.2)
     for seed in range(5):
         tr = trial(goal=goal, k=k, seed=seed).truth
         assert np.abs(tr["f"]).max() < 1.0

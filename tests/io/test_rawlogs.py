@@ -1,4 +1,4 @@
-"""Raw haptic log folders (SPEC 3.2): round trips, and every kind of bad input, one test each."""
+"""Raw haptic log folders (docs/design.md §3.2): round trips, each kind of bad input."""
 
 import numpy as np
 import pytest

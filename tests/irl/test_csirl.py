@@ -111,7 +111,7 @@ def test_discrete_variants_prefer_the_experts_action(tmp_path, algorithm, featur
 
 def test_raw_d_csirl_cannot_make_its_preference_depend_on_the_state():
     """r = w . [s, a, 1]: r(s, 1) - r(s, -1) = 2 w_a everywhere (why it fails on cart-pole,
-    SPEC 4.3)."""
+    docs/design.md §7)."""
     env, expert, random = _cartpole_data()
     reward = fit_irl(expert, random, env, IRLParams(algorithm="d-csirl"),
                      np.random.default_rng(0)).reward

@@ -1,5 +1,6 @@
-"""Stage preprocess (SPEC 4.1): hand-made logs, round trip against the synthetic ground truth,
-consistency with the arm simulator, human-like statistics, bad input, skip, split, outputs."""
+"""Stage preprocess (docs/design.md §4.2): hand-made logs, round trip against the synthetic
+ground truth, consistency with the arm simulator, human-like statistics, bad input, skip,
+split, outputs."""
 
 import os
 import shutil

@@ -109,7 +109,7 @@ def test_parquet_with_angles_and_several_subjects(tmp_path):
 
 
 def test_demonstrations_fit_the_simulator_bounds(small):
-    # f in [-1, 1] N, xdot in [-0.5, 0.5] m/s, x in [-0.02, 0.15] m (SPEC 2.1)
+    # f in [-1, 1] N, xdot in [-0.5, 0.5] m/s, x in [-0.02, 0.15] m (docs/design.md §2.2)
     _, summary = small
     assert summary.peak_force.max() < 1.0
     assert summary.peak_speed.max() < 0.5

@@ -1,4 +1,4 @@
-"""PHANToM Premium 1.5 kinematics (SPEC 4.1; Cavusoglu, Feygin & Tendick 2002).
+"""PHANToM Premium 1.5 kinematics (docs/design.md §4.1; Cavusoglu, Feygin & Tendick 2002).
 
 Origin at the home position, where all joint angles are 0; ``q1`` turns the
 base, ``q2`` is the angle of the first link and ``q3`` the absolute angle of
@@ -24,7 +24,7 @@ from armrl.errors import ParameterError
 
 @dataclass(frozen=True)
 class PhantomGeometry:
-    """Link lengths of the device (thesis §3.3.3, SPEC 4.1).
+    """Link lengths of the device (thesis §3.3.3, docs/design.md §4.1).
 
     Attributes
     ----------
@@ -47,7 +47,7 @@ DEFAULT_GEOMETRY = PhantomGeometry()
 
 
 def forward_kinematics(q: np.ndarray, geometry: PhantomGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
-    """Pen position ``p = (x, y, z)`` (m) of joint angles ``q`` (rad), SPEC 4.1.
+    """Pen position ``p = (x, y, z)`` (m) of joint angles ``q`` (rad), docs/design.md §4.1.
 
     Parameters
     ----------
@@ -67,7 +67,7 @@ def forward_kinematics(q: np.ndarray, geometry: PhantomGeometry = DEFAULT_GEOMET
 
 
 def jacobian(q: np.ndarray, geometry: PhantomGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
-    """Jacobian ``J(q) = dp/dq`` so that pen velocity is ``J(q) @ qdot`` (SPEC 4.1).
+    """Jacobian ``J(q) = dp/dq`` so that pen velocity is ``J(q) @ qdot`` (docs/design.md §4.1).
 
     Parameters
     ----------

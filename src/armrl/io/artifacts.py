@@ -1,4 +1,4 @@
-"""Joblib artifacts with a JSON sidecar (SPEC 3.3).
+"""Joblib artifacts with a JSON sidecar (docs/design.md §3.3).
 
 An artifact ``X.joblib`` holds plain data (numpy arrays, dicts, lists,
 numbers, strings).  Beside it, ``X.joblib.json`` records its sha256, the

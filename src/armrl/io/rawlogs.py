@@ -1,4 +1,4 @@
-"""Raw haptic logs (SPEC 3.2): a folder of trial files and a ``trials.csv`` index.
+"""Raw haptic logs (docs/design.md §3.2): a folder of trial files and a ``trials.csv`` index.
 
 Layout::
 

@@ -1,4 +1,4 @@
-"""Transitions in Parquet (SPEC 3.1): the one data format every stage reads and writes.
+"""Transitions in Parquet (docs/design.md §3.1): the one data format every stage reads and writes.
 
 One row per transition::
 
@@ -85,7 +85,7 @@ class Transitions:
 
 
 def write_transitions(path: str | os.PathLike, tr: Transitions) -> None:
-    """Write transitions to a Parquet file atomically (SPEC 3.1 schema)."""
+    """Write transitions to a Parquet file atomically (docs/design.md §3.1 schema)."""
     columns: dict[str, pa.Array] = {
         "episode": pa.array(tr.episode, pa.int64()),
         "step": pa.array(tr.step, pa.int32()),

@@ -1,4 +1,4 @@
-"""Stage ``irl``: a reward from expert and random transitions (SPEC 4.3, thesis Ch. 4)."""
+"""Stage ``irl``: a reward from expert and random transitions (docs/design.md §7, thesis Ch. 4)."""
 
 from __future__ import annotations
 

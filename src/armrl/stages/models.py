@@ -1,4 +1,4 @@
-"""Stage ``models`` and ``armrl models add|match|show``: the model library (SPEC 4.6)."""
+"""Stage ``models`` and ``armrl models add|match|show``: the model library (docs/design.md §10)."""
 
 from __future__ import annotations
 

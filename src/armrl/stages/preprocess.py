@@ -1,4 +1,5 @@
-"""Stage ``preprocess``: raw haptic logs to demonstration transitions (SPEC 4.1, thesis §3.3.4).
+"""Stage ``preprocess``: raw haptic logs to demonstration transitions (thesis §3.3.4;
+docs/design.md §4.2).
 
 Per trial: joint angular velocities -> pen velocity through the Jacobian at
 the current joint angles (logged, or integrated from the home angles) ->
@@ -10,7 +11,7 @@ one episode of ``Transitions`` (domain ``"arm"``, states ``x, xdot``, action
 ``t`` (s in the raw log).
 
 The action is the force the subject applied, ``f = m*xddot + k*xdot``
-(``action="applied"``), so that the arm simulator (SPEC 2.1) reproduces the
+(``action="applied"``), so that the arm simulator (docs/design.md §2.2) reproduces the
 demonstrated velocities exactly; ``action="net"`` gives the thesis's
 ``m*xddot``.  The moving average is centred (the thesis does not say; a
 trailing one would delay the velocity by ``(window-1)/2`` samples).
@@ -44,7 +45,7 @@ SPLIT_KEYS = ("subject", "resistance", "goal", "trial")
 
 @dataclass(frozen=True)
 class PreprocessParams:
-    """Parameters of ``preprocess`` (defaults: the thesis's, SPEC 4.1).
+    """Parameters of ``preprocess`` (defaults: the thesis's, docs/design.md §4.2).
 
     Attributes
     ----------
@@ -112,7 +113,7 @@ class TrialSummary:
     ----------
     file, subject, resistance, goal, trial : from the index.
     steps : transitions kept; time_to_goal : s from the first kept step to the
-        first state inside the goal region and stopped (SPEC 2.1), NaN if never;
+        first state inside the goal region and stopped (docs/design.md §2.2), NaN if never;
     peak_velocity : largest |xdot| (m/s).
     """
 
@@ -183,11 +184,11 @@ def _task_row(k: float, g: float, group: list[TrialSummary]) -> dict:
 
 def preprocess(raw_dir: str | os.PathLike, params: PreprocessParams = PreprocessParams()
                ) -> tuple[Transitions, PreprocessReport]:
-    """Demonstration transitions from a raw log folder (SPEC 4.1).
+    """Demonstration transitions from a raw log folder (docs/design.md §4.2).
 
     Parameters
     ----------
-    raw_dir : folder with ``trials.csv`` and the trial files (SPEC 3.2).
+    raw_dir : folder with ``trials.csv`` and the trial files (docs/design.md §3.2).
     params : how to preprocess.
 
     Returns
@@ -227,7 +228,7 @@ def pen_states(trial: RawTrial, params: PreprocessParams,
                geometry: PhantomGeometry) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Pen time, position and velocity at ``rate``, from the log start to the button press.
 
-    SPEC 4.1 steps: Jacobian at the joint angles, centred moving average,
+    docs/design.md §4.2 steps: Jacobian at the joint angles, centred moving average,
     trapezoidal integration from x = 0 (home), downsampling.
 
     Returns

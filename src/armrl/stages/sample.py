@@ -1,4 +1,4 @@
-"""Stage ``sample``: transitions from a simulator, random or from a saved policy (SPEC 4.2)."""
+"""Stage ``sample``: simulator transitions, random or from a saved policy (docs/design.md §5.1)."""
 
 from __future__ import annotations
 

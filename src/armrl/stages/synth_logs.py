@@ -1,6 +1,6 @@
-"""Stage ``synth_logs``: raw haptic logs of simulated people (SPEC 3.2, 4.1; issue 3).
+"""Stage ``synth_logs``: raw haptic logs of simulated people (docs/design.md §3.2, §4.2; issue 3).
 
-Writes a raw log folder in the SPEC 3.2 layout, by default the thesis's
+Writes a raw log folder in the docs/design.md §3.2 layout, by default the thesis's
 collection (§3.3.6: 5 goals x 5 resistances x 10 trials), with the ground
 truth of every trial beside it (``<trial>.truth.parquet``: pen position,
 velocity, acceleration and applied force at 1 kHz) and a ``synthetic.json``
@@ -48,7 +48,7 @@ class SynthLogsParams:
     trials : trials per subject, goal and resistance.
     subjects : number of simulated people (ids s01, s02, ...).
     format : trial file format, ``"csv"`` or ``"parquet"``.
-    angles : also log the joint angles ``q1..q3`` (SPEC 3.2 makes them optional).
+    angles : also log the joint angles ``q1..q3`` (docs/design.md §3.2 makes them optional).
     sample_rate : logging rate (Hz).
     mass : pen mass (kg); l1, l2 : link lengths (m).
     model : the simulated person's population parameters.

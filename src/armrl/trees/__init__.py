@@ -1,4 +1,5 @@
-"""One regression-tree engine for every tree of the thesis (SPEC 4.4; §2.6, §4.2.2, §4.4, §5.2.1).
+"""One regression-tree engine for every tree of the thesis (thesis §2.6, §4.2.2, §4.4,
+§5.2.1; docs/design.md §6).
 
 Seams (as in scikit-learn's tree package)
 -----------------------------------------

@@ -1,4 +1,5 @@
-"""Compiled growth of extra-trees with constant leaves: the FQI ensemble's trees (SPEC 4.5).
+"""Compiled growth of extra-trees with constant leaves: the FQI ensemble's trees
+(docs/design.md §9.3).
 
 The generic builder (:mod:`~armrl.trees.builder`) grows any criterion with
 any splitter in numpy, one depth at a time.  For ``splitter="random"`` with

@@ -1,5 +1,6 @@
-"""An averaging forest of trees (the FQI ensemble, SPEC 4.5), fitted in parallel with joblib
-threads (the compiled tree kernels release the GIL; processes would pickle every tree back).
+"""An averaging forest of trees (the FQI ensemble, docs/design.md §9.3), fitted in parallel
+with joblib threads (the compiled tree kernels release the GIL; processes would pickle every
+tree back).
 
 Tree ``i`` gets its own generator from ``np.random.SeedSequence(seed).spawn(n)``,
 so the forest is the same for every ``n_jobs``.

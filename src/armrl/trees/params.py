@@ -1,4 +1,4 @@
-"""Tree and forest parameters, validated once at the edge (SPEC 4.4).
+"""Tree and forest parameters, validated once at the edge (docs/design.md §6).
 
 Each parameter set is a frozen dataclass with a docstring per field and a
 declarative table of allowed values (like scikit-learn's parameter
@@ -108,7 +108,7 @@ def _extra_trees() -> TreeParams:
 
 @dataclass(frozen=True)
 class ForestParams:
-    """An averaging ensemble of randomised trees (the FQI ensemble, SPEC 4.5)."""
+    """An averaging ensemble of randomised trees (the FQI ensemble, docs/design.md §9)."""
 
     n_estimators: int = 50
     """Number of trees."""

@@ -3,7 +3,7 @@
 A reward tree is queried once per environment step for all lockstep learners
 (a few rows, depth 20).  Vectorised numpy pays its per-call overhead at every
 level (about 90 us for 20 rows at depth 20); this compiled walk costs about
-2.4 us (``bench/learn.py`` prints both).  numba earns its place here (SPEC: >= 3x).
+2.4 us (``bench/learn.py`` prints both).  numba earns its place here (>= 3x over numpy).
 """
 
 from __future__ import annotations
