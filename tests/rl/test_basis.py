@@ -35,3 +35,53 @@ def test_bad_basis():
         TabularBasis((0.0,), (0.0,), (3,))
     with pytest.raises(ParameterError):
         TabularBasis((0.0, 0.0), (1.0,), (3,))
+
+
+def test_cell_means_are_per_cell_means_with_a_chosen_empty_value():
+    from armrl.rl.basis import cell_means
+
+    cells = np.array([0, 0, 2, 2, 2])
+    one = cell_means(cells, np.array([1.0, 3.0, 1.0, 2.0, 6.0]), 4)
+    np.testing.assert_allclose(one, [2.0, 0.0, 3.0, 0.0])
+    two = cell_means(cells, np.column_stack([np.arange(5.0), -np.arange(5.0)]), 3,
+                     empty=np.nan)
+    assert two.shape == (3, 2)
+    np.testing.assert_allclose(two[[0, 2]], [[0.5, -0.5], [3.0, -3.0]])
+    assert np.isnan(two[1]).all()
+    assert cell_means(np.zeros(0, dtype=np.int64), np.zeros((0, 1)), 2).shape == (2, 1)
+
+
+def test_every_one_hot_least_squares_fit_is_the_one_cell_means(monkeypatch):
+    """Alg. 6.5, the mean action per leaf and D-CSIRL's tabular reward share one mean."""
+    import armrl.rl.fqi as fqi
+    import armrl.rl.policies as policies
+    import armrl.rl.reward as reward
+    from armrl.rl.basis import cell_means
+
+    calls = []
+
+    def spy(*args, **kw):
+        calls.append(args[2])
+        return cell_means(*args, **kw)
+
+    for module in (policies, fqi, reward):
+        monkeypatch.setattr(module, "cell_means", spy)
+    basis = TabularBasis((0.0,), (1.0,), (4,))
+    s = np.array([[0.1], [0.2], [0.9]])
+    np.testing.assert_allclose(policies.linearize_policy(basis, s, np.array([[1.0], [3.0],
+                                                                            [5.0]]))[:, 0],
+                               [2.0, 0.0, 0.0, 5.0])
+    fit = reward.LinearReward.fit(s, np.array([[-1.0], [-1.0], [1.0]]),
+                                  np.array([1.0, 2.0, 4.0]), "tabular", basis,
+                                  np.array([-1.0, 1.0]))
+    np.testing.assert_allclose(fit.weights[[0, 7]], [1.5, 4.0])
+
+    class Leaves:  # a tree's apply and node count are all leaf_actions asks for
+        node_count = 3
+
+        def apply(self, X):
+            return np.array([1, 1, 2])
+
+    means = fqi.leaf_actions(Leaves(), s, np.array([[1.0], [2.0], [4.0]]))
+    assert np.isnan(means[0, 0]) and means[1:, 0].tolist() == [1.5, 4.0]
+    assert calls == [4, 8, 3]

@@ -5,15 +5,14 @@ from armrl.envs.core import ArmrlEnv
 from armrl.envs.spaces import Box
 from armrl.io.transitions import Transitions
 from armrl.rl.basis import TabularBasis
-from armrl.rl.fqi import (
-    FQIParams,
+from armrl.rl.fqi import FQIParams, changed_share, fitted_q_iteration, leaf_actions
+from armrl.rl.policies import (
     TreePolicy,
-    changed_share,
-    fitted_q_iteration,
     greedy_action,
-    leaf_actions,
+    linearize_policy,
+    load_policy,
+    save_policy,
 )
-from armrl.rl.policies import linearize_policy, load_policy, save_policy
 from armrl.trees import TreeParams, argmax_action, fit_tree, q_max, reachable_leaves
 
 

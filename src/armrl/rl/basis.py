@@ -83,3 +83,38 @@ class TabularBasis:
     def from_data(cls, data: dict) -> TabularBasis:
         """Inverse of :meth:`to_data`."""
         return cls(tuple(data["low"]), tuple(data["high"]), tuple(data["bins"]))
+
+
+def cell_means(cells: np.ndarray, values: np.ndarray, n_cells: int,
+               empty: float = 0.0) -> np.ndarray:
+    """The mean of ``values`` in each cell: least squares on one-hot features.
+
+    With one-hot features phi (a tabular basis, a tree's leaves, a table of
+    (cell, action) pairs) the least-squares weight of a cell is the mean of
+    the values of its rows (Alg. 6.5's LINEARIZE-POLICY, D-CSIRL's tabular
+    reward, the mean action per leaf).
+
+    Parameters
+    ----------
+    cells : (n,) int cell of each row, in ``[0, n_cells)``.
+    values : (n,) or (n, d) the values to average.
+    n_cells : number of cells.
+    empty : the value of a cell no row falls in (0: the minimum-norm least-squares
+        weight; NaN: "unknown").
+
+    Returns
+    -------
+    (n_cells,) or (n_cells, d), as ``values``.
+
+    Examples
+    --------
+    >>> cell_means(np.array([0, 0, 2]), np.array([1.0, 3.0, 5.0]), 3).tolist()
+    [2.0, 0.0, 5.0]
+    """
+    values = np.asarray(values, dtype=float)
+    columns = values[:, None] if values.ndim == 1 else values
+    count = np.bincount(cells, minlength=n_cells)[:, None]
+    total = np.stack([np.bincount(cells, weights=columns[:, j], minlength=n_cells)
+                      for j in range(columns.shape[1])], axis=1)
+    means = np.divide(total, count, out=np.full(total.shape, float(empty)), where=count > 0)
+    return means.reshape(n_cells, *values.shape[1:])

@@ -28,17 +28,15 @@ import numpy as np
 from armrl.envs.core import ArmrlEnv
 from armrl.io.transitions import Transitions
 from armrl.params import Choice, Interval
-from armrl.rl.basis import TabularBasis
-from armrl.rl.policies import POLICY_TYPES, LinearPolicy, linearize_policy
+from armrl.rl.basis import TabularBasis, cell_means
+from armrl.rl.policies import LinearPolicy, TreePolicy, greedy_action, linearize_policy
 from armrl.trees import (
     Forest,
     Tree,
     TreeParams,
-    argmax_action,
     fit_forest,
     fit_tree,
     max_and_argmax,
-    reachable_leaves,
 )
 from armrl.trees.params import ForestParams
 
@@ -111,67 +109,9 @@ class FQIParams:
         "tol_changed": Interval(0.0, 1.0), "tol_residual": Interval(0.0), "n_jobs": Interval(1)}
 
 
-class TreePolicy:
-    """pi_tree: the greedy action of a Q-tree (or forest) within the action bounds.
-
-    ``leaf_action`` (node_count, d_a), for a single tree and the ``"data"`` rule: the mean
-    action of the training samples in each leaf (:func:`leaf_actions`).
-    """
-
-    def __init__(self, model: Tree | Forest, bounds: np.ndarray, rule: str = "data",
-                 seed: int = 0, leaf_action: np.ndarray | None = None) -> None:
-        self.model, self.bounds, self.rule, self.seed = model, np.asarray(bounds), rule, seed
-        self.leaf_action = None if leaf_action is None else np.asarray(leaf_action)
-        self._rng = np.random.default_rng(seed)
-
-    def act(self, s: np.ndarray) -> np.ndarray:
-        return greedy_action(self.model, s, self.bounds, self.rule, self._rng, self.leaf_action)
-
-    def to_data(self) -> dict:
-        kind = "forest" if isinstance(self.model, Forest) else "tree"
-        return {"type": "q_tree", "model_kind": kind, "model": self.model.to_dict(),
-                "bounds": self.bounds, "rule": self.rule, "seed": self.seed,
-                "leaf_action": self.leaf_action}
-
-    @classmethod
-    def from_data(cls, data: dict) -> TreePolicy:
-        model_cls = Forest if data["model_kind"] == "forest" else Tree
-        return cls(model_cls.from_dict(data["model"]), data["bounds"], data["rule"],
-                   data["seed"], data.get("leaf_action"))
-
-
 def leaf_actions(tree: Tree, X: np.ndarray, actions: np.ndarray) -> np.ndarray:
     """Mean training action of every leaf of ``tree`` (NaN where no row of ``X`` lands)."""
-    leaf = tree.apply(X)
-    count = np.bincount(leaf, minlength=tree.node_count)
-    total = np.stack([np.bincount(leaf, weights=actions[:, j], minlength=tree.node_count)
-                      for j in range(actions.shape[1])], axis=1)
-    return np.divide(total, count[:, None], out=np.full(total.shape, np.nan),
-                     where=count[:, None] > 0)
-
-
-def greedy_action(model: Tree | Forest, S: np.ndarray, bounds: np.ndarray, rule: str,
-                  rng: np.random.Generator, leaf_action: np.ndarray | None = None) -> np.ndarray:
-    """pi_tree(S): an action in the best action box of each state (§5.2.1), (n, d_a).
-
-    ``"midpoint"`` / ``"uniform"``: the thesis's choices in the box; ``"data"``: the mean
-    action of the training samples in the best leaf (inside the box; the midpoint for a
-    forest, whose best cell between merged breakpoints has no leaf of its own).
-    """
-    if rule != "data" or leaf_action is None or not isinstance(model, Tree):
-        return argmax_action(model, S, bounds, rule="midpoint" if rule == "data" else rule,
-                             rng=rng)
-    pieces = reachable_leaves(model, S, bounds)
-    value = model.node_values["value"][pieces.node, 0]
-    order = np.lexsort((pieces.lo[:, 0], -value, pieces.row))  # ties: the smallest action
-    best = order[np.r_[True, pieces.row[order][1:] != pieces.row[order][:-1]]]
-    lo, hi, node = pieces.lo[best], pieces.hi[best], pieces.node[best]
-    mid = lo / 2 + hi / 2
-    a = leaf_action[node]
-    return np.where(np.isfinite(a), np.clip(a, lo, hi), mid)
-
-
-POLICY_TYPES["q_tree"] = TreePolicy
+    return cell_means(tree.apply(X), actions, tree.node_count, empty=np.nan)
 
 
 @dataclass

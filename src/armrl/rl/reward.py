@@ -14,7 +14,7 @@ from typing import Protocol
 import numpy as np
 
 from armrl.io.artifacts import load_typed, save_artifact
-from armrl.rl.basis import TabularBasis
+from armrl.rl.basis import TabularBasis, cell_means
 from armrl.trees import Tree
 
 
@@ -79,11 +79,8 @@ class LinearReward:
         """Least squares of ``r`` on the features (minimum norm where underdetermined)."""
         model = cls(features, np.zeros(0), basis, actions)
         if features == "tabular":
-            cells = model.cell_action(s, a)
-            size = basis.n_features * len(actions)
-            count = np.bincount(cells, minlength=size)
-            total = np.bincount(cells, weights=r, minlength=size)
-            model.weights = np.divide(total, count, out=np.zeros(size), where=count > 0)
+            model.weights = cell_means(model.cell_action(s, a), r,
+                                       basis.n_features * len(actions))
         else:
             model.weights = np.linalg.lstsq(model.design(s, a), r, rcond=None)[0]
         return model
