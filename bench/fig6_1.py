@@ -32,8 +32,9 @@ import time
 import numpy as np
 
 from armrl.envs import make_env
-from armrl.rl.learn import LearnParams, learn
+from armrl.rl.learn import learn
 from armrl.rl.rollout import evaluate
+from armrl.transfer import LearnParams, learn_with_transfer
 
 SOURCES = {"near 0.0726": 0.0726, "medium 0.0528": 0.0528, "far 0.1017": 0.1017}
 
@@ -44,7 +45,8 @@ def learners(env, n: int, cycles: int, seed: int, bias=None, **settings) -> np.n
     for b, first in enumerate(range(0, n, 40)):
         p = LearnParams(learners=min(40, n - first), cycles=cycles, eval_episodes=10,
                         final_episodes=1, **settings)
-        out.append(learn(env, p, np.random.default_rng([seed, b]), bias=bias).mean_return)
+        out.append(learn_with_transfer(env, p, np.random.default_rng([seed, b]),
+                                       bias=bias).mean_return)
     return np.concatenate(out, axis=1)
 
 

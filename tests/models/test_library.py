@@ -41,8 +41,7 @@ def test_add_then_match_finds_the_same_task(tmp_path):
     assert m.best == ["k0.0", "k1.5", "k3.0"]
     assert np.all(np.argmax(m.scores, axis=1) == np.arange(3))
     found = match(lib, arm(1.5, 3))
-    assert found.key == ("k1.5", "k1.5") and len(found.samples) == 800
-    assert np.isfinite(found.samples.r).all()
+    assert found.key == ("k1.5", "k1.5") and found.transition.n_samples == 800
     assert found.transition_margin >= 0 and found.reward_margin >= 0  # accepted: not below
 
 
@@ -99,9 +98,10 @@ def test_a_corrupt_index_is_a_clear_error(tmp_path):
         open_library(tmp_path / "nothing")
 
 
-def test_fixed_reward_library_returns_the_stored_policy(tmp_path):
+def test_fixed_reward_library_matches_the_transition_model_alone_and_keeps_its_policy(
+        tmp_path):
     from armrl.rl.basis import TabularBasis
-    from armrl.rl.policies import LinearPolicy
+    from armrl.rl.policies import LinearPolicy, load_policy
 
     lib = create_library(tmp_path / "lib", fixed_reward=True)
     policy = LinearPolicy(TabularBasis((-0.02, -0.5), (0.15, 0.5), (12, 12)),
@@ -110,6 +110,26 @@ def test_fixed_reward_library_returns_the_stored_policy(tmp_path):
     lib, _ = add_models(lib, [NewModel("k3.0", fit_model(tr, "transition", P), tr,
                                        policy=policy)])
     found = match(lib, arm(3.0, 2))
-    assert found.key == ("k3.0", None) and found.samples is None
-    np.testing.assert_array_equal(found.policy.theta, policy.theta)
+    assert found.key == ("k3.0", None)
+    # an opaque "policy" artifact to the library; a policy again once loaded
+    np.testing.assert_array_equal(load_policy(lib.policy_path(found.transition)).theta,
+                                  policy.theta)
     assert match(lib, arm(0.0, 2)).key == (None, None)  # far: rejected
+
+
+def test_a_policy_is_kept_as_an_opaque_policy_artifact_and_carried_over(tmp_path):
+    from armrl.io.artifacts import load_artifact
+
+    class Opaque:  # the library only asks for plain data
+        def to_data(self):
+            return {"type": "anything", "x": np.arange(3)}
+
+    tr = arm(3.0, 1)
+    lib = create_library(tmp_path / "lib")
+    lib, _ = add_models(lib, [NewModel("a", fit_model(tr, "transition", P), tr,
+                                       policy=Opaque())])
+    lib, _ = add_models(lib, [NewModel("b", fit_model(tr, "transition", P), tr)])
+    a, b = lib.entries["transition"]
+    data = load_artifact(lib.policy_path(a), kind="policy").data
+    assert data["type"] == "anything" and data["x"].tolist() == [0, 1, 2]
+    assert lib.policy_path(b) is None

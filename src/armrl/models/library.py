@@ -8,6 +8,10 @@ On disk, a folder::
     LIB/<name>.reward.joblib       a reward model
     LIB/<name>.policy.joblib       the task's best policy (the fixed-reward shortcut, §6.4)
 
+A policy is opaque here: the library saves what its ``to_data()`` gives as a
+``"policy"`` artifact and hands back the file (:meth:`Library.policy_path`);
+:mod:`armrl.transfer` loads it as a policy.
+
 Every update writes a whole new folder beside the old one and swaps it in
 (:func:`armrl.io.atomic.atomic_dir`), so a crash mid-add leaves the old
 library intact.
@@ -21,6 +25,7 @@ import re
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
@@ -30,11 +35,17 @@ from armrl.io.artifacts import load_artifact, save_artifact
 from armrl.io.atomic import atomic_dir, atomic_write_text
 from armrl.io.transitions import Transitions, read_transitions, write_transitions
 from armrl.models.model import KINDS, TaskModel
-from armrl.rl.policies import Policy, load_policy, save_policy
 
 INDEX = "index.json"
 INDEX_SCHEMA = 1
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+
+
+class PolicyData(Protocol):
+    """A task's policy as the library sees it: plain data to save (with key ``"type"``)."""
+
+    def to_data(self) -> dict:
+        """Plain data for a ``"policy"`` artifact."""
 
 
 @dataclass
@@ -79,9 +90,9 @@ class Library:
         """The transitions a transition model was made from."""
         return read_transitions(self.folder / entry.samples_file())
 
-    def policy(self, entry: Entry) -> Policy | None:
-        """The task's best policy, if stored with the entry."""
-        return load_policy(self.folder / entry.policy_file()) if entry.policy else None
+    def policy_path(self, entry: Entry) -> Path | None:
+        """The ``"policy"`` artifact of the task's best policy, if stored with the entry."""
+        return self.folder / entry.policy_file() if entry.policy else None
 
 
 def create_library(folder: str | os.PathLike, max_size: int = 10,
@@ -137,7 +148,7 @@ class NewModel:
     name: str
     model: TaskModel
     batch: Transitions
-    policy: Policy | None = None
+    policy: PolicyData | None = None
     source: dict = field(default_factory=dict)
 
 
@@ -191,7 +202,8 @@ def _write(lib: Library, entries: dict[str, list[Entry]], new: list[NewModel],
             if item.model.kind == "transition":
                 write_transitions(tmp / entry.samples_file(), item.batch)
             if item.policy is not None:
-                save_policy(tmp / entry.policy_file(), item.policy, item.source)
+                save_artifact(tmp / entry.policy_file(), item.policy.to_data(), kind="policy",
+                              params=item.source)
         doc = {"schema": INDEX_SCHEMA, "armrl_version": __version__,
                "fixed_reward": lib.fixed_reward, "max_size": lib.max_size,
                "lists": {k: [e.__dict__ for e in v] for k, v in entries.items()}}

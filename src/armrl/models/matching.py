@@ -10,7 +10,6 @@ from armrl.errors import ParameterError
 from armrl.io.transitions import Transitions
 from armrl.models.library import Entry, Library
 from armrl.models.model import rejected as is_rejected
-from armrl.rl.policies import Policy
 
 
 @dataclass
@@ -68,16 +67,14 @@ def matching_matrix(lib: Library, kind: str, batches: list[Transitions],
 
 @dataclass
 class Match:
-    """What Alg. 6.3 returns for a batch: the matched models and the model world's
-    samples (the transition model's stored samples, rewards from the reward model),
-    or, with the fixed-reward shortcut (§6.4), the stored policy.  The margins are the
-    best models' median log-likelihood minus their p_reject (below 0: rejected; NaN: not
-    tested)."""
+    """Alg. 6.3 steps 1-2 for a batch: the matched models (both None: no match; in a
+    fixed-reward library, §6.4, the transition model alone).  The margins are the best
+    models' median log-likelihood minus their p_reject (below 0: rejected; NaN: not
+    tested).  What the match gives to learn from, the model world's samples (steps 3-5)
+    or the stored policy, is :mod:`armrl.transfer.world`'s."""
 
     transition: Entry | None
     reward: Entry | None
-    samples: Transitions | None = None
-    policy: Policy | None = None
     transition_score: float = float("nan")
     reward_score: float = float("nan")
     transition_margin: float = float("nan")
@@ -90,8 +87,9 @@ class Match:
                 self.reward.name if self.reward else None)
 
 
-def match(lib: Library, batch: Transitions, with_samples: bool = True) -> Match:
-    """Alg. 6.3 with §7.2's rejection: no match if the best model rejects the batch."""
+def match(lib: Library, batch: Transitions) -> Match:
+    """Alg. 6.3 steps 1-2 with §7.2's rejection: no match if the best model rejects the
+    batch."""
     if not lib.entries["transition"]:
         return Match(None, None)
     t_entry, t_score, t_margin = _best(lib, "transition", batch)
@@ -99,20 +97,14 @@ def match(lib: Library, batch: Transitions, with_samples: bool = True) -> Match:
     if is_rejected(t_margin):
         return Match(None, None, **found)
     if lib.fixed_reward:
-        return Match(t_entry, None, policy=lib.policy(t_entry), **found)
+        return Match(t_entry, None, **found)
     if not lib.entries["reward"]:
         return Match(None, None, **found)
     r_entry, r_score, r_margin = _best(lib, "reward", batch)
     found.update(reward_score=r_score, reward_margin=r_margin)
     if is_rejected(r_margin):
         return Match(None, None, **found)
-    samples = None
-    if with_samples:
-        samples = lib.samples(t_entry)
-        reward_model = lib.model(r_entry)
-        samples.r = reward_model.tree.predict(
-            np.column_stack([samples.s, samples.a])[:, list(reward_model.inputs)]).ravel()
-    return Match(t_entry, r_entry, samples=samples, **found)
+    return Match(t_entry, r_entry, **found)
 
 
 def _best(lib: Library, kind: str, batch: Transitions) -> tuple[Entry, float, float]:

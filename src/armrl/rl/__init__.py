@@ -1,1 +1,2 @@
-"""Reinforcement learning: bases, policies, rollouts (and, later, DPG and FQI)."""
+"""Reinforcement learning: bases, policies, rollouts, COPDAC-Q learners and their hooks,
+FQI.  Knows nothing of model libraries or transfer (:mod:`armrl.transfer` builds on it)."""

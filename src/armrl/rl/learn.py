@@ -1,16 +1,24 @@
-"""Learning cycles of lockstep COPDAC-Q learners (SPEC 4.7; thesis §4.5.3).
+"""Learning cycles of lockstep COPDAC-Q learners (docs/design.md §8; thesis §4.5.3).
 
 A cycle is one learning episode per learner (on the learning reward: the
 environment's or a reward artifact's) followed by ``eval_episodes``
 episodes of each learner's deterministic policy scored on the true reward,
 plus one episode from the zero state (where the domain has one) that tells
 when each learner first reaches the goal from the real-data start.
+
+What else happens during learning is a hook's business (:mod:`armrl.rl.hooks`):
+the transfer of Ch. 6-7 (gradient biasing, the model-augmented learner) is a
+pair of hooks, :mod:`armrl.transfer`.
+
+One generator drives everything, in a fixed order (learning noise and starts,
+evaluation starts, then the champion's evaluation, and whatever the hooks
+draw): the same seed gives the same bytes.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -18,16 +26,12 @@ import numpy as np
 
 from armrl.envs.core import ArmrlEnv
 from armrl.errors import ParameterError
-from armrl.io.transitions import Transitions
-from armrl.models import Library
 from armrl.params import Choice, Interval, Pattern
-from armrl.rl.augmented import Augmentation, schedule_steps
 from armrl.rl.basis import TabularBasis
-from armrl.rl.biasing import Biasing, policy_weights
 from armrl.rl.dpg import CopdacQ, DPGParams
-from armrl.rl.fqi import FQIParams
-from armrl.rl.policies import LinearPolicy, Policy
-from armrl.rl.rollout import evaluate
+from armrl.rl.hooks import Hook, LearnStep
+from armrl.rl.policies import LinearPolicy
+from armrl.rl.rollout import Evaluation, evaluate
 
 RewardFn = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (S, A) -> r
 START_CHOICES = {"random": "eval", "zero": "zero"}
@@ -37,6 +41,10 @@ START_CHOICES = {"random": "eval", "zero": "zero"}
 class LearnParams(DPGParams):
     """``learn``: COPDAC-Q settings plus the experiment's shape.
 
+    The ``learn`` stage's one parameter set: the transfer settings (``w_input`` to
+    ``world_reward``) are read by :func:`armrl.transfer.learn_with_transfer` only; the
+    plain learner ignores them.
+
     Attributes
     ----------
     learners : independent learners run in lockstep.
@@ -45,7 +53,7 @@ class LearnParams(DPGParams):
     start : ``"random"`` (the domain's evaluation starts) or ``"zero"`` (the
         all-zero state, the arm's real-data start), for learning and evaluation.
     w_input, w_decay : the biasing rate of eq. 6.3, when learning is biased toward a
-        policy (SPEC 4.7.2's defaults; the thesis's 0.001 / 0.001 is too weak).
+        policy (docs/design.md §11.2's defaults; the thesis's 0.001 / 0.001 is too weak).
     final_episodes : each learner's best and final policies are evaluated again on
         this many episodes to choose the one kept as "best": the best of a few
         evaluation episodes per cycle is mostly luck.
@@ -58,7 +66,7 @@ class LearnParams(DPGParams):
         its own critic is still zero).
     world_reward : with a model library, what labels the matched world's samples for
         FQI: ``"model"`` (the matched reward model, Alg. 6.3) or ``"own"`` (the reward
-        this learner learns on; beyond the thesis: :mod:`armrl.rl.augmented`).
+        this learner learns on; beyond the thesis: :mod:`armrl.transfer.augmented`).
     actor_warmup : each learner's first that many learning steps update only its critic
         (beyond the thesis; meant for learners biased toward a policy, whose cold
         critic's first gradients pull them off it: :mod:`armrl.rl.dpg`).  0: none.
@@ -112,7 +120,6 @@ class LearnResult:
     theta_first_success, first_success_cycle : at the first zero-state success (-1: never).
     champion : the policy kept as "best": ``learner``, ``which`` ("best" or "final"
         snapshot), ``cycle``, and its re-evaluated ``mean_return`` / ``success_rate``.
-    bias_log : with a model library, one row per matching decision (Alg. 6.1).
     """
 
     basis: TabularBasis
@@ -134,7 +141,6 @@ class LearnResult:
     champion: dict[str, Any]
     critic_best: dict[str, np.ndarray]
     critic_final: dict[str, np.ndarray]
-    bias_log: dict[str, list] | None = None
 
     def policy(self, theta: np.ndarray) -> LinearPolicy:
         """A saveable policy from one learner's weights ``(F, d_a)``."""
@@ -151,17 +157,76 @@ class LearnResult:
                             {"w": np.array(critic["w"][i]), "v": np.array(critic["v"][i])})
 
 
+@dataclass
+class Snapshots:
+    """The learners' weights worth keeping, updated as the cycles go (one row per learner).
+
+    Attributes
+    ----------
+    theta_first : (L, F, d_a) after the first learning episode (None before it).
+    theta_best, w_best, v_best : actor and critic at each learner's best evaluation.
+    best_return, best_cycle : (L,) that evaluation's mean return and cycle (-inf, -1: none).
+    theta_first_success, first_success_cycle : at the first zero-state success (-1: never).
+    """
+
+    theta_best: np.ndarray
+    w_best: np.ndarray
+    v_best: np.ndarray
+    best_return: np.ndarray
+    best_cycle: np.ndarray
+    theta_first_success: np.ndarray
+    first_success_cycle: np.ndarray
+    theta_first: np.ndarray | None = None
+
+    @classmethod
+    def empty(cls, agent: CopdacQ) -> Snapshots:
+        """Nothing kept yet: zero weights, no cycle."""
+        L = len(agent.theta)
+        return cls(np.zeros_like(agent.theta), np.zeros_like(agent.w), np.zeros_like(agent.v),
+                   np.full(L, -np.inf), np.full(L, -1), np.zeros_like(agent.theta),
+                   np.full(L, -1))
+
+    def first_episode(self, agent: CopdacQ) -> None:
+        """After cycle 0's learning episode (a copy: the agent's weights change in place)."""
+        self.theta_first = agent.theta.copy()
+
+    def zero_state(self, cycle: int, success: np.ndarray, agent: CopdacQ) -> None:
+        """A zero-state evaluation: keep the policy of each learner succeeding for the
+        first time (a later success never overwrites it)."""
+        new = success & (self.first_success_cycle < 0)
+        self.first_success_cycle[new] = cycle
+        self.theta_first_success[new] = agent.theta[new]  # fancy indexing copies
+
+    def evaluated(self, cycle: int, mean_return: np.ndarray, agent: CopdacQ) -> None:
+        """A cycle's evaluation: keep actor and critic where it beats the learner's best.
+
+        Strictly better only: on a tie the earlier cycle stays.  A NaN return is never
+        better, so a learner whose every evaluation is NaN keeps zeros and cycle -1."""
+        better = mean_return > self.best_return
+        self.best_return[better], self.best_cycle[better] = mean_return[better], cycle
+        self.theta_best[better] = agent.theta[better]
+        self.w_best[better], self.v_best[better] = agent.w[better], agent.v[better]
+
+
 def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
-          reward: RewardFn | None = None, bias: Policy | None = None,
-          library: Library | None = None,
+          reward: RewardFn | None = None, hooks: Sequence[Hook] = (),
           progress: Callable[[int, int], None] | None = None) -> LearnResult:
     """Run ``params.cycles`` learning cycles of ``params.learners`` COPDAC-Q learners.
 
-    ``reward`` replaces the environment's reward during learning (an IRL
-    reward); evaluation always uses the environment's true reward.  ``bias``
-    is a fixed policy every learner's gradient is biased toward (Alg. 6.2,
-    eq. 6.6; thesis Fig. 6.1); ``library`` runs the model-augmented learner of
-    Alg. 6.1 instead (match, FQI, bias; see :mod:`armrl.rl.augmented`).
+    Parameters
+    ----------
+    env : the task; evaluation always uses its true reward.
+    params : the learners' settings and the experiment's shape.
+    rng : the one generator of the run (learning, evaluation, and the hooks').
+    reward : ``(S, A) -> r`` learned on instead of the environment's reward (an IRL
+        reward).
+    hooks : called at the start, each cycle and each step, in this order
+        (:mod:`armrl.rl.hooks`).
+    progress : ``progress(cycles done, cycles)`` after each cycle.
+
+    Returns
+    -------
+    LearnResult
     """
     cfg = params.resolve(env)
     basis = TabularBasis(cfg["basis_low"], cfg["basis_high"], cfg["bins"])
@@ -170,100 +235,52 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
                     alpha_theta=cfg["alpha_theta"], alpha_w=cfg["alpha_w"],
                     alpha_v=cfg["alpha_v"], clamp_theta=cfg["clamp_theta"],
                     actor_warmup=params.actor_warmup)
-    if bias is not None and library is not None:
-        raise ParameterError("bias a learner toward a fixed policy or a model library, not both")
-    biasing = Biasing(L, params.w_input, params.w_decay) if (bias or library) else None
-    if bias is not None:
-        critic = getattr(bias, "critic", None) if params.bias_critic else None
-        biasing.set_target(np.arange(L), policy_weights(bias, basis),
-                           critic if getattr(bias, "basis", None) == basis else None)
-    augment = None
-    if library is not None:
-        augment = Augmentation(env, library, basis, biasing,
-                               FQIParams(n_init=params.fqi_n_init, n_fqi=params.fqi_n_fqi,
-                                         gamma=cfg["gamma"], bins=cfg["bins"]),
-                               schedule_steps(params.schedule), rng,
-                               bias_critic=params.bias_critic,
-                               own_reward=_labeller(env, reward) if params.world_reward == "own"
-                               else None)
-    start = START_CHOICES[params.start]
-    has_zero = _has_zero_start(env)
+    start, has_zero = START_CHOICES[params.start], _has_zero_start(env)
     curves = {k: np.full((C, L), np.nan) for k in ("mean_return", "success_rate", "mean_steps",
                                                      "zero_return", "learn_steps")}
     zero_success = np.zeros((C, L), dtype=bool)
-    slot = np.repeat(np.arange(L), N)  # evaluation slot -> learner
-    keep = {"best": np.zeros_like(agent.theta), "first_success": np.zeros_like(agent.theta),
-            "best_w": np.zeros_like(agent.w), "best_v": np.zeros_like(agent.v)}
-    best_return, best_cycle = np.full(L, -np.inf), np.full(L, -1)
-    first_success = np.full(L, -1)
-    batch = env.vector(L)
-    batch.rng = rng
+    kept = Snapshots.empty(agent)
+    batch = env.vector(L, rng=rng)
+    for hook in hooks:
+        hook.on_start(agent)
     learn_time = eval_time = 0.0
     for c in range(C):
         t0 = time.perf_counter()
-        if augment is not None:
-            augment.cycle = c
+        for hook in hooks:
+            hook.on_cycle(c)
         curves["learn_steps"][c] = _learning_episode(env, batch, agent, cfg["sigma"], rng,
-                                                     reward, start, biasing, augment)
-        t1 = time.perf_counter()
-        ev = evaluate(env, None, L * N, rng, start=start, width=L * N,
-                      act_rows=lambda s, rows: agent.mu(basis.index(s), slot[rows]))
-        curves["mean_return"][c] = ev.returns.reshape(L, N).mean(axis=1)
-        curves["success_rate"][c] = ev.success.reshape(L, N).mean(axis=1)
-        curves["mean_steps"][c] = ev.steps.reshape(L, N).mean(axis=1)
-        if has_zero:
-            zero = evaluate(env, None, L, rng, start="zero", width=L,
-                            act_rows=lambda s, rows: agent.mu(basis.index(s), rows))
-            curves["zero_return"][c], zero_success[c] = zero.returns, zero.success
-            new = zero.success & (first_success < 0)
-            first_success[new] = c
-            keep["first_success"][new] = agent.theta[new]
-        better = curves["mean_return"][c] > best_return
-        best_return[better], best_cycle[better] = curves["mean_return"][c][better], c
-        keep["best"][better] = agent.theta[better]
-        keep["best_w"][better], keep["best_v"][better] = agent.w[better], agent.v[better]
+                                                     reward, start, hooks)
         if c == 0:
-            theta_first = agent.theta.copy()
+            kept.first_episode(agent)
+        t1 = time.perf_counter()
+        ev = _evaluate_policies(env, basis, agent.theta, N, rng, start)
+        curves["mean_return"][c] = ev.returns.mean(axis=1)
+        curves["success_rate"][c] = ev.success.mean(axis=1)
+        curves["mean_steps"][c] = ev.steps.mean(axis=1)
+        if has_zero:  # after the evaluation episodes: the generator's order is fixed
+            zero = _evaluate_policies(env, basis, agent.theta, 1, rng, "zero")
+            curves["zero_return"][c], zero_success[c] = zero.returns[:, 0], zero.success[:, 0]
+            kept.zero_state(c, zero_success[c], agent)
+        kept.evaluated(c, curves["mean_return"][c], agent)
         eval_time += time.perf_counter() - t1
         learn_time += t1 - t0
         if progress:
             progress(c + 1, C)
-    champion = _champion(env, basis, keep["best"], agent.theta, best_cycle, C - 1,
-                         params.final_episodes, rng, start)
+    champion = _champion(env, basis, kept, agent.theta, C - 1, params.final_episodes, rng,
+                         start)
     return LearnResult(
-        basis=basis, settings=cfg, zero_success=zero_success, theta_first=theta_first,
-        theta_final=agent.theta.copy(), theta_best=keep["best"], best_cycle=best_cycle,
-        theta_first_success=keep["first_success"], first_success_cycle=first_success,
-        critic_best={"w": keep["best_w"], "v": keep["best_v"]},
+        basis=basis, settings=cfg, zero_success=zero_success, theta_first=kept.theta_first,
+        theta_final=agent.theta.copy(), theta_best=kept.theta_best, best_cycle=kept.best_cycle,
+        theta_first_success=kept.theta_first_success,
+        first_success_cycle=kept.first_success_cycle,
+        critic_best={"w": kept.w_best, "v": kept.v_best},
         critic_final={"w": agent.w.copy(), "v": agent.v.copy()},
-        learn_time_s=learn_time, eval_time_s=eval_time, champion=champion,
-        bias_log=augment.log if augment is not None else None, **curves)
-
-
-def _champion(env: ArmrlEnv, basis: TabularBasis, theta_best: np.ndarray,
-              theta_final: np.ndarray, best_cycle: np.ndarray, last_cycle: int,
-              episodes: int, rng: np.random.Generator, start: str) -> dict[str, Any]:
-    """Evaluate every learner's best and final policy on ``episodes`` more episodes (one
-    batch) and return the best of them (earliest learner, "best" before "final", on ties)."""
-    thetas = np.concatenate([theta_best, theta_final])  # (2L, F, d_a)
-    slot = np.repeat(np.arange(len(thetas)), episodes)
-    flat = thetas.reshape(-1, thetas.shape[-1])
-    offset = slot * basis.n_features
-    ev = evaluate(env, None, len(slot), rng, start=start, width=len(slot),
-                  act_rows=lambda s, rows: flat[offset[rows] + basis.index(s)])
-    returns = ev.returns.reshape(len(thetas), episodes).mean(axis=1)
-    i = int(np.argmax(returns))
-    L = len(theta_best)
-    return {"learner": i % L, "which": "best" if i < L else "final",
-            "cycle": int(best_cycle[i % L]) if i < L else last_cycle,
-            "mean_return": float(returns[i]),
-            "success_rate": float(ev.success.reshape(len(thetas), episodes)[i].mean())}
+        learn_time_s=learn_time, eval_time_s=eval_time, champion=champion, **curves)
 
 
 def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
                       rng: np.random.Generator, reward: RewardFn | None, start: str,
-                      biasing: Biasing | None = None,
-                      augment: Augmentation | None = None) -> np.ndarray:
+                      hooks: Sequence[Hook]) -> np.ndarray:
     """One exploratory episode per learner with COPDAC-Q updates; returns steps taken."""
     s = batch.reset(start=start)
     cells = agent.basis.index(s)
@@ -274,24 +291,47 @@ def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
         a = agent.mu(cells) + sigma * rng.standard_normal(noise_shape)
         s2, r, terminated, truncated, applied = batch.step(a)
         if reward is not None:
-            r = reward(s, applied)
+            r = reward(s, applied)  # the learning reward sees the action actually applied
         cells2 = agent.basis.index(s2)
+        # a non-finite next state (a diverged gym env) ends the bootstrap like a terminal
         agent.update(cells, a, r, cells2, terminated | ~np.isfinite(s2).all(axis=1), active)
-        if augment is not None:
-            augment.observe(s, applied, r, s2, terminated, active)  # Alg. 6.1 steps 5-10
-        if biasing is not None:
-            biasing.apply(agent.theta, active, agent.w, agent.v)  # eq. 6.6's biasing term
+        step = LearnStep(s, applied, r, s2, terminated, active)
+        for hook in hooks:
+            hook.on_step(step, agent)
         steps += active
-        active &= ~(terminated | truncated)
+        # a new array, not in place: a hook may keep the step (and its active mask)
+        active = active & ~(terminated | truncated)
         s, cells = s2, cells2
     return steps
 
 
-def _labeller(env: ArmrlEnv, reward: RewardFn | None) -> Callable[[Transitions], np.ndarray]:
-    """Samples -> the learner's own reward for them (``reward``, else the environment's)."""
-    if reward is not None:
-        return lambda tr: np.asarray(reward(tr.s, tr.a), dtype=float)
-    return lambda tr: env.outcome(tr.s, tr.a, tr.s2)[0]
+def _evaluate_policies(env: ArmrlEnv, basis: TabularBasis, theta: np.ndarray, episodes: int,
+                       rng: np.random.Generator, start: str) -> Evaluation:
+    """Each linear policy of ``theta`` (P, F, d_a) on ``episodes`` episodes, all in one
+    batch; the outcomes come back as (P, episodes) arrays."""
+    slot = np.repeat(np.arange(len(theta)), episodes)  # episode -> policy
+    offset = slot * basis.n_features
+    flat = theta.reshape(-1, theta.shape[-1])  # one index per (policy, cell)
+    ev = evaluate(env, None, len(slot), rng, start=start, width=len(slot),
+                  act_rows=lambda s, rows: flat[offset[rows] + basis.index(s)])
+    shape = (len(theta), episodes)
+    return Evaluation(ev.returns.reshape(shape), ev.success.reshape(shape),
+                      ev.steps.reshape(shape))
+
+
+def _champion(env: ArmrlEnv, basis: TabularBasis, kept: Snapshots, theta_final: np.ndarray,
+              last_cycle: int, episodes: int, rng: np.random.Generator,
+              start: str) -> dict[str, Any]:
+    """Evaluate every learner's best and final policy on ``episodes`` more episodes (one
+    batch) and return the best of them (earliest learner, "best" before "final", on ties)."""
+    ev = _evaluate_policies(env, basis, np.concatenate([kept.theta_best, theta_final]),
+                            episodes, rng, start)
+    returns = ev.returns.mean(axis=1)
+    i = int(np.argmax(returns))
+    L = len(theta_final)
+    return {"learner": i % L, "which": "best" if i < L else "final",
+            "cycle": int(kept.best_cycle[i % L]) if i < L else last_cycle,
+            "mean_return": float(returns[i]), "success_rate": float(ev.success[i].mean())}
 
 
 def _has_zero_start(env: ArmrlEnv) -> bool:

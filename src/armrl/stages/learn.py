@@ -13,11 +13,11 @@ from armrl.io.tables import write_table
 from armrl.io.transitions import write_transitions
 from armrl.models import open_library
 from armrl.params import build_params, params_dict
-from armrl.rl.learn import LearnParams, LearnResult, learn
 from armrl.rl.policies import load_policy, save_policy
 from armrl.rl.reward import load_reward
 from armrl.rl.rollout import run_episodes, to_transitions
 from armrl.stages.base import InputSpec, StageContext, StageSpec
+from armrl.transfer import BIAS_COLUMNS, LearnParams, LearnResult, learn_with_transfer
 
 OUTPUTS = {"curve": "curve.parquet", "policy_best": "policy_best.joblib",
            "policy_final": "policy_final.joblib", "trajectories": "trajectories.parquet",
@@ -55,14 +55,6 @@ def write_learn_outputs(env: ArmrlEnv, result: LearnResult, outputs: dict[str, P
             "wall_time_s": result.learn_time_s + result.eval_time_s}
 
 
-# one row per matching decision; a margin is the best model's median log-likelihood minus
-# its p_reject (below 0 rejected, §7.2; NaN where that list was not reached)
-BIAS_COLUMNS = {"learner": np.int64, "cycle": np.int64, "step": np.int64,
-                "transition_model": str, "reward_model": str, "transition_score": float,
-                "reward_score": float, "transition_margin": float, "reward_margin": float,
-                "biasing": bool, "lambda": float, "fqi_time_s": float}
-
-
 def _trajectories(env: ArmrlEnv, result: LearnResult, learner: int):
     """Episodes from the zero state (or the evaluation start) of the champion learner's
     policy after the first episode, at its first zero-state success, and the champion
@@ -98,8 +90,8 @@ def learn_to_folder(env_name: str, param_strings, out_dir: str | os.PathLike, *,
     reward = None if reward_path in (None, "true") else load_reward(reward_path).reward
     bias = load_policy(bias_path) if bias_path else None
     library = open_library(library_path) if library_path else None
-    result = learn(env, params, np.random.default_rng(seed), reward=reward, bias=bias,
-                   library=library, progress=progress)
+    result = learn_with_transfer(env, params, np.random.default_rng(seed), reward=reward,
+                                 bias=bias, library=library, progress=progress)
     outputs = {k: Path(out_dir) / v for k, v in OUTPUTS.items()}
     return write_learn_outputs(env, result, outputs, {"seed": seed, **params_dict(params)})
 
@@ -110,7 +102,8 @@ def run(ctx: StageContext) -> dict:
     reward = load_reward(reward_path).reward if reward_path else None
     bias = load_policy(bias_path) if bias_path else None
     library = open_library(ctx.inputs["library"]) if ctx.inputs.get("library") else None
-    result = learn(env, ctx.params, ctx.rng(), reward=reward, bias=bias, library=library)
+    result = learn_with_transfer(env, ctx.params, ctx.rng(), reward=reward, bias=bias,
+                                 library=library)
     return write_learn_outputs(env, result, ctx.outputs, params_dict(ctx.params))
 
 

@@ -1,35 +1,44 @@
-"""The model-augmented learner's lambda schedule across matches (armrl.rl.augmented)."""
+"""The model-augmented learner (armrl.transfer.augmented): lambda across matches, the log."""
 
 import numpy as np
 import pytest
 
-import armrl.rl.augmented as augmented
+import armrl.transfer.augmented as augmented
 from armrl.envs import make_env
 from armrl.models.library import Entry
 from armrl.models.matching import Match
 from armrl.rl.basis import TabularBasis
-from armrl.rl.biasing import Biasing, lambda_schedule
+from armrl.rl.dpg import CopdacQ
 from armrl.rl.fqi import FQIParams
+from armrl.rl.hooks import LearnStep
+from armrl.transfer import BIAS_COLUMNS
+from armrl.transfer.biasing import Biasing, lambda_schedule
 
 W_IN, W_DECAY = 0.1, 0.01
+BASIS = TabularBasis((-0.02, -0.5), (0.15, 0.5), (3, 3))
+
+
+def one_learner():
+    return CopdacQ(BASIS, 1, np.array([-1.0]), np.array([1.0]), gamma=0.99, alpha_theta=0.0,
+                   alpha_w=0.0, alpha_v=0.0)
 
 
 def scripted(monkeypatch, keys):
     """An Augmentation of one learner whose matching returns ``keys`` in turn (None: a
     rejection), each matched pair solved to its own constant theta_M (cached)."""
     env = make_env("arm", resistance=3.0, goal=0.0726)
-    basis = TabularBasis((-0.02, -0.5), (0.15, 0.5), (3, 3))
-    aug = augmented.Augmentation(env, library=None, basis=basis,
-                                 biasing=Biasing(1, W_IN, W_DECAY), fqi=FQIParams(),
-                                 schedule=("every", 10), rng=np.random.default_rng(0))
+    aug = augmented.Augmentation(env, library=None, biasing=Biasing(1, W_IN, W_DECAY),
+                                 fqi=FQIParams(), schedule=("every", 10),
+                                 rng=np.random.default_rng(0))
+    aug.on_start(one_learner())
     thetas = {}
     for key in keys:
         if key is not None:
-            thetas.setdefault((key, "r"), np.full((basis.n_features, 1), float(len(thetas))))
+            thetas.setdefault((key, "r"), np.full((BASIS.n_features, 1), float(len(thetas))))
     aug.cache.update(thetas)
     answers = iter(keys)
 
-    def fake_match(lib, batch, with_samples=True):
+    def fake_match(lib, batch):
         key = next(answers)
         if key is None:
             return Match(None, None)
@@ -39,16 +48,19 @@ def scripted(monkeypatch, keys):
     return aug
 
 
+def a_step(d_s=2):
+    one = np.ones(1, bool)
+    return LearnStep(np.zeros((1, d_s)), np.zeros((1, 1)), np.zeros(1), np.zeros((1, d_s)),
+                     np.zeros(1, bool), one)
+
+
 def run_steps(aug, n):
-    """``n`` learning steps of the one learner: observe, then the biasing step."""
-    d_s = len(aug.env.state_names)
-    theta = np.zeros((1, aug.basis.n_features, 1))
+    """``n`` learning steps of the one learner: the augmentation hook, then the biasing."""
+    agent = one_learner()
     lams = []
     for _ in range(n):
-        one = np.ones(1, bool)
-        aug.observe(np.zeros((1, d_s)), np.zeros((1, 1)), np.zeros(1), np.zeros((1, d_s)),
-                    np.zeros(1, bool), one)
-        lams.append(float(aug.biasing.apply(theta, one)[0]))
+        aug.on_step(a_step(), agent)
+        lams.append(float(aug.biasing.apply(agent.theta, np.ones(1, bool))[0]))
     return np.array(lams)
 
 
@@ -83,7 +95,7 @@ def test_own_reward_labels_the_matched_samples_and_solves_once_per_transition(mo
     from armrl.rl.policies import LinearPolicy
 
     env = make_env("arm", resistance=3.0, goal=0.0726)
-    basis = TabularBasis((-0.02, -0.5), (0.15, 0.5), (3, 3))
+    basis = BASIS
     s = np.random.default_rng(0).uniform(size=(6, 2))
     stored = Transitions(episode=np.zeros(6), step=np.arange(6), s=s, a=np.zeros((6, 1)),
                          s2=s, r=np.full(6, np.nan), terminated=np.zeros(6, bool),
@@ -101,12 +113,54 @@ def test_own_reward_labels_the_matched_samples_and_solves_once_per_transition(mo
         return type("R", (), {"pi_tabular": LinearPolicy(basis, np.ones((9, 1)))})()
 
     monkeypatch.setattr(augmented, "fitted_q_iteration", fake_fqi)
-    aug = augmented.Augmentation(env, library=Lib(), basis=basis, biasing=Biasing(1, 0.1, 0.0),
+    aug = augmented.Augmentation(env, library=Lib(), biasing=Biasing(1, 0.1, 0.0),
                                  fqi=FQIParams(), schedule=("every", 10),
                                  rng=np.random.default_rng(0),
                                  own_reward=lambda tr: 10 * tr.s[:, 0])
+    aug.on_start(one_learner())
     for reward_model in ("r1", "r2"):  # another reward model: the same own-reward world
         theta = aug._solve(Match(Entry("A", "transition", 6), Entry(reward_model, "reward", 6)))
         assert theta.shape == (9, 1)
     assert len(labels) == 1 and np.allclose(labels[0], 10 * s[:, 0])
     assert list(aug.cache) == [("A", "own")]
+
+
+def test_the_log_has_the_bias_columns_and_stage_learn_writes_those(monkeypatch):
+    """The columns of bias.parquet are defined once (armrl.transfer.BIAS_COLUMNS)."""
+    import armrl.stages.learn as stage
+
+    aug = scripted(monkeypatch, ["A"])
+    run_steps(aug, 10)
+    assert list(aug.log) == list(BIAS_COLUMNS) and len(aug.log["step"]) == 1
+    assert stage.BIAS_COLUMNS is BIAS_COLUMNS
+
+
+def test_only_the_learners_that_took_a_step_record_it_and_the_record_grows():
+    env = make_env("arm", resistance=3.0, goal=0.0726)
+    rec = augmented.Recorded(env, 2, capacity=2)
+    for t in range(5):
+        s = np.full((2, 2), float(t))
+        active = np.array([True, t % 2 == 0])
+        rec.add(LearnStep(s, s[:, :1], np.full(2, -t), s + 1, np.zeros(2, bool), active),
+                np.flatnonzero(active))
+    assert rec.steps.tolist() == [5, 3] and rec.capacity == 8
+    first, second = rec.batch(0), rec.batch(1)
+    assert first.s[:, 0].tolist() == [0, 1, 2, 3, 4] and first.r.tolist() == [0, -1, -2, -3, -4]
+    assert second.s[:, 0].tolist() == [0, 2, 4]
+    np.testing.assert_array_equal(second.s2, second.s + 1)
+
+
+def test_a_fixed_reward_match_biases_toward_the_stored_policy_if_one_was_kept(monkeypatch):
+    from armrl.rl.policies import LinearPolicy
+
+    kept = LinearPolicy(BASIS, np.full((BASIS.n_features, 1), 0.5))
+    monkeypatch.setattr(augmented, "stored_policy",
+                        lambda lib, entry: kept if entry.name == "kept" else None)
+    aug = augmented.Augmentation(make_env("arm", resistance=3.0, goal=0.0726), library=None,
+                                 biasing=Biasing(1, 0.1, 0.0), fqi=FQIParams(),
+                                 schedule=("every", 10), rng=np.random.default_rng(0))
+    aug.on_start(one_learner())
+    theta = aug._solve(Match(Entry("kept", "transition", 6, policy=True), None))
+    np.testing.assert_array_equal(theta, kept.theta)
+    assert aug._solve(Match(Entry("bare", "transition", 6), None)) is None
+    assert list(aug.cache) == [("kept", None), ("bare", None)]

@@ -3,9 +3,10 @@ import pytest
 
 from armrl.envs import make_env
 from armrl.rl.basis import TabularBasis
-from armrl.rl.biasing import Biasing, gradient_biasing, lambda_schedule, policy_weights
-from armrl.rl.learn import LearnParams, learn
+from armrl.rl.learn import learn
 from armrl.rl.policies import LinearPolicy
+from armrl.transfer import LearnParams, learn_with_transfer
+from armrl.transfer.biasing import Biasing, gradient_biasing, lambda_schedule, policy_weights
 
 
 def test_lambda_schedule_is_eq_6_3():
@@ -57,7 +58,7 @@ def test_biasing_toward_a_good_policy_beats_no_biasing_early():
     # a good hand-made policy on the learners' basis: push toward the fall side
     good = LinearPolicy(basis, np.clip(3 * basis.centers()[:, :1] + basis.centers()[:, 1:],
                                        -1, 1))
-    biased = learn(env, p, np.random.default_rng(0), bias=good)
+    biased = learn_with_transfer(env, p, np.random.default_rng(0), bias=good)
     plain = learn(env, p, np.random.default_rng(0))
     assert biased.mean_return.mean() > plain.mean_return.mean() + 30
 
@@ -85,6 +86,28 @@ def test_a_kept_policy_carries_its_critic_through_the_artifact(tmp_path):
     save_policy(tmp_path / "p.joblib", best)
     back = load_policy(tmp_path / "p.joblib")
     np.testing.assert_array_equal(back.critic["w"], best.critic["w"])
-    biased = learn(env, LearnParams(learners=2, cycles=1, eval_episodes=1, final_episodes=1,
-                                    bias_critic=True), np.random.default_rng(1), bias=back)
+    biased = learn_with_transfer(
+        env, LearnParams(learners=2, cycles=1, eval_episodes=1, final_episodes=1,
+                         bias_critic=True), np.random.default_rng(1), bias=back)
     assert biased.mean_return.shape == (1, 2)
+
+
+def test_a_fixed_target_is_set_at_start_with_its_critic_only_on_the_same_basis():
+    from armrl.rl.dpg import CopdacQ
+    from armrl.rl.hooks import LearnStep
+    from armrl.transfer.biasing import FixedTarget
+
+    basis = TabularBasis((0.0,), (1.0,), (2,))
+    agent = CopdacQ(basis, 2, np.array([-1.0]), np.array([1.0]), gamma=0.9, alpha_theta=0.1,
+                    alpha_w=0.1, alpha_v=0.1)
+    critic = {"w": np.full((2, 1), 2.0), "v": np.full(2, 4.0)}
+    for policy_basis, pulled in ((basis, True), (TabularBasis((0.0,), (1.0,), (4,)), False)):
+        policy = LinearPolicy(policy_basis, np.ones((policy_basis.n_features, 1)), critic)
+        b = Biasing(2, w_input=0.5, w_decay=0.0)
+        FixedTarget(b, policy, with_critic=True).on_start(agent)
+        agent.theta[:], agent.w[:], agent.v[:] = 0.0, 0.0, 0.0
+        step = LearnStep(*(np.zeros((2, 1)),) * 2, np.zeros(2), np.zeros((2, 1)),
+                         np.zeros(2, bool), np.array([True, False]))
+        b.on_step(step, agent)  # the pull, in place, for the learner that took the step
+        np.testing.assert_allclose(agent.theta[:, :, 0], [[0.5, 0.5], [0.0, 0.0]])
+        assert bool(agent.w[0].max() == 1.0) == pulled and not agent.w[1].any()

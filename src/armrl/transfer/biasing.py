@@ -1,14 +1,20 @@
-"""Gradient biasing (thesis Alg. 6.1, 6.2, eq. 6.3 and 6.6; SPEC 4.7.2).
+"""Gradient biasing (thesis Alg. 6.2, eq. 6.3 and 6.6; Alg. 6.1 steps 3, 6 and 11;
+docs/design.md §11.1).
 
     theta_{k+1} = theta_k + alpha_theta * grad_k + lambda_k * (theta_M - theta_k)   eq. 6.6
     lambda_k    = w_input * exp(-(k - 1) * w_decay)                              eq. 6.3
 
 ``lambda_k`` is *not* multiplied by the learning rate (Alg. 6.2 reads so;
-with rates that learn, that makes the thesis's values do nothing: SPEC
-4.7.2).  ``k`` counts each learner's learning steps and restarts at 1 when
+with rates that learn, that makes the thesis's values do nothing:
+docs/design.md §11.2).  ``k`` counts each learner's learning steps and restarts at 1 when
 the biasing policy changes (§6.2.4), or resumes at a given step (the
-model-augmented learner's returning matches, :mod:`armrl.rl.augmented`).
-The pull applies to the whole of theta, every step.
+model-augmented learner's returning matches, :mod:`armrl.transfer.augmented`).
+
+As hooks of the learner (:mod:`armrl.rl.hooks`): COPDAC-Q's own update is
+Alg. 6.2's step 1 (the vanilla gradient, applied with its rate), and
+:class:`Biasing` adds step 2's pull after it.  Unlike Alg. 6.1, where step 11
+(biasing) and step 13 (the vanilla gradient) exclude each other, the pull
+applies at every learning step while a target is set, to the whole of theta.
 """
 
 from __future__ import annotations
@@ -16,6 +22,8 @@ from __future__ import annotations
 import numpy as np
 
 from armrl.rl.basis import TabularBasis
+from armrl.rl.dpg import CopdacQ
+from armrl.rl.hooks import Hook, LearnStep
 from armrl.rl.policies import LinearPolicy, Policy, linearize_policy
 
 
@@ -40,8 +48,18 @@ def policy_weights(policy: Policy, basis: TabularBasis) -> np.ndarray:
     return linearize_policy(basis, centers, np.asarray(policy.act(centers), dtype=float))
 
 
-class Biasing:
-    """Per-learner gradient biasing toward ``theta_M`` (one per learner, or none)."""
+def policy_critic(policy: Policy, basis: TabularBasis) -> dict | None:
+    """The critic (``w``, ``v``) kept with a policy, if it has one on ``basis``."""
+    same = getattr(policy, "basis", None) == basis
+    return getattr(policy, "critic", None) if same else None
+
+
+class Biasing(Hook):
+    """Per-learner gradient biasing toward ``theta_M`` (one per learner, or none).
+
+    As a hook, after each COPDAC-Q update: Alg. 6.1 step 6 (``lambda_k``) and step 11
+    (the pull of eq. 6.6) for the learners that took the step.
+    """
 
     def __init__(self, n_learners: int, w_input: float, w_decay: float) -> None:
         self.w_input, self.w_decay = w_input, w_decay
@@ -55,7 +73,8 @@ class Biasing:
                    critic: dict | None = None, k: np.ndarray | int = 0) -> None:
         """Bias ``learners`` toward ``theta_m`` (F, d_a) from now on (None: stop biasing),
         and their critic toward ``critic`` (``w``, ``v``) if given.  Their lambda schedule
-        goes on from step ``k + 1`` (default: restarts at 1, a new target)."""
+        goes on from step ``k + 1`` (default: restarts at 1, a new target: Alg. 6.1
+        step 3, INIT-BIASING-RATE)."""
         self.critic_on[learners] = False
         if theta_m is None:
             self.on[learners] = False
@@ -78,7 +97,7 @@ class Biasing:
         """One biasing step for the active, biased learners (their critic ``w``, ``v`` too
         where a critic target is set); returns their lambda_k (L,)."""
         step = active & self.on
-        self.k += step
+        self.k += step  # Alg. 6.1 step 6: k counts this learner's biased learning steps
         lam = np.where(step, lambda_schedule(np.maximum(self.k, 1), self.w_input,
                                              self.w_decay), 0.0)
         if step.any():
@@ -88,3 +107,24 @@ class Biasing:
             w[critic] = gradient_biasing(w[critic], self.critic_m["w"][critic], lam[critic])
             v[critic] += lam[critic, None] * (self.critic_m["v"][critic] - v[critic])
         return lam
+
+    def on_step(self, step: LearnStep, agent: CopdacQ) -> None:
+        """The pull, in place on the agent's weights, after its own update."""
+        self.apply(agent.theta, step.active, agent.w, agent.v)
+
+
+class FixedTarget(Hook):
+    """Every learner biased toward one fixed policy from its first step (Fig. 6.1).
+
+    Put it before the :class:`Biasing` it sets: ``theta_M`` is the policy on the
+    learners' basis, known once the learner starts; with ``with_critic`` the critic
+    kept with the policy too (``bias_critic``, when it is on the same basis).
+    """
+
+    def __init__(self, biasing: Biasing, policy: Policy, with_critic: bool = False) -> None:
+        self.biasing, self.policy, self.with_critic = biasing, policy, with_critic
+
+    def on_start(self, agent: CopdacQ) -> None:
+        critic = policy_critic(self.policy, agent.basis) if self.with_critic else None
+        self.biasing.set_target(np.arange(len(agent.theta)),
+                                policy_weights(self.policy, agent.basis), critic)

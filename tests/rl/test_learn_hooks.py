@@ -1,0 +1,108 @@
+"""The learner's hooks and bookkeeping (armrl.rl.learn, armrl.rl.hooks)."""
+
+import numpy as np
+
+from armrl.envs import make_env
+from armrl.rl.basis import TabularBasis
+from armrl.rl.dpg import CopdacQ
+from armrl.rl.hooks import Hook
+from armrl.rl.learn import LearnParams, Snapshots, learn
+
+SHAPE = {"learners": 3, "cycles": 3, "eval_episodes": 2, "final_episodes": 2}
+
+
+class Recorder(Hook):
+    """Writes down every call, in order."""
+
+    def __init__(self, name, calls):
+        self.name, self.calls, self.steps = name, calls, []
+
+    def on_start(self, agent):
+        self.calls.append((self.name, "start", agent))
+
+    def on_cycle(self, cycle):
+        self.calls.append((self.name, "cycle", cycle))
+
+    def on_step(self, step, agent):
+        self.calls.append((self.name, "step", None))
+        self.steps.append((step, agent.theta.copy()))
+
+
+def test_hooks_are_called_once_at_start_then_per_cycle_and_per_step_in_order():
+    env = make_env("arm", resistance=3.0, goal=0.0792)
+    calls = []
+    first, second = Recorder("a", calls), Recorder("b", calls)
+    res = learn(env, LearnParams(**SHAPE), np.random.default_rng(0), hooks=(first, second))
+    assert calls[0][:2] == ("a", "start") and calls[1][:2] == ("b", "start")
+    assert calls[0][2] is calls[1][2]  # the one agent, before any step
+    assert [c[2] for c in calls if c[:2] == ("a", "cycle")] == [0, 1, 2]
+    names = [c[0] for c in calls[2:]]
+    assert names[::2] == ["a"] * (len(names) // 2) and names[1::2] == ["b"] * (len(names) // 2)
+    # one call per lockstep step, and the active rows are exactly the learning steps
+    active = np.array([step.active for step, _ in first.steps])
+    assert active.sum(axis=0).tolist() == res.learn_steps.sum(axis=0).tolist()
+    assert active[0].all()  # not aliased: a kept step's mask is not changed afterwards
+
+
+def test_a_hook_sees_each_transition_after_the_update_it_made():
+    env = make_env("arm", resistance=3.0, goal=0.0792)
+    rec = Recorder("a", [])
+
+    def reward(s, a):
+        return -10.0 * np.abs(a[:, 0])
+
+    res = learn(env, LearnParams(**SHAPE), np.random.default_rng(1), reward=reward,
+                hooks=(rec,))
+    changed = 0
+    for (before, theta0), (step, theta1) in zip(rec.steps, rec.steps[1:], strict=False):
+        np.testing.assert_array_equal(step.r, reward(step.s, step.a))  # the learning reward
+        assert np.abs(step.a).max() <= 1.0  # the applied action: clipped to the bounds
+        keep = before.active & step.active  # still running: it goes on where it ended
+        np.testing.assert_array_equal(step.s[keep], before.s2[keep])
+        # what the hook sees already holds this step's update: only the cell of s moved
+        learner, cell = np.nonzero((theta1 != theta0).any(axis=2))
+        assert (cell == res.basis.index(step.s)[learner]).all()
+        assert step.active[learner].all()
+        changed += len(cell)
+    assert changed > 0
+
+
+def test_a_hook_that_does_nothing_changes_nothing_and_one_that_acts_does():
+    env = make_env("arm", resistance=3.0, goal=0.0792)
+    p = LearnParams(**SHAPE)
+    plain = learn(env, p, np.random.default_rng(2))
+    idle = learn(env, p, np.random.default_rng(2), hooks=(Hook(),))
+    for key in ("mean_return", "learn_steps", "theta_final", "theta_best", "zero_return"):
+        np.testing.assert_array_equal(getattr(plain, key), getattr(idle, key))
+    assert plain.champion == idle.champion
+
+    class Freeze(Hook):  # undoes every actor update
+        def on_step(self, step, agent):
+            agent.theta[:] = 0.0
+
+    frozen = learn(env, p, np.random.default_rng(2), hooks=(Freeze(),))
+    assert not frozen.theta_final.any() and plain.theta_final.any()
+
+
+def agent_of(L=2):
+    basis = TabularBasis((0.0,), (1.0,), (2,))
+    return CopdacQ(basis, L, np.array([-1.0]), np.array([1.0]), gamma=0.9, alpha_theta=0.1,
+                   alpha_w=0.1, alpha_v=0.1)
+
+
+def test_snapshots_keep_the_strictly_best_and_the_first_success_only():
+    agent = agent_of()
+    kept = Snapshots.empty(agent)
+    agent.theta[:] = 1.0
+    kept.first_episode(agent)
+    kept.evaluated(0, np.array([-5.0, np.nan]), agent)  # NaN is never better
+    kept.zero_state(0, np.array([False, True]), agent)
+    agent.theta[:], agent.w[:] = 2.0, 3.0
+    kept.evaluated(1, np.array([-5.0, -9.0]), agent)  # a tie keeps the earlier cycle
+    kept.zero_state(1, np.array([True, True]), agent)  # learner 1 succeeded before
+    assert kept.best_cycle.tolist() == [0, 1] and kept.best_return.tolist() == [-5.0, -9.0]
+    assert kept.theta_best[0].max() == 1.0 and kept.theta_best[1].min() == 2.0
+    assert not kept.w_best[0].any() and kept.w_best[1].min() == 3.0
+    assert kept.first_success_cycle.tolist() == [1, 0]
+    assert kept.theta_first_success[1].max() == 1.0
+    assert kept.theta_first.max() == 1.0  # a copy, not the agent's changing weights

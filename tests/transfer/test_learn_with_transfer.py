@@ -1,0 +1,92 @@
+"""learn_with_transfer: the plain learner plus the hooks of Ch. 6-7 (armrl.transfer)."""
+
+import numpy as np
+import pytest
+
+from armrl.envs import make_env
+from armrl.errors import ParameterError
+from armrl.models import ModelParams, NewModel, add_models, create_library, fit_model
+from armrl.rl.basis import TabularBasis
+from armrl.rl.learn import learn
+from armrl.rl.policies import LinearPolicy
+from armrl.rl.rollout import sample_random
+from armrl.transfer import BIAS_COLUMNS, LearnParams, LearnResult, learn_with_transfer
+
+SHAPE = {"learners": 3, "cycles": 3, "eval_episodes": 2, "final_episodes": 2}
+ARRAYS = ("mean_return", "success_rate", "learn_steps", "zero_return", "theta_first",
+          "theta_final", "theta_best", "theta_first_success")
+
+
+@pytest.fixture(scope="module")
+def env():
+    return make_env("arm", resistance=3.0, goal=0.0792)
+
+
+@pytest.fixture(scope="module")
+def library(tmp_path_factory, env):
+    tr = sample_random(env, 600, np.random.default_rng(5))
+    tr.r = env.outcome(tr.s, tr.a, tr.s2)[0]
+    p = ModelParams(max_depth=2)
+    lib = create_library(tmp_path_factory.mktemp("lib") / "lib")
+    lib, _ = add_models(lib, [NewModel("a", fit_model(tr, kind, p), tr)
+                              for kind in ("transition", "reward")])
+    return lib
+
+
+def target(env):
+    """A constant policy on the learners' own basis."""
+    cfg = LearnParams().resolve(env)
+    basis = TabularBasis(cfg["basis_low"], cfg["basis_high"], cfg["bins"])
+    return LinearPolicy(basis, np.full((basis.n_features, 1), 0.25))
+
+
+def test_without_bias_or_library_it_is_the_plain_learner(env):
+    p = LearnParams(**SHAPE)
+    plain = learn(env, p, np.random.default_rng(0))
+    res = learn_with_transfer(env, p, np.random.default_rng(0))
+    assert isinstance(res, LearnResult) and res.bias_log is None
+    for key in ARRAYS:
+        np.testing.assert_array_equal(getattr(res, key), getattr(plain, key))
+    assert res.champion == plain.champion
+
+
+def test_bias_and_library_together_are_refused(env, library):
+    with pytest.raises(ParameterError, match="not both"):
+        learn_with_transfer(env, LearnParams(**SHAPE), np.random.default_rng(0),
+                            bias=target(env), library=library)
+
+
+def test_a_zero_biasing_rate_leaves_the_learner_alone(env):
+    p = LearnParams(**SHAPE, w_input=0.0)
+    plain = learn(env, p, np.random.default_rng(1))
+    res = learn_with_transfer(env, p, np.random.default_rng(1), bias=target(env))
+    for key in ARRAYS:
+        np.testing.assert_array_equal(getattr(res, key), getattr(plain, key))
+
+
+def test_a_full_biasing_rate_holds_every_learner_on_the_target(env):
+    """lambda = 1, no decay: eq. 6.6 puts theta on theta_M after every step."""
+    pi = target(env)
+    res = learn_with_transfer(env, LearnParams(**SHAPE, w_input=1.0, w_decay=0.0),
+                              np.random.default_rng(2), bias=pi)
+    for theta in (res.theta_first, res.theta_final):
+        np.testing.assert_allclose(theta, np.broadcast_to(pi.theta, theta.shape))
+
+
+def test_the_library_learner_matches_on_its_schedule_and_logs_every_decision(env, library):
+    res = learn_with_transfer(env, LearnParams(**SHAPE, fqi_n_init=2, fqi_n_fqi=1),
+                              np.random.default_rng(3), library=library)
+    log = {k: np.asarray(v) for k, v in res.bias_log.items()}
+    assert list(log) == list(BIAS_COLUMNS)
+    steps_done = res.learn_steps.sum(axis=0).astype(int)
+    ends = np.cumsum(res.learn_steps, axis=0)  # (cycles, L) steps done after each cycle
+    for i in range(SHAPE["learners"]):
+        mine = log["learner"] == i
+        # "pow2": at learning steps 1, 2, 4, ... up to the learner's last (Alg. 6.1 step 7)
+        expect = 2 ** np.arange(int(np.log2(steps_done[i])) + 1)
+        assert log["step"][mine].tolist() == expect.tolist()
+        # the cycle logged is the one whose learning episode took that step
+        assert log["cycle"][mine].tolist() == np.searchsorted(ends[:, i], expect).tolist()
+    assert log["biasing"].any()
+    np.testing.assert_array_equal(log["lambda"] > 0, log["biasing"])
+    assert (log["transition_model"][log["biasing"]] == "a").all()
