@@ -1,3 +1,4 @@
+import copy
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,6 +41,25 @@ def output_hashes(run_dir: Path) -> dict[str, str]:
     return out
 
 
+def chain(scale: float = 1.0) -> dict:
+    """QUICK plus a 'count' stage per task reading its random samples and the previous
+    task's count (needs the ``count_stage`` fixture)."""
+    doc = copy.deepcopy(QUICK)
+    doc["stages"].append({"name": "count", "params": {"scale": scale},
+                          "inputs": {"transitions": "random.transitions",
+                                     "previous": "prev/count.count"}})
+    return doc
+
+
+def run_then_change_near_random(folder: Path) -> Path:
+    """Write and run :func:`chain`, then change near/random's n (400 -> 300)."""
+    from armrl.pipeline import run
+
+    doc = chain()
+    m = write_manifest(folder, doc)
+    run(m)
+    doc["tasks"][0]["stages"] = {"random": {"n": 300}}
+    return write_manifest(folder, doc)
 
 
 @dataclass(frozen=True)

@@ -1,13 +1,17 @@
-"""The Dask backend gives the serial run's bytes (SPEC 4.8)."""
+"""The Dask backend gives the serial run's bytes (docs/design.md, 12.6)."""
+
+import time
 
 import pytest
 from conftest import QUICK, output_hashes, write_manifest
 
+from armrl.errors import ParameterError
 from armrl.pipeline import run
 
 distributed = pytest.importorskip("distributed")
 
 
+@pytest.mark.slow
 def test_dask_cluster_run_equals_serial_run_byte_for_byte(tmp_path):
     serial = write_manifest(tmp_path, {**QUICK, "artifacts": "serial"}, "a.yaml")
     on_dask = write_manifest(tmp_path, {**QUICK, "artifacts": "dask"}, "b.yaml")
@@ -20,9 +24,18 @@ def test_dask_cluster_run_equals_serial_run_byte_for_byte(tmp_path):
     assert run(on_dask).ran == []  # what the cluster wrote is up to date
 
 
-def test_an_unreachable_scheduler_is_a_user_error(tmp_path):
-    from armrl.errors import ParameterError
-
+def test_an_unreachable_scheduler_is_a_user_error(tmp_path, monkeypatch):
+    monkeypatch.setenv("ARMRL_DASK_TIMEOUT", "1s")  # the default, 10 s, is for real clusters
     m = write_manifest(tmp_path, QUICK)
+    start = time.perf_counter()
     with pytest.raises(ParameterError, match="cannot connect"):
+        run(m, jobs=2, backend="dask", scheduler="tcp://127.0.0.1:9")
+    assert time.perf_counter() - start < 8
+
+
+@pytest.mark.parametrize("timeout", ["soon", "0s", "-1s", ""])
+def test_a_bad_connect_timeout_is_a_user_error(tmp_path, monkeypatch, timeout):
+    monkeypatch.setenv("ARMRL_DASK_TIMEOUT", timeout)
+    m = write_manifest(tmp_path, QUICK)
+    with pytest.raises(ParameterError, match="ARMRL_DASK_TIMEOUT: expected a positive duration"):
         run(m, jobs=2, backend="dask", scheduler="tcp://127.0.0.1:9")

@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 
+import pytest
 from conftest import QUICK, output_hashes, write_manifest
 
 from armrl.io.hashing import path_sha256
@@ -36,6 +37,7 @@ def _assert_no_corrupt_stage(run_dir):
             assert path_sha256(stage_dir / out["path"]) == out["sha256"]
 
 
+@pytest.mark.slow
 def test_kill_9_at_several_moments_then_rerun_equals_an_uninterrupted_run(tmp_path):
     reference = write_manifest(tmp_path, _big("ref"), "ref.yaml")
     subprocess.run(_armrl("run", "-q", str(reference)), check=True)

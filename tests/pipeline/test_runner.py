@@ -2,18 +2,10 @@ import copy
 import json
 
 import pytest
-from conftest import QUICK, output_hashes, write_manifest
+from conftest import QUICK, chain, output_hashes, run_then_change_near_random, write_manifest
 
 from armrl.errors import ManifestError, ParameterError
 from armrl.pipeline import run, status
-
-
-def chain(scale=1.0):
-    doc = copy.deepcopy(QUICK)
-    doc["stages"].append({"name": "count", "params": {"scale": scale},
-                          "inputs": {"transitions": "random.transitions",
-                                     "previous": "prev/count.count"}})
-    return doc
 
 
 def test_second_run_executes_nothing_and_status_says_so(tmp_path):
@@ -43,11 +35,7 @@ def test_changing_one_tasks_stage_parameter_reruns_only_that_stage(tmp_path, cou
 
 
 def test_an_upstream_change_reruns_everything_downstream(tmp_path, count_stage):
-    doc = chain()
-    m = write_manifest(tmp_path, doc)
-    run(m)
-    doc["tasks"][0]["stages"] = {"random": {"n": 300}}
-    write_manifest(tmp_path, doc)
+    m = run_then_change_near_random(tmp_path)
     rows = {s.node_id: s for s in status(m)}
     assert rows["near/random"].reasons == ["param n: 400 -> 300"]
     assert rows["near/count"].reasons == ["upstream near/random is stale"]
@@ -141,6 +129,7 @@ def test_a_user_error_in_a_stage_is_reported_and_blocks_downstream(tmp_path, cou
     assert report.blocked == ["near/count", "far/count"] and report.exit_code == 2
 
 
+@pytest.mark.slow
 def test_parallel_loky_equals_serial_byte_for_byte(tmp_path):
     serial = write_manifest(tmp_path, {**QUICK, "artifacts": "serial"}, "a.yaml")
     parallel = write_manifest(tmp_path, {**QUICK, "artifacts": "parallel"}, "b.yaml")

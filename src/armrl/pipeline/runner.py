@@ -1,30 +1,44 @@
-"""``armrl run`` / ``armrl status``: execute a manifest make-style (SPEC 4.8).
+"""``armrl run`` / ``armrl status``: execute a manifest make-style.
 
-Nodes run in waves: every node whose upstream nodes are finished is checked
-(its key against its stage record) and, if stale, run; the stale nodes of a
-wave run in parallel through joblib (loky processes, or a Dask cluster).
-A node whose inputs come out byte-identical after an upstream re-run is
-skipped, as with ``make``.  The lock file is rewritten after every wave.
+A run is a plan (:func:`armrl.pipeline.plan.plan`, pure) and a loop that
+executes it: the plan's ready nodes run as a wave, in parallel through
+joblib (loky processes, or a Dask cluster); the lock file is rewritten; the
+nodes left are planned again from what the wave wrote, so a node whose
+inputs come out byte-identical after an upstream re-run is skipped, as with
+``make``.  ``armrl run --dry-run`` is the first plan; ``armrl status`` is the
+plan of every node in the words up to date / stale / never run (README,
+"Manifests"; docs/design.md, 12.3-12.6).
 """
 
 from __future__ import annotations
 
-import contextlib
 import os
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from armrl.errors import ArmrlError, ManifestError, ParameterError
+from armrl.errors import ParameterError
 from armrl.io.atomic import remove_leftovers
 from armrl.pipeline.graph import Graph, build_graph
 from armrl.pipeline.lock import write_lock
 from armrl.pipeline.manifest import load_manifest
-from armrl.pipeline.plan import STALE, UP_TO_DATE, NodeStatus, explain, make_job
-from armrl.pipeline.store import Job, execute, read_record
+from armrl.pipeline.plan import (
+    BLOCKED,
+    READY,
+    SETTLED,
+    UP_TO_DATE,
+    NodeStatus,
+    Step,
+    as_planned,
+    as_status,
+    plan,
+    select,
+)
+from armrl.pipeline.store import read_record
+from armrl.pipeline.workers import BACKENDS, DEFAULT_DASK_TIMEOUT, Workers
 
-BACKENDS = ("loky", "dask")
 Progress = Callable[[str, int, int], None]  # (node id, finished, total)
+Records = dict[str, dict | None]
 
 
 @dataclass
@@ -35,7 +49,7 @@ class RunReport:
     skipped: list[str] = field(default_factory=list)
     failed: dict[str, str] = field(default_factory=dict)
     blocked: list[str] = field(default_factory=list)
-    reasons: dict[str, list[str]] = field(default_factory=dict)  # why each node (would) run
+    reasons: dict[str, list[str]] = field(default_factory=dict)  # why each node ran
     planned: list[NodeStatus] = field(default_factory=list)  # dry run: what would run
     lock_path: Path | None = None
 
@@ -43,25 +57,6 @@ class RunReport:
     def exit_code(self) -> int:
         """0 if nothing failed, else 2 (a stage refused its input)."""
         return 2 if (self.failed or self.blocked) else 0
-
-
-def status(manifest_path: str | os.PathLike) -> list[NodeStatus]:
-    """For every (task, stage): up to date, or stale / never run and why."""
-    graph = build_graph(load_manifest(manifest_path))
-    records = _records(graph)
-    out: list[NodeStatus] = []
-    stale: set[str] = set()
-    for nid, node in graph.nodes.items():
-        stale_up = [u for u in node.upstream if u in stale]
-        if stale_up:
-            out.append(NodeStatus(nid, STALE, [f"upstream {u} is stale" for u in stale_up]))
-        else:
-            reasons = explain(make_job(graph, nid, records), records[nid], graph.stage_dir(nid))
-            out.append(NodeStatus(nid, reasons[0] if reasons == ["never run"] else
-                                  (STALE if reasons else UP_TO_DATE), reasons))
-        if out[-1].state != UP_TO_DATE:
-            stale.add(nid)
-    return out
 
 
 def run(manifest_path: str | os.PathLike, *, force: bool = False,
@@ -72,90 +67,143 @@ def run(manifest_path: str | os.PathLike, *, force: bool = False,
 
     Parameters
     ----------
-    force : re-run the selected stages even if up to date.
-    only : stage names (every task) or ``task/stage`` ids; their upstream
+    manifest_path : str or os.PathLike
+        The manifest (YAML).
+    force : bool
+        Re-run the selected stages even if up to date.
+    only : iterable of str, optional
+        Stage names (every task) or ``task/stage`` ids; their upstream
         stages are not run, and must have run before.
-    dry_run : report what would run, run nothing.
-    jobs : parallel workers; backend : ``"loky"`` or ``"dask"``;
-    scheduler : address of a Dask scheduler (default: a local cluster).
+    dry_run : bool
+        Report what would run (``planned``, ``skipped``); run and write nothing.
+    jobs : int
+        Parallel workers.
+    backend : str
+        ``"loky"`` or ``"dask"``.
+    scheduler : str, optional
+        Address of a Dask scheduler (default: a local cluster).
+    progress : callable, optional
+        Called as ``progress(node_id, finished, total)`` when a node is
+        skipped or finishes.
+
+    Returns
+    -------
+    RunReport
+
+    Notes
+    -----
+    The environment variable ``ARMRL_DASK_TIMEOUT`` (a Dask duration such as
+    ``"10s"``, the default, or ``"500ms"``) bounds the time spent trying to
+    connect to ``scheduler``.
     """
     if backend not in BACKENDS:
         raise ParameterError(f"--backend: expected one of {BACKENDS}, got {backend!r}")
     if jobs < 1:
         raise ParameterError(f"--jobs: must be >= 1, got {jobs}")
     graph = build_graph(load_manifest(manifest_path))
-    selected = _select(graph, only)
+    selected = select(graph, only)
+    if dry_run:
+        return _dry_run(plan(graph, _records(graph), selected=selected, force=force))
     _clean_leftovers(graph)
+    workers = Workers(jobs, backend, scheduler,
+                      os.environ.get("ARMRL_DASK_TIMEOUT", DEFAULT_DASK_TIMEOUT))
+    return _execute(graph, selected, force, workers, progress)
+
+
+def status(manifest_path: str | os.PathLike) -> list[NodeStatus]:
+    """For every (task, stage): up to date, stale or never run, and why.
+
+    Parameters
+    ----------
+    manifest_path : str or os.PathLike
+        The manifest (YAML).
+
+    Returns
+    -------
+    list of NodeStatus
+        One per node, in topological order.
+    """
+    graph = build_graph(load_manifest(manifest_path))
+    return [as_status(step) for step in plan(graph, _records(graph)).values()]
+
+
+def _dry_run(steps: dict[str, Step]) -> RunReport:
+    """The report of ``--dry-run``: the plan's nodes that would run, and the up-to-date ones."""
+    report = RunReport()
+    for nid, step in steps.items():
+        if step.state == UP_TO_DATE:
+            report.skipped.append(nid)
+        else:
+            report.planned.append(as_planned(step))
+    return report
+
+
+def _execute(graph: Graph, selected: set[str], force: bool, workers: Workers,
+             progress: Progress | None) -> RunReport:
+    """Run the plan wave by wave, planning again after each; the lock after each wave."""
     records = _records(graph)
     report = RunReport()
-    done = {nid for nid in graph.nodes if nid not in selected and records[nid]}
-    pending = [nid for nid in graph.nodes if nid in selected]
-    would_run: set[str] = set()
-    total = len(pending)
-    while pending:
-        wave: list[tuple[Job, list[str]]] = []
-        later = []
-        for nid in pending:
-            node = graph.nodes[nid]
-            if any(u in report.failed or u in report.blocked for u in node.upstream):
-                report.blocked.append(nid)
-            elif any(u in would_run for u in node.upstream):
-                would_run.add(nid)
-                report.planned.append(NodeStatus(nid, "would run", [
-                    f"upstream {u} will re-run" for u in node.upstream if u in would_run]))
-            elif all(u in done for u in node.upstream):
-                job = make_job(graph, nid, records)
-                reasons = ["forced"] if force else explain(job, records[nid],
-                                                           graph.stage_dir(nid))
-                if not reasons:
-                    report.skipped.append(nid)
-                    done.add(nid)
-                    if progress:
-                        progress(nid, len(report.skipped) + len(report.ran), total)
-                elif dry_run:
-                    would_run.add(nid)
-                    report.planned.append(NodeStatus(nid, "would run", reasons))
-                else:
-                    wave.append((job, reasons))
-                    report.reasons[nid] = reasons
-            elif any(u not in selected and u not in done for u in node.upstream):
-                missing = next(u for u in node.upstream if u not in selected and u not in done)
-                raise ManifestError(f"{graph.manifest.path}: {nid} reads from {missing}, which "
-                                    "has not run: run it first (or drop --only)")
-            else:
-                later.append(nid)
-        for job, result in _execute_all([j for j, _ in wave], jobs, backend, scheduler):
-            if "error" in result:
-                report.failed[job.node_id] = result["error"]
-            else:
-                records[job.node_id] = result
-                report.ran.append(job.node_id)
-                done.add(job.node_id)
-            if progress:
-                progress(job.node_id, len(report.skipped) + len(report.ran) + len(report.failed),
-                         total)
-        if wave:
+    tally = _Tally(report, progress, len(selected))
+    steps = plan(graph, records, selected=selected, force=force)
+    with workers:
+        while wave := tally.note_plan(steps):
+            settled = {nid: s for nid, s in steps.items() if s.state in SETTLED}
+            for job, result in workers.run([s.job for s in wave]):
+                if "error" not in result:
+                    records[job.node_id] = result
+                settled[job.node_id] = tally.finish(job.node_id, result)
             report.lock_path = write_lock(graph, records)
-        pending = later
-    if not dry_run and report.lock_path is None:
+            steps = plan(graph, records, selected=selected, force=force, settled=settled)
+    if report.lock_path is None:
         report.lock_path = write_lock(graph, records)
     return report
 
 
-def _select(graph: Graph, only: Iterable[str] | None) -> set[str]:
-    if not only:
-        return set(graph.nodes)
-    selected: set[str] = set()
-    for name in only:
-        hits = {nid for nid, node in graph.nodes.items() if name in (nid, node.stage.name)}
-        if not hits:
-            raise ParameterError(f"--only {name}: no stage or task/stage of that name in "
-                                 f"{graph.manifest.path}")
-        selected |= hits
-    return selected
+@dataclass
+class _Tally:
+    """Fills a run's report from its successive plans and its finished jobs."""
+
+    report: RunReport
+    progress: Progress | None
+    total: int
+    seen: set[str] = field(default_factory=set)
+
+    def note_plan(self, steps: dict[str, Step]) -> list[Step]:
+        """Note the newly skipped and blocked nodes of a plan; return its ready steps."""
+        wave = []
+        for nid, step in steps.items():
+            if step.state == READY:
+                self.report.reasons[nid] = list(step.reasons)
+                wave.append(step)
+            elif nid not in self.seen and step.state in SETTLED:
+                self.seen.add(nid)
+                if step.state == BLOCKED:
+                    self.report.blocked.append(nid)
+                else:
+                    self.report.skipped.append(nid)
+                    self._tick(nid)
+        return wave
+
+    def finish(self, nid: str, result: dict) -> Step:
+        """Note a job's result (its record, or an error); return its settled step."""
+        self.seen.add(nid)
+        if "error" in result:
+            self.report.failed[nid] = result["error"]
+            step = Step(nid, BLOCKED, (f"failed: {result['error']}",))
+        else:
+            self.report.ran.append(nid)
+            step = Step(nid, UP_TO_DATE)
+        self._tick(nid)
+        return step
+
+    def _tick(self, nid: str) -> None:
+        if self.progress:
+            r = self.report
+            self.progress(nid, len(r.skipped) + len(r.ran) + len(r.failed), self.total)
 
 
-def _records(graph: Graph) -> dict[str, dict | None]:
+def _records(graph: Graph) -> Records:
+    """Every node's stage record (None where it never ran or is unreadable)."""
     return {nid: read_record(graph.stage_dir(nid)) for nid in graph.nodes}
 
 
@@ -163,52 +211,3 @@ def _clean_leftovers(graph: Graph) -> None:
     """Delete half-written temporary folders of runs that were killed."""
     for task_dir in {graph.stage_dir(nid).parent for nid in graph.nodes}:
         remove_leftovers(task_dir)
-
-
-def _safe_execute(job: Job) -> dict:
-    """Run a job; an error the user caused becomes ``{"error": message}`` (bugs propagate)."""
-    try:
-        return execute(job)
-    except ArmrlError as exc:
-        return {"error": str(exc)}
-
-
-def _execute_all(jobs_list: list[Job], n_jobs: int, backend: str, scheduler: str | None):
-    """Yield ``(job, record_or_error)`` as the jobs finish, in submission order."""
-    if not jobs_list:
-        return
-    if n_jobs == 1 and backend == "loky":
-        for job in jobs_list:
-            yield job, _safe_execute(job)
-        return
-    import joblib
-
-    if backend == "dask":
-        with _dask_client(scheduler, n_jobs), joblib.parallel_config(backend="dask"):
-            results = joblib.Parallel(n_jobs=n_jobs)(
-                joblib.delayed(_safe_execute)(j) for j in jobs_list)
-    else:
-        results = joblib.Parallel(n_jobs=min(n_jobs, len(jobs_list)), return_as="generator")(
-            joblib.delayed(_safe_execute)(j) for j in jobs_list)
-    yield from zip(jobs_list, results, strict=True)
-
-
-@contextlib.contextmanager
-def _dask_client(scheduler: str | None, n_jobs: int):
-    """A Dask client on ``scheduler``, or on a local cluster of ``n_jobs`` processes."""
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError:
-        raise ParameterError("--backend dask needs the 'distributed' package "
-                             "(pip install 'armrl[dask]')") from None
-    if scheduler:
-        try:
-            client = Client(scheduler, timeout="10s")
-        except OSError as exc:
-            raise ParameterError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
-        with client:
-            yield client
-        return
-    with LocalCluster(n_workers=n_jobs, threads_per_worker=1, host="127.0.0.1",
-                      dashboard_address=None, processes=True) as cluster, Client(cluster) as c:
-        yield c
