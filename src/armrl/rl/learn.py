@@ -158,34 +158,6 @@ class LearnResult:
 
 
 @dataclass
-class Curves:
-    """(cycles, L) outcomes of every learner per cycle (NaN / False where not run)."""
-
-    mean_return: np.ndarray
-    success_rate: np.ndarray
-    mean_steps: np.ndarray
-    zero_return: np.ndarray
-    zero_success: np.ndarray
-    learn_steps: np.ndarray
-
-    @classmethod
-    def empty(cls, cycles: int, n_learners: int) -> Curves:
-        nan = [np.full((cycles, n_learners), np.nan) for _ in range(4)]
-        return cls(*nan, np.zeros((cycles, n_learners), dtype=bool),
-                   np.full((cycles, n_learners), np.nan))
-
-    def evaluated(self, cycle: int, ev: Evaluation) -> None:
-        """The cycle's evaluation episodes, (L, episodes) each: their means per learner."""
-        self.mean_return[cycle] = ev.returns.mean(axis=1)
-        self.success_rate[cycle] = ev.success.mean(axis=1)
-        self.mean_steps[cycle] = ev.steps.mean(axis=1)
-
-    def zero_state(self, cycle: int, zero: Evaluation) -> None:
-        """The cycle's one zero-state episode per learner, (L, 1)."""
-        self.zero_return[cycle], self.zero_success[cycle] = zero.returns[:, 0], zero.success[:, 0]
-
-
-@dataclass
 class Snapshots:
     """The learners' weights worth keeping, updated as the cycles go (one row per learner).
 
@@ -260,7 +232,10 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
     agent = _agent(env, params, cfg)
     basis, L, C = agent.basis, params.learners, params.cycles
     start, has_zero = START_CHOICES[params.start], _has_zero_start(env)
-    curves, kept = Curves.empty(C, L), Snapshots.empty(agent)
+    curves = {k: np.full((C, L), np.nan) for k in ("mean_return", "success_rate", "mean_steps",
+                                                     "zero_return", "learn_steps")}
+    zero_success = np.zeros((C, L), dtype=bool)
+    kept = Snapshots.empty(agent)
     batch = env.vector(L, rng=rng)
     for hook in hooks:
         hook.on_start(agent)
@@ -269,17 +244,20 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
         t0 = time.perf_counter()
         for hook in hooks:
             hook.on_cycle(c)
-        curves.learn_steps[c] = _learning_episode(env, batch, agent, cfg["sigma"], rng, reward,
-                                                  start, hooks)
+        curves["learn_steps"][c] = _learning_episode(env, batch, agent, cfg["sigma"], rng,
+                                                     reward, start, hooks)
         if c == 0:
             kept.first_episode(agent)
         t1 = time.perf_counter()
-        curves.evaluated(c, _evaluate_policies(env, basis, agent.theta, params.eval_episodes,
-                                               rng, start))
+        ev = _evaluate_policies(env, basis, agent.theta, params.eval_episodes, rng, start)
+        for key, outcome in (("mean_return", ev.returns), ("success_rate", ev.success),
+                             ("mean_steps", ev.steps)):
+            curves[key][c] = outcome.mean(axis=1)  # over each learner's episodes
         if has_zero:  # after the evaluation episodes: the generator's order is fixed
-            curves.zero_state(c, _evaluate_policies(env, basis, agent.theta, 1, rng, "zero"))
-            kept.zero_state(c, curves.zero_success[c], agent)
-        kept.evaluated(c, curves.mean_return[c], agent)
+            zero = _evaluate_policies(env, basis, agent.theta, 1, rng, "zero")
+            curves["zero_return"][c], zero_success[c] = zero.returns[:, 0], zero.success[:, 0]
+            kept.zero_state(c, zero_success[c], agent)
+        kept.evaluated(c, curves["mean_return"][c], agent)
         eval_time += time.perf_counter() - t1
         learn_time += t1 - t0
         if progress:
@@ -287,13 +265,14 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
     champion = _champion(env, basis, kept, agent.theta, C - 1, params.final_episodes, rng,
                          start)
     return LearnResult(
-        basis=basis, settings=cfg, theta_first=kept.theta_first, theta_final=agent.theta.copy(),
+        basis=basis, settings=cfg, zero_success=zero_success, theta_first=kept.theta_first,
+        theta_final=agent.theta.copy(),
         theta_best=kept.theta_best, best_cycle=kept.best_cycle,
         theta_first_success=kept.theta_first_success,
         first_success_cycle=kept.first_success_cycle,
         critic_best={"w": kept.w_best, "v": kept.v_best},
         critic_final={"w": agent.w.copy(), "v": agent.v.copy()},
-        learn_time_s=learn_time, eval_time_s=eval_time, champion=champion, **vars(curves))
+        learn_time_s=learn_time, eval_time_s=eval_time, champion=champion, **curves)
 
 
 def _agent(env: ArmrlEnv, params: LearnParams, cfg: dict[str, Any]) -> CopdacQ:
