@@ -123,6 +123,7 @@ def test_show_describes_transitions_and_artifacts(tmp_path):
     assert "policy artifact" in result.output
 
 
+@pytest.mark.slow
 def test_dask_backend_without_scheduler_starts_a_local_cluster(tmp_path):
     pytest.importorskip("distributed")
     doc = {"run": "d", "seed": 0, "domain": "arm", "artifacts": "artifacts",
@@ -134,6 +135,7 @@ def test_dask_backend_without_scheduler_starts_a_local_cluster(tmp_path):
     assert "2 run, 0 up to date, 0 failed" in result.output
 
 
+@pytest.mark.slow
 def test_quickstart_through_a_real_subprocess(tmp_path):
     """The README's quickstart command, run twice as a user would: the second run does nothing."""
     manifest = quickstart_copy(tmp_path)

@@ -32,6 +32,7 @@ def test_chapter_4_manifests_plan(tmp_path, name, nodes):
     assert f"{nodes} would run, 0 up to date" in result.output
 
 
+@pytest.mark.slow
 def test_fig4_2_manifest_covers_every_task_and_runs_shrunk(tmp_path):
     doc = yaml.safe_load((THESIS / "fig4_2_arm.yaml").read_text())
     random_tasks = [t for t in doc["tasks"] if "start" not in t["params"]]

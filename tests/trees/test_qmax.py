@@ -192,6 +192,7 @@ def test_forest_of_ternary_trees_merges_point_boxes_exactly():
         np.testing.assert_allclose(forest.predict(np.column_stack([S, a])), expect, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_two_action_tree_q_max_equals_brute_force_over_the_grid_of_split_points():
     rng = np.random.default_rng(5)
     X = rng.uniform(-1, 1, size=(800, 4))

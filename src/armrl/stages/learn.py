@@ -2,21 +2,19 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
-from armrl.envs import make_env, parse_param_strings
 from armrl.envs.core import ArmrlEnv
 from armrl.io.tables import write_table
 from armrl.io.transitions import write_transitions
 from armrl.models import open_library
-from armrl.params import build_params, params_dict
+from armrl.params import params_dict
 from armrl.rl.policies import load_policy, save_policy
 from armrl.rl.reward import load_reward
 from armrl.rl.rollout import run_episodes, to_transitions
-from armrl.stages.base import InputSpec, StageContext, StageSpec
+from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
 from armrl.transfer import BIAS_COLUMNS, LearnParams, LearnResult, learn_with_transfer
 
 OUTPUTS = {"curve": "curve.parquet", "policy_best": "policy_best.joblib",
@@ -78,33 +76,23 @@ def _trajectories(env: ArmrlEnv, result: LearnResult, learner: int):
     return tr
 
 
-def learn_to_folder(env_name: str, param_strings, out_dir: str | os.PathLike, *,
-                    reward_path: str | None, seed: int, bias_path: str | None = None,
-                    library_path: str | None = None, progress=None, **values) -> dict:
-    """``armrl learn``: make the environment, learn, write ``out_dir``; returns the summary.
-
-    Each file in ``out_dir`` is written atomically; nothing else there is touched.
-    """
-    env = make_env(env_name, **parse_param_strings(param_strings))
-    params = build_params(LearnParams, values, "learn")
-    reward = None if reward_path in (None, "true") else load_reward(reward_path).reward
-    bias = load_policy(bias_path) if bias_path else None
-    library = open_library(library_path) if library_path else None
-    result = learn_with_transfer(env, params, np.random.default_rng(seed), reward=reward,
-                                 bias=bias, library=library, progress=progress)
-    outputs = {k: Path(out_dir) / v for k, v in OUTPUTS.items()}
-    return write_learn_outputs(env, result, outputs, {"seed": seed, **params_dict(params)})
-
-
 def run(ctx: StageContext) -> dict:
     env = ctx.make_env()
     reward_path, bias_path = ctx.inputs.get("reward"), ctx.inputs.get("bias")
-    reward = load_reward(reward_path).reward if reward_path else None
+    reward = None if reward_path in (None, "true") else load_reward(reward_path).reward
     bias = load_policy(bias_path) if bias_path else None
     library = open_library(ctx.inputs["library"]) if ctx.inputs.get("library") else None
     result = learn_with_transfer(env, ctx.params, ctx.rng(), reward=reward, bias=bias,
-                                 library=library)
+                                 library=library, progress=ctx.progress)
     return write_learn_outputs(env, result, ctx.outputs, params_dict(ctx.params))
+
+
+def _render(summary: dict, ctx: StageContext) -> str:
+    return (f"last {summary['last_window']} cycles: mean return "
+            f"{summary['last_mean_return']:.1f}, success {summary['last_success_rate']:.0%}; "
+            f"best {summary['best_return']:.1f} (learner {summary['best_learner']}, cycle "
+            f"{summary['best_cycle']}); {summary['learn_steps_per_s']:,.0f} learning steps/s; "
+            f"wrote {ctx.outputs['curve'].parent}")
 
 
 def _plain(settings: dict) -> dict:
@@ -113,13 +101,24 @@ def _plain(settings: dict) -> dict:
 
 STAGE = StageSpec(
     name="learn",
-    help="COPDAC-Q learners on the task: learning curve, best and final policies",
+    help="Learn policies with COPDAC-Q deterministic policy gradient (tabular basis).",
     params=LearnParams,
     run=run,
     outputs=OUTPUTS,
-    inputs={"reward": InputSpec("reward artifact to learn on (the true reward if absent)",
-                                optional=True),
-            "bias": InputSpec("policy to bias the gradient toward (Alg. 6.2)", optional=True),
-            "library": InputSpec("model library: the model-augmented learner (Alg. 6.1)",
-                                 optional=True)},
+    inputs={"reward": InputSpec("reward to learn on: a reward artifact (from irl), or 'true' "
+                                "(the true reward; the default)", optional=True,
+                                words=("true",)),
+            "bias": InputSpec("bias the policy gradient toward this policy (Alg. 6.2, eq. 6.6)",
+                              optional=True),
+            "library": InputSpec("model library: match, solve and bias as Alg. 6.1 (writes "
+                                 "bias.parquet)", optional=True)},
+    command=Command(
+        "learn", env=True, output="*", options={"library": "--models"}, render=_render,
+        output_help="Folder for curve.parquet, policy_best/final.joblib, trajectories.parquet, "
+                    "bias.parquet.",
+        examples="""\
+  armrl learn --env arm --param resistance=0.0 --param goal=0.0528 --reward true \\
+      --learners 20 --cycles 500 --eval-episodes 10 --start random --seed 0 -o out/
+  armrl learn --env cartpole --param pole_mass=0.1 --param discrete=true \\
+      --reward reward.joblib --cycles 20 -o out/"""),
 )
