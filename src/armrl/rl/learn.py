@@ -24,7 +24,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from armrl.envs.core import ArmrlEnv
+from armrl.envs.core import STARTS, ArmrlEnv
 from armrl.errors import ParameterError
 from armrl.params import Choice, Interval, Pattern
 from armrl.rl.basis import TabularBasis
@@ -34,7 +34,6 @@ from armrl.rl.policies import LinearPolicy
 from armrl.rl.rollout import Evaluation, evaluate
 
 RewardFn = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (S, A) -> r
-START_CHOICES = {"random": "eval", "zero": "zero"}
 
 
 @dataclass(frozen=True)
@@ -50,8 +49,9 @@ class LearnParams(DPGParams):
     learners : independent learners run in lockstep.
     cycles : learning episodes per learner.
     eval_episodes : evaluation episodes per learner after each learning episode.
-    start : ``"random"`` (the domain's evaluation starts) or ``"zero"`` (the
-        all-zero state, the arm's real-data start), for learning and evaluation.
+    start : where the learning and evaluation episodes start, a word of
+        :data:`armrl.envs.STARTS`: ``"eval"`` (the domain's evaluation starts),
+        ``"zero"`` (the all-zero state, the arm's real-data start) or ``"sampling"``.
     w_input, w_decay : the biasing rate of eq. 6.3, when learning is biased toward a
         policy (docs/design.md §11.2's defaults; the thesis's 0.001 / 0.001 is too weak).
     final_episodes : each learner's best and final policies are evaluated again on
@@ -85,7 +85,7 @@ class LearnParams(DPGParams):
     learners: int = 20
     cycles: int = 500
     eval_episodes: int = 10
-    start: str = "random"
+    start: str = "eval"
     w_input: float = 0.01
     w_decay: float = 0.001
     final_episodes: int = 100
@@ -98,7 +98,7 @@ class LearnParams(DPGParams):
 
     constraints: ClassVar = {**DPGParams.constraints, "learners": Interval(1),
                              "cycles": Interval(1), "eval_episodes": Interval(1),
-                             "start": Choice(tuple(START_CHOICES)),
+                             "start": Choice(STARTS),
                              "w_input": Interval(0.0, 1.0), "w_decay": Interval(0.0),
                              "final_episodes": Interval(1), "fqi_n_init": Interval(0),
                              "schedule": Pattern(r"pow2|every:[1-9][0-9]*", "pow2 or every:N"),
@@ -231,7 +231,7 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
     cfg = params.resolve(env)
     agent = _agent(env, params, cfg)
     basis, L, C = agent.basis, params.learners, params.cycles
-    start, has_zero = START_CHOICES[params.start], _has_zero_start(env)
+    start, has_zero = params.start, _has_zero_start(env)
     curves = {k: np.full((C, L), np.nan) for k in ("mean_return", "success_rate", "mean_steps",
                                                      "zero_return", "learn_steps")}
     zero_success = np.zeros((C, L), dtype=bool)

@@ -9,11 +9,10 @@ from typing import ClassVar
 
 import numpy as np
 
-from armrl.envs.core import ArmrlEnv
+from armrl.envs.core import STARTS, ArmrlEnv
 from armrl.io.atomic import atomic_write_text
 from armrl.io.transitions import write_transitions
 from armrl.params import Choice, Interval
-from armrl.rl.learn import START_CHOICES
 from armrl.rl.policies import load_policy
 from armrl.rl.rollout import EpisodeBatch, checked_act, evaluate, to_transitions
 from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
@@ -26,13 +25,14 @@ class EvaluateParams:
     Attributes
     ----------
     episodes : number of evaluation episodes.
-    start : ``"random"`` (the domain's evaluation starts) or ``"zero"``.
+    start : where episodes start, a word of :data:`armrl.envs.STARTS` (``"eval"``: the
+        domain's evaluation starts; ``"zero"``; ``"sampling"``).
     """
 
     episodes: int = 100
-    start: str = "random"
+    start: str = "eval"
 
-    constraints: ClassVar = {"episodes": Interval(1), "start": Choice(tuple(START_CHOICES))}
+    constraints: ClassVar = {"episodes": Interval(1), "start": Choice(STARTS)}
 
 
 def evaluate_policy(env: ArmrlEnv, policy_path: str | os.PathLike, params: EvaluateParams,
@@ -41,7 +41,7 @@ def evaluate_policy(env: ArmrlEnv, policy_path: str | os.PathLike, params: Evalu
     """Evaluate a policy artifact; optionally write its episodes; returns the summary dict."""
     act = checked_act(env, load_policy(policy_path))
     keep: list[EpisodeBatch] = []
-    ev = evaluate(env, act, params.episodes, rng, start=START_CHOICES[params.start], keep=keep)
+    ev = evaluate(env, act, params.episodes, rng, start=params.start, keep=keep)
     if trajectories is not None:
         flats, first = [], 0
         for eb in keep:

@@ -12,7 +12,7 @@ from typing import ClassVar
 
 from armrl.io.transitions import write_transitions
 from armrl.params import Interval, params_dict
-from armrl.rl.learn import START_CHOICES, LearnParams, learn
+from armrl.rl.learn import LearnParams, learn
 from armrl.rl.policies import save_policy
 from armrl.rl.rollout import rollout_policy
 from armrl.stages.base import StageContext, StageSpec
@@ -39,7 +39,7 @@ def run(ctx: StageContext) -> dict:
     result = learn(env, ctx.params, rng)
     policy = result.best_policy()
     save_policy(ctx.outputs["policy"], policy, {**params_dict(ctx.params), **result.champion})
-    demos = rollout_policy(env, policy, ctx.params.n, rng, start=START_CHOICES[ctx.params.start])
+    demos = rollout_policy(env, policy, ctx.params.n, rng, start=ctx.params.start)
     write_transitions(ctx.outputs["transitions"], demos)
     return {"expert_return": result.champion["mean_return"],
             "expert_success_rate": result.champion["success_rate"], **summarize(demos)}

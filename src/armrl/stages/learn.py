@@ -118,7 +118,7 @@ STAGE = StageSpec(
                     "bias.parquet.",
         examples="""\
   armrl learn --env arm --param resistance=0.0 --param goal=0.0528 --reward true \\
-      --learners 20 --cycles 500 --eval-episodes 10 --start random --seed 0 -o out/
+      --learners 20 --cycles 500 --eval-episodes 10 --start eval --seed 0 -o out/
   armrl learn --env cartpole --param pole_mass=0.1 --param discrete=true \\
       --reward reward.joblib --cycles 20 -o out/"""),
 )
