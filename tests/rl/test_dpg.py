@@ -76,7 +76,7 @@ def test_domain_defaults_fill_what_is_not_given():
 
 
 def test_cartpole_learners_improve_far_beyond_a_zero_policy():
-    """A zero policy scores about 30-40 on cart-pole (SPEC 4.7.1); learners must beat it."""
+    """A zero policy scores about 30-40 on cart-pole (docs/design.md §8.3); learners beat it."""
     env = make_env("cartpole", pole_mass=1.0)
     res = learn(env, LearnParams(learners=8, cycles=15, eval_episodes=4),
                 np.random.default_rng(0))

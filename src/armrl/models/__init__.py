@@ -1,4 +1,4 @@
-"""Models of past tasks and matching against a new one (thesis Ch. 6, SPEC 4.6)."""
+"""Models of past tasks and matching against a new one (thesis Ch. 6, docs/design.md §10)."""
 
 from armrl.models.library import (
                                   Entry,

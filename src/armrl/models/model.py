@@ -1,4 +1,4 @@
-"""Task models for matching (thesis §6.3, SPEC 4.6): transition (s, a) -> s' and
+"""Task models for matching (thesis §6.3, docs/design.md §10): transition (s, a) -> s' and
 reward (s, a) -> r, as linear-Gaussian trees or plain linear-Gaussians.
 
 Score of a batch (eq. 6.4 divided by n, the thesis's "log odds"): the mean

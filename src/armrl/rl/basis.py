@@ -1,4 +1,4 @@
-"""Tabular (one-hot grid) state basis phi(s) of the thesis's linear policies (SPEC 4.7)."""
+"""Tabular (one-hot grid) state basis phi(s) of the thesis's linear policies (docs/design.md §8)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """COPDAC-Q deterministic policy gradient on a tabular basis (Silver et al. 2014; thesis
-eq. 2.11-2.13, SPEC 4.7), for many learners in lockstep.
+eq. 2.11-2.13, docs/design.md §8), for many learners in lockstep.
 
 Per learner, with phi(s) the one-hot cell of s (so grad_theta mu(s) = phi(s)):
 
@@ -16,8 +16,8 @@ that many updates while the critic learns (eq. 2.13 is skipped; eq. 2.12 and the
 baseline are not): a zero critic's first estimates are noise, and they pull a learner
 that starts from a good policy (gradient biasing, Fig. 6.1) away from it.
 
-``a`` is the exploratory action *before* the environment clips it (SPEC
-4.7.1: the clipped one biases ``a - mu(s)`` when mu saturates, and theta runs
+``a`` is the exploratory action *before* the environment clips it (docs/design.md
+§8.4: the clipped one biases ``a - mu(s)`` when mu saturates, and theta runs
 away); theta is clamped to the action bounds.  Truncation is not
 termination: a truncated step still bootstraps.
 """
@@ -37,7 +37,7 @@ from armrl.rl.basis import TabularBasis
 
 @dataclass(frozen=True)
 class DPGParams:
-    """COPDAC-Q settings; ``None`` takes the domain's registered default (SPEC 4.7.1).
+    """COPDAC-Q settings; ``None`` takes the domain's registered default (docs/design.md §8.3).
 
     Attributes
     ----------

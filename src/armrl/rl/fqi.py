@@ -1,4 +1,4 @@
-"""Fitted Q-Iteration with continuous actions on regression trees (thesis Ch. 5, SPEC 4.5).
+"""Fitted Q-Iteration with continuous actions on regression trees (thesis Ch. 5, docs/design.md §9).
 
     Alg. 5.3  for k in 1..N_init:   Q_k(s) <- tree on (s) of  r + gamma * Q_{k-1}(s')
     Alg. 5.4  T_0 on (s, a) of r + gamma * Q_init(s');
@@ -55,11 +55,12 @@ class FQIParams:
     n_init : iterations of Alg. 5.3 (state-only trees: the sampling policy's Q).
     n_fqi : Q-MAX backups of Alg. 5.4.
     max_depth : depth limit of every Q-tree (the thesis's 30, effectively unlimited).
-    min_leaf : smallest leaf; ``None``: 5 for one tree (1 overfits: SPEC 4.5; 3 and 10
-        were no better than 5 over 5 sample sets of Tables 5.1 row 0 and 5.2), 1 for an
-        ensemble (fully grown extra-trees, Geurts et al. 2006's n_min = 2 for regression:
-        averaging removes the variance; Table 5.1 row 0, pi_tree / pi_tabular -33 / -38
-        with leaf 1 vs -64 / -108 with leaf 5 on the same samples).  docs/fqi.md.
+    min_leaf : smallest leaf of the Q-trees (default: 5 for one tree, 1 for an ensemble).
+        One tree: 1 overfits, and 3 or 10 were no better than 5 over 5 sample sets of
+        Tables 5.1 row 0 and 5.2.  An ensemble grows fully (Geurts et al. 2006's n_min = 2
+        for regression: averaging removes the variance; Table 5.1 row 0, pi_tree /
+        pi_tabular -33 / -38 with leaf 1 vs -64 / -108 with leaf 5 on the same samples).
+        docs/fqi.md, docs/design.md §9.4.
     ensemble : 1 = one best-split tree (the thesis); N > 1 = N averaged extra-trees
         (binary random splits).
     split : the single tree's splits.  Default ``"binary"``, not the thesis's

@@ -32,7 +32,7 @@ class Policy(Protocol):
 
 @dataclass(frozen=True)
 class LinearPolicy:
-    """mu(s) = theta^T phi(s) on a tabular basis (SPEC 4.7, Alg. 6.5's pi_tabular).
+    """mu(s) = theta^T phi(s) on a tabular basis (docs/design.md §8, Alg. 6.5's pi_tabular).
 
     Parameters
     ----------

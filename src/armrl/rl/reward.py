@@ -42,7 +42,7 @@ def load_reward(path: str | os.PathLike) -> Reward:
 
 
 class LinearReward:
-    """D-CSIRL's least-squares reward (SPEC 4.3), on raw or tabular features.
+    """D-CSIRL's least-squares reward (docs/design.md §7), on raw or tabular features.
 
     ``features="raw"``: r = w . [s, a, 1].  ``features="tabular"``: one value
     per (basis cell of s, discrete action), the least-squares fit on the

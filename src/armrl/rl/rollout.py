@@ -1,4 +1,5 @@
-"""Run episodes in lockstep batches: random samples, policy rollouts, evaluation (SPEC 4.2).
+"""Run episodes in lockstep batches: random samples, policy rollouts, evaluation
+(docs/design.md §5.1).
 
 One loop (:func:`run_episodes`) steps a batch of episodes on the
 environment's batch form and keeps every step; :func:`collect` turns batches
@@ -110,7 +111,7 @@ def run_episodes(env: ArmrlEnv, act: ActFn, width: int, rng: np.random.Generator
 
 def sample_random(env: ArmrlEnv, n: int, rng: np.random.Generator, episode_steps: int = 10,
                   start: str = "sampling") -> Transitions:
-    """``n`` transitions of uniform random actions from random starts (SPEC 4.2).
+    """``n`` transitions of uniform random actions from random starts (docs/design.md §5.1).
 
     Short episodes (``episode_steps``, default 10 as in §5.3.2) from the
     domain's sampling starts, which are wider than its evaluation starts.

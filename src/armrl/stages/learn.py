@@ -1,4 +1,5 @@
-"""Stage ``learn``: COPDAC-Q learners on the true or a learned reward (SPEC 4.7, Fig. 4.2)."""
+"""Stage ``learn``: COPDAC-Q learners on the true or a learned reward (Fig. 4.2;
+docs/design.md §8)."""
 
 from __future__ import annotations
 
