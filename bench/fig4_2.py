@@ -29,10 +29,10 @@ import numpy as np
 from joblib import Parallel, delayed
 
 from armrl.envs import make_env
+from armrl.haptics.demonstrations import PreprocessParams, preprocess
 from armrl.irl import IRLParams, fit_irl
 from armrl.rl.learn import LearnParams, learn
 from armrl.rl.rollout import sample_random
-from armrl.stages.preprocess import PreprocessParams, preprocess
 from armrl.stages.synth_logs import GOALS, RESISTANCES, SynthLogsParams, synth_logs
 
 

@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from armrl.envs import make_env
+from armrl.haptics.demonstrations import PreprocessParams, preprocess
 from armrl.irl import IRLParams, fit_irl
 from armrl.rl.learn import LearnParams, learn
 from armrl.rl.rollout import sample_random
-from armrl.stages.preprocess import PreprocessParams, preprocess
 from armrl.stages.synth_logs import SynthLogsParams, synth_logs
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "trees"))

@@ -11,7 +11,7 @@ Timed, each the median of ``--repeats`` runs:
 - **reference**: reading every trial file of the index with ``pyarrow.csv``
   (or ``pyarrow.parquet``) and nothing else: the floor any preprocessing pays;
 - the validating reader alone (``armrl.io.rawlogs.read_raw_logs``);
-- ``armrl.stages.preprocess.preprocess`` (read, validate, kinematics, smoothing,
+- ``armrl.haptics.demonstrations.preprocess`` (read, validate, kinematics, smoothing,
   integration, downsampling, actions, Transitions).  Target: under 5 s.
 
 It then prints the acceptance figures on the whole collection (round trip
@@ -33,8 +33,8 @@ import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
 from armrl.envs import make_env
+from armrl.haptics.demonstrations import preprocess
 from armrl.io.rawlogs import read_index, read_raw_logs
-from armrl.stages.preprocess import preprocess
 from armrl.stages.synth_logs import SynthLogsParams, read_truth, synth_logs, truth_path
 
 

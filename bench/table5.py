@@ -126,8 +126,8 @@ def train_expert(name: str, seed: int):
 
 def ct_csirl_reward(name: str, seed: int):
     """A CT-CSIRL reward (Ch. 4) from 10 synthetic demonstrations and 3000 random steps."""
+    from armrl.haptics.demonstrations import PreprocessParams, preprocess
     from armrl.irl import IRLParams, fit_irl
-    from armrl.stages.preprocess import PreprocessParams, preprocess
     from armrl.stages.synth_logs import SynthLogsParams, synth_logs
 
     _, params, *_ = ROWS[name]

@@ -24,10 +24,10 @@ import time
 import numpy as np
 
 from armrl.envs import make_env
+from armrl.haptics.demonstrations import PreprocessParams, preprocess
 from armrl.irl import IRLParams, fit_irl
 from armrl.models import ModelParams, fit_model
 from armrl.rl.rollout import sample_random
-from armrl.stages.preprocess import PreprocessParams, preprocess
 from armrl.stages.synth_logs import SynthLogsParams, synth_logs
 
 THESIS = {

@@ -313,14 +313,9 @@ def show(files, verbose, quiet):
 @_common
 def envs(verbose, quiet):
     """List the registered environments and their parameters."""
-    from armrl.envs import ENVS
+    from armrl.envs import describe_envs
 
-    out = Output(verbose, quiet)
-    for name, entry in ENVS.items():
-        out.result(f"{name}: {entry.help}")
-        for p in entry.params:
-            out.result(f"    {p.name} ({p.type.__name__}, default {p.default!r}): {p.help}")
-    out.result("gym:<id>: any Gymnasium environment with Box spaces (needs gymnasium)")
+    Output(verbose, quiet).result(describe_envs())
 
 
 def main() -> None:

@@ -12,16 +12,11 @@ from scipy.stats import spearmanr
 
 from armrl.envs import make_env
 from armrl.errors import InputDataError, ParameterError
+from armrl.haptics.demonstrations import PreprocessParams, preprocess, task_params
 from armrl.io.rawlogs import INDEX_NAME, TrialData, TrialEntry, write_index, write_trial
 from armrl.io.transitions import read_transitions
 from armrl.params import build_params
-from armrl.stages.preprocess import (
-    PreprocessParams,
-    preprocess,
-    run_preprocess,
-    split_transitions,
-    task_params,
-)
+from armrl.stages.preprocess import run_preprocess, split_transitions
 from armrl.stages.synth_logs import SynthLogsParams, read_truth, synth_logs, truth_path
 
 L1, M = 0.215, 0.0843

@@ -7,9 +7,15 @@ from armrl.envs.cartpole import CartPoleEnv
 from armrl.envs.check import EnvContractError, check_env
 from armrl.envs.core import STARTS, ArmrlEnv, VectorEnv
 from armrl.envs.mountaincar import MountainCarEnv
-from armrl.envs.registry import ENVS, make_env, parse_param_strings, resolve_params
+from armrl.envs.registry import (
+    ENVS,
+    describe_envs,
+    make_env,
+    parse_param_strings,
+    resolve_params,
+)
 from armrl.envs.spaces import Box
 
 __all__ = ["ENVS", "STARTS", "ArmEnv", "ArmrlEnv", "Box", "CartPoleEnv", "EnvContractError",
-           "MountainCarEnv", "VectorEnv", "check_env", "make_env", "parse_param_strings",
-           "resolve_params"]
+           "MountainCarEnv", "VectorEnv", "check_env", "describe_envs", "make_env",
+           "parse_param_strings", "resolve_params"]

@@ -91,6 +91,17 @@ def resolve_params(name: str, params: dict[str, Any]) -> dict[str, Any]:
     return {p.name: p.coerce(name, params.get(p.name, p.default)) for p in entry.params}
 
 
+def describe_envs() -> str:
+    """What ``armrl envs`` prints: each registered environment and its parameters."""
+    lines = []
+    for name, entry in ENVS.items():
+        lines.append(f"{name}: {entry.help}")
+        lines += [f"    {p.name} ({p.type.__name__}, default {p.default!r}): {p.help}"
+                  for p in entry.params]
+    lines.append("gym:<id>: any Gymnasium environment with Box spaces (needs gymnasium)")
+    return "\n".join(lines)
+
+
 def parse_param_strings(items: Iterable[str]) -> dict[str, str]:
     """``["k=v", ...]`` from the command line into a dict (values still strings)."""
     out: dict[str, str] = {}
