@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,12 +32,12 @@ from armrl import __version__
 from armrl.errors import ArtifactError, InputDataError, ParameterError
 from armrl.io.artifacts import load_artifact, save_artifact
 from armrl.io.atomic import atomic_dir, atomic_write_text
+from armrl.io.names import SAFE_NAME_RULE, is_safe_name
 from armrl.io.transitions import Transitions, read_transitions, write_transitions
 from armrl.models.model import KINDS, TaskModel
 
 INDEX = "index.json"
 INDEX_SCHEMA = 1
-NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
 class PolicyData(Protocol):
@@ -165,8 +164,8 @@ def add_models(lib: Library, new: list[NewModel], out: str | os.PathLike | None 
     notes = []
     for item in new:
         kind = item.model.kind
-        if not NAME_RE.match(item.name):
-            raise ParameterError(f"name: {item.name!r} is not a safe name")
+        if not is_safe_name(item.name):
+            raise ParameterError(f"name: {item.name!r} is not a safe name ({SAFE_NAME_RULE})")
         if any(e.name == item.name for e in entries[kind]):
             raise ParameterError(f"name: the {kind} list already holds {item.name!r}")
         entry = Entry(item.name, kind, item.model.n_train, item.source,

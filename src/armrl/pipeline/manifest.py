@@ -28,7 +28,6 @@ ManifestError naming the file and the key.
 from __future__ import annotations
 
 import os
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -37,10 +36,10 @@ import yaml
 
 from armrl.envs import resolve_params
 from armrl.errors import ArmrlError, ManifestError
+from armrl.io.names import SAFE_NAME_RULE, is_safe_name
 from armrl.params import build_params, params_dict
 from armrl.stages import STAGES
 
-NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 _TOP = {"run": str, "seed": int, "domain": str, "artifacts": str, "tasks": list,
         "stages": list, "description": str}
 _TASK = {"name": str, "params": dict, "inputs": dict, "stages": dict}
@@ -294,10 +293,9 @@ def _check_keys(path: Path, where: str, raw: Any, schema: dict[str, type],
 
 def _check_name(path: Path, where: str, name: str) -> None:
     """Names become folder names: they must not escape the artifacts folder."""
-    if not NAME_RE.match(name) or name in (".", ".."):
-        raise ManifestError(f"{path}: {where}: {name!r} is not a safe name (letters, digits, "
-                            "'_', '-', '.'; no '/' or leading '.'): it would escape the "
-                            "artifacts folder")
+    if not is_safe_name(name):
+        raise ManifestError(f"{path}: {where}: {name!r} is not a safe name ({SAFE_NAME_RULE}): "
+                            "it would escape the artifacts folder")
 
 
 def _nonempty(path: Path, raw: dict, key: str) -> list:
