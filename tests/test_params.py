@@ -44,3 +44,50 @@ def test_strings_are_converted_and_none_is_allowed():
     assert build_params(Checked, {"depth": "3"}, "stage 'x'").depth == 3
     with pytest.raises(ParameterError, match=r"stage 'x': parameter 'rate': must be > 0\.0"):
         build_params(Checked, {"rate": 0}, "stage 'x'")
+
+
+def test_field_docs_read_attributes_entries_continuations_and_packed_names():
+    from dataclasses import dataclass
+
+    from armrl.params import field_docs, field_specs, first_sentence
+
+    @dataclass(frozen=True)
+    class Base:
+        """Base.
+
+        Attributes
+        ----------
+        a : the first; it goes on
+            over two lines.
+        b, c : shared text.
+        """
+
+        a: int = 1
+        b: float | None = None
+        c: tuple[int, ...] = (2, 3)
+
+    @dataclass(frozen=True)
+    class Child(Base):
+        """Child.
+
+        Attributes
+        ----------
+        mass : pen mass (kg); l1, l2 : link lengths (m).
+        """
+
+        mass: float = 0.1
+        l1: float = 0.2
+        l2: float = 0.3
+        flag: bool = False
+
+    docs = field_docs(Child)
+    assert docs["a"] == "the first; it goes on over two lines."
+    assert docs["b"] == docs["c"] == "shared text."
+    assert docs["mass"] == "pen mass (kg)" and docs["l1"] == docs["l2"] == "link lengths (m)."
+    assert "flag" not in docs
+    assert first_sentence("iterations of Alg. 5.3 (see eq. 6.6). More.") == \
+        "iterations of Alg. 5.3 (see eq. 6.6)."
+    specs = {f.name: f for f in field_specs(Child, skip=("l2",))}
+    assert "l2" not in specs and specs["b"].kind is float and specs["b"].help == "shared text."
+    assert specs["c"].help == "shared text. [default: 2,3]"
+    assert specs["flag"].help == "[default: false]"

@@ -14,18 +14,16 @@ traceback).
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import sys
 import traceback
-import types
 import typing
 
 import click
 
 from armrl import __version__
 from armrl.errors import ArmrlError
-from armrl.params import Choice, field_docs, first_sentence
+from armrl.params import FieldSpec, field_specs
 from armrl.stages import STAGES, StageSpec, command_context
 
 
@@ -109,9 +107,9 @@ def models():
 # -- stage commands, generated -------------------------------------------------------------
 def stage_command(spec: StageSpec) -> click.Command:
     """The subcommand of a stage: its inputs, ``-o``, ``--env``, ``--seed`` and one option
-    per field of its params dataclass."""
+    per field of its params dataclass (absent: the dataclass default)."""
     cmd = spec.command
-    fields = _param_fields(spec)
+    fields = field_specs(spec.params, skip=cmd.fixed)
 
     def callback(**kw):
         out = Output(kw.pop("verbose"), kw.pop("quiet"))
@@ -125,7 +123,7 @@ def stage_command(spec: StageSpec) -> click.Command:
         out.result(json.dumps(summary, sort_keys=True) if kw["as_json"]
                    else cmd.render(summary, ctx))
 
-    params = [*_input_params(spec), *(_param_option(spec, f) for f in fields)]
+    params = [*_input_params(spec), *(_param_option(cmd.option(f.name), f) for f in fields)]
     if cmd.output and not cmd.in_place:
         params.append(click.Option(["-o", "--output", "output"], required=cmd.output_required,
                                    type=click.Path(), help=cmd.output_help))
@@ -144,59 +142,29 @@ def stage_command(spec: StageSpec) -> click.Command:
     return _common(command)
 
 
-def _param_fields(spec: StageSpec) -> list[dataclasses.Field]:
-    """The params offered as options: not fixed by the command, not nested params."""
-    hints = typing.get_type_hints(spec.params)
-    return [f for f in dataclasses.fields(spec.params) if f.name not in spec.command.fixed
-            and not dataclasses.is_dataclass(hints[f.name])]
-
-
 def _input_params(spec: StageSpec) -> list[click.Parameter]:
     cmd = spec.command
     out: list[click.Parameter] = []
     for name, inp in spec.inputs.items():
-        metavar = "|".join(["PATH", *inp.words])
         if name == cmd.argument:
             out.append(click.Argument([f"i_{name}"], metavar=name.upper()))
         elif not inp.manifest_only:
             out.append(click.Option([cmd.option(name), f"i_{name}"], multiple=inp.many,
-                                    required=not inp.optional, metavar=metavar,
+                                    required=not inp.optional,
+                                    metavar="|".join(["PATH", *inp.words]),
                                     help=inp.help[0].upper() + inp.help[1:] + "."))
     return out
 
 
-def _param_option(spec: StageSpec, f: dataclasses.Field) -> click.Option:
-    """One option for a params field; absent means the dataclass default."""
-    hint = _optional_of(typing.get_type_hints(spec.params)[f.name])
-    rule = getattr(spec.params, "constraints", {}).get(f.name)
-    doc = first_sentence(field_docs(spec.params).get(f.name, ""))
-    default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
-    shown = "" if default is None else f" [default: {_shown(default)}]"
-    help_text = (doc + shown).strip()
-    option = spec.command.option(f.name)
-    if hint is bool:
+def _param_option(option: str, f: FieldSpec) -> click.Option:
+    if f.kind is bool:
         return click.Option([f"{option}/--no-{option[2:]}", f"p_{f.name}"], default=None,
-                            help=help_text)
-    if isinstance(rule, Choice) and all(isinstance(v, str) for v in rule.values):
-        kind = click.Choice(list(rule.values))
-    else:
-        kind = {int: click.INT, float: click.FLOAT}.get(hint, click.STRING)
-    metavar = "V1,V2,..." if typing.get_origin(hint) is tuple else None
+                            help=f.help)
+    kind = click.Choice(list(f.choices)) if f.choices else \
+        {int: click.INT, float: click.FLOAT}.get(f.kind, click.STRING)
+    metavar = "V1,V2,..." if typing.get_origin(f.kind) is tuple else None
     return click.Option([option, f"p_{f.name}"], type=kind, default=None, metavar=metavar,
-                        help=help_text)
-
-
-def _optional_of(hint: typing.Any) -> typing.Any:
-    """``X`` for ``X | None``, else the hint itself."""
-    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
-        return next(a for a in typing.get_args(hint) if a is not type(None))
-    return hint
-
-
-def _shown(value: typing.Any) -> str:
-    if isinstance(value, tuple):
-        return ",".join(map(str, value)) or "none"
-    return str(value).lower() if isinstance(value, bool) else str(value)
+                        help=f.help)
 
 
 for _spec in STAGES.values():
@@ -235,40 +203,21 @@ def run(manifest, dry_run, force, only, jobs, backend, scheduler, verbose, quiet
     out = Output(verbose, quiet)
     report = run_manifest(manifest, force=force, only=only, dry_run=dry_run, jobs=jobs,
                           backend=backend, scheduler=scheduler, progress=out.progress)
-    for node in report.planned:
-        out.result(f"would run  {node.node_id}  ({'; '.join(node.reasons)})")
-    for nid in report.ran:
-        out.result(f"ran        {nid}  ({'; '.join(report.reasons[nid])})")
-    for nid in report.skipped:
-        out.detail(f"up to date {nid}")
-    for nid, why in report.failed.items():
-        out.error(f"{nid}: {why}")
-    for nid in report.blocked:
-        out.error(f"{nid}: not run (an upstream stage failed)")
-    if dry_run:
-        out.result(f"{len(report.planned)} would run, {len(report.skipped)} up to date")
-    else:
-        out.result(f"{len(report.ran)} run, {len(report.skipped)} up to date, "
-                   f"{len(report.failed) + len(report.blocked)} failed")
+    for channel, text in report.lines(dry_run):
+        getattr(out, channel)(text)
     sys.exit(report.exit_code)
 
 
-@cli.command()
+@cli.command("status")
 @click.argument("manifest", type=click.Path(dir_okay=False))
 @_common
-def status(manifest, verbose, quiet):
+def status_command(manifest, verbose, quiet):
     """Say for each task's stage whether it is up to date and, if not, why."""
-    from armrl.pipeline import status as manifest_status
+    from armrl.pipeline import status, status_lines
 
     out = Output(verbose, quiet)
-    rows = manifest_status(manifest)
-    width = max(len(r.node_id) for r in rows)
-    for row in rows:
-        why = f"  ({'; '.join(row.reasons)})" if row.reasons and row.reasons != [row.state] else ""
-        out.result(f"{row.node_id.ljust(width)}  {row.state}{why}")
-    stale = sum(r.state != "up to date" for r in rows)
-    out.result(f"all {len(rows)} stages up to date" if not stale else
-               f"{stale} of {len(rows)} stages need to run")
+    for line in status_lines(status(manifest)):
+        out.result(line)
 
 
 @models.command("show")

@@ -13,7 +13,7 @@ import dataclasses
 import re
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
@@ -118,6 +118,55 @@ def validate_fields(obj: Any, where: str) -> None:
         if f.name in constraints and value is not None:
             constraints[f.name].check(label, value)
         object.__setattr__(obj, f.name, value)
+
+
+@dataclass(frozen=True)
+class FieldSpec:
+    """A params field as an option sees it (the command line's options are made of these).
+
+    Attributes
+    ----------
+    name : the field; kind : its type without ``None`` (int, float, str, bool, a tuple).
+    default : the dataclass default; choices : the allowed strings, if a Choice says so.
+    help : the docstring's first sentence, with the default.
+    """
+
+    name: str
+    kind: Any
+    default: Any
+    choices: tuple[str, ...] | None
+    help: str
+
+
+def field_specs(cls: type, skip: Iterable[str] = ()) -> list[FieldSpec]:
+    """The fields of the params dataclass ``cls`` (but ``skip`` and nested params), in order."""
+    hints, docs = typing.get_type_hints(cls), field_docs(cls)
+    rules = getattr(cls, "constraints", {})
+    out = []
+    for f in dataclasses.fields(cls):
+        if f.name in skip or dataclasses.is_dataclass(hints[f.name]):
+            continue
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        rule = rules.get(f.name)
+        choices = rule.values if isinstance(rule, Choice) and all(
+            isinstance(v, str) for v in rule.values) else None
+        shown = "" if default is None else f" [default: {_shown(default)}]"
+        out.append(FieldSpec(f.name, _optional_of(hints[f.name]), default, choices,
+                             (first_sentence(docs.get(f.name, "")) + shown).strip()))
+    return out
+
+
+def _optional_of(hint: Any) -> Any:
+    """``X`` for ``X | None``, else the hint itself."""
+    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
+        return next(a for a in typing.get_args(hint) if a is not type(None))
+    return hint
+
+
+def _shown(value: Any) -> str:
+    if isinstance(value, tuple):
+        return ",".join(map(str, value)) or "none"
+    return str(value).lower() if isinstance(value, bool) else str(value)
 
 
 def field_docs(cls: type) -> dict[str, str]:

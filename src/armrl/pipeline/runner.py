@@ -58,6 +58,32 @@ class RunReport:
         """0 if nothing failed, else 2 (a stage refused its input)."""
         return 2 if (self.failed or self.blocked) else 0
 
+    def lines(self, dry_run: bool) -> list[tuple[str, str]]:
+        """What ``armrl run`` prints, as ``(channel, text)``: ``"result"`` lines, ``"detail"``
+        lines (``-v`` only) and ``"error"`` lines (stderr)."""
+        out = [("result", f"would run  {s.node_id}  ({'; '.join(s.reasons)})")
+               for s in self.planned]
+        out += [("result", f"ran        {n}  ({'; '.join(self.reasons[n])})") for n in self.ran]
+        out += [("detail", f"up to date {n}") for n in self.skipped]
+        out += [("error", f"{n}: {why}") for n, why in self.failed.items()]
+        out += [("error", f"{n}: not run (an upstream stage failed)") for n in self.blocked]
+        out.append(("result", f"{len(self.planned)} would run, {len(self.skipped)} up to date"
+                    if dry_run else f"{len(self.ran)} run, {len(self.skipped)} up to date, "
+                    f"{len(self.failed) + len(self.blocked)} failed"))
+        return out
+
+
+def status_lines(rows: list[NodeStatus]) -> list[str]:
+    """What ``armrl status`` prints: one line per node, then a count."""
+    width = max(len(r.node_id) for r in rows)
+    out = [f"{r.node_id.ljust(width)}  {r.state}"
+           + (f"  ({'; '.join(r.reasons)})" if r.reasons and r.reasons != [r.state] else "")
+           for r in rows]
+    stale = sum(r.state != UP_TO_DATE for r in rows)
+    out.append(f"{stale} of {len(rows)} stages need to run" if stale
+               else f"all {len(rows)} stages up to date")
+    return out
+
 
 def run(manifest_path: str | os.PathLike, *, force: bool = False,
         only: Iterable[str] | None = None, dry_run: bool = False, jobs: int = 1,
