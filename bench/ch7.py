@@ -11,7 +11,7 @@ biased and the median reward score of their matchings (bias.parquet), whether
 the source's kept policy solves the target used directly, and the wall time
 of both learners.
 
-Targets (issue 7): similar source, median episodes to first success at most
+Targets: similar source, median episodes to first success at most
 half the plain learners' (thesis 13 vs 113), at most 0.6x for a source that
 does not itself solve the target; far source, final performance within 10% of
 plain; the augmented learner at most 3x the plain one's wall time.

@@ -2,7 +2,7 @@
 
 Reference measured in the same run: Gymnasium's CartPoleEnv (unwrapped), one
 ``step`` call per environment step, the usual way classic-control
-environments are stepped.  Target (issue 2): a batch of 1000 arms >= 20
+environments are stepped.  Targets: a batch of 1000 arms >= 20
 million steps/s in total.
 
     python bench/envs.py [--repeats 5]

@@ -13,7 +13,7 @@ over seeds follows the expert: a kept expert that survives by large swings,
 mean |thetadot| 0.19-0.47 instead of 0.11-0.16, is hard to imitate in 20
 cycles, even on an exact imitation reward of its own policy).
 
-Targets (issue 5): T-CSIRL >= 175 for every mass; D-CSIRL (raw) at least 30
+Targets: T-CSIRL >= 175 for every mass; D-CSIRL (raw) at least 30
 lower.  A prototype measured T-CSIRL 177-199, D-CSIRL raw 15-25, D-CSIRL
 tabular 165-185.
 

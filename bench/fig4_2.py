@@ -9,7 +9,7 @@ cycles, and the demonstrations' own steps to the goal.  Then Fig. 4.2(b):
 k = 3.0, goal 0.1017, 2 learners x 1000 cycles x 3 evaluation episodes from
 the zero state: the cycle of the first success.
 
-Targets (issue 5): averaged over the combinations, CT-CSIRL learners >= -150
+Targets: averaged over the combinations, CT-CSIRL learners >= -150
 with success >= 90%, and no worse than the true-reward learners; from the
 zero state the goal is reached; the whole protocol in < 15 min.
 configs/thesis/fig4_2_arm.yaml is the same protocol as an ``armrl run`` manifest.

@@ -10,7 +10,7 @@ Printed: each source policy's own return on the target used directly (policy
 reuse), and per condition the mean return over cycles 1-100 and 181-200 with
 the gain over no biasing and its 95% bootstrap interval (over learners).
 
-Targets (issue 7): near source, cycles 1-100 at least 25% better than no
+Targets: near source, cycles 1-100 at least 25% better than no
 biasing with the interval above zero, on every source set; far source, last 20
 cycles within 10% of no biasing (pooled over sets).
 

@@ -1,4 +1,4 @@
-"""Learner speed (issue 5): 20 lockstep arm learners on a depth-20 CT-CSIRL reward.
+"""Learner speed: 20 lockstep arm learners on a depth-20 CT-CSIRL reward.
 
 Figures (same run, same machine): learning steps/s and evaluation steps/s in
 total over the learners, for learners on the true reward (reference: no

@@ -1,4 +1,4 @@
-"""Preprocessing speed on the default synthetic collection (issue 3), with its figures.
+"""Preprocessing speed on the default synthetic collection, with its figures.
 
 Run by hand, not in CI:
 

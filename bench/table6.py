@@ -9,7 +9,7 @@ trained on 2000 random transitions and matched with 2000: depth-3 trees,
 baseline-adjusted mean log-likelihood per sample, mean over sample sets
 (seeds); the count says on how many sets the row's best was on the diagonal.
 
-Target (issue 7): every row's best on the diagonal for depth-3 trees and
+Targets: every row's best on the diagonal for depth-3 trees and
 3-input linear-Gaussians; 2-input models blur it (the thesis's Table 6.4).
 
     python bench/table6.py [--seeds 5]

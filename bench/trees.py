@@ -1,4 +1,4 @@
-"""Benchmark of the tree engine (issue 4): fit times and ratios against named references.
+"""Benchmark of the tree engine: fit times and ratios against named references.
 
 Run by hand, not in CI:
 

@@ -60,7 +60,7 @@ class LearnParams(DPGParams):
     schedule : with a model library: when each learner runs match / FQI / bias
         (``"pow2"``: at learning steps 1, 2, 4, 8, ... as §7.2; ``"every:N"``).
     fqi_n_init, fqi_n_fqi : the FQI run on a matched model world (Alg. 5.3 / 5.4; 20 init
-        iterations solved a matched arm world to -298, 100 to -164: bench notes, issue 7).
+        iterations solved a matched arm world to -298, 100 to -164: docs/design.md §11.3).
     bias_critic : also bias the critic (w, v) toward the critic kept with the biasing
         policy (beyond the thesis: a learner started at a good theta forgets it while
         its own critic is still zero).

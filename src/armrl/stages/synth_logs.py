@@ -1,4 +1,4 @@
-"""Stage ``synth_logs``: raw haptic logs of simulated people (docs/design.md §3.2, §4.2; issue 3).
+"""Stage ``synth_logs``: raw haptic logs of simulated people (docs/design.md §3.2, §4.3).
 
 Writes a raw log folder in the docs/design.md §3.2 layout, by default the thesis's
 collection (§3.3.6: 5 goals x 5 resistances x 10 trials), with the ground
