@@ -91,3 +91,11 @@ def test_field_docs_read_attributes_entries_continuations_and_packed_names():
     assert "l2" not in specs and specs["b"].kind is float and specs["b"].help == "shared text."
     assert specs["c"].help == "shared text. [default: 2,3]"
     assert specs["flag"].help == "[default: false]"
+
+
+def test_an_open_low_interval_without_a_lower_bound_is_just_unbounded_below():
+    Interval(high=1.0, open_low=True).check("x", -1e9)  # raised TypeError before the fix
+    with pytest.raises(ParameterError, match=re.escape("must be <= 1.0")):
+        Interval(high=1.0, open_low=True).check("x", 2.0)
+    with pytest.raises(ParameterError, match="must be > 0"):
+        Interval(0.0, open_low=True).check("x", 0.0)
