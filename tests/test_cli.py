@@ -89,7 +89,7 @@ def test_sample_rolls_out_a_policy(tmp_path):
     (["sample", "--env", "arm", "--param", "resistance=heavy"], "expected a number"),
     (["sample", "--env", "arm", "--param", "goal"], "expected KEY=VALUE"),
     (["sample", "--env", "nope"], "unknown environment 'nope'"),
-    (["sample", "--env", "arm", "--n", "-3"], "parameter 'n': must be >= 1"),
+    (["sample", "--env", "arm", "--n", "-3"], "option --n: must be >= 1"),
     (["sample", "--env", "arm", "--n", "lots"], "'lots' is not a valid integer"),
     (["sample", "--env", "arm", "--policy", "missing.joblib"], "artifact not found"),
     (["sample", "--env", "arm"], "Missing option '-o'"),

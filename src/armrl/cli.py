@@ -99,7 +99,12 @@ def cli(ctx: click.Context, debug: bool, verbose: int, quiet: bool) -> None:
     ctx.obj = {"verbose": verbose, "quiet": quiet}
 
 
-@cli.group()
+@cli.group(epilog="""\b
+Examples:
+  armrl models add lib/ --samples k3.0.parquet --reward reward.joblib --name k3.0
+  armrl models match lib/ --samples a.parquet --samples b.parquet --kind transition --json
+  armrl models show lib/
+""")
 def models():
     """Model lists of past tasks: add, match against new transitions, show (Ch. 6)."""
 
@@ -125,8 +130,9 @@ def stage_command(spec: StageSpec) -> click.Command:
 
     params = [*_input_params(spec), *(_param_option(cmd.option(f.name), f) for f in fields)]
     if cmd.output and not cmd.in_place:
+        path = click.Path(dir_okay=cmd.output_kind != "file", file_okay=cmd.output_kind != "folder")
         params.append(click.Option(["-o", "--output", "output"], required=cmd.output_required,
-                                   type=click.Path(), help=cmd.output_help))
+                                   type=path, help=cmd.output_help))
     if cmd.env:
         params += [click.Option(["--env", "env"], required=True,
                                 help="Environment: arm, cartpole, mountaincar or gym:<id>."),
@@ -149,21 +155,21 @@ def _input_params(spec: StageSpec) -> list[click.Parameter]:
         if name == cmd.argument:
             out.append(click.Argument([f"i_{name}"], metavar=name.upper()))
         elif not inp.manifest_only:
-            out.append(click.Option([cmd.option(name), f"i_{name}"], multiple=inp.many,
+            out.append(click.Option([*cmd.option(name), f"i_{name}"], multiple=inp.many,
                                     required=not inp.optional,
                                     metavar="|".join(["PATH", *inp.words]),
                                     help=inp.help[0].upper() + inp.help[1:] + "."))
     return out
 
 
-def _param_option(option: str, f: FieldSpec) -> click.Option:
+def _param_option(options: tuple[str, ...], f: FieldSpec) -> click.Option:
     if f.kind is bool:
-        return click.Option([f"{option}/--no-{option[2:]}", f"p_{f.name}"], default=None,
-                            help=f.help)
+        return click.Option([f"{options[0]}/--no-{options[0][2:]}", f"p_{f.name}"],
+                            default=None, help=f.help)
     kind = click.Choice(list(f.choices)) if f.choices else \
         {int: click.INT, float: click.FLOAT}.get(f.kind, click.STRING)
     metavar = "V1,V2,..." if typing.get_origin(f.kind) is tuple else None
-    return click.Option([option, f"p_{f.name}"], type=kind, default=None, metavar=metavar,
+    return click.Option([*options, f"p_{f.name}"], type=kind, default=None, metavar=metavar,
                         help=f.help)
 
 

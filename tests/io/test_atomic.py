@@ -30,3 +30,17 @@ def test_remove_leftovers_deletes_only_marked_entries(tmp_path):
     (tmp_path / "keep").mkdir()
     assert remove_leftovers(tmp_path) == 2
     assert [p.name for p in tmp_path.iterdir()] == ["keep"]
+
+
+def test_a_file_write_onto_a_folder_and_a_folder_write_onto_a_file_are_user_errors(tmp_path):
+    from armrl.errors import InputDataError
+    from armrl.io.atomic import atomic_dir, atomic_write_text
+
+    (tmp_path / "folder").mkdir()
+    (tmp_path / "file").write_text("keep")
+    with pytest.raises(InputDataError, match="is a folder"):
+        atomic_write_text(tmp_path / "folder", "x")
+    with pytest.raises(InputDataError, match="is a file"), atomic_dir(tmp_path / "file"):
+        pass
+    assert (tmp_path / "file").read_text() == "keep" and (tmp_path / "folder").is_dir()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "folder"]

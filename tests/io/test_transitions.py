@@ -1,3 +1,5 @@
+import os
+
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -92,3 +94,22 @@ def test_not_parquet_and_missing(tmp_path):
         read_transitions(tmp_path / "x.parquet")
     with pytest.raises(InputDataError, match="not found"):
         read_transitions(tmp_path / "nope.parquet")
+
+
+def test_joined_extra_columns_keep_the_first_files_order_in_every_process(tmp_path):
+    """Their order followed a set's (PYTHONHASHSEED), so the bytes changed per process."""
+    import subprocess
+    import sys
+
+    code = ("import numpy as np; from armrl.io.transitions import Transitions, "
+            "concat_transitions\n"
+            "def t(): return Transitions(episode=np.zeros(2, int), step=np.arange(2), "
+            "s=np.zeros((2, 1)), a=np.zeros((2, 1)), s2=np.zeros((2, 1)), r=np.zeros(2), "
+            "terminated=np.zeros(2, bool), truncated=np.zeros(2, bool), state_names=('x',), "
+            "action_names=('f',), extra={k: np.zeros(2) for k in "
+            "('subject', 'goal', 'resistance', 'trial', 't')})\n"
+            "print(list(concat_transitions([t(), t()]).extra))")
+    orders = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             env={**os.environ, "PYTHONHASHSEED": str(seed)},
+                             check=True).stdout for seed in range(6)}
+    assert orders == {"['subject', 'goal', 'resistance', 'trial', 't']\n"}

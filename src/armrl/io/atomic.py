@@ -9,6 +9,8 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+from armrl.errors import InputDataError
+
 TMP_MARK = ".armrl-tmp-"
 _UMASK = os.umask(0o022)
 os.umask(_UMASK)
@@ -24,6 +26,8 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     removed and ``path`` is untouched.
     """
     path = Path(path)
+    if path.is_dir():
+        raise InputDataError(f"{path}: is a folder; give the name of a file to write")
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=TMP_MARK + path.name + ".", dir=path.parent)
     os.close(fd)
@@ -60,6 +64,8 @@ def atomic_dir(path: str | os.PathLike) -> Iterator[Path]:
     leftovers marked ``.armrl-tmp-`` that :func:`remove_leftovers` deletes.
     """
     path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise InputDataError(f"{path}: is a file; give the name of a folder to write")
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=TMP_MARK + path.name + ".", dir=path.parent))
     try:

@@ -231,7 +231,8 @@ def concat_transitions(parts: list[Transitions], names: list[str] | None = None)
         offset += int(ids.max()) + 1 if len(tr) else 0
     cols = {k: np.concatenate([getattr(tr, k) for tr in parts])
             for k in ("step", "s", "a", "s2", "r", "terminated", "truncated")}
-    shared = set.intersection(*(set(tr.extra) for tr in parts))
+    # the first part's order: a set's order follows PYTHONHASHSEED, so the bytes would too
+    shared = [k for k in first.extra if all(k in tr.extra for tr in parts[1:])]
     return Transitions(episode=np.concatenate(episodes), **cols, state_names=first.state_names,
                        action_names=first.action_names, domain=first.domain,
                        params=first.params,

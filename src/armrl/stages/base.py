@@ -105,12 +105,15 @@ class Command:
     output : the output that ``-o`` names; ``"*"``: ``-o`` is a folder holding every
         output under its stage file name; None: no ``-o``.
     output_help : help of ``-o``; output_required : whether ``-o`` must be given.
+    output_kind : what ``-o`` must be: ``"file"``, ``"folder"`` or ``"any"`` (checked
+        before the run, so a wrong ``-o`` costs no computation).
     env : the command takes ``--env NAME`` and ``--param KEY=VALUE``.
     argument : the input given as a positional argument.
     in_place : the argument is a folder the stage updates in place (its input if it
         exists, and its output).
     fixed : params the command sets itself and does not offer (e.g. no task to select).
-    options : param or input name -> option name, where it is not ``--<name>``.
+    options : param or input name -> its option names, where they are not ``--<name>``
+        (e.g. ``("--jobs", "-j")`` for ``n_jobs``).
     seeded : the command takes ``--seed``.
     render : ``render(summary, ctx)``, the run's summary as printed (default: JSON).
     """
@@ -120,18 +123,19 @@ class Command:
     output: str | None = None
     output_help: str = ""
     output_required: bool = True
+    output_kind: str = "file"
     env: bool = False
     argument: str | None = None
     in_place: bool = False
     fixed: Mapping[str, Any] = field(default_factory=dict)
-    options: Mapping[str, str] = field(default_factory=dict)
+    options: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     seeded: bool = True
     render: Callable[[dict, StageContext], str] = lambda summary, ctx: json.dumps(
         summary, sort_keys=True)
 
-    def option(self, name: str) -> str:
-        """The command-line option of a param or input."""
-        return self.options.get(name, "--" + name.replace("_", "-"))
+    def option(self, name: str) -> tuple[str, ...]:
+        """The command-line option names of a param or input (the long one first)."""
+        return self.options.get(name, ("--" + name.replace("_", "-"),))
 
 
 @dataclass(frozen=True)
@@ -173,7 +177,14 @@ def command_context(spec: StageSpec, values: Mapping[str, Any],
     env, env_params : ``--env`` and its ``--param KEY=VALUE`` strings.
     """
     cmd = spec.command
-    params = build_params(spec.params, {**values, **cmd.fixed}, f"armrl {cmd.name}")
+    try:
+        params = build_params(spec.params, {**values, **cmd.fixed}, f"armrl {cmd.name}")
+    except ParameterError as exc:  # name the option the user typed, not the field
+        name = next((n for n in values if f"parameter '{n}'" in str(exc)), None)
+        if name is None:
+            raise
+        raise ParameterError(str(exc).replace(f"parameter '{name}'",
+                                              f"option {cmd.option(name)[0]}")) from None
     bound = {name: _input(spec.inputs[name], value) for name, value in inputs.items()}
     outputs: dict[str, Path | None] = dict.fromkeys(spec.outputs)
     if cmd.in_place:

@@ -59,7 +59,8 @@ STAGE = StageSpec(
                                       manifest_only=True),
             "reward": InputSpec(REWARD_HELP, optional=True, words=REWARD_WORDS)},
     command=Command(
-        "fqi", output="*", render=_render, options={"n_jobs": "--jobs"},
+        "fqi", output="*", output_kind="folder", render=_render,
+        options={"n_jobs": ("--jobs", "-j")},
         output_help="Folder for pi_tree.joblib, pi_tabular.joblib, iterations.parquet, "
                     "summary.json.",
         examples="""\

@@ -66,7 +66,7 @@ STAGE = StageSpec(
             "random": InputSpec("random transitions from the task's simulator, Parquet")},
     command=Command(
         "irl", output="reward", output_help="Reward artifact to write (.joblib).",
-        options={"min_samples_leaf": "--min-leaf"}, render=_render, examples="""\
+        options={"min_samples_leaf": ("--min-leaf",)}, render=_render, examples="""\
   armrl irl --expert demos.parquet --random random.parquet --algorithm ct-csirl \\
       --gamma 0.99 --max-depth 20 -o reward.joblib
   armrl irl --expert expert.parquet --random random.parquet --algorithm d-csirl \\

@@ -85,7 +85,8 @@ def run(ctx: StageContext) -> dict:
     library = open_library(ctx.inputs["library"]) if ctx.inputs.get("library") else None
     result = learn_with_transfer(env, ctx.params, ctx.rng(), reward=reward, bias=bias,
                                  library=library, progress=ctx.progress)
-    return write_learn_outputs(env, result, ctx.outputs, params_dict(ctx.params))
+    return write_learn_outputs(env, result, ctx.outputs,
+                               {"seed": ctx.seed, **params_dict(ctx.params)})
 
 
 def _render(summary: dict, ctx: StageContext) -> str:
@@ -114,7 +115,8 @@ STAGE = StageSpec(
             "library": InputSpec("model library: match, solve and bias as Alg. 6.1 (writes "
                                  "bias.parquet)", optional=True)},
     command=Command(
-        "learn", env=True, output="*", options={"library": "--models"}, render=_render,
+        "learn", env=True, output="*", output_kind="folder", options={"library": ("--models",)},
+        render=_render,
         output_help="Folder for curve.parquet, policy_best/final.joblib, trajectories.parquet, "
                     "bias.parquet.",
         examples="""\

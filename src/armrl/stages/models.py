@@ -104,11 +104,10 @@ def run(ctx: StageContext) -> dict:
     policy = load_policy(ctx.inputs["policy"]) if ctx.inputs.get("policy") else None
     previous = ctx.inputs.get("library")
     matrices = {}
-    if previous:  # how this task matches the library its learners used (Tables 6.1-6.4)
-        lib = open_library(previous)
+    if ctx.outputs.get("matching"):  # how this task matches the library its learners used
+        lib = open_library(previous) if previous else None  # (Tables 6.1-6.4)
         matrices = {kind: matching_matrix(lib, kind, [batch], [ctx.task or "batch"]).as_dict()
-                    for kind in ("transition", "reward") if lib.entries[kind]}
-    if ctx.outputs.get("matching"):
+                    for kind in ("transition", "reward") if lib and lib.entries[kind]}
         atomic_write_text(ctx.outputs["matching"], json.dumps(matrices, indent=2) + "\n")
     source = {"task": ctx.task} if ctx.task else {
         "samples": [str(p) for p in paths], "reward": _text(ctx.inputs.get("reward")),

@@ -138,8 +138,8 @@ STAGE = StageSpec(
     outputs={"transitions": "transitions.parquet"},
     inputs={"raw": InputSpec("raw log folder (trials.csv + trial files)")},
     command=Command(
-        "preprocess", argument="raw", output="transitions", fixed={"select": "all"},
-        seeded=False, render=_render,
+        "preprocess", argument="raw", output="transitions", output_kind="any",
+        fixed={"select": "all"}, seeded=False, render=_render,
         output_help="Demonstrations Parquet file (a folder with --split-by).",
         examples="""\
   armrl preprocess raw/ -o demos.parquet

@@ -226,7 +226,7 @@ STAGE = StageSpec(
     run=run,
     outputs={"raw": "raw"},
     command=Command(
-        "synth-logs", output="raw", fixed={"collection": "all"},
+        "synth-logs", output="raw", output_kind="folder", fixed={"collection": "all"},
         render=lambda summary, ctx: render_summary(summary),
         output_help="Raw log folder to write (replaced whole; refused if it holds other data).",
         examples="""\
