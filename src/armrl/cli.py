@@ -142,7 +142,7 @@ def stage_command(spec: StageSpec) -> click.Command:
         params.append(click.Option(["--seed", "seed"], type=int, default=0, show_default=True,
                                    help="Random seed."))
     params.append(click.Option(["--json", "as_json"], is_flag=True,
-                               help="Print the run's summary as one JSON object."))
+                               help="Print the summary (what a manifest run records) as JSON."))
     command = click.Command(cmd.name.split()[-1], callback=callback, params=params,
                             help=spec.help, epilog="\b\nExamples:\n" + cmd.examples)
     return _common(command)

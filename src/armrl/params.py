@@ -214,7 +214,8 @@ def _attributes(doc: str) -> dict[str, str]:
                 out[n] += " " + line.strip()
         else:
             break
-    return _unpack({k: " ".join(v.replace("``", "").split()) for k, v in out.items()})
+    return _unpack({k: " ".join(_ROLE.sub(r"\1", v).replace("``", "").split())
+                    for k, v in out.items()})
 
 
 def _unpack(docs: dict[str, str]) -> dict[str, str]:
@@ -229,6 +230,7 @@ def _unpack(docs: dict[str, str]) -> dict[str, str]:
     return out
 
 
+_ROLE = re.compile(r":\w+:`~?([^`]+)`")  # :data:`armrl.envs.STARTS` -> armrl.envs.STARTS
 _SENTENCE_END = re.compile(r"$|\s+[A-Z(]")
 _PACKED = re.compile(r";\s+([a-z_]\w*(?:,\s*[a-z_]\w*)*)\s+:\s+")
 _ENTRY = re.compile(r"^([A-Za-z_]\w*(?:\s*,\s*[A-Za-z_]\w*)*)\s+:\s+(.*)$")

@@ -65,6 +65,7 @@ def chain_samples(pairs, repeat=3):
 ALL = [(p, m) for p in (0.0, 1.0) for m in (-0.75, -0.25, 0.25, 0.75)]
 
 
+@pytest.mark.slow
 def test_fqi_converges_to_the_known_q_star_of_a_chain():
     env, samples = chain_samples(ALL)
     out = fitted_q_iteration(samples, env, FQIParams(n_init=0, n_fqi=80, min_leaf=1),
@@ -120,7 +121,7 @@ def test_linearize_policy_is_the_least_squares_fit_on_one_hot_cells():
     np.testing.assert_allclose(theta, expected)
 
 
-@pytest.mark.parametrize("ensemble", [1, 4])
+@pytest.mark.parametrize("ensemble", [1, pytest.param(4, marks=pytest.mark.slow)])
 def test_same_samples_and_seed_give_the_same_policies_byte_for_byte(tmp_path, ensemble):
     env, samples = chain_samples(ALL)
     p = FQIParams(n_init=2, n_fqi=3, min_leaf=1, ensemble=ensemble)

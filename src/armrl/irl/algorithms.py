@@ -103,7 +103,7 @@ class IRLParams:
 
     Attributes
     ----------
-    algorithm : ``"d-csirl"``, ``"t-csirl"`` or ``"ct-csirl"`` (the keys of ``IRL``).
+    algorithm : the CSIRL variant, ``"d-csirl"``, ``"t-csirl"`` or ``"ct-csirl"``.
     gamma : discount of the inverse Bellman step (default: the domain's).
     max_depth : depth limit of the score and reward trees (the thesis's 20).
     min_samples_leaf : smallest leaf of the score and reward trees (both, when set;

@@ -35,7 +35,7 @@ class ModelParams:
         linear-Gaussian: a tree of depth 0).
     max_depth : depth of an ``lg-tree`` (the thesis's 3).
     inputs : ``lg`` only: keep the best ``inputs`` of the (state, action) inputs, by
-        best subset over all combinations (§6.6.3); None: all of them.
+        best subset over all combinations (§6.6.3) (default: all of them).
     min_leaf : smallest leaf of an ``lg-tree``.
     reject_percentile : percentile of the training log-likelihoods below which a
         batch's median is rejected (§7.2's N_reject).

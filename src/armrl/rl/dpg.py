@@ -42,9 +42,11 @@ class DPGParams:
     Attributes
     ----------
     gamma : discount (default: the domain's).
-    alpha_theta, alpha_w, alpha_v : actor, critic and baseline step sizes.
-    sigma : standard deviation of the Gaussian exploration noise.
-    bins : bins per state dimension of the tabular basis.
+    alpha_theta : actor step size (default: the domain's).
+    alpha_w : critic step size (default: the domain's).
+    alpha_v : baseline step size (default: the domain's).
+    sigma : standard deviation of the Gaussian exploration noise (default: the domain's).
+    bins : bins per state dimension of the tabular basis (default: the domain's).
     clamp_theta : keep theta inside the action bounds.
     """
 

@@ -75,10 +75,9 @@ class FQIParams:
         centre (0), which Alg. 6.5's per-cell means then dilute (Table 5.2 over 5 sets:
         pi_tabular 200 / 170 / 184 with ``"data"`` vs 178 / 132 / 91 with ``"midpoint"``
         for masses 0.1 / 1.0 / 2.0).  An ensemble uses the midpoint of its best cell.
-    tol_changed, tol_residual : early stop when the fraction of the samples' next states
-        whose greedy action changed (moved by more than ``CHANGED`` of the action range;
-        it comes with Q-MAX on those states), and the RMS Bellman residual, are both below
-        these.
+    tol_changed : stop early when at most this share of the samples' next states changed
+        their greedy action (moved by more than 1% of the action range, ``CHANGED``) ...
+    tol_residual : ... and the RMS Bellman residual is at most this.
     bins : tabular basis of pi_tabular (default: the domain's learner basis).
     n_jobs : workers fitting an ensemble's trees (same result for any value).
     """

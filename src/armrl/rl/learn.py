@@ -66,10 +66,10 @@ class LearnParams(DPGParams):
         its own critic is still zero).
     world_reward : with a model library, what labels the matched world's samples for
         FQI: ``"model"`` (the matched reward model, Alg. 6.3) or ``"own"`` (the reward
-        this learner learns on; beyond the thesis: :mod:`armrl.transfer.augmented`).
+        this learner learns on; beyond the thesis, docs/design.md §11.4).
     actor_warmup : each learner's first that many learning steps update only its critic
         (beyond the thesis; meant for learners biased toward a policy, whose cold
-        critic's first gradients pull them off it: :mod:`armrl.rl.dpg`).  0: none.
+        critic's first gradients pull them off it; docs/design.md §11.4).  0: none.
 
     Fig. 6.1 (``bench/fig6_1.py --seed 1``: fresh seeds, 120 learners per condition, two
     source sets; gain over no biasing in mean return over cycles 1-100), near source

@@ -20,6 +20,7 @@ from armrl.io.transitions import Transitions
 from armrl.rl.policies import Policy
 
 ActFn = Callable[[np.ndarray], np.ndarray]
+RANDOM_EPISODE_STEPS = 10  # random samples' episode length (§5.3.2)
 
 
 @dataclass
@@ -109,15 +110,15 @@ def run_episodes(env: ArmrlEnv, act: ActFn, width: int, rng: np.random.Generator
                         term.T, trunc.T, alive.T)
 
 
-def sample_random(env: ArmrlEnv, n: int, rng: np.random.Generator, episode_steps: int = 10,
-                  start: str = "sampling") -> Transitions:
+def sample_random(env: ArmrlEnv, n: int, rng: np.random.Generator,
+                  episode_steps: int | None = None, start: str = "sampling") -> Transitions:
     """``n`` transitions of uniform random actions from random starts (docs/design.md §5.1).
 
     Short episodes (``episode_steps``, default 10 as in §5.3.2) from the
     domain's sampling starts, which are wider than its evaluation starts.
     """
     return collect(env, lambda s: env.sample_actions(rng, len(s)), n, rng,
-                   episode_steps=episode_steps, start=start)
+                   episode_steps=episode_steps or RANDOM_EPISODE_STEPS, start=start)
 
 
 def rollout_policy(env: ArmrlEnv, policy: Policy, n: int, rng: np.random.Generator,

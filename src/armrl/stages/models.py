@@ -45,7 +45,8 @@ class ModelsAddParams(ModelParams):
     max_size : models per list (a new library only).
     fixed_reward : the shortcut of §6.4 (a new library only): no reward list; each
         transition model keeps its task's best policy, returned by a match.
-    name : the models' name in the lists (default: the task's name).
+    name : the models' name in the lists (default: the task's name; on the command
+        line the first samples file's name).
     """
 
     kind: str = "both"

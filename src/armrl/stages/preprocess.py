@@ -127,7 +127,8 @@ def _render(summary: dict, ctx: StageContext) -> str:
     out = ctx.outputs["transitions"]
     return render_report(summary) + "\n" + (
         f"wrote {out}" if summary["files_written"] == 1 and not ctx.params.split_by
-        else f"wrote {summary['files_written']} files to {out}")
+        else f"wrote {summary['files_written']} file{'s' * (summary['files_written'] > 1)} "
+        f"to {out}")
 
 
 STAGE = StageSpec(

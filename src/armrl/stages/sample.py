@@ -43,7 +43,7 @@ def sample(env: ArmrlEnv, params: SampleParams, rng: np.random.Generator,
     """Random transitions (no policy) or whole-episode rollouts of a saved policy."""
     if policy_path is None:
         start = "sampling" if params.start == "auto" else params.start
-        return sample_random(env, params.n, rng, episode_steps=params.episode_steps or 10,
+        return sample_random(env, params.n, rng, episode_steps=params.episode_steps,
                              start=start)
     start = "eval" if params.start == "auto" else params.start
     return rollout_policy(env, load_policy(policy_path), params.n, rng,
