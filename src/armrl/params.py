@@ -1,4 +1,4 @@
-"""Validate stage parameters once, at the edge (STYLE: scikit-learn's parameter constraints).
+"""Validate stage parameters once, at the edge (as scikit-learn's parameter constraints do).
 
 A stage's parameters are a frozen dataclass.  Its ``constraints`` class
 attribute is a declarative table ``{field: Interval(...) | Choice(...)}``;

@@ -1,10 +1,11 @@
 """Transition inputs shared by the stages that read stored samples (fqi, models, match).
 
 The rewards such a stage uses are chosen by its ``reward`` input, one vocabulary for
-every stage and the command line: a reward artifact (from ``irl``), the word
-``"true"`` (the domain's true reward, recomputed from each transition; also what an
-unbound input means), or ``"own"`` (the rewards stored in the samples, every one of
-which must then be known).  Recomputing is the default because demonstrations carry
+these stages: a reward artifact (from ``irl``), the word ``"true"`` (the domain's true
+reward, recomputed from each transition; also what an unbound input means), or
+``"own"`` (the rewards stored in the samples, every one of which must then be known).
+A manifest binds the input to an artifact or leaves it unbound; the words are given
+on the command line.  Recomputing is the default because demonstrations carry
 no reward (``preprocess`` stores NaN) while simulator samples store exactly the true
 reward, so ``"true"`` works on both.
 """
