@@ -9,6 +9,7 @@ from armrl.report import curve_stats, make_report, plot_trajectories
 from armrl.rl.rollout import sample_random
 
 
+@pytest.mark.slow
 def test_report_draws_curves_and_trajectories_of_a_run(tmp_path):
     doc = {
         "run": "r", "seed": 0, "domain": "arm", "artifacts": "artifacts",

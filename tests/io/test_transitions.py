@@ -96,6 +96,7 @@ def test_not_parquet_and_missing(tmp_path):
         read_transitions(tmp_path / "nope.parquet")
 
 
+@pytest.mark.slow
 def test_joined_extra_columns_keep_the_first_files_order_in_every_process(tmp_path):
     """Their order followed a set's (PYTHONHASHSEED), so the bytes changed per process."""
     import subprocess

@@ -29,6 +29,7 @@ def new(name, tr, kinds=("transition", "reward")):
     return [NewModel(name, fit_model(tr, kind, P), tr) for kind in kinds]
 
 
+@pytest.mark.slow
 def test_add_then_match_finds_the_same_task(tmp_path):
     lib = create_library(tmp_path / "lib", max_size=5)
     for k in (0.0, 1.5, 3.0):  # the true reward is the same for every resistance
@@ -55,6 +56,7 @@ def test_a_rejected_match_reports_the_negative_margin(tmp_path):
     assert found.transition_margin == pytest.approx(model.margin(arm(3.0, 2)))
 
 
+@pytest.mark.slow
 def test_a_full_list_evicts_the_model_most_similar_to_the_new_one(tmp_path):
     lib = create_library(tmp_path / "lib", max_size=2)
     lib, _ = add_models(lib, new("k0.0", arm(0.0, 1), ("transition",)))
@@ -65,6 +67,7 @@ def test_a_full_list_evicts_the_model_most_similar_to_the_new_one(tmp_path):
     assert not (tmp_path / "lib" / "k3.0.transition.joblib").exists()
 
 
+@pytest.mark.slow
 def test_a_crash_in_the_middle_of_add_leaves_the_old_library(tmp_path, monkeypatch):
     lib = create_library(tmp_path / "lib")
     lib, _ = add_models(lib, new("k0.0", arm(0.0, 1)))
@@ -117,6 +120,7 @@ def test_fixed_reward_library_matches_the_transition_model_alone_and_keeps_its_p
     assert match(lib, arm(0.0, 2)).key == (None, None)  # far: rejected
 
 
+@pytest.mark.slow
 def test_a_policy_is_kept_as_an_opaque_policy_artifact_and_carried_over(tmp_path):
     from armrl.io.artifacts import load_artifact
 

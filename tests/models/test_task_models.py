@@ -44,6 +44,7 @@ def test_best_subset_drops_the_pure_noise_input():
     assert one.params["inputs"] == ["s_x"]
 
 
+@pytest.mark.slow
 def test_a_far_task_is_rejected_and_the_same_task_is_not():
     def arm(k, seed):
         env = make_env("arm", resistance=k, goal=0.0792)

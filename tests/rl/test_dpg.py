@@ -75,6 +75,7 @@ def test_domain_defaults_fill_what_is_not_given():
         DPGParams(bins=(3,)).resolve(env)
 
 
+@pytest.mark.slow
 def test_cartpole_learners_improve_far_beyond_a_zero_policy():
     """A zero policy scores about 30-40 on cart-pole (docs/design.md §8.3); learners beat it."""
     env = make_env("cartpole", pole_mass=1.0)
@@ -85,6 +86,7 @@ def test_cartpole_learners_improve_far_beyond_a_zero_policy():
     assert first < 60 and last > 110, (first, last)
 
 
+@pytest.mark.slow
 def test_same_seed_same_learning_curve():
     env = make_env("arm", resistance=1.5, goal=0.0792)
     p = LearnParams(learners=3, cycles=3, eval_episodes=2)

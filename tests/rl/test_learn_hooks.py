@@ -1,6 +1,8 @@
+
 """The learner's hooks and bookkeeping (armrl.rl.learn, armrl.rl.hooks)."""
 
 import numpy as np
+import pytest
 
 from armrl.envs import make_env
 from armrl.rl.basis import TabularBasis
@@ -67,6 +69,7 @@ def test_a_hook_sees_each_transition_after_the_update_it_made():
     assert changed > 0
 
 
+@pytest.mark.slow
 def test_a_hook_that_does_nothing_changes_nothing_and_one_that_acts_does():
     env = make_env("arm", resistance=3.0, goal=0.0792)
     p = LearnParams(**SHAPE)

@@ -1,3 +1,4 @@
+import pytest
 from click.testing import CliRunner
 
 from armrl.cli import cli
@@ -8,6 +9,7 @@ def invoke(*args):
     return CliRunner().invoke(cli, list(map(str, args)), prog_name="armrl")
 
 
+@pytest.mark.slow
 def test_irl_command_then_learning_on_its_reward(tmp_path):
     env = ["--env", "cartpole", "--param", "pole_mass=1.0", "--param", "discrete=true"]
     assert invoke("sample", *env, "--n", 800, "-o", tmp_path / "random.parquet").exit_code == 0

@@ -1,6 +1,7 @@
 import json
 
 import numpy as np
+import pytest
 import yaml
 from click.testing import CliRunner
 
@@ -14,6 +15,7 @@ def invoke(*args):
     return CliRunner().invoke(cli, list(map(str, args)), prog_name="armrl")
 
 
+@pytest.mark.slow
 def test_learn_command_writes_curve_policies_and_trajectories(tmp_path):
     out = tmp_path / "out"
     result = invoke("learn", "--env", "arm", "--param", "resistance=0.0", "--param",
@@ -48,6 +50,7 @@ def test_learn_overrides_domain_defaults_and_rejects_bad_values(tmp_path):
     assert not (tmp_path / "p").exists()
 
 
+@pytest.mark.slow
 def test_a_manifest_chains_learn_expert_samples_and_evaluation(tmp_path):
     doc = {
         "run": "chain", "seed": 0, "domain": "cartpole", "artifacts": "artifacts",
@@ -71,6 +74,7 @@ def test_a_manifest_chains_learn_expert_samples_and_evaluation(tmp_path):
     assert run(tmp_path / "m.yaml").ran == []
 
 
+@pytest.mark.slow
 def test_learn_actor_warmup_keeps_the_actor_still(tmp_path):
     from armrl.rl.policies import load_policy
 
@@ -85,6 +89,7 @@ def test_learn_actor_warmup_keeps_the_actor_still(tmp_path):
     assert np.abs(thetas[0]).max() > 0 and not thetas[10**6].any()
 
 
+@pytest.mark.slow
 def test_learn_with_a_library_and_the_learners_own_reward(tmp_path):
     invoke("sample", "--env", "arm", "--param", "resistance=3.0", "--n", 600, "--seed", 1,
            "-o", tmp_path / "train.parquet")

@@ -1,6 +1,7 @@
 import json
 
 import numpy as np
+import pytest
 import yaml
 from click.testing import CliRunner
 
@@ -37,6 +38,7 @@ def test_models_commands_add_show_and_match(tmp_path):
     assert bad.exit_code == 2 and "not a model library" in bad.stderr
 
 
+@pytest.mark.slow
 def test_a_library_grows_along_a_task_sequence_and_the_next_task_uses_it(tmp_path):
     doc = {"run": "seq", "seed": 0, "domain": "arm", "artifacts": "artifacts",
            "tasks": [{"name": "a", "params": {"resistance": 3.0, "goal": 0.0792}},

@@ -50,6 +50,7 @@ def test_policy_weights_of_a_foreign_policy_are_linearized_on_cell_centres():
     np.testing.assert_array_equal(policy_weights(same, basis), same.theta)
 
 
+@pytest.mark.slow
 def test_biasing_toward_a_good_policy_beats_no_biasing_early():
     env = make_env("cartpole", pole_mass=1.0)
     p = LearnParams(learners=6, cycles=4, eval_episodes=3, w_input=0.05, w_decay=0.0005)

@@ -40,6 +40,7 @@ def target(env):
     return LinearPolicy(basis, np.full((basis.n_features, 1), 0.25))
 
 
+@pytest.mark.slow
 def test_without_bias_or_library_it_is_the_plain_learner(env):
     p = LearnParams(**SHAPE)
     plain = learn(env, p, np.random.default_rng(0))
@@ -56,6 +57,7 @@ def test_bias_and_library_together_are_refused(env, library):
                             bias=target(env), library=library)
 
 
+@pytest.mark.slow
 def test_a_zero_biasing_rate_leaves_the_learner_alone(env):
     p = LearnParams(**SHAPE, w_input=0.0)
     plain = learn(env, p, np.random.default_rng(1))
@@ -64,6 +66,7 @@ def test_a_zero_biasing_rate_leaves_the_learner_alone(env):
         np.testing.assert_array_equal(getattr(res, key), getattr(plain, key))
 
 
+@pytest.mark.slow
 def test_a_full_biasing_rate_holds_every_learner_on_the_target(env):
     """lambda = 1, no decay: eq. 6.6 puts theta on theta_M after every step."""
     pi = target(env)
@@ -73,6 +76,7 @@ def test_a_full_biasing_rate_holds_every_learner_on_the_target(env):
         np.testing.assert_allclose(theta, np.broadcast_to(pi.theta, theta.shape))
 
 
+@pytest.mark.slow
 def test_the_library_learner_matches_on_its_schedule_and_logs_every_decision(env, library):
     res = learn_with_transfer(env, LearnParams(**SHAPE, fqi_n_init=2, fqi_n_fqi=1),
                               np.random.default_rng(3), library=library)

@@ -1,6 +1,8 @@
+
 """The matched model world (armrl.transfer.world): Alg. 6.3 steps 3-5 and §6.4's policy."""
 
 import numpy as np
+import pytest
 
 from armrl.envs import make_env
 from armrl.models import ModelParams, NewModel, add_models, create_library, fit_model, match
@@ -38,6 +40,7 @@ def test_the_world_is_the_matched_transition_samples_labelled_by_the_reward_mode
     assert not np.array_equal(world.r, source.r)
 
 
+@pytest.mark.slow
 def test_a_fixed_reward_match_gives_the_stored_policy_or_none(tmp_path):
     tr = arm(3.0, 1)
     policy = LinearPolicy(TabularBasis((-0.02, -0.5), (0.15, 0.5), (12, 12)),
