@@ -25,8 +25,6 @@ from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
-from scipy.integrate import cumulative_trapezoid
-from scipy.ndimage import uniform_filter1d
 
 from armrl.envs.arm import ArmEnv
 from armrl.errors import InputDataError, ParameterError
@@ -238,6 +236,10 @@ def pen_states(trial: RawTrial, params: PreprocessParams,
     InputDataError
         If the subject never pressed the button.
     """
+    # imported here, not at the top: every armrl command imports this module
+    from scipy.integrate import cumulative_trapezoid
+    from scipy.ndimage import uniform_filter1d
+
     data, path = trial.data, trial.path
     pressed = np.flatnonzero(data.button == 1)
     if not pressed.size:

@@ -12,7 +12,6 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
-from scipy.signal import lfilter
 
 
 def smooth_noise(n: int, dt: float, taus: tuple[float, ...],
@@ -30,11 +29,20 @@ def smooth_noise(n: int, dt: float, taus: tuple[float, ...],
     (n,) noise with stationary standard deviation 1.
     """
     burn = int(np.ceil(5.0 * sum(taus) / dt))
-    y = rng.standard_normal(n + burn)
+    return _cascade(rng.standard_normal(n + burn), dt, taus)[burn:] / _stationary_sd(
+        dt, tuple(taus))
+
+
+def _cascade(y: np.ndarray, dt: float, taus) -> np.ndarray:
+    """``y`` through the cascaded first-order low-pass filters."""
+    # imported here: scipy.signal takes over a second to import, and every armrl command
+    # imports this module (the command line is generated from the stage registry)
+    from scipy.signal import lfilter
+
     for tau in taus:
         alpha = np.exp(-dt / tau)
         y = lfilter([1.0 - alpha], [1.0, -alpha], y)
-    return y[burn:] / _stationary_sd(dt, tuple(taus))
+    return y
 
 
 @lru_cache(maxsize=32)
@@ -42,7 +50,5 @@ def _stationary_sd(dt: float, taus: tuple[float, ...]) -> float:
     """Standard deviation of the cascade's output for unit white input (its impulse response)."""
     h = np.zeros(int(np.ceil(40.0 * sum(taus) / dt)) + 1)
     h[0] = 1.0
-    for tau in taus:
-        alpha = np.exp(-dt / tau)
-        h = lfilter([1.0 - alpha], [1.0, -alpha], h)
+    h = _cascade(h, dt, taus)
     return float(np.sqrt(np.sum(h * h)))

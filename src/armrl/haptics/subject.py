@@ -43,7 +43,6 @@ from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
-from scipy.integrate import cumulative_trapezoid, trapezoid
 
 from armrl.haptics.kinematics import (
     DEFAULT_GEOMETRY,
@@ -221,6 +220,9 @@ def simulate_trial(goal: float, resistance: float, person: Person, rng: np.rando
         stop = min(start + len(v), n_fine)
         if stop > start:
             xdot[start:stop] += v[:stop - start]
+    # imported here, not at the top: every armrl command imports this module
+    from scipy.integrate import cumulative_trapezoid
+
     x = cumulative_trapezoid(xdot, dx=1.0 / fs, initial=0.0)
     xddot = np.gradient(xdot, 1.0 / fs)
 
@@ -296,6 +298,8 @@ def _submovement(distance: float, aim: float, resistance: float, person: Person,
     _, ds, _ = minimum_jerk_shape(np.arange(n + 1) / n)
     eps = model.motor_noise * smooth_noise(n + 1, 1.0 / fs, model.muscle_taus, rng)
     v = amplitude / duration * ds * (1.0 + eps)
+    from scipy.integrate import trapezoid  # imported here: see simulate_trial
+
     return duration, v, float(trapezoid(v, dx=1.0 / fs))
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize
 from scipy.special import log_softmax
 
 
@@ -62,6 +61,8 @@ def fit_logistic(X: np.ndarray, y: np.ndarray, C: float = 1.0,
         value = -(logp * Y).sum() + (W * W).sum() / (2 * C)
         grad = np.concatenate([(Z.T @ G + W / C).ravel(), G.sum(axis=0)])
         return value, grad
+
+    from scipy.optimize import minimize  # here: its import costs every armrl command 0.4 s
 
     res = minimize(loss, np.zeros(d * K + K), jac=True, method="L-BFGS-B",
                    options={"maxiter": 500})
