@@ -4,7 +4,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from armrl.errors import ParameterError
-from armrl.rl.basis import TabularBasis
+from armrl.rl.basis import BASES, TabularBasis, TileBasis, basis_from_data, cell_means
+from armrl.rl.policies import LinearPolicy, linearize_policy, load_policy, save_policy
 
 
 def test_cells_by_hand():
@@ -38,8 +39,6 @@ def test_bad_basis():
 
 
 def test_cell_means_are_per_cell_means_with_a_chosen_empty_value():
-    from armrl.rl.basis import cell_means
-
     cells = np.array([0, 0, 2, 2, 2])
     one = cell_means(cells, np.array([1.0, 3.0, 1.0, 2.0, 6.0]), 4)
     np.testing.assert_allclose(one, [2.0, 0.0, 3.0, 0.0])
@@ -85,3 +84,114 @@ def test_every_one_hot_least_squares_fit_is_the_one_cell_means(monkeypatch):
     means = fqi.leaf_actions(Leaves(), s, np.array([[1.0], [2.0], [4.0]]))
     assert np.isnan(means[0, 0]) and means[1:, 0].tolist() == [1.5, 4.0]
     assert calls == [4, 8, 3]
+
+
+# --- the basis seam: tile coding, the registry, Alg. 6.5 on any basis ---------------------
+
+def test_tile_indices_by_hand_on_two_tilings():
+    """2 x 2 bins of [0, 1]^2, so 3 x 3 tiles of width 0.5 per tiling (9 per tiling).
+    Tiling 0 is the plain grid; tiling 1 is displaced by (1, 3) / 2 = (0.5, 0.5) mod 1
+    tile widths toward low: its edges lie at -0.25, 0.25, 0.75, 1.25."""
+    b = TileBasis((0.0, 0.0), (1.0, 1.0), (2, 2), tilings=2)
+    assert b.n_features == 18 and b.n_active == 2
+    s = np.array([[0.3, 0.8],     # tiling 0: tile (0, 1) = 1; tiling 1: (1, 2) = 5 -> 9 + 5
+                  [1.0, 0.0],     # the high edge: tiling 0's last in-box tile (1, 0) = 3;
+                                  # tiling 1: (2, 0) = 6 -> 15
+                  [-5.0, 7.0],    # outside: clipped to the edge tiles (0, 1) and (0, 2)
+                  [0.1, 0.2]])    # (0, 0) both: 0 and 9
+    idx, weight = b.active(s)
+    assert idx.dtype == np.int64 and weight.dtype == np.float64
+    assert idx.tolist() == [[1, 14], [3, 15], [1, 11], [0, 9]]
+    assert (weight == 1.0).all()
+    phi = b.features(s)
+    assert phi.shape == (4, 18) and (phi.sum(axis=1) == 2).all()
+    assert phi[0, 1] == phi[0, 14] == 1.0
+
+
+def test_tilings_are_displaced_asymmetrically():
+    """Sutton & Barto 2018 §9.5.4: tiling t moves t * (1, 3) / T tile widths (mod 1)."""
+    b = TileBasis((0.0, 0.0), (1.0, 1.0), (4, 4), tilings=4)
+    np.testing.assert_array_equal(b._offset, [[0, 0], [0.25, 0.75], [0.5, 0.5],
+                                              [0.75, 0.25]])
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.floats(-1e6, 1e6) | st.just(np.nan), min_size=2, max_size=2),
+       st.integers(1, 6), st.integers(1, 6), st.integers(1, 9))
+def test_every_state_activates_one_tile_per_tiling(point, bx, bv, tilings):
+    b = TileBasis((-1.0, -2.0), (1.0, 2.0), (bx, bv), tilings)
+    idx, weight = b.active(np.array([point, [0.0, 0.0]]))
+    assert idx.shape == weight.shape == (2, tilings)
+    per_tiling = b.n_features // tilings
+    assert ((idx >= 0) & (idx < b.n_features)).all()
+    assert (idx // per_tiling == np.arange(tilings)).all()  # tiling t's own block
+
+
+def test_bad_tile_settings_are_one_line_parameter_errors():
+    for kw, field in (({"tilings": 0}, "tilings"), ({"bins": (3,)}, "bins"),
+                      ({"bins": (0, 3)}, "bins"), ({"high": (1.0, -1.0)}, "low")):
+        args = {"low": (0.0, 0.0), "high": (1.0, 1.0), "bins": (3, 3), "tilings": 2, **kw}
+        with pytest.raises(ParameterError, match=field) as err:
+            TileBasis(**args)
+        assert "\n" not in str(err.value)
+
+
+def test_bases_round_trip_through_their_data_and_compare_by_value():
+    tab = TabularBasis((0.0, -1.0), (1.0, 1.0), (3, 4))
+    tiles = TileBasis((0.0, -1.0), (1.0, 1.0), (3, 4), 4)
+    assert set(BASES) == {"tabular", "tiles"}
+    for basis in (tab, tiles):
+        back = basis_from_data(basis.to_data())
+        assert back == basis and type(back) is type(basis)
+    assert tiles != TileBasis((0.0, -1.0), (1.0, 1.0), (3, 4), 8) and tab != tiles
+    old = {k: v for k, v in tab.to_data().items() if k != "kind"}  # saved before kinds
+    assert basis_from_data(old) == tab
+
+
+def test_alg_6_5_on_the_tabular_basis_is_still_the_per_cell_mean():
+    basis = TabularBasis((0.0, 0.0), (1.0, 1.0), (3, 3))
+    rng = np.random.default_rng(0)
+    s, a = rng.uniform(0, 1, (200, 2)), rng.normal(size=(200, 2))
+    np.testing.assert_array_equal(linearize_policy(basis, s, a),
+                                  cell_means(basis.index(s), a, basis.n_features))
+
+
+def test_alg_6_5_on_tiles_recovers_a_linear_function_within_a_tile_width():
+    basis = TileBasis((0.0, -1.0), (1.0, 1.0), (8, 8), 8)
+    slope = np.array([0.3, -0.5])
+    centers = basis.centers()
+    assert centers.shape == (64 * 64, 2)
+    theta = linearize_policy(basis, centers, (centers @ slope)[:, None])
+    s = np.random.default_rng(1).uniform((0.0, -1.0), (1.0, 1.0), (2000, 2))
+    error = np.abs(LinearPolicy(basis, theta).act(s)[:, 0] - s @ slope)
+    width = np.abs(slope) * np.array([1.0, 2.0]) / 8  # one tile's change of the function
+    assert error.max() < width.sum(), error.max()
+
+
+@pytest.mark.parametrize("basis", [TabularBasis((0.0, -1.0), (1.0, 1.0), (3, 4)),
+                                   TileBasis((0.0, -1.0), (1.0, 1.0), (3, 4), 4)])
+def test_linear_policies_on_either_basis_save_and_load(tmp_path, basis):
+    rng = np.random.default_rng(2)
+    theta = rng.normal(size=(basis.n_features, 1))
+    critic = {"w": rng.normal(size=(basis.n_features, 1)), "v": rng.normal(size=basis.n_features)}
+    policy = LinearPolicy(basis, theta, critic)
+    save_policy(tmp_path / "p.joblib", policy)
+    back = load_policy(tmp_path / "p.joblib")
+    assert isinstance(back, LinearPolicy) and back.basis == basis
+    assert back.to_data()["type"] == f"linear_{basis.kind}"
+    s = rng.uniform((0.0, -1.0), (1.0, 1.0), (50, 2))
+    np.testing.assert_array_equal(back.act(s), policy.act(s))
+    np.testing.assert_array_equal(back.critic["v"], critic["v"])
+    idx, weight = basis.active(s)  # mu(s) = sum_i weight_i theta[idx_i]
+    np.testing.assert_allclose(policy.act(s)[:, 0], (weight * theta[idx, 0]).sum(axis=1))
+
+
+def test_an_old_tabular_policy_without_a_basis_kind_loads(tmp_path):
+    from armrl.io.artifacts import save_artifact
+
+    basis = TabularBasis((0.0,), (1.0,), (2,))
+    data = {"type": "linear_tabular", "basis": {"low": [0.0], "high": [1.0], "bins": [2]},
+            "theta": np.array([[0.5], [-0.5]])}
+    save_artifact(tmp_path / "old.joblib", data, kind="policy")
+    back = load_policy(tmp_path / "old.joblib")
+    assert back.basis == basis and back.act(np.array([[0.9]])).tolist() == [[-0.5]]

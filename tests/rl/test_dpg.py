@@ -1,10 +1,12 @@
+import hashlib
+
 import numpy as np
 import pytest
 
 from armrl.envs import make_env
 from armrl.errors import ParameterError
-from armrl.rl.basis import TabularBasis
-from armrl.rl.dpg import CopdacQ, DPGParams
+from armrl.rl.basis import TabularBasis, TileBasis
+from armrl.rl.dpg import CopdacQ, DPGParams, make_basis
 from armrl.rl.learn import LearnParams, learn
 
 
@@ -116,3 +118,105 @@ def test_zero_start_tracks_first_success():
                 np.random.default_rng(0))
     assert np.isfinite(res.zero_return).all()
     assert res.first_success_cycle.shape == (2,)
+
+
+# --- COPDAC-Q on any basis ----------------------------------------------------------------
+
+def test_tabular_learners_give_the_same_bytes_as_before_the_basis_seam():
+    """The digest was made by the learner before bases other than the one-hot grid
+    existed (same run, same seed): the seam changes nothing on the tabular basis."""
+    env = make_env("arm", resistance=3.0, goal=0.0726)
+    r = learn(env, LearnParams(learners=3, cycles=2, eval_episodes=2, final_episodes=3),
+              np.random.default_rng(5))
+    digest = hashlib.sha256()
+    for arr in (r.theta_final, r.critic_final["w"], r.critic_final["v"], r.mean_return,
+                r.success_rate, r.zero_return, r.learn_steps):
+        digest.update(np.ascontiguousarray(arr).tobytes())
+    assert digest.hexdigest() == \
+        "c473cbd08e56f8643525f918925c4cff083be8979e85d364c36ec521d4897235"
+
+
+def test_the_sparse_update_on_one_weight_1_cell_is_the_tabular_update():
+    """The general path (features, weights, np.add.at, steps / n_active) run on the
+    one-hot grid gives the tabular path's bytes."""
+    rng = np.random.default_rng(3)
+    fast, sparse = agent(4), agent(4)
+    sparse._one_hot = False
+    for _ in range(50):
+        s, s2 = rng.uniform(0, 1, (4, 1)), rng.uniform(0, 1, (4, 1))
+        a, r = rng.normal(size=(4, 1)), rng.normal(size=4)
+        end, on = rng.random(4) < 0.2, rng.random(4) < 0.8
+        np.testing.assert_array_equal(fast.mu(fast.encode(s)), sparse.mu(sparse.encode(s)))
+        d1 = fast.update(fast.encode(s), a, r, fast.encode(s2), end, on)
+        d2 = sparse.update(sparse.encode(s), a, r, sparse.encode(s2), end, on)
+        np.testing.assert_array_equal(d1, d2)
+    for name in ("theta", "w", "v"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(sparse, name))
+
+
+def tile_agent(**kw):
+    basis = TileBasis((0.0,), (1.0,), (2,), tilings=2)  # 3 tiles per tiling: F = 6
+    settings = {"gamma": 0.9, "alpha_theta": 0.5, "alpha_w": 0.1, "alpha_v": 0.2, **kw}
+    return CopdacQ(basis, 2, np.array([-1.0]), np.array([1.0]), **settings)
+
+
+def test_one_tile_coded_update_by_hand():
+    """Two tilings: mu, Q and V are sums over the two active tiles, every step size is
+    halved, and each learner's updates land on its own rows."""
+    ag = tile_agent()
+    s, s2 = np.array([[0.3], [0.3]]), np.array([[0.9], [0.3]])
+    (idx, _), (idx2, _) = ag.encode(s), ag.encode(s2)
+    assert idx[0].tolist() == [0, 4] and idx2[0].tolist() == [1, 5]
+    ag.theta[0, [0, 4], 0], ag.w[0, [0, 4], 0] = (0.1, 0.2), (0.3, 0.1)
+    ag.v[0, [0, 4]], ag.v[0, [1, 5]] = (0.5, 0.5), (1.0, 2.0)
+    a, r = np.array([[0.7], [0.0]]), np.array([-1.0, 0.0])
+    delta = ag.update(ag.encode(s), a, r, ag.encode(s2), np.array([False, False]),
+                      np.array([True, False]))
+    mu, w_phi = 0.3, 0.4
+    expected = -1.0 + 0.9 * 3.0 - ((0.7 - mu) * w_phi + 1.0)
+    assert delta[0] == pytest.approx(expected) and delta[1] == 0.0
+    np.testing.assert_allclose(ag.theta[0, [0, 4], 0], np.array([0.1, 0.2]) + 0.25 * w_phi)
+    np.testing.assert_allclose(ag.w[0, [0, 4], 0],
+                               np.array([0.3, 0.1]) + 0.05 * expected * (0.7 - mu))
+    np.testing.assert_allclose(ag.v[0, [0, 4]], 0.5 + 0.1 * expected)
+    assert not ag.theta[1].any() and not ag.w[1].any() and not ag.v[1].any()
+    np.testing.assert_allclose(ag.act(s)[0], ag.theta[0, [0, 4], 0].sum())
+
+
+def test_tile_coded_theta_is_clamped_so_that_mu_stays_in_the_bounds():
+    ag = tile_agent(alpha_theta=100.0)
+    ag.w[0, :, 0] = 1.0
+    s = np.array([[0.3], [0.3]])
+    ag.update(ag.encode(s), np.zeros((2, 1)), np.zeros(2), ag.encode(s),
+              np.array([True, True]), np.array([True, False]))
+    assert ag.theta[0, [0, 4], 0].tolist() == [0.5, 0.5] and ag.act(s)[0, 0] == 1.0
+
+
+def test_the_basis_is_a_setting():
+    env = make_env("arm", resistance=3.0, goal=0.0726)
+    cfg = DPGParams(basis="tiles", tilings=4, bins=(6, 5)).resolve(env)
+    assert cfg["basis"] == "tiles" and cfg["tilings"] == 4
+    assert make_basis(cfg) == TileBasis(cfg["basis_low"], cfg["basis_high"], (6, 5), 4)
+    assert isinstance(make_basis(DPGParams().resolve(env)), TabularBasis)
+    with pytest.raises(ParameterError, match="bins"):
+        DPGParams(basis="tiles", bins=(3,)).resolve(env)
+    from armrl.params import build_params
+
+    with pytest.raises(ParameterError, match="tilings"):
+        build_params(LearnParams, {"basis": "tiles", "tilings": 0}, "learn")
+    with pytest.raises(ParameterError, match="basis"):
+        build_params(LearnParams, {"basis": "rbf"}, "learn")
+
+
+@pytest.mark.slow
+def test_a_tile_coded_learner_improves_on_the_arm():
+    """Resistance 3.0, goal 0.0726 (docs/design.md §8.5): after ~100 cycles the tile-coded
+    learners score clearly better than over their first 10 (seed 0: about -430 -> -110)."""
+    env = make_env("arm", resistance=3.0, goal=0.0726)
+    res = learn(env, LearnParams(learners=10, cycles=100, eval_episodes=5, final_episodes=5,
+                                 basis="tiles", bins=(8, 8), tilings=8),
+                np.random.default_rng(0))
+    assert res.theta_final.shape == (10, 8 * 9 * 9, 1)
+    first, last = res.mean_return[:10].mean(), res.mean_return[-10:].mean()
+    assert last > first + 100, (first, last)
+    assert res.success_rate[-10:].mean() > res.success_rate[:10].mean()

@@ -1,12 +1,50 @@
-"""Tabular (one-hot grid) state basis phi(s) of the thesis's linear policies (docs/design.md §8)."""
+"""State bases phi(s) of the linear policies and the COPDAC-Q learner (docs/design.md §8.5).
+
+Every basis is sparse: a state activates ``n_active`` of the ``n_features``
+features, each with a weight, and
+
+    phi(s) = sum_i weight_i(s) e_{idx_i(s)}        (idx, weight) = basis.active(s)
+
+The thesis's basis is the one-hot grid (:class:`TabularBasis`: one cell,
+weight 1); beyond the thesis, :class:`TileBasis` is tile coding (one tile of
+each of T offset grids, weight 1; Sutton & Barto 2018 §9.5.4).  A basis
+kind is one class plus one line of :data:`BASES`.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
 from armrl.errors import ParameterError
+
+
+class Basis(Protocol):
+    """What the learner, the linear policies and Alg. 6.5 need of a state basis."""
+
+    kind: str  # its name in BASES, saved with it
+
+    @property
+    def n_features(self) -> int:
+        """Length F of phi(s)."""
+
+    @property
+    def n_active(self) -> int:
+        """Features every state activates."""
+
+    def active(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``idx`` (n, n_active) int64 in ``[0, F)`` and ``weight`` (n, n_active) float64."""
+
+    def features(self, s: np.ndarray) -> np.ndarray:
+        """Dense ``(n, F)`` phi(s), for small uses."""
+
+    def centers(self) -> np.ndarray:
+        """``(m, d_s)`` states on which every distinct phi(s) of the box occurs once."""
+
+    def to_data(self) -> dict:
+        """Plain data with key ``"kind"``."""
 
 
 @dataclass(frozen=True)
@@ -33,13 +71,11 @@ class TabularBasis:
     high: tuple[float, ...]
     bins: tuple[int, ...]
 
+    kind = "tabular"
+    n_active = 1
+
     def __post_init__(self) -> None:
-        low, high, bins = (tuple(map(float, self.low)), tuple(map(float, self.high)),
-                           tuple(map(int, self.bins)))
-        if not len(low) == len(high) == len(bins):
-            raise ParameterError("basis: low, high and bins need one entry per state dimension")
-        if any(b < 1 for b in bins) or any(lo >= hi for lo, hi in zip(low, high, strict=True)):
-            raise ParameterError(f"basis: need bins >= 1 and low < high, got {self}")
+        low, high, bins = _checked_box(self.low, self.high, self.bins)
         object.__setattr__(self, "low", low)
         object.__setattr__(self, "high", high)
         object.__setattr__(self, "bins", bins)
@@ -62,12 +98,14 @@ class TabularBasis:
         np.fmin(cell, self._top, out=cell)
         return cell.astype(np.int64) @ self._strides
 
+    def active(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The one cell of each state, weight 1: ``(n, 1)`` each."""
+        idx = self.index(s)[:, None]
+        return idx, np.ones(idx.shape)
+
     def features(self, s: np.ndarray) -> np.ndarray:
         """``(n, n_features)`` one-hot phi(s)."""
-        idx = self.index(s)
-        phi = np.zeros((len(idx), self.n_features))
-        phi[np.arange(len(idx)), idx] = 1.0
-        return phi
+        return _dense(self, s)
 
     def centers(self) -> np.ndarray:
         """``(n_features, d_s)`` the centre state of every cell, in index order."""
@@ -77,12 +115,54 @@ class TabularBasis:
 
     def to_data(self) -> dict:
         """Plain data for an artifact."""
-        return {"low": list(self.low), "high": list(self.high), "bins": list(self.bins)}
+        return {"kind": self.kind, "low": list(self.low), "high": list(self.high),
+                "bins": list(self.bins)}
 
     @classmethod
     def from_data(cls, data: dict) -> TabularBasis:
-        """Inverse of :meth:`to_data`."""
+        """Inverse of :meth:`to_data` (``"kind"`` is optional: older artifacts lack it)."""
         return cls(tuple(data["low"]), tuple(data["high"]), tuple(data["bins"]))
+
+
+def _checked_box(low, high, bins) -> tuple[tuple[float, ...], tuple[float, ...], tuple[int, ...]]:
+    """``low``, ``high``, ``bins`` as tuples, or a one-line ParameterError naming the field."""
+    low, high = tuple(map(float, low)), tuple(map(float, high))
+    bins = tuple(int(b) for b in np.atleast_1d(bins))
+    if len(high) != len(low):
+        raise ParameterError(f"basis high: need one entry per state dimension ({len(low)}), "
+                             f"got {list(high)}")
+    if len(bins) != len(low):
+        raise ParameterError(f"basis bins: need one entry per state dimension ({len(low)}), "
+                             f"got {list(bins)}")
+    if any(b < 1 for b in bins):
+        raise ParameterError(f"basis bins: need >= 1 per dimension, got {list(bins)}")
+    if any(not lo < hi for lo, hi in zip(low, high, strict=True)):
+        raise ParameterError(f"basis low: need low < high per dimension, got low {list(low)}, "
+                             f"high {list(high)}")
+    return low, high, bins
+
+
+def _dense(basis: Basis, s: np.ndarray) -> np.ndarray:
+    """Dense phi(s) ``(n, F)`` from ``basis.active``."""
+    idx, weight = basis.active(s)
+    phi = np.zeros((len(idx), basis.n_features))
+    np.add.at(phi, (np.arange(len(idx))[:, None], idx), weight)
+    return phi
+
+
+def linear_values(basis: Basis, table: np.ndarray, s: np.ndarray,
+                  offset: np.ndarray | int = 0) -> np.ndarray:
+    """``sum_i weight_i(s) table[offset + idx_i(s)]`` per state: theta^T phi(s) of a linear map.
+
+    ``table`` (rows, ...) holds the weights of one or several maps one after the other
+    (a learner's or a policy's F rows start at ``offset``, one per state row, or one for
+    all).  One cell of weight 1 is a row look-up: the tabular hot path, exactly as before.
+    """
+    if isinstance(basis, TabularBasis):
+        return table.take(offset + basis.index(s), axis=0)
+    idx, weight = basis.active(s)
+    rows = table.take(np.asarray(offset)[..., None] + idx, axis=0)  # (n, n_active, ...)
+    return np.einsum("ij,ij...->i...", weight, rows)
 
 
 def cell_means(cells: np.ndarray, values: np.ndarray, n_cells: int,
@@ -118,3 +198,145 @@ def cell_means(cells: np.ndarray, values: np.ndarray, n_cells: int,
                       for j in range(columns.shape[1])], axis=1)
     means = np.divide(total, count, out=np.full(total.shape, float(empty)), where=count > 0)
     return means.reshape(n_cells, *values.shape[1:])
+
+
+@dataclass(frozen=True)
+class TileBasis:
+    """Tile coding: ``tilings`` offset grids over the box, one active tile in each.
+
+    Each tiling is a grid of tiles of the width of ``bins[k]`` equal bins of
+    ``[low[k], high[k]]``, with ``bins[k] + 1`` tiles along dimension k so that the
+    displaced grid still covers the box.  Tiling t is displaced by the asymmetric
+    offset ``frac(t (2k + 1) / T)`` of a tile width along dimension k (Sutton &
+    Barto 2018 §9.5.4: displacement vector (1, 3, 5, ...)), toward ``low``: its
+    tile edges lie at ``low + (j - frac(t (2k + 1) / T)) * width``.  A state
+    activates exactly one tile per tiling, with weight 1 (binary features, so
+    that COPDAC-Q's step sizes divided by T move mu(s) as far as the tabular
+    basis's do, docs/design.md §8.5).  States outside the box (and NaN) fall in
+    the edge tiles the box's own edge states use.
+
+    Feature index: ``t * prod(bins + 1) + ravel(tile)`` (row-major over dimensions).
+
+    Parameters
+    ----------
+    low, high : (d_s,) corners of the box.
+    bins : (d_s,) tile widths per dimension: ``(high - low) / bins``.
+    tilings : T, the number of offset grids.
+
+    Examples
+    --------
+    >>> basis = TileBasis(low=(0.0, 0.0), high=(1.0, 1.0), bins=(2, 2), tilings=2)
+    >>> basis.active(np.array([[0.3, 0.8]]))[0].tolist()
+    [[1, 14]]
+    """
+
+    low: tuple[float, ...]
+    high: tuple[float, ...]
+    bins: tuple[int, ...]
+    tilings: int = 8
+
+    kind = "tiles"
+
+    def __post_init__(self) -> None:
+        if int(self.tilings) < 1:
+            raise ParameterError(f"basis tilings: need >= 1, got {self.tilings}")
+        low, high, bins = _checked_box(self.low, self.high, self.bins)
+        T = int(self.tilings)
+        for name, value in (("low", low), ("high", high), ("bins", bins), ("tilings", T)):
+            object.__setattr__(self, name, value)
+        nb = np.asarray(bins)
+        k = np.arange(len(bins))
+        # frac(t (2k + 1) / T), exact: the offsets are multiples of 1 / T
+        offset = (np.arange(T)[:, None] * (2 * k + 1) % T) / T  # (T, d_s)
+        object.__setattr__(self, "_offset", offset)
+        object.__setattr__(self, "_low", np.asarray(low))
+        object.__setattr__(self, "_scale", nb / (np.asarray(high) - np.asarray(low)))
+        # the last tile a box state reaches: the extra tile only where the grid is displaced
+        object.__setattr__(self, "_top", np.where(offset > 0, nb, nb - 1).astype(np.float64))
+        strides = np.cumprod((1, *(nb[:0:-1] + 1)))[::-1].astype(np.int64)
+        object.__setattr__(self, "_strides", strides)
+        object.__setattr__(self, "_first", np.arange(T, dtype=np.int64) * int(np.prod(nb + 1)))
+
+    @property
+    def n_features(self) -> int:
+        """T * prod(bins + 1) tiles."""
+        return self.tilings * int(np.prod(np.asarray(self.bins) + 1))
+
+    @property
+    def n_active(self) -> int:
+        """One tile per tiling."""
+        return self.tilings
+
+    def active(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The tile of each tiling ``(n, T)`` (tiling order), weight 1 each."""
+        u = (np.asarray(s, dtype=np.float64) - self._low) * self._scale
+        tile = u[:, None, :] + self._offset  # (n, T, d_s) in tile widths of each tiling
+        np.fmax(tile, 0.0, out=tile)  # as TabularBasis.index: NaN goes to the first tile
+        np.fmin(tile, self._top, out=tile)
+        idx = tile.astype(np.int64) @ self._strides + self._first
+        return idx, np.ones(idx.shape)
+
+    def features(self, s: np.ndarray) -> np.ndarray:
+        """``(n, n_features)`` binary phi(s), T ones per row."""
+        return _dense(self, s)
+
+    def centers(self) -> np.ndarray:
+        """``(prod(bins * T), d_s)`` the centres of the common refinement of the tilings:
+        cells ``width / T`` wide (every tile edge lies on that lattice), each inside one
+        tile of every tiling."""
+        fine = TabularBasis(self.low, self.high, tuple(b * self.tilings for b in self.bins))
+        return fine.centers()
+
+    def to_data(self) -> dict:
+        """Plain data for an artifact."""
+        return {"kind": self.kind, "low": list(self.low), "high": list(self.high),
+                "bins": list(self.bins), "tilings": self.tilings}
+
+    @classmethod
+    def from_data(cls, data: dict) -> TileBasis:
+        """Inverse of :meth:`to_data`."""
+        return cls(tuple(data["low"]), tuple(data["high"]), tuple(data["bins"]),
+                   int(data["tilings"]))
+
+
+# every basis kind, by the name saved with it (DPGParams.basis chooses one)
+BASES: dict[str, type] = {"tabular": TabularBasis, "tiles": TileBasis}
+
+
+def basis_from_data(data: dict) -> Basis:
+    """The basis saved by ``to_data`` (no ``"kind"``: a tabular basis saved before kinds)."""
+    kind = data.get("kind", "tabular")
+    if kind not in BASES:
+        raise ParameterError(f"basis kind: expected one of {list(BASES)}, got {kind!r}")
+    return BASES[kind].from_data(data)
+
+
+RIDGE = 1e-6  # ridge_fit's penalty, per state a feature sees on average
+
+
+def ridge_fit(basis: Basis, states: np.ndarray, values: np.ndarray,
+              ridge: float = RIDGE) -> np.ndarray:
+    """Least squares from phi(states) to ``values`` with a small ridge penalty, ``(F, ...)``.
+
+    Solves ``(Phi^T Phi + lambda I) theta = Phi^T values`` on the (F, F) normal
+    equations, built by scatter from the active features.  ``lambda = ridge`` x the mean
+    diagonal of ``Phi^T Phi`` (the mean number of states per feature): small enough to
+    leave the fit unchanged where the data decide it, and it picks the smallest weights
+    where they do not (a feature no state activates gets 0; tile coding's weights are
+    only defined up to constants traded between tilings).  Memory F^2 (1352 features:
+    15 MB).
+    """
+    values = np.asarray(values, dtype=np.float64)
+    columns = values[:, None] if values.ndim == 1 else values
+    idx, weight = basis.active(states)
+    F = basis.n_features
+    pair = (idx[:, :, None] * F + idx[:, None, :]).ravel()
+    gram = np.bincount(pair, weights=(weight[:, :, None] * weight[:, None, :]).ravel(),
+                       minlength=F * F).reshape(F, F)
+    flat, w = idx.ravel(), weight.ravel()
+    rhs = np.stack([np.bincount(flat, weights=w * np.repeat(columns[:, j], idx.shape[1]),
+                                minlength=F) for j in range(columns.shape[1])], axis=1)
+    lam = ridge * max(float(np.trace(gram)) / F, 1.0)
+    gram[np.diag_indices(F)] += lam
+    theta = np.linalg.solve(gram, rhs)
+    return theta.reshape(F, *values.shape[1:])

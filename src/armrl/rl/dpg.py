@@ -1,7 +1,8 @@
-"""COPDAC-Q deterministic policy gradient on a tabular basis (Silver et al. 2014; thesis
+"""COPDAC-Q deterministic policy gradient on a linear basis (Silver et al. 2014; thesis
 eq. 2.11-2.13, docs/design.md §8), for many learners in lockstep.
 
-Per learner, with phi(s) the one-hot cell of s (so grad_theta mu(s) = phi(s)):
+Per learner, with phi(s) the basis's sparse features of s (so grad_theta mu(s) =
+phi(s); the thesis's one-hot cell, or tile coding, :mod:`armrl.rl.basis`):
 
     mu(s)    = theta^T phi(s)                                   linear policy
     Q(s, a)  = (a - mu(s))^T (w^T phi(s)) + v^T phi(s)          compatible critic + baseline
@@ -16,10 +17,17 @@ that many updates while the critic learns (eq. 2.13 is skipped; eq. 2.12 and the
 baseline are not): a zero critic's first estimates are noise, and they pull a learner
 that starts from a good policy (gradient biasing, Fig. 6.1) away from it.
 
+On a basis of ``n_active`` active features per state the three step sizes are divided
+by ``n_active`` (Sutton & Barto 2018 §9.5.4): with weight-1 features an update then
+moves mu(s), Q(s, a) and V(s) as far as it does on the one-hot grid, so one setting
+means the same on every basis (the tabular basis has ``n_active = 1``: unchanged).
+
 ``a`` is the exploratory action *before* the environment clips it (docs/design.md
 §8.4: the clipped one biases ``a - mu(s)`` when mu saturates, and theta runs
-away); theta is clamped to the action bounds.  Truncation is not
-termination: a truncated step still bootstraps.
+away); theta is clamped to the action bounds divided by ``n_active``, so that
+mu(s), a sum of ``n_active`` weight-1 entries, stays inside the bounds at every state
+(the tabular basis: theta itself clamped to the bounds, as in the thesis).  Truncation
+is not termination: a truncated step still bootstraps.
 """
 
 from __future__ import annotations
@@ -31,8 +39,8 @@ import numpy as np
 
 from armrl.envs.core import ArmrlEnv
 from armrl.errors import ParameterError
-from armrl.params import Interval
-from armrl.rl.basis import TabularBasis
+from armrl.params import Choice, Interval
+from armrl.rl.basis import BASES, Basis, TabularBasis, linear_values
 
 
 @dataclass(frozen=True)
@@ -46,8 +54,13 @@ class DPGParams:
     alpha_w : critic step size (default: the domain's).
     alpha_v : baseline step size (default: the domain's).
     sigma : standard deviation of the Gaussian exploration noise (default: the domain's).
-    bins : bins per state dimension of the tabular basis (default: the domain's).
-    clamp_theta : keep theta inside the action bounds.
+    bins : bins per state dimension of the basis (default: the domain's); with tiles,
+        the tile width is one bin.
+    clamp_theta : keep theta inside the action bounds (divided by the number of active
+        features, so that mu(s) stays inside them).
+    basis : the state basis: ``tabular`` (the thesis's one-hot grid) or ``tiles`` (tile
+        coding, beyond the thesis; step sizes are divided by the number of tilings).
+    tilings : the number of offset tilings of the tiles basis.
     """
 
     gamma: float | None = None
@@ -57,10 +70,13 @@ class DPGParams:
     sigma: float | None = None
     bins: tuple[int, ...] | None = None
     clamp_theta: bool = True
+    basis: str = "tabular"
+    tilings: int = 8
 
     constraints: ClassVar = {"gamma": Interval(0.0, 1.0), "alpha_theta": Interval(0.0),
                              "alpha_w": Interval(0.0), "alpha_v": Interval(0.0),
-                             "sigma": Interval(0.0)}
+                             "sigma": Interval(0.0), "basis": Choice(tuple(BASES)),
+                             "tilings": Interval(1)}
 
     def resolve(self, env: ArmrlEnv) -> dict[str, Any]:
         """Every setting, with the domain's defaults filled in."""
@@ -73,11 +89,27 @@ class DPGParams:
                                  f"{env.state_names}, got {list(out['bins'])}")
         out["bins"] = tuple(int(b) for b in out["bins"])
         out["clamp_theta"] = self.clamp_theta
+        out["basis"] = self.basis
+        if self.basis == "tiles":
+            out["tilings"] = int(self.tilings)
+        make_basis(out)  # a bad basis fails here, before any learning
         return out
 
 
+def make_basis(cfg: dict[str, Any]) -> Basis:
+    """The basis of resolved settings (:meth:`DPGParams.resolve`)."""
+    box = (cfg["basis_low"], cfg["basis_high"], cfg["bins"])
+    if cfg.get("basis", "tabular") == "tiles":
+        return BASES["tiles"](*box, cfg["tilings"])
+    return BASES[cfg.get("basis", "tabular")](*box)
+
+
 class CopdacQ:
-    """The weights of ``n_learners`` COPDAC-Q learners on one tabular basis.
+    """The weights of ``n_learners`` COPDAC-Q learners on one basis.
+
+    Learner l's weights of feature f are row ``l * F + f`` of flat views, so one index
+    reaches every (learner, feature); a step's features are what :meth:`encode` returns
+    (the tabular basis's cells, ``(L,)``; else ``active``'s ``(idx, weight)``).
 
     Attributes
     ----------
@@ -86,7 +118,7 @@ class CopdacQ:
     updates : (n_learners,) updates each learner has made (``actor_warmup`` counts them).
     """
 
-    def __init__(self, basis: TabularBasis, n_learners: int, action_low: np.ndarray,
+    def __init__(self, basis: Basis, n_learners: int, action_low: np.ndarray,
                  action_high: np.ndarray, *, gamma: float, alpha_theta: float, alpha_w: float,
                  alpha_v: float, clamp_theta: bool = True, actor_warmup: int = 0) -> None:
         self.basis = basis
@@ -105,24 +137,40 @@ class CopdacQ:
         self._theta = self.theta.reshape(-1, d_a)
         self._w = self.w.reshape(-1, d_a)
         self._v = self.v.reshape(-1)
+        self._one_hot = isinstance(basis, TabularBasis)
 
-    def mu(self, cells: np.ndarray, learners: np.ndarray | None = None) -> np.ndarray:
+    def encode(self, s: np.ndarray) -> Any:
+        """The features of states ``(L, d_s)``, one row per learner, as :meth:`update`
+        takes them."""
+        return self.basis.index(s) if self._one_hot else self.basis.active(s)
+
+    def mu(self, cells: Any, learners: np.ndarray | None = None) -> np.ndarray:
         """Deterministic actions ``(n, d_a)`` of the given learners (default: one row
-        per learner) in the given cells."""
+        per learner) at the given features (:meth:`encode`)."""
         rows = self._offset if learners is None else learners * self.basis.n_features
-        return self._theta.take(rows + cells, axis=0)
+        if self._one_hot:
+            return self._theta.take(rows + cells, axis=0)
+        idx, weight = cells
+        return np.einsum("ij,ijk->ik", weight, self._theta.take(rows[:, None] + idx, axis=0))
 
-    def update(self, cells: np.ndarray, a: np.ndarray, r: np.ndarray, cells2: np.ndarray,
+    def act(self, s: np.ndarray) -> np.ndarray:
+        """mu(s) of each learner at its own state (row l: learner l)."""
+        return linear_values(self.basis, self._theta, s, self._offset)
+
+    def update(self, cells: Any, a: np.ndarray, r: np.ndarray, cells2: Any,
                terminated: np.ndarray, active: np.ndarray) -> np.ndarray:
         """One COPDAC-Q step for every learner (inactive ones unchanged); returns delta.
 
         Parameters
         ----------
-        cells, cells2 : (L,) basis cells of s and s'.
+        cells, cells2 : the features of s and s' (:meth:`encode`; the tabular basis's
+            (L,) cells).
         a : (L, d_a) exploratory actions before clipping.
         r : (L,) rewards; terminated : (L,) no bootstrap where True.
         active : (L,) learners whose episode is still running.
         """
+        if not self._one_hot:
+            return self._update_sparse(cells, a, r, cells2, terminated, active)
         at, at2 = self._offset + cells, self._offset + cells2
         mu, w = self._theta.take(at, axis=0), self._w.take(at, axis=0)
         q = ((a - mu) * w).sum(axis=1) + self._v.take(at)
@@ -136,4 +184,30 @@ class CopdacQ:
         self._theta[at] = theta
         self._w[at] = w + (self.alpha_w * delta)[:, None] * (a - mu)
         self._v[at] += self.alpha_v * delta
+        return delta
+
+    def _update_sparse(self, cells: tuple, a: np.ndarray, r: np.ndarray, cells2: tuple,
+                       terminated: np.ndarray, active: np.ndarray) -> np.ndarray:
+        """:meth:`update` on ``n_active`` weighted features: the same step, with phi(s)
+        the weighted active features and the step sizes divided by ``n_active``."""
+        (idx, weight), (idx2, weight2) = cells, cells2
+        m = idx.shape[1]
+        at = self._offset[:, None] + idx  # (L, m) flat rows
+        theta, w = self._theta.take(at, axis=0), self._w.take(at, axis=0)  # (L, m, d_a)
+        mu = np.einsum("ij,ijk->ik", weight, theta)
+        w_phi = np.einsum("ij,ijk->ik", weight, w)  # w^T phi(s): (L, d_a)
+        q = ((a - mu) * w_phi).sum(axis=1) + (weight * self._v.take(at)).sum(axis=1)
+        v2 = (weight2 * self._v.take(self._offset[:, None] + idx2)).sum(axis=1)
+        bootstrap = np.where(terminated, 0.0, v2)  # no bootstrap at the end
+        delta = np.where(active, r + self.gamma * bootstrap - q, 0.0)
+        self.updates += active
+        actor = active & (self.updates > self.actor_warmup)
+        # scattered with np.add.at: right even if a state activated a feature twice
+        step = (self.alpha_theta / m * actor)[:, None] * w_phi  # eq. 2.13: w before its update
+        np.add.at(self._theta, at, weight[:, :, None] * step[:, None, :])
+        if self.clamp_theta:
+            self._theta[at] = np.clip(self._theta[at], self.low / m, self.high / m)
+        step = (self.alpha_w / m * delta)[:, None] * (a - mu)
+        np.add.at(self._w, at, weight[:, :, None] * step[:, None, :])
+        np.add.at(self._v, at, (self.alpha_v / m * delta)[:, None] * weight)
         return delta

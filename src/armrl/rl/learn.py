@@ -27,8 +27,8 @@ import numpy as np
 from armrl.envs.core import STARTS, ArmrlEnv
 from armrl.errors import ParameterError
 from armrl.params import Choice, Interval, Pattern
-from armrl.rl.basis import TabularBasis
-from armrl.rl.dpg import CopdacQ, DPGParams
+from armrl.rl.basis import Basis, linear_values
+from armrl.rl.dpg import CopdacQ, DPGParams, make_basis
 from armrl.rl.hooks import Hook, LearnStep
 from armrl.rl.policies import LinearPolicy
 from armrl.rl.rollout import Evaluation, evaluate
@@ -122,7 +122,7 @@ class LearnResult:
         snapshot), ``cycle``, and its re-evaluated ``mean_return`` / ``success_rate``.
     """
 
-    basis: TabularBasis
+    basis: Basis
     settings: dict[str, Any]
     mean_return: np.ndarray
     success_rate: np.ndarray
@@ -276,8 +276,8 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
 
 
 def _agent(env: ArmrlEnv, params: LearnParams, cfg: dict[str, Any]) -> CopdacQ:
-    """``params.learners`` zero-initialised learners (Alg. 6.1 step 2) on the domain's basis."""
-    basis = TabularBasis(cfg["basis_low"], cfg["basis_high"], cfg["bins"])
+    """``params.learners`` zero-initialised learners (Alg. 6.1 step 2) on the settings' basis."""
+    basis = make_basis(cfg)
     return CopdacQ(basis, params.learners, env.action_space.low, env.action_space.high,
                    gamma=cfg["gamma"], alpha_theta=cfg["alpha_theta"], alpha_w=cfg["alpha_w"],
                    alpha_v=cfg["alpha_v"], clamp_theta=cfg["clamp_theta"],
@@ -288,7 +288,7 @@ def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
                       hooks: Sequence[Hook]) -> np.ndarray:
     """One exploratory episode per learner with COPDAC-Q updates; returns steps taken."""
     s = batch.reset(start=start)
-    cells = agent.basis.index(s)
+    cells = agent.encode(s)
     active = np.ones(batch.n, dtype=bool)
     steps = np.zeros(batch.n)
     noise_shape = (batch.n, len(env.action_names))
@@ -297,7 +297,7 @@ def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
         s2, r, terminated, truncated, applied = batch.step(a)
         if reward is not None:
             r = reward(s, applied)  # the learning reward sees the action actually applied
-        cells2 = agent.basis.index(s2)
+        cells2 = agent.encode(s2)
         # a non-finite next state (a diverged gym env) ends the bootstrap like a terminal
         agent.update(cells, a, r, cells2, terminated | ~np.isfinite(s2).all(axis=1), active)
         step = LearnStep(s, applied, r, s2, terminated, active)
@@ -310,21 +310,21 @@ def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
     return steps
 
 
-def _evaluate_policies(env: ArmrlEnv, basis: TabularBasis, theta: np.ndarray, episodes: int,
+def _evaluate_policies(env: ArmrlEnv, basis: Basis, theta: np.ndarray, episodes: int,
                        rng: np.random.Generator, start: str) -> Evaluation:
     """Each linear policy of ``theta`` (P, F, d_a) on ``episodes`` episodes, all in one
     batch; the outcomes come back as (P, episodes) arrays."""
     slot = np.repeat(np.arange(len(theta)), episodes)  # episode -> policy
     offset = slot * basis.n_features
-    flat = theta.reshape(-1, theta.shape[-1])  # one index per (policy, cell)
+    flat = theta.reshape(-1, theta.shape[-1])  # one index per (policy, feature)
     ev = evaluate(env, None, len(slot), rng, start=start, width=len(slot),
-                  act_rows=lambda s, rows: flat[offset[rows] + basis.index(s)])
+                  act_rows=lambda s, rows: linear_values(basis, flat, s, offset[rows]))
     shape = (len(theta), episodes)
     return Evaluation(ev.returns.reshape(shape), ev.success.reshape(shape),
                       ev.steps.reshape(shape))
 
 
-def _champion(env: ArmrlEnv, basis: TabularBasis, kept: Snapshots, theta_final: np.ndarray,
+def _champion(env: ArmrlEnv, basis: Basis, kept: Snapshots, theta_final: np.ndarray,
               last_cycle: int, episodes: int, rng: np.random.Generator,
               start: str) -> dict[str, Any]:
     """Evaluate every learner's best and final policy on ``episodes`` more episodes (one

@@ -16,7 +16,15 @@ from typing import Protocol
 import numpy as np
 
 from armrl.io.artifacts import load_typed, save_artifact
-from armrl.rl.basis import TabularBasis, cell_means
+from armrl.rl.basis import (
+    BASES,
+    Basis,
+    TabularBasis,
+    basis_from_data,
+    cell_means,
+    linear_values,
+    ridge_fit,
+)
 from armrl.trees import Forest, Tree, argmax_action, reachable_leaves
 
 
@@ -32,26 +40,29 @@ class Policy(Protocol):
 
 @dataclass(frozen=True)
 class LinearPolicy:
-    """mu(s) = theta^T phi(s) on a tabular basis (docs/design.md §8, Alg. 6.5's pi_tabular).
+    """mu(s) = theta^T phi(s) on a basis (docs/design.md §8, Alg. 6.5's pi_tabular).
+
+    Saved as type ``"linear_<basis kind>"`` (``"linear_tabular"``, ``"linear_tiles"``).
 
     Parameters
     ----------
-    basis : the state basis phi.
+    basis : the state basis phi (:mod:`armrl.rl.basis`).
     theta : (n_features, d_a) weights.
     critic : optionally the learner's COPDAC-Q critic when the policy was kept,
         ``{"w": (n_features, d_a), "v": (n_features,)}`` (for ``learn --bias-critic``).
     """
 
-    basis: TabularBasis
+    basis: Basis
     theta: np.ndarray
     critic: dict | None = None
 
     def act(self, s: np.ndarray) -> np.ndarray:
-        """mu(s): the weight row of each state's cell (phi is one-hot)."""
-        return self.theta[self.basis.index(s)]
+        """mu(s): the weighted sum of the active features' weight rows (on the tabular
+        basis, the row of the state's cell)."""
+        return linear_values(self.basis, np.asarray(self.theta), s)
 
     def to_data(self) -> dict:
-        data = {"type": "linear_tabular", "basis": self.basis.to_data(),
+        data = {"type": f"linear_{self.basis.kind}", "basis": self.basis.to_data(),
                 "theta": np.asarray(self.theta, dtype=np.float64)}
         if self.critic is not None:
             data["critic"] = {k: np.asarray(v, dtype=np.float64) for k, v in self.critic.items()}
@@ -59,16 +70,20 @@ class LinearPolicy:
 
     @classmethod
     def from_data(cls, data: dict) -> LinearPolicy:
-        return cls(TabularBasis.from_data(data["basis"]), np.asarray(data["theta"]),
+        return cls(basis_from_data(data["basis"]), np.asarray(data["theta"]),
                    data.get("critic"))
 
 
-def linearize_policy(basis: TabularBasis, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
+def linearize_policy(basis: Basis, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
     """Alg. 6.5: theta = least squares from phi(states) to the actions, (n_features, d_a).
 
-    phi is one-hot, so each cell's weight is the mean action of its states;
-    a cell without states gets 0 (the minimum-norm solution)."""
-    return cell_means(basis.index(states), actions, basis.n_features)
+    On the tabular basis phi is one-hot, so each cell's weight is the mean action of its
+    states; a cell without states gets 0 (the minimum-norm solution).  On any other basis:
+    :func:`armrl.rl.basis.ridge_fit`, least squares with a small ridge penalty that picks
+    the smallest weights where the states leave them free (a tile no state hits: 0)."""
+    if isinstance(basis, TabularBasis):
+        return cell_means(basis.index(states), actions, basis.n_features)
+    return ridge_fit(basis, states, actions)
 
 
 class TreePolicy:
@@ -123,7 +138,8 @@ def greedy_action(model: Tree | Forest, S: np.ndarray, bounds: np.ndarray, rule:
 
 # every policy kind is registered here, so that load_policy reads any policy file
 # whatever else the caller has imported
-POLICY_TYPES: dict[str, type] = {"linear_tabular": LinearPolicy, "q_tree": TreePolicy}
+POLICY_TYPES: dict[str, type] = {**{f"linear_{kind}": LinearPolicy for kind in BASES},
+                                  "q_tree": TreePolicy}
 
 
 def save_policy(path: str | os.PathLike, policy: Policy, params: dict | None = None) -> str:

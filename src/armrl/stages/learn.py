@@ -103,7 +103,7 @@ def _plain(settings: dict) -> dict:
 
 STAGE = StageSpec(
     name="learn",
-    help="Learn policies with COPDAC-Q deterministic policy gradient (tabular basis).",
+    help="Learn policies with COPDAC-Q deterministic policy gradient (one-hot or tile basis).",
     params=LearnParams,
     run=run,
     outputs=OUTPUTS,

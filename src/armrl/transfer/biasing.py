@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from armrl.rl.basis import TabularBasis
+from armrl.rl.basis import Basis
 from armrl.rl.dpg import CopdacQ
 from armrl.rl.hooks import Hook, LearnStep
 from armrl.rl.policies import LinearPolicy, Policy, linearize_policy
@@ -39,16 +39,17 @@ def gradient_biasing(theta: np.ndarray, theta_m: np.ndarray, lam: np.ndarray) ->
     return theta + lam[:, None, None] * (theta_m - theta)
 
 
-def policy_weights(policy: Policy, basis: TabularBasis) -> np.ndarray:
+def policy_weights(policy: Policy, basis: Basis) -> np.ndarray:
     """theta_M of a policy on the learners' basis: its own weights if it is a linear
-    policy on that basis, else LINEARIZE-POLICY (Alg. 6.5) over the cell centres."""
+    policy on that basis, else LINEARIZE-POLICY (Alg. 6.5) over the basis's centres (the
+    cell centres; for tiles, those of the tilings' common refinement)."""
     if isinstance(policy, LinearPolicy) and policy.basis == basis:
         return np.array(policy.theta, dtype=float)
     centers = basis.centers()
     return linearize_policy(basis, centers, np.asarray(policy.act(centers), dtype=float))
 
 
-def policy_critic(policy: Policy, basis: TabularBasis) -> dict | None:
+def policy_critic(policy: Policy, basis: Basis) -> dict | None:
     """The critic (``w``, ``v``) kept with a policy, if it has one on ``basis``."""
     same = getattr(policy, "basis", None) == basis
     return getattr(policy, "critic", None) if same else None
