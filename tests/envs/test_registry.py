@@ -32,3 +32,14 @@ def test_bad_parameters_name_the_field(name, params, message):
 def test_bad_param_string():
     with pytest.raises(ParameterError, match="expected KEY=VALUE"):
         parse_param_strings(["pole_mass"])
+
+
+def test_describe_envs_lists_every_environment_and_its_parameters():
+    from armrl.envs import ENVS, describe_envs
+
+    text = describe_envs()
+    for name, entry in ENVS.items():
+        assert f"{name}: {entry.help}" in text
+        for p in entry.params:
+            assert f"    {p.name} ({p.type.__name__}, default {p.default!r}): " in text
+    assert text.splitlines()[-1].startswith("gym:<id>:")
