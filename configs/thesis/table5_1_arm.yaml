@@ -3,7 +3,7 @@
 # transitions; s_r random transitions (uniform random starts, 10-step episodes);
 # a CT-CSIRL reward (Ch. 4) from 10 synthetic demonstrations (synth_logs ->
 # preprocess) and 3000 random transitions; FQI on random + expert samples
-# relabelled with the IRL reward; pi_tree and pi_tabular evaluated on the true
+# relabelled with the IRL reward; pi_tree and pi_linear evaluated on the true
 # reward (100 episodes).  bench/table5.py runs this protocol over several sample
 # sets (true reward and CT-CSIRL reward) beside Ernst's FQI.
 run: table5_1_arm
@@ -50,4 +50,4 @@ stages:
   - name: eval_tabular
     uses: evaluate
     params: {episodes: 100}
-    inputs: {policy: fqi.pi_tabular}
+    inputs: {policy: fqi.pi_linear}

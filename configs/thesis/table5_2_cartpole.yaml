@@ -3,7 +3,7 @@
 # transitions; 2000 random transitions (uniform random starts, 10-step episodes);
 # FQI (N_init 20, N_FQI 5) on both with the true reward (cart-pole's reward is
 # known: the thesis's Fig. 4.1 IRL rewards are for discrete cart-pole); pi_tree
-# and pi_tabular evaluated on the true reward (100 episodes).
+# and pi_linear evaluated on the true reward (100 episodes).
 # bench/table5.py runs this protocol over several sample sets beside Ernst's FQI.
 run: table5_2_cartpole
 description: continuous FQI on cart-pole (Table 5.2), true reward
@@ -30,4 +30,4 @@ stages:
   - name: eval_tabular
     uses: evaluate
     params: {episodes: 100}
-    inputs: {policy: fqi.pi_tabular}
+    inputs: {policy: fqi.pi_linear}

@@ -76,7 +76,7 @@ def test_fqi_converges_to_the_known_q_star_of_a_chain():
     np.testing.assert_allclose(q_max(out.model, np.array([[0.0], [1.0]]), [[-1, 1]]),
                                [0.9, 1.0], atol=1e-3)
     assert np.all(out.pi_tree.act(np.array([[0.0], [1.0]])) > 0)  # always step right
-    assert np.all(out.pi_tabular.theta[:2] > 0)
+    assert np.all(out.pi_linear.theta[:2] > 0)
 
 
 def test_the_bottleneck_of_5_2_3_and_expert_samples_that_fix_it():
@@ -127,7 +127,7 @@ def test_same_samples_and_seed_give_the_same_policies_byte_for_byte(tmp_path, en
     p = FQIParams(n_init=2, n_fqi=3, min_leaf=1, ensemble=ensemble)
     a = fitted_q_iteration(samples, env, p, np.random.default_rng(7))
     b = fitted_q_iteration(samples, env, p, np.random.default_rng(7))
-    for name in ("pi_tree", "pi_tabular"):
+    for name in ("pi_tree", "pi_linear"):
         save_policy(tmp_path / f"a_{name}.joblib", getattr(a, name))
         save_policy(tmp_path / f"b_{name}.joblib", getattr(b, name))
         assert (tmp_path / f"a_{name}.joblib").read_bytes() == \
@@ -169,10 +169,10 @@ def test_the_data_rule_acts_with_the_mean_sample_action_of_the_best_leaf():
     assert out.pi_tree.rule == "data"
     np.testing.assert_array_equal(out.pi_tree.act(s), data)
     # Alg. 6.5 on the data rule's actions: each cell's weight is their mean
-    cells = out.pi_tabular.basis.index(np.concatenate([samples.s, samples.s2]))
+    cells = out.pi_linear.basis.index(np.concatenate([samples.s, samples.s2]))
     acts = out.pi_tree.act(np.concatenate([samples.s, samples.s2]))
     for c in np.unique(cells):
-        assert out.pi_tabular.theta[c, 0] == pytest.approx(acts[cells == c, 0].mean())
+        assert out.pi_linear.theta[c, 0] == pytest.approx(acts[cells == c, 0].mean())
 
 
 def test_leaf_actions_are_per_leaf_means_and_nan_where_empty():

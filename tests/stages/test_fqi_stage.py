@@ -26,7 +26,7 @@ def test_fqi_command_writes_both_policies_that_evaluate_accepts(tmp_path):
     assert list(cols["phase"]) == ["init"] * 3 + ["fqi"] * 3
     summary = json.loads((tmp_path / "fqi/summary.json").read_text())
     assert summary["transitions"] == 600 and summary["gamma"] == 0.99
-    for name in ("pi_tree", "pi_tabular"):
+    for name in ("pi_tree", "pi_linear"):
         ev = invoke("evaluate", *env, "--policy", tmp_path / f"fqi/{name}.joblib",
                     "--episodes", 3, "--json")
         assert ev.exit_code == 0 and "mean_return" in json.loads(ev.output)
@@ -61,7 +61,7 @@ def test_fqi_as_a_manifest_stage(tmp_path):
                       {"name": "fqi", "params": {"n_init": 2, "n_fqi": 1},
                        "inputs": {"samples": "random.transitions"}},
                       {"name": "check", "uses": "evaluate", "params": {"episodes": 5},
-                       "inputs": {"policy": "fqi.pi_tabular"}}]}
+                       "inputs": {"policy": "fqi.pi_linear"}}]}
     (tmp_path / "m.yaml").write_text(yaml.safe_dump(doc))
     report = run(tmp_path / "m.yaml")
     assert report.ran == ["m1/random", "m1/fqi", "m1/check"], report.failed

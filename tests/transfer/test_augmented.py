@@ -110,7 +110,7 @@ def test_own_reward_labels_the_matched_samples_and_solves_once_per_transition(mo
 
     def fake_fqi(samples, env, params, rng, reward=None):
         labels.append(reward)
-        return type("R", (), {"pi_tabular": LinearPolicy(basis, np.ones((9, 1)))})()
+        return type("R", (), {"pi_linear": LinearPolicy(basis, np.ones((9, 1)))})()
 
     monkeypatch.setattr(augmented, "fitted_q_iteration", fake_fqi)
     aug = augmented.Augmentation(env, library=Lib(), biasing=Biasing(1, 0.1, 0.0),

@@ -103,10 +103,12 @@ class ArmrlEnv:
     def dpg_defaults(self) -> dict[str, Any]:
         """Per-domain COPDAC-Q defaults that learn (docs/design.md): step sizes
         ``alpha_theta``, ``alpha_w``, ``alpha_v``, exploration ``sigma``, and
-        the tabular basis (``bins``, ``basis_low``, ``basis_high``).
+        the state basis (``bins``, ``basis_low``, ``basis_high``; optionally ``basis``, a
+        kind of ``armrl.rl.basis.BASES``, and ``tilings`` for tiles: without them, the
+        one-hot grid).
 
-        The base gives a generic, untuned choice: 12 bins per state dimension
-        over the (finite) state bounds.
+        The base gives a generic, untuned choice: the one-hot grid of 12 bins per
+        state dimension over the (finite) state bounds.
         """
         low, high = self.observation_space.low, self.observation_space.high
         if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):

@@ -42,6 +42,9 @@ from armrl.errors import ParameterError
 from armrl.params import Choice, Interval
 from armrl.rl.basis import BASES, Basis, TabularBasis, linear_values
 
+BASIS_DEFAULTS = {"basis": "tabular", "tilings": 8}
+"""A domain's basis when its ``dpg_defaults`` names none: the thesis's one-hot grid."""
+
 
 @dataclass(frozen=True)
 class DPGParams:
@@ -59,8 +62,9 @@ class DPGParams:
     clamp_theta : keep theta inside the action bounds (divided by the number of active
         features, so that mu(s) stays inside them).
     basis : the state basis: ``tabular`` (the thesis's one-hot grid) or ``tiles`` (tile
-        coding, beyond the thesis; step sizes are divided by the number of tilings).
-    tilings : the number of offset tilings of the tiles basis.
+        coding, beyond the thesis; step sizes are divided by the number of tilings)
+        (default: the domain's).
+    tilings : the number of offset tilings of the tiles basis (default: the domain's).
     """
 
     gamma: float | None = None
@@ -70,8 +74,8 @@ class DPGParams:
     sigma: float | None = None
     bins: tuple[int, ...] | None = None
     clamp_theta: bool = True
-    basis: str = "tabular"
-    tilings: int = 8
+    basis: str | None = None
+    tilings: int | None = None
 
     constraints: ClassVar = {"gamma": Interval(0.0, 1.0), "alpha_theta": Interval(0.0),
                              "alpha_w": Interval(0.0), "alpha_v": Interval(0.0),
@@ -80,8 +84,9 @@ class DPGParams:
 
     def resolve(self, env: ArmrlEnv) -> dict[str, Any]:
         """Every setting, with the domain's defaults filled in."""
-        out = {**env.dpg_defaults(), "gamma": env.gamma}
-        for key in ("gamma", "alpha_theta", "alpha_w", "alpha_v", "sigma", "bins"):
+        out = {**BASIS_DEFAULTS, **env.dpg_defaults(), "gamma": env.gamma}
+        for key in ("gamma", "alpha_theta", "alpha_w", "alpha_v", "sigma", "bins", "basis",
+                    "tilings"):
             if getattr(self, key) is not None:
                 out[key] = getattr(self, key)
         if len(out["bins"]) != len(env.state_names):
@@ -89,9 +94,10 @@ class DPGParams:
                                  f"{env.state_names}, got {list(out['bins'])}")
         out["bins"] = tuple(int(b) for b in out["bins"])
         out["clamp_theta"] = self.clamp_theta
-        out["basis"] = self.basis
-        if self.basis == "tiles":
-            out["tilings"] = int(self.tilings)
+        if out["basis"] == "tiles":
+            out["tilings"] = int(out["tilings"])
+        else:
+            out.pop("tilings")
         make_basis(out)  # a bad basis fails here, before any learning
         return out
 
@@ -99,9 +105,9 @@ class DPGParams:
 def make_basis(cfg: dict[str, Any]) -> Basis:
     """The basis of resolved settings (:meth:`DPGParams.resolve`)."""
     box = (cfg["basis_low"], cfg["basis_high"], cfg["bins"])
-    if cfg.get("basis", "tabular") == "tiles":
+    if cfg["basis"] == "tiles":
         return BASES["tiles"](*box, cfg["tilings"])
-    return BASES[cfg.get("basis", "tabular")](*box)
+    return BASES[cfg["basis"]](*box)
 
 
 class CopdacQ:

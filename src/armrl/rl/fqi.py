@@ -4,7 +4,8 @@
     Alg. 5.4  T_0 on (s, a) of r + gamma * Q_init(s');
               for k in 1..N_FQI:    T_k on (s, a) of r + gamma * Q-MAX(T_{k-1}, s')
     pi_tree(s) = argmax_a T_last(s, a)   (exact over the tree's action intervals, §5.2.1)
-    pi_tabular = LINEARIZE-POLICY(phi, states, pi_tree(states))   (Alg. 6.5)
+    pi_linear = LINEARIZE-POLICY(phi, states, pi_tree(states))   (Alg. 6.5; the thesis's
+                pi_tabular when phi is its one-hot grid)
 
 The thesis's step 5 lost its gamma; it is restored.  A terminal transition
 has no bootstrap term; truncation is not termination.  ``N_FQI`` counts the
@@ -28,7 +29,8 @@ import numpy as np
 from armrl.envs.core import ArmrlEnv
 from armrl.io.transitions import Transitions
 from armrl.params import Choice, Interval
-from armrl.rl.basis import TabularBasis, cell_means
+from armrl.rl.basis import BASES, Basis, cell_means
+from armrl.rl.dpg import DPGParams, make_basis
 from armrl.rl.policies import LinearPolicy, TreePolicy, greedy_action, linearize_policy
 from armrl.trees import (
     Forest,
@@ -78,7 +80,9 @@ class FQIParams:
     tol_changed : stop early when at most this share of the samples' next states changed
         their greedy action (moved by more than 1% of the action range, ``CHANGED``) ...
     tol_residual : ... and the RMS Bellman residual is at most this.
-    bins : tabular basis of pi_tabular (default: the domain's learner basis).
+    basis, tilings, bins : the state basis of pi_linear (:class:`armrl.rl.dpg.DPGParams`'s
+        keys; default: the domain's learner basis, so that the learner reads pi_linear
+        on its own basis).
     n_jobs : workers fitting an ensemble's trees (same result for any value).
     """
 
@@ -92,6 +96,8 @@ class FQIParams:
     rule: str = "data"
     tol_changed: float = 0.0
     tol_residual: float = 0.0
+    basis: str | None = None
+    tilings: int | None = None
     bins: tuple[int, ...] | None = None
     n_jobs: int = 1
 
@@ -106,7 +112,13 @@ class FQIParams:
         "gamma": Interval(0.0, 1.0), "n_init": Interval(0), "n_fqi": Interval(0),
         "max_depth": Interval(1), "min_leaf": Interval(1), "ensemble": Interval(1),
         "split": Choice(("binary", "ternary")), "rule": Choice(("data", "midpoint", "uniform")),
-        "tol_changed": Interval(0.0, 1.0), "tol_residual": Interval(0.0), "n_jobs": Interval(1)}
+        "tol_changed": Interval(0.0, 1.0), "tol_residual": Interval(0.0), "n_jobs": Interval(1),
+        "basis": Choice(tuple(BASES)), "tilings": Interval(1)}
+
+    def linear_basis(self, env: ArmrlEnv) -> Basis:
+        """pi_linear's basis: the domain's learner basis with this run's overrides."""
+        return make_basis(DPGParams(basis=self.basis, tilings=self.tilings,
+                                    bins=self.bins).resolve(env))
 
 
 def leaf_actions(tree: Tree, X: np.ndarray, actions: np.ndarray) -> np.ndarray:
@@ -120,7 +132,7 @@ class FQIResult:
 
     model: Tree | Forest
     pi_tree: TreePolicy
-    pi_tabular: LinearPolicy
+    pi_linear: LinearPolicy
     log: dict[str, list] = field(default_factory=dict)
     settings: dict[str, Any] = field(default_factory=dict)
 
@@ -164,8 +176,7 @@ def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
         if k > 0 and changed <= params.tol_changed and \
                 log["bellman_residual"][-1] <= params.tol_residual:
             break
-    cfg = env.dpg_defaults()
-    basis = TabularBasis(cfg["basis_low"], cfg["basis_high"], params.bins or cfg["bins"])
+    basis = params.linear_basis(env)
     seed = int(rng.integers(2**31))
     leaf_action = leaf_actions(model, sa, a) if isinstance(model, Tree) else None
     pi_tree = TreePolicy(model, bounds, params.rule, seed, leaf_action)
@@ -173,7 +184,14 @@ def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
     theta = linearize_policy(basis, states, greedy_action(
         model, states, bounds, params.rule, np.random.default_rng(seed), leaf_action))
     return FQIResult(model, pi_tree, LinearPolicy(basis, theta), log,
-                     {"gamma": gamma, "bins": list(basis.bins), "iterations": len(log["phase"])})
+                     {"gamma": gamma, **basis_settings(basis), "iterations": len(log["phase"])})
+
+
+def basis_settings(basis: Basis) -> dict[str, Any]:
+    """What a run summary records of pi_linear's basis: its kind, bins (and tilings)."""
+    data = basis.to_data()
+    return {"basis": data["kind"], "bins": data["bins"],
+            **({"tilings": data["tilings"]} if "tilings" in data else {})}
 
 
 def changed_share(new: np.ndarray, old: np.ndarray, bounds: np.ndarray) -> float:

@@ -28,7 +28,7 @@ def run(ctx: StageContext) -> dict:
     meta = {**params_dict(ctx.params), "samples": [str(p) for p in paths],
             "reward": "true" if reward is None else str(reward)}
     save_policy(ctx.outputs["pi_tree"], result.pi_tree, meta)
-    save_policy(ctx.outputs["pi_tabular"], result.pi_tabular, meta)
+    save_policy(ctx.outputs["pi_linear"], result.pi_linear, meta)
     write_table(ctx.outputs["iterations"], result.log, meta=meta)
     summary = {"transitions": len(samples), "domain": env.name, "env_params": env.params,
                **result.settings, "time_s": float(np.sum(result.log["time_s"])),
@@ -48,10 +48,10 @@ def _render(summary: dict, ctx: StageContext) -> str:
 STAGE = StageSpec(
     name="fqi",
     help="Fitted Q-Iteration with continuous actions on regression trees (Ch. 5): pi_tree "
-         "and pi_tabular.",
+         "and pi_linear.",
     params=FQIParams,
     run=run,
-    outputs={"pi_tree": "pi_tree.joblib", "pi_tabular": "pi_tabular.joblib",
+    outputs={"pi_tree": "pi_tree.joblib", "pi_linear": "pi_linear.joblib",
              "iterations": "iterations.parquet", "summary": "summary.json"},
     inputs={"samples": InputSpec("transitions (repeatable: random and expert samples are "
                                  "joined)", many=True),
@@ -61,7 +61,7 @@ STAGE = StageSpec(
     command=Command(
         "fqi", output="*", output_kind="folder", render=_render,
         options={"n_jobs": ("--jobs", "-j")},
-        output_help="Folder for pi_tree.joblib, pi_tabular.joblib, iterations.parquet, "
+        output_help="Folder for pi_tree.joblib, pi_linear.joblib, iterations.parquet, "
                     "summary.json.",
         examples="""\
   armrl fqi --samples random.parquet --samples expert.parquet --reward reward.joblib \\

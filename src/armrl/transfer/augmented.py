@@ -209,7 +209,7 @@ class Augmentation(Hook):
             samples = world_samples(self.library, found)
             reward = samples.r
         result = fitted_q_iteration(samples, self.env, self.fqi, self.rng, reward=reward)
-        return policy_weights(result.pi_tabular, self.basis)
+        return policy_weights(result.pi_linear, self.basis)
 
     def _critic(self, found: Match) -> dict | None:
         """The critic kept with the matched task's policy, if asked for and on our basis."""

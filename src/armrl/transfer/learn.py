@@ -75,9 +75,9 @@ def _augmentation(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
                   reward: RewardFn | None, library: Library, biasing: Biasing
                   ) -> Augmentation:
     """The model-augmented learner's hook for ``params``' settings."""
-    cfg = params.resolve(env)  # the learners' gamma and basis bins, for the world's FQI
+    cfg = params.resolve(env)  # the learners' gamma and basis, for the world's FQI
     fqi = FQIParams(n_init=params.fqi_n_init, n_fqi=params.fqi_n_fqi, gamma=cfg["gamma"],
-                    bins=cfg["bins"])
+                    basis=cfg["basis"], tilings=cfg.get("tilings"), bins=cfg["bins"])
     own = _labeller(env, reward) if params.world_reward == "own" else None
     return Augmentation(env, library, biasing, fqi, schedule_steps(params.schedule), rng,
                         bias_critic=params.bias_critic, own_reward=own)
