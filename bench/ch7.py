@@ -16,7 +16,11 @@ half the plain learners' (thesis 13 vs 113), at most 0.6x for a source that
 does not itself solve the target; far source, final performance within 10% of
 plain; the augmented learner at most 3x the plain one's wall time.
 
-    python bench/ch7.py [--jobs 2] [--keep DIR]
+``--basis default`` drops the manifests' ``basis: tabular`` (the thesis's one-hot
+grid) so that every learner uses the arm's default basis (docs/learner.md); run the
+bench once per basis to print both.
+
+    python bench/ch7.py [--jobs 2] [--keep DIR] [--basis tabular|default]
 """
 
 from __future__ import annotations
@@ -64,9 +68,12 @@ def curve_means(curve: Path) -> tuple[float, float, float]:
             float(per.std(ddof=1) / np.sqrt(per.size)))
 
 
-def run_manifest(name: str, artifacts: Path, jobs: int) -> Path:
+def run_manifest(name: str, artifacts: Path, jobs: int, basis: str) -> Path:
     doc = yaml.safe_load((REPO / "configs" / "thesis" / name).read_text())
     doc["artifacts"] = str(artifacts)
+    if basis == "default":  # the thesis's grid is named per stage; the default is not
+        for stage in doc["stages"]:
+            (stage.get("params") or {}).pop("basis", None)
     path = artifacts / name
     artifacts.mkdir(parents=True, exist_ok=True)
     path.write_text(yaml.safe_dump(doc))
@@ -98,20 +105,22 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--keep", default=None, help="artifacts folder to keep (default tmp)")
+    parser.add_argument("--basis", choices=("tabular", "default"), default="tabular",
+                        help="the learners' basis: the thesis's grid or the arm's default")
     args = parser.parse_args()
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(args.keep or tmp)
-        seq = run_manifest("ch7_sequence.yaml", base, args.jobs)
-        zero = run_manifest("fig7_4_zero_start.yaml", base, args.jobs)
+        seq = run_manifest("ch7_sequence.yaml", base, args.jobs, args.basis)
+        zero = run_manifest("fig7_4_zero_start.yaml", base, args.jobs, args.basis)
         rows = {label: compare(seq, s, t, {"resistance": 3.0,
                                            "goal": float(t.split("_g")[1])})
                 for label, (s, t) in PAIRS.items()}
         rows["Fig. 7.4 zero state"] = compare(zero, "src_g0.1081", "tgt_g0.1017",
                                               {"resistance": 0.0, "goal": 0.1017,
                                                "start": "zero"})
-    print("Chapter 7: 20 augmented (library) vs 20 plain learners per target, CT-CSIRL "
-          "rewards, through armrl run")
+    print(f"Chapter 7: 20 augmented (library) vs 20 plain learners per target, CT-CSIRL "
+          f"rewards, through armrl run; {args.basis} basis")
     print(f"{'experiment':22s} {'source reuse':>14s} {'biased':>7s} {'r-score':>8s} "
           f"{'mean aug/plain':>16s} {'last 20 aug/plain (+-se)':>26s} "
           f"{'1st success aug/plain':>22s} {'wall aug/plain':>15s}")

@@ -20,8 +20,12 @@ comma-separated list of LearnParams settings (``""``: the defaults; e.g.
 learners and the source policies are shared.  ``--seed`` shifts every seed (fresh
 source sets and learners).
 
+``--basis`` chooses every learner's basis (sources and targets): ``tabular``, the
+thesis's one-hot grid, or ``default``, the arm's (docs/learner.md); run the bench once
+per basis to print both.
+
     python bench/fig6_1.py [--learners 120] [--source-sets 2] [--cycles 200]
-                           [--variant SETTINGS ...] [--seed 0]
+                           [--variant SETTINGS ...] [--seed 0] [--basis default|tabular]
 """
 
 from __future__ import annotations
@@ -78,15 +82,18 @@ def main() -> None:
     parser.add_argument("--variant", action="append", default=None,
                         help="LearnParams settings of the biased learners (repeatable)")
     parser.add_argument("--seed", type=int, default=0, help="shifts every seed")
+    parser.add_argument("--basis", choices=("default", "tabular"), default="default")
     args = parser.parse_args()
-    variants = {v or "defaults": parse_variant(v) for v in (args.variant or [""])}
+    basis = {} if args.basis == "default" else {"basis": args.basis}
+    variants = {v or "defaults": {**basis, **parse_variant(v)} for v in (args.variant or [""])}
     t0 = time.perf_counter()
     target = make_env("arm", resistance=3.0, goal=0.0792)
     rng = np.random.default_rng(args.seed)
-    base = learners(target, args.learners, args.cycles, seed=1 + 1000 * args.seed)
+    base = learners(target, args.learners, args.cycles, seed=1 + 1000 * args.seed, **basis)
     early, late = slice(0, min(100, args.cycles)), slice(max(0, args.cycles - 20), None)
     print(f"Fig. 6.1: target k 3.0 goal 0.0792; {args.learners} learners per condition x "
-          f"{args.cycles} cycles x 10 evaluation episodes; true reward; seed {args.seed}")
+          f"{args.cycles} cycles x 10 evaluation episodes; true reward; seed {args.seed}; "
+          f"{args.basis} basis")
     print(f"{'condition':44s} {'reuse on target':>16s} {'cycles 1-100':>13s} "
           f"{'gain [95% CI]':>24s} {'last 20':>9s} {'gain':>7s}")
     print(f"{'no biasing':44s} {'':>16s} {base[early].mean():13.1f} {'':>24s} "
@@ -96,7 +103,7 @@ def main() -> None:
     for s in range(args.source_sets):
         for label, goal in SOURCES.items():
             src = make_env("arm", resistance=3.0, goal=goal)
-            res = learn(src, LearnParams(learners=20, cycles=300, eval_episodes=5),
+            res = learn(src, LearnParams(learners=20, cycles=300, eval_episodes=5, **basis),
                         np.random.default_rng([100 + s + 1000 * args.seed, int(goal * 1e4)]))
             policy = res.best_policy()
             reuse = evaluate(target, policy.act, 200, np.random.default_rng(5)).summary()

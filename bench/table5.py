@@ -7,15 +7,19 @@ transitions (uniform random actions, uniform random starts, 10-step
 episodes) and s_e expert transitions (whole episodes of the expert).  On
 every set, on the same samples:
 
-* ``armrl.rl.fqi`` with one tree (the thesis) -> pi_tree, pi_tabular;
-* ``armrl.rl.fqi`` with ``ensemble=50`` -> pi_tree, pi_tabular;
+* ``armrl.rl.fqi`` with one tree (the thesis) -> pi_tree, pi_linear;
+* ``armrl.rl.fqi`` with ``ensemble=50`` -> pi_tree, pi_linear;
 * Ernst et al. (2005) FQI: scikit-learn's ``ExtraTreesRegressor`` (50 trees,
   ``min_samples_split=2``) on (s, a), the max over 11 evenly spaced actions,
   N_init + N_FQI + 1 iterations (as many backups as ours), greedy policy
   over the same 11 actions;
 * pi_random: uniform random actions.
 
-Every policy is scored on ``--episodes`` (100) evaluation episodes on the
+pi_linear is Alg. 6.5 onto the domain's default learner basis (tile coding,
+docs/learner.md); the same pi_tree linearised onto the thesis's one-hot grid
+(the thesis's pi_tabular) is printed beside it.  The experts learn on the
+one-hot grid (the thesis's Ch. 4 expert), so the samples are those of the
+thesis's protocol.  Every policy is scored on ``--episodes`` (100) evaluation episodes on the
 true reward; a cell is the mean over the sets, with the standard deviation
 and the range.  Rewards: the true reward (``--reward true``, the default) or,
 for the arm rows, a CT-CSIRL reward learnt from 10 synthetic demonstrations
@@ -44,6 +48,7 @@ from armrl.envs import make_env
 from armrl.io.transitions import concat_transitions
 from armrl.rl.fqi import FQIParams, fitted_q_iteration
 from armrl.rl.learn import LearnParams, learn
+from armrl.rl.policies import LinearPolicy, linearize_policy
 from armrl.rl.rollout import checked_act, evaluate, rollout_policy, sample_random
 
 # name: (domain, env params, s_r, s_e, N_init, N_FQI, thesis (pi_tree, pi_tabular, pi_random))
@@ -117,7 +122,8 @@ def train_expert(name: str, seed: int):
     """The Ch. 4 best policy: DPG on the true reward, its champion."""
     env = make_row_env(name)
     t0 = time.perf_counter()
-    res = learn(env, LearnParams(learners=20, cycles=EXPERT_CYCLES[env.name], eval_episodes=10),
+    res = learn(env, LearnParams(learners=20, cycles=EXPERT_CYCLES[env.name], eval_episodes=10,
+                                 basis="tabular"),
                 np.random.default_rng([seed, 1, list(ROWS).index(name)]))
     log(f"{name}: expert {res.champion['mean_return']:.1f} "
         f"({time.perf_counter() - t0:.0f} s)")
@@ -137,7 +143,7 @@ def ct_csirl_reward(name: str, seed: int):
     with tempfile.TemporaryDirectory() as tmp:
         synth_logs(f"{tmp}/raw", SynthLogsParams(goals=(params["goal"],),
                                                  resistances=(params["resistance"],),
-                                                 trials=10, seed=seed))
+                                                 trials=10), seed)
         demos, _ = preprocess(f"{tmp}/raw", PreprocessParams())
     random = sample_random(env, 3000, rngs[0])
     return fit_irl(demos, random, env, IRLParams(algorithm="ct-csirl", max_depth=20),
@@ -170,7 +176,9 @@ def one_set(name: str, k: int, expert, reward, episodes: int, seed: int,
         out[f"{label}_time"] = time.perf_counter() - t0
         out[f"{label}_iterations"] = len(res.log["phase"])
         out[f"{label}_tree"] = score(env, res.pi_tree, episodes, seeds[2])
-        out[f"{label}_tabular"] = score(env, res.pi_tabular, episodes, seeds[2])
+        out[f"{label}_linear"] = score(env, res.pi_linear, episodes, seeds[2])
+        out[f"{label}_tabular"] = score(env, thesis_linear(env, samples, res.pi_tree),
+                                        episodes, seeds[2])
     t0 = time.perf_counter()
     ernst = ernst_fqi(samples, r, env.gamma, n_init + n_fqi + 1, env.action_space.low[0],
                       env.action_space.high[0], int(seeds[3] % 2**31))
@@ -182,6 +190,13 @@ def one_set(name: str, k: int, expert, reward, episodes: int, seed: int,
     log(f"{name} set {k}: " + ", ".join(f"{key} {v:.1f}" for key, v in out.items()
                                          if isinstance(v, float)))
     return out
+
+
+def thesis_linear(env, samples, pi_tree) -> LinearPolicy:
+    """pi_tree linearised (Alg. 6.5) onto the thesis's one-hot grid: its pi_tabular."""
+    basis = FQIParams(basis="tabular").linear_basis(env)
+    states = np.concatenate([samples.s, samples.s2])
+    return LinearPolicy(basis, linearize_policy(basis, states, pi_tree.act(states)))
 
 
 def cell(values) -> str:
@@ -213,12 +228,14 @@ def print_tables(rows: dict[str, list[dict]], experts: dict, ensemble: bool,
                       f"{thesis[0]:.1f} / {thesis[1]:.1f} / {thesis[2]:.1f}"),
                      ("pi_random", cell([s["random"] for s in sets])),
                      ("one tree   pi_tree", cell([s["single_tree"] for s in sets])),
-                     ("one tree   pi_tabular", cell([s["single_tabular"] for s in sets]))]
+                     ("one tree   pi_linear", cell([s["single_linear"] for s in sets])),
+                     ("one tree   pi_tabular (thesis basis)",
+                      cell([s["single_tabular"] for s in sets]))]
             ens_sets = [s for s in sets if "ensemble_tree" in s]
             if ensemble:
                 lines += [(f"ensemble {ENSEMBLE} pi_{w} ({len(ens_sets)} sets)",
                            cell([s[f"ensemble_{w}"] for s in ens_sets]) if ens_sets else "not run")
-                          for w in ("tree", "tabular")]
+                          for w in ("tree", "linear", "tabular")]
             lines.append(("Ernst ExtraTrees(50), 11 actions", cell([s["ernst"] for s in sets])))
             if ensemble and ens_sets and len(ens_sets) < len(sets):
                 lines.append((f"Ernst on the ensemble's {len(ens_sets)} sets",
@@ -226,14 +243,22 @@ def print_tables(rows: dict[str, list[dict]], experts: dict, ensemble: bool,
             for label, text in lines:
                 print(f"  {label:38s} {text}")
             rnd = np.mean([s["random"] for s in sets])
+            lin = np.mean([s["single_linear"] for s in sets])
             tab = np.mean([s["single_tabular"] for s in sets])
-            verdicts[f"{name}: one-tree pi_tabular - pi_random >= 100"] = (tab - rnd, tab - rnd
-                                                                           >= 100)
+            verdicts[f"{name}: one-tree pi_linear - pi_random >= 150"] = (lin - rnd, lin - rnd
+                                                                          >= 150)
             if domain == "cartpole":
-                verdicts[f"{name}: one-tree pi_tabular >= 180"] = (tab, tab >= 180)
+                verdicts[f"{name}: one-tree pi_linear >= thesis-basis pi_tabular"] = (
+                    lin - tab, lin >= tab)
+            if ens_sets and domain == "arm":
+                tree = np.mean([s["ensemble_tree"] for s in ens_sets])
+                ens = np.mean([s["ensemble_linear"] for s in ens_sets])
+                gap = abs(ens - tree) / abs(tree)
+                verdicts[f"{name}: ensemble pi_linear within 25% of its pi_tree"] = (
+                    gap, gap <= 0.25)
             if ens_sets:
                 ern = np.mean([s["ernst"] for s in ens_sets])
-                for which in ("tree", "tabular"):
+                for which in ("tree", "linear"):
                     ens = np.mean([s[f"ensemble_{which}"] for s in ens_sets])
                     gap = abs(ens - ern) / abs(ern)
                     verdicts[f"{name}: ensemble pi_{which} within 5% of Ernst "

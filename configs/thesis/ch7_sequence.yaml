@@ -29,7 +29,7 @@ stages:
     inputs: {expert: demos.transitions, random: random.transitions}
   - name: source
     uses: learn
-    params: {learners: 20, cycles: 500, eval_episodes: 5}
+    params: {basis: tabular, learners: 20, cycles: 500, eval_episodes: 5}
     inputs: {reward: irl.reward}
     tasks: [src1_g0.0792, src2_g0.0528, src3_g0.1017]
   - name: rollout
@@ -44,7 +44,7 @@ stages:
     tasks: [src1_g0.0792, src2_g0.0528, src3_g0.1017]
   - name: augmented
     uses: learn
-    params: &target {learners: 20, cycles: 100, eval_episodes: 10}
+    params: &target {basis: tabular, learners: 20, cycles: 100, eval_episodes: 10}
     inputs: {reward: irl.reward, library: prev/models.library}
     tasks: [tgt1_g0.0726, tgt2_g0.0726, tgt3_g0.0528]
   - name: plain

@@ -14,7 +14,7 @@ tasks:
   - {name: m2.0, params: {pole_mass: 2.0, discrete: true}}
 stages:
   - name: expert
-    params: {learners: 20, cycles: 100, eval_episodes: 10, n: 3000}
+    params: {basis: tabular, learners: 20, cycles: 100, eval_episodes: 10, n: 3000}
   - name: random
     uses: sample
     params: {n: 3000, episode_steps: 10}
@@ -32,7 +32,7 @@ stages:
     inputs: {expert: expert.transitions, random: random.transitions}
   - name: learn_t
     uses: learn
-    params: &learners {learners: 20, cycles: 20, eval_episodes: 10}
+    params: &learners {basis: tabular, learners: 20, cycles: 20, eval_episodes: 10}
     inputs: {reward: irl_t.reward}
   - name: learn_d
     uses: learn

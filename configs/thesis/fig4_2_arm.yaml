@@ -66,7 +66,7 @@ stages:
     inputs: {expert: demos.transitions, random: random.transitions}
   - name: learn_ct
     uses: learn
-    params: &learners {learners: 20, cycles: 500, eval_episodes: 10}
+    params: &learners {basis: tabular, learners: 20, cycles: 500, eval_episodes: 10}
     inputs: {reward: irl.reward}
   - name: learn_true
     uses: learn

@@ -17,12 +17,12 @@ tasks:
 stages:
   - name: source
     uses: learn
-    params: {learners: 20, cycles: 300, eval_episodes: 5}
+    params: {basis: tabular, learners: 20, cycles: 300, eval_episodes: 5}
     tasks: [g0.0726, g0.0528, g0.1017]
   - name: no_biasing
     uses: learn
-    params: &target {learners: 40, cycles: 200, eval_episodes: 10, w_input: 0.01,
-                     w_decay: 0.001}
+    params: &target {basis: tabular, learners: 40, cycles: 200, eval_episodes: 10,
+                     w_input: 0.01, w_decay: 0.001}
     tasks: [target_g0.0792]
   - name: near
     uses: learn

@@ -23,7 +23,7 @@ stages:
     inputs: {expert: demos.transitions, random: random.transitions}
   - name: source
     uses: learn
-    params: {learners: 20, cycles: 300, eval_episodes: 3, start: zero}
+    params: {basis: tabular, learners: 20, cycles: 300, eval_episodes: 3, start: zero}
     inputs: {reward: irl.reward}
     tasks: [src_g0.1081]
   - name: rollout
@@ -38,7 +38,7 @@ stages:
     tasks: [src_g0.1081]
   - name: augmented
     uses: learn
-    params: &target {learners: 20, cycles: 300, eval_episodes: 3, start: zero}
+    params: &target {basis: tabular, learners: 20, cycles: 300, eval_episodes: 3, start: zero}
     inputs: {reward: irl.reward, library: prev/models.library}
     tasks: [tgt_g0.1017]
   - name: plain

@@ -35,12 +35,12 @@ stages:
     params: {algorithm: ct-csirl, max_depth: 20}
     inputs: {expert: demos.transitions, random: irl_random.transitions}
   - name: expert
-    params: {learners: 20, cycles: 500, eval_episodes: 10}
+    params: {basis: tabular, learners: 20, cycles: 500, eval_episodes: 10}
   - name: random
     uses: sample
     params: {episode_steps: 10}
   - name: fqi
-    params: {max_depth: 30}
+    params: {basis: tabular, max_depth: 30}
     inputs: {samples: random.transitions, more_samples: expert.transitions,
              reward: irl.reward}
   - name: eval_tree

@@ -16,12 +16,12 @@ tasks:
   - {name: m2.0, params: {pole_mass: 2.0}}
 stages:
   - name: expert
-    params: {learners: 20, cycles: 100, eval_episodes: 10, n: 1000}
+    params: {basis: tabular, learners: 20, cycles: 100, eval_episodes: 10, n: 1000}
   - name: random
     uses: sample
     params: {n: 2000, episode_steps: 10}
   - name: fqi
-    params: {n_init: 20, n_fqi: 5, max_depth: 30}
+    params: {basis: tabular, n_init: 20, n_fqi: 5, max_depth: 30}
     inputs: {samples: random.transitions, more_samples: expert.transitions}
   - name: eval_tree
     uses: evaluate

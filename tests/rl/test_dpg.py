@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from armrl.envs import make_env
+from armrl.envs.arm import ArmEnv
 from armrl.errors import ParameterError
 from armrl.rl.basis import TabularBasis, TileBasis
 from armrl.rl.dpg import CopdacQ, DPGParams, make_basis
@@ -206,6 +207,28 @@ def test_the_basis_is_a_setting():
         build_params(LearnParams, {"basis": "tiles", "tilings": 0}, "learn")
     with pytest.raises(ParameterError, match="basis"):
         build_params(LearnParams, {"basis": "rbf"}, "learn")
+
+
+class WideTilesArm(ArmEnv):
+    """An arm whose defaults name tiles, with their own bins and actor step size."""
+
+    def dpg_defaults(self):
+        return {**super().dpg_defaults(), "basis": "tiles",
+                "bases": {"tiles": {"bins": (6, 6), "alpha_theta": 0.01}}}
+
+
+def test_a_domains_default_basis_brings_its_own_settings_and_tabular_stays_the_thesis_grid():
+    env = WideTilesArm(resistance=3.0, goal=0.0726)
+    cfg = DPGParams().resolve(env)
+    assert (cfg["basis"], cfg["bins"], cfg["tilings"], cfg["alpha_theta"]) == \
+        ("tiles", (6, 6), 8, 0.01)
+    assert cfg["alpha_w"] == 0.1  # not overridden per basis: the domain's
+    thesis = DPGParams(basis="tabular").resolve(env)
+    assert (thesis["bins"], thesis["alpha_theta"]) == ((12, 12), 0.003)
+    assert "tilings" not in thesis and "bases" not in thesis
+    mine = DPGParams(bins=(5, 4), tilings=2, alpha_theta=0.5).resolve(env)
+    assert (mine["basis"], mine["bins"], mine["tilings"], mine["alpha_theta"]) == \
+        ("tiles", (5, 4), 2, 0.5)  # what the user gives wins over both layers
 
 
 @pytest.mark.slow

@@ -23,6 +23,7 @@ from armrl.irl.logistic import fit_logistic
 from armrl.irl.scores import GaussianTreeScore, ProbabilityScore, action_index
 from armrl.params import Choice, Interval
 from armrl.rl.basis import TabularBasis
+from armrl.rl.dpg import DPGParams, make_basis
 from armrl.rl.reward import LinearReward, TreeReward
 from armrl.trees import TreeParams, fit_tree
 
@@ -37,9 +38,9 @@ class Context:
     rng: np.random.Generator
 
     def basis(self) -> TabularBasis:
-        """The domain's learner basis (D-CSIRL with tabular features)."""
-        d = self.env.dpg_defaults()
-        return TabularBasis(d["basis_low"], d["basis_high"], d["bins"])
+        """The domain's one-hot learner grid (D-CSIRL with tabular features), whatever the
+        domain's default basis."""
+        return make_basis(DPGParams(basis="tabular").resolve(self.env))
 
 
 @dataclass(frozen=True)

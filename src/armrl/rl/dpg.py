@@ -43,7 +43,12 @@ from armrl.params import Choice, Interval
 from armrl.rl.basis import BASES, Basis, TabularBasis, linear_values
 
 BASIS_DEFAULTS = {"basis": "tabular", "tilings": 8}
-"""A domain's basis when its ``dpg_defaults`` names none: the thesis's one-hot grid."""
+"""A domain's basis when its ``dpg_defaults`` names none: the thesis's one-hot grid.
+
+A domain's ``dpg_defaults`` may name its default ``basis`` and, under ``"bases"``,
+settings per basis kind that override the rest when that kind is used (e.g. wider tiles
+than the one-hot grid's cells: ``{"bases": {"tiles": {"bins": (8, 8)}}}``), so that
+``basis: tabular`` always gives the thesis's grid."""
 
 
 @dataclass(frozen=True)
@@ -84,9 +89,12 @@ class DPGParams:
 
     def resolve(self, env: ArmrlEnv) -> dict[str, Any]:
         """Every setting, with the domain's defaults filled in."""
-        out = {**BASIS_DEFAULTS, **env.dpg_defaults(), "gamma": env.gamma}
-        for key in ("gamma", "alpha_theta", "alpha_w", "alpha_v", "sigma", "bins", "basis",
-                    "tilings"):
+        defaults = dict(env.dpg_defaults())
+        per_basis = defaults.pop("bases", {})
+        basis = self.basis or defaults.get("basis", BASIS_DEFAULTS["basis"])
+        out = {**BASIS_DEFAULTS, **defaults, **per_basis.get(basis, {}), "basis": basis,
+               "gamma": env.gamma}
+        for key in ("gamma", "alpha_theta", "alpha_w", "alpha_v", "sigma", "bins", "tilings"):
             if getattr(self, key) is not None:
                 out[key] = getattr(self, key)
         if len(out["bins"]) != len(env.state_names):
