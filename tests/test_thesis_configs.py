@@ -1,0 +1,26 @@
+"""The thesis's reproductions (configs/thesis) learn on the thesis's basis."""
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from armrl.stages import STAGES
+
+THESIS = Path(__file__).resolve().parents[1] / "configs" / "thesis"
+LEARNER_STAGES = {name for name, spec in STAGES.items() if "basis" in
+                  getattr(spec.params, "__dataclass_fields__", {})}
+
+
+def test_the_stages_with_a_learner_basis_are_learn_expert_and_fqi():
+    assert LEARNER_STAGES == {"learn", "expert", "fqi"}
+
+
+@pytest.mark.parametrize("path", sorted(THESIS.glob("*.yaml")), ids=lambda p: p.name)
+def test_every_thesis_learner_names_the_one_hot_grid(path):
+    """The default basis is the domain's (tile coding on the arm); a reproduction of the
+    thesis must say ``basis: tabular`` itself (docs/learner.md)."""
+    doc = yaml.safe_load(path.read_text())
+    for stage in doc["stages"]:
+        if stage.get("uses", stage["name"]) in LEARNER_STAGES:
+            assert (stage.get("params") or {}).get("basis") == "tabular", stage["name"]
