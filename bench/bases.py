@@ -8,11 +8,15 @@ over seeds of the mean over learners and tasks.  Settings: ``tabular`` (the
 domain's bins), ``tiles`` with T = 8 on the domain's bins, and ``tiles`` on
 two thirds of them (wider tiles: more generalisation).
 
+``default`` is the domain's registered default, whatever it is.  ``--setting``
+(repeatable) adds a row of LearnParams settings, e.g. ``basis=tiles,bins=8x20``.
+
 Used to choose each domain's default basis (``--seeds 0 1 2``) and to confirm
 the choice on fresh seeds (``--seeds 3 4 5 6 7``).
 
     python bench/bases.py [--domains arm cartpole cartpole-discrete mountaincar]
-                          [--seeds 0 1 2] [--only tabular tiles]
+                          [--seeds 0 1 2] [--only tabular tiles default]
+                          [--setting KEY=VALUE,... ...]
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ import time
 import numpy as np
 
 from armrl.envs import make_env
+from armrl.rl.dpg import DPGParams
 from armrl.rl.learn import LearnParams, learn
 
 # domain -> (tasks as env params, cycles); the arm's two hardest goals at k = 3.0
@@ -37,15 +42,28 @@ DOMAINS = {
 }
 
 
-def settings(env) -> dict[str, dict]:
-    bins = tuple(env.dpg_defaults()["bins"])
+def settings(env, extra: list[str]) -> dict[str, dict]:
+    bins = tuple(DPGParams(basis="tabular").resolve(env)["bins"])
     wide = tuple(max(2, round(b * 2 / 3)) for b in bins)
-    return {"tabular": {"basis": "tabular", "bins": bins},
+    rows = {"default": {},
+            "tabular": {"basis": "tabular"},
             "tiles": {"basis": "tiles", "tilings": 8, "bins": bins},
             f"tiles {'x'.join(map(str, wide))}": {"basis": "tiles", "tilings": 8, "bins": wide}}
+    return {**rows, **{text: parse_setting(text) for text in extra}}
 
 
-def run(domain: str, seeds: list[int], only: list[str] | None) -> None:
+def parse_setting(text: str) -> dict:
+    """``"basis=tiles,bins=8x20,alpha_theta=0.1"`` -> LearnParams keyword arguments."""
+    out = {}
+    for item in filter(None, text.split(",")):
+        key, _, value = item.partition("=")
+        out[key] = (tuple(int(b) for b in value.split("x")) if key == "bins" else
+                    value if key == "basis" else float(value) if "." in value or "e" in value
+                    else int(value))
+    return out
+
+
+def run(domain: str, seeds: list[int], only: list[str] | None, extra: list[str]) -> None:
     tasks, cycles = DOMAINS[domain]
     name = "cartpole" if domain.startswith("cartpole") else domain
     envs = [make_env(name, **task) for task in tasks]
@@ -54,8 +72,8 @@ def run(domain: str, seeds: list[int], only: list[str] | None) -> None:
           f"seeds {seeds}; mean over learners and tasks, +- std over seeds")
     print(f"{'setting':18s} {'last ' + str(k):>16s} {'success':>8s} {'first ' + str(k):>16s} "
           f"{'s/run':>6s}")
-    for label, kw in settings(envs[0]).items():
-        if only and kw["basis"] not in only:
+    for label, kw in settings(envs[0], extra).items():
+        if only and label not in only and label not in extra:
             continue
         last, first, succ, wall = [], [], [], []
         for seed in seeds:
@@ -80,10 +98,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--domains", nargs="+", default=list(DOMAINS), choices=list(DOMAINS))
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
-    parser.add_argument("--only", nargs="+", choices=("tabular", "tiles"))
+    parser.add_argument("--only", nargs="+", help="rows to run, by label")
+    parser.add_argument("--setting", action="append", default=[],
+                        help="an extra row of LearnParams settings (repeatable)")
     args = parser.parse_args()
     for domain in args.domains:
-        run(domain, args.seeds, args.only)
+        run(domain, args.seeds, args.only, args.setting)
 
 
 if __name__ == "__main__":

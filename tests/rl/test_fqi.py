@@ -246,3 +246,24 @@ def test_pi_tree_round_trips_with_its_leaf_actions_and_old_artifacts_still_load(
     del data["leaf_action"]  # written before the data rule: acts with the midpoint
     old = TreePolicy.from_data(data)
     np.testing.assert_array_equal(old.act(s), argmax_action(out.model, s, [[-1, 1]]))
+
+
+def test_pi_linear_is_alg_6_5_on_the_chosen_basis():
+    """pi_linear: least squares from phi(s, s') to pi_tree's actions on the basis the
+    parameters name (default: the domain's learner basis), recorded in the settings."""
+    from armrl.rl.basis import TileBasis, ridge_fit
+
+    env, samples = chain_samples(ALL)
+    p = FQIParams(n_init=0, n_fqi=2, min_leaf=1, basis="tiles", bins=(2,), tilings=2)
+    out = fitted_q_iteration(samples, env, p, np.random.default_rng(0))
+    basis = out.pi_linear.basis
+    assert basis == TileBasis((-0.5,), (2.5,), (2,), 2)  # the domain's box
+    states = np.concatenate([samples.s, samples.s2])
+    np.testing.assert_allclose(out.pi_linear.theta,
+                               ridge_fit(basis, states, out.pi_tree.act(states)))
+    assert (out.settings["basis"], out.settings["bins"], out.settings["tilings"]) == \
+        ("tiles", [2], 2)
+    default = fitted_q_iteration(samples, env, FQIParams(n_init=0, n_fqi=2, min_leaf=1),
+                                 np.random.default_rng(0))
+    assert isinstance(default.pi_linear.basis, TabularBasis)  # the chain names no basis
+    assert default.settings["basis"] == "tabular" and "tilings" not in default.settings

@@ -35,6 +35,23 @@ def test_fqi_command_writes_both_policies_that_evaluate_accepts(tmp_path):
         assert smp.exit_code == 0
 
 
+def test_fqi_linearises_onto_the_basis_its_options_name(tmp_path):
+    invoke("sample", "--env", "arm", "--n", 300, "-o", tmp_path / "random.parquet")
+    result = invoke("fqi", "--samples", tmp_path / "random.parquet", "--n-init", 1,
+                    "--n-fqi", 1, "--basis", "tiles", "--tilings", 4, "--bins", "6,5",
+                    "-o", tmp_path / "fqi", "--json")
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert (summary["basis"], summary["bins"], summary["tilings"]) == ("tiles", [6, 5], 4)
+    from armrl.rl.policies import load_policy
+
+    policy = load_policy(tmp_path / "fqi/pi_linear.joblib")
+    assert policy.basis.kind == "tiles" and policy.basis.n_features == 4 * 7 * 6
+    bad = invoke("fqi", "--samples", tmp_path / "random.parquet", "--tilings", 0,
+                 "-o", tmp_path / "bad")
+    assert bad.exit_code == 2 and "--tilings" in bad.stderr and not (tmp_path / "bad").exists()
+
+
 def test_fqi_refuses_unknown_own_rewards_and_recomputes_the_true_ones_by_default(tmp_path):
     invoke("sample", "--env", "arm", "--n", 100, "-o", tmp_path / "t.parquet")
     table = pq.read_table(tmp_path / "t.parquet")

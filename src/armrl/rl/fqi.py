@@ -80,9 +80,10 @@ class FQIParams:
     tol_changed : stop early when at most this share of the samples' next states changed
         their greedy action (moved by more than 1% of the action range, ``CHANGED``) ...
     tol_residual : ... and the RMS Bellman residual is at most this.
-    basis, tilings, bins : the state basis of pi_linear (:class:`armrl.rl.dpg.DPGParams`'s
-        keys; default: the domain's learner basis, so that the learner reads pi_linear
-        on its own basis).
+    basis : the state basis of pi_linear, ``tabular`` or ``tiles`` (default: the domain's
+        learner basis, so that a learner reads pi_linear on its own basis).
+    tilings : the number of offset tilings of a tiles basis (default: the domain's).
+    bins : bins per state dimension of pi_linear's basis (default: the domain's).
     n_jobs : workers fitting an ensemble's trees (same result for any value).
     """
 
