@@ -1,7 +1,7 @@
 """The compiled extra-trees path grows the generic builder's tree, node for node."""
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from armrl.trees import TreeParams, builder, fit_tree
@@ -35,6 +35,9 @@ def assert_same_nodes(tree, nodes, X):
 
 
 @settings(max_examples=25, deadline=None)
+@example(seed=10000, n=68, k=1, min_leaf=1, max_depth=None, max_features=None, ties=True)
+@example(seed=10000, n=66, k=1, min_leaf=1, max_depth=None, max_features=None, ties=True)
+@example(seed=8012, n=218, k=1, min_leaf=1, max_depth=None, max_features=None, ties=False)
 @given(
     seed=st.integers(0, 10_000),
     n=st.integers(2, 400),

@@ -26,8 +26,15 @@ from armrl.trees.splitter import SPLITTERS, bin_edges, segment_best
 from armrl.trees.tree import LEAF, ROLES, UNDEFINED, Tree
 
 TIE_TOL = 1e-12
-"""A later candidate (next feature, or ternary after binary) must beat the best so far by
-this relative margin: equal splits up to rounding keep the first (fewer children)."""
+"""The tie-break rule of split search, shared by the generic builder and the compiled
+extra-trees (:mod:`~armrl.trees.extra`): a later candidate (next feature, or ternary after
+binary) replaces the best so far only if its score exceeds it by more than
+``TIE_TOL * max(|best|, scale)``, ``scale`` the node's score scale (SSE: its sum of squared
+centred labels, :attr:`Level.tie_scale`; other criteria: 0).  Equal splits up to rounding
+keep the first (lowest feature, fewer children).  The scale matters where the best score
+is 0 up to rounding (a split that leaves both children at the node's mean, common on tied
+labels): a margin relative to ``|best|`` alone then compares rounding noise, which the two
+builders' different summation orders round differently."""
 
 
 def fit_tree(
@@ -220,11 +227,12 @@ def _best_splits(
         ok &= np.argsort(np.argsort(keys, axis=1), axis=1) < max_features
     random = isinstance(splitter, SPLITTERS["random"])
     u = rng.random((n_seg, d)) if random else None
+    scale = np.zeros(n_seg) if level.tie_scale is None else level.tie_scale
     for f, cands, scores in splitter.splits(
         XT, orders, level.phi, seg_start, seg_of, ok, u, crit.score
     ):
         top, arg = segment_best(scores, cands.seg, n_seg)
-        margin = np.where(np.isfinite(best), TIE_TOL * np.abs(best), 0.0)
+        margin = np.where(np.isfinite(best), TIE_TOL * np.maximum(np.abs(best), scale), 0.0)
         better = np.flatnonzero(top > best + margin)
         if len(better):
             best[better] = top[better]

@@ -41,6 +41,9 @@ class Level:
     """(m, n) per-sample statistics, filled on the active samples."""
     centre: dict
     """Per-node centring of this level (arrays with one row per node)."""
+    tie_scale: np.ndarray | None = None
+    """(n_seg,) per node, the unit of the scores' rounding (the margin of ``builder.TIE_TOL``);
+    None: each node's best score so far."""
 
 
 @dataclass
@@ -113,8 +116,12 @@ class SSE(Criterion):
         phi = getattr(self, "_phi", None)
         if phi is None:
             phi = self._phi = np.ones((1 + k, len(self.Y)))
-        phi[1:, samples] = (y - _repeat(mean, seg_start)).T
-        return Level(phi, {"mean": mean})
+        centred = y - _repeat(mean, seg_start)
+        phi[1:, samples] = centred.T
+        # The node's sum of squares, the largest score of any split of it: scores are rounded
+        # on this scale, and a zero-gain split (tied labels) scores rounding noise near 0.
+        sst = np.add.reduceat(np.sum(centred**2, axis=1), seg_start[:-1])
+        return Level(phi, {"mean": mean}, sst)
 
     def score(self, kids: list[np.ndarray], ctx: SplitContext) -> np.ndarray:
         # SSE reduction = sum over children of (sum of centred y)^2 / n.

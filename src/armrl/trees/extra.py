@@ -52,7 +52,8 @@ def _random_splits(Xs, Ys, seg_start, allowed, u, means, min_leaf, tie_tol,
     and the size of its "<" child.
 
     Two passes over a node's rows: the feature ranges (hence the thresholds), then
-    every feature's "<" child count and centred label sums.
+    every feature's "<" child count and centred label sums (and the node's sum of squares,
+    the scale of the tie margin: ``builder.TIE_TOL`` states the rule).
     """
     d, k = Xs.shape[1], Ys.shape[1]
     lo, hi, t = np.empty(d), np.empty(d), np.empty(d)
@@ -72,9 +73,11 @@ def _random_splits(Xs, Ys, seg_start, allowed, u, means, min_leaf, tie_tol,
             if not t[f] > lo[f]:
                 t[f] = hi[f]
         n_left[:], left[:], total[:] = 0, 0.0, 0.0
+        sst = 0.0
         for p in range(a, b):
             for j in range(k):
                 total[j] += Ys[p, j] - means[s, j]
+                sst += (Ys[p, j] - means[s, j]) ** 2
             for f in range(d):
                 if Xs[p, f] < t[f]:
                     n_left[f] += 1
@@ -89,7 +92,7 @@ def _random_splits(Xs, Ys, seg_start, allowed, u, means, min_leaf, tie_tol,
             score, n_ge = 0.0, n - n_left[f]
             for j in range(k):
                 score += left[f, j] ** 2 / n_left[f] + (total[j] - left[f, j]) ** 2 / n_ge
-            margin = tie_tol * abs(best) if np.isfinite(best) else 0.0
+            margin = tie_tol * max(abs(best), sst) if np.isfinite(best) else 0.0
             if score > best + margin:
                 best = score
                 feat[s] = f

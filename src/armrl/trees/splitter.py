@@ -309,16 +309,19 @@ class RandomSplitter:
                     phi_sorted = np.take(phi, orders[f], axis=1)
                     yield f, cands, score(*prefix_kids(phi_sorted, cands, seg_start))
             return
-        # All features at once: (d, A) values in node order, segment sums by prefix sums.
+        # All features at once: (d, A) values in node order, "<" sums by segment reductions.
+        # Not by differences of a level-wide prefix sum: the "<" parts of centred statistics
+        # do not return to 0 at node ends, so such a prefix grows over the level and its
+        # rounding swamps a small node's scores (the tie margin, builder.TIE_TOL, is the
+        # node's own scale).
         order = orders[0]
         xs = np.take(XT, order, axis=1)
         starts = seg_start[:-1]
         lo, hi = np.minimum.reduceat(xs, starts, axis=1), np.maximum.reduceat(xs, starts, axis=1)
         thr = draw_threshold(lo, hi, u.T)
         phi_g = np.take(phi, order, axis=1)
-        prefix = np.zeros((len(xs), phi.shape[0], len(order) + 1))
-        np.cumsum((xs < thr[:, seg_of])[:, None, :] * phi_g[None], axis=2, out=prefix[..., 1:])
-        below = prefix[..., seg_start[1:]] - prefix[..., starts]  # (d, m, n_seg); row 0: count
+        below = np.add.reduceat(  # (d, m, n_seg); row 0: count
+            (xs < thr[:, seg_of])[:, None, :] * phi_g[None], starts, axis=2)
         total = np.add.reduceat(phi_g, starts, axis=1)
         n_left, n = below[:, 0], total[0]
         m = self.min_leaf
