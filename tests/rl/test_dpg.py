@@ -127,7 +127,8 @@ def test_tabular_learners_give_the_same_bytes_as_before_the_basis_seam():
     """The digest was made by the learner before bases other than the one-hot grid
     existed (same run, same seed): the seam changes nothing on the tabular basis."""
     env = make_env("arm", resistance=3.0, goal=0.0726)
-    r = learn(env, LearnParams(learners=3, cycles=2, eval_episodes=2, final_episodes=3),
+    r = learn(env, LearnParams(learners=3, cycles=2, eval_episodes=2, final_episodes=3,
+                               basis="tabular"),
               np.random.default_rng(5))
     digest = hashlib.sha256()
     for arr in (r.theta_final, r.critic_final["w"], r.critic_final["v"], r.mean_return,
@@ -198,7 +199,10 @@ def test_the_basis_is_a_setting():
     cfg = DPGParams(basis="tiles", tilings=4, bins=(6, 5)).resolve(env)
     assert cfg["basis"] == "tiles" and cfg["tilings"] == 4
     assert make_basis(cfg) == TileBasis(cfg["basis_low"], cfg["basis_high"], (6, 5), 4)
-    assert isinstance(make_basis(DPGParams().resolve(env)), TabularBasis)
+    assert make_basis(DPGParams().resolve(env)) == \
+        TileBasis(cfg["basis_low"], cfg["basis_high"], (8, 8), 8)  # the arm's default
+    assert make_basis(DPGParams(basis="tabular").resolve(env)) == \
+        TabularBasis(cfg["basis_low"], cfg["basis_high"], (12, 12))  # the thesis's grid
     with pytest.raises(ParameterError, match="bins"):
         DPGParams(basis="tiles", bins=(3,)).resolve(env)
     from armrl.params import build_params

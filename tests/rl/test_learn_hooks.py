@@ -61,9 +61,10 @@ def test_a_hook_sees_each_transition_after_the_update_it_made():
         assert np.abs(step.a).max() <= 1.0  # the applied action: clipped to the bounds
         keep = before.active & step.active  # still running: it goes on where it ended
         np.testing.assert_array_equal(step.s[keep], before.s2[keep])
-        # what the hook sees already holds this step's update: only the cell of s moved
+        # what the hook sees already holds this step's update: only the features of s moved
         learner, cell = np.nonzero((theta1 != theta0).any(axis=2))
-        assert (cell == res.basis.index(step.s)[learner]).all()
+        idx, _ = res.basis.active(step.s)
+        assert (idx[learner] == cell[:, None]).any(axis=1).all()
         assert step.active[learner].all()
         changed += len(cell)
     assert changed > 0

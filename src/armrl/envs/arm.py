@@ -96,11 +96,13 @@ class ArmEnv(ArmrlEnv):
         return {"resistance": self.resistance, "goal": self.goal, "start": self.start}
 
     def dpg_defaults(self) -> dict[str, Any]:
-        """Measured to learn (docs/design.md): the thesis's 0.001 rates reach under 20%
-        success."""
+        """Measured to learn (docs/design.md §8.3, docs/learner.md): the thesis's 0.001
+        rates reach under 20% success; 8 tilings of 8 x 8 tiles reach -64 / 99% where
+        the thesis's 12 x 12 one-hot grid (``basis: tabular``) reaches -214 / 66%."""
         return {"alpha_theta": 0.003, "alpha_w": 0.1, "alpha_v": 0.5, "sigma": 1.0,
                 "bins": (12, 12), "basis_low": (self.x_min, -self.xdot_max),
-                "basis_high": (self.x_max, self.xdot_max)}
+                "basis_high": (self.x_max, self.xdot_max),
+                "basis": "tiles", "bases": {"tiles": {"bins": (8, 8), "tilings": 8}}}
 
     def dynamics(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
         """Eq. 3.1-3.4, then the state bounds (ufuncs, not np.clip: this is the hot loop)."""

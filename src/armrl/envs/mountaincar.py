@@ -76,6 +76,12 @@ class MountainCarEnv(ArmrlEnv):
         self.start_space = Box([-0.6, 0.0], [-0.4, 0.0])
         self.sampling_space = self.observation_space
 
+    def dpg_defaults(self) -> dict[str, Any]:
+        """The generic step sizes on 8 tilings of 8 x 8 tiles (docs/learner.md: -91.5 over
+        the last 20 of 100 cycles against -161.3 on a 12 x 12 one-hot grid)."""
+        return {**super().dpg_defaults(), "basis": "tiles",
+                "bases": {"tiles": {"bins": (8, 8), "tilings": 8}}}
+
     @property
     def params(self) -> dict[str, Any]:
         return {}
