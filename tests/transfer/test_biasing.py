@@ -112,3 +112,25 @@ def test_a_fixed_target_is_set_at_start_with_its_critic_only_on_the_same_basis()
         b.on_step(step, agent)  # the pull, in place, for the learner that took the step
         np.testing.assert_allclose(agent.theta[:, :, 0], [[0.5, 0.5], [0.0, 0.0]])
         assert bool(agent.w[0].max() == 1.0) == pulled and not agent.w[1].any()
+
+
+def test_a_target_is_projected_onto_the_learners_clamp_set_before_the_pull():
+    """On tiles mu(s) sums T weights, each clamped to the bounds / T; a linearised target
+    can leave that set, so it is clamped first and the pull (a convex step) stays in it."""
+    from armrl.rl.basis import TileBasis
+    from armrl.rl.dpg import CopdacQ
+    from armrl.rl.hooks import LearnStep
+    from armrl.transfer.biasing import FixedTarget
+
+    basis = TileBasis((0.0,), (1.0,), (2,), 2)
+    theta_m = np.linspace(-1.0, 1.0, basis.n_features)[:, None]  # far outside +-1/2
+    for clamp, bound in ((True, 0.5), (False, 1.0)):
+        agent = CopdacQ(basis, 1, np.array([-1.0]), np.array([1.0]), gamma=0.9,
+                        alpha_theta=0.1, alpha_w=0.1, alpha_v=0.1, clamp_theta=clamp)
+        b = Biasing(1, w_input=1.0, w_decay=0.0)  # lambda 1: theta becomes the target
+        FixedTarget(b, LinearPolicy(basis, theta_m)).on_start(agent)
+        step = LearnStep(*(np.zeros((1, 1)),) * 2, np.zeros(1), np.zeros((1, 1)),
+                         np.zeros(1, bool), np.array([True]))
+        b.on_step(step, agent)
+        assert np.abs(agent.theta).max() == pytest.approx(bound)
+        np.testing.assert_allclose(agent.theta[0], np.clip(theta_m, -bound, bound))

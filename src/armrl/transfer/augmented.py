@@ -146,7 +146,7 @@ class Augmentation(Hook):
     def on_start(self, agent: CopdacQ) -> None:
         """Alg. 6.1 step 1 for each learner: T <- {}, no match yet."""
         L = len(agent.theta)
-        self.basis = agent.basis
+        self.basis, self.feasible = agent.basis, agent.feasible
         self.recorded = Recorded(self.env, L)
         self.current: list = [None] * L  # the match key each learner is biased by
         self.first_step: list[dict] = [{} for _ in range(L)]  # match key -> step first chosen
@@ -198,7 +198,7 @@ class Augmentation(Hook):
 
     def _stored(self, found: Match) -> np.ndarray | None:
         policy = stored_policy(self.library, found.transition)
-        return None if policy is None else policy_weights(policy, self.basis)
+        return None if policy is None else self.feasible(policy_weights(policy, self.basis))
 
     def _fqi(self, found: Match) -> np.ndarray:
         """Continuous FQI (Alg. 5.4) on the matched world, LINEARIZE-POLICY'd (Alg. 6.5)."""
@@ -209,7 +209,7 @@ class Augmentation(Hook):
             samples = world_samples(self.library, found)
             reward = samples.r
         result = fitted_q_iteration(samples, self.env, self.fqi, self.rng, reward=reward)
-        return policy_weights(result.pi_linear, self.basis)
+        return self.feasible(policy_weights(result.pi_linear, self.basis))
 
     def _critic(self, found: Match) -> dict | None:
         """The critic kept with the matched task's policy, if asked for and on our basis."""

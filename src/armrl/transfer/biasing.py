@@ -128,4 +128,4 @@ class FixedTarget(Hook):
     def on_start(self, agent: CopdacQ) -> None:
         critic = policy_critic(self.policy, agent.basis) if self.with_critic else None
         self.biasing.set_target(np.arange(len(agent.theta)),
-                                policy_weights(self.policy, agent.basis), critic)
+                                agent.feasible(policy_weights(self.policy, agent.basis)), critic)
