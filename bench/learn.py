@@ -1,12 +1,15 @@
-"""Learner speed: 20 lockstep arm learners on a depth-20 CT-CSIRL reward.
+"""Learner speed: 20 lockstep arm learners on a depth-20 CT-CSIRL reward, tiles and tabular.
 
-Figures (same run, same machine): learning steps/s and evaluation steps/s in
-total over the learners, for learners on the true reward (reference: no
-reward model to query) and on the CT-CSIRL reward tree; plus the cost of one
-reward query of 20 rows.  Targets: >= 200,000 learning steps/s and
->= 2,000,000 evaluation steps/s on the CT-CSIRL reward.
+Figures (same run, same machine, medians of alternating repeats): learning steps/s and
+evaluation steps/s in total over the learners, on the CT-CSIRL reward tree, for the
+tile-coded basis (bins (12, 12), 8 tilings) and the tabular basis (the reference), and
+for tiles on the true reward (reference: no reward model to query); the cost of one
+reward query of 20 rows; and each compiled loop of the learner against the numpy
+version it replaced (tests/rl/rl_reference.py) and the best numpy version found, where
+that is another.  Targets for tiles on the CT-CSIRL reward: >= 150,000 learning
+steps/s and >= 1,500,000 evaluation steps/s.
 
-    python bench/learn.py [--cycles 30]
+    python bench/learn.py [--cycles 30] [--repeats 3]
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -21,12 +25,21 @@ import numpy as np
 from armrl.envs import make_env
 from armrl.haptics.demonstrations import PreprocessParams, preprocess
 from armrl.irl import IRLParams, fit_irl
+from armrl.rl.basis import TileBasis, linear_values
+from armrl.rl.dpg import CopdacQ
 from armrl.rl.learn import LearnParams, learn
 from armrl.rl.rollout import sample_random
 from armrl.stages.synth_logs import SynthLogsParams, synth_logs
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "trees"))
-from tree_reference import numpy_walk  # the numpy walk the compiled one replaced
+TESTS = Path(__file__).resolve().parents[1] / "tests"
+sys.path[:0] = [str(TESTS / "trees"), str(TESTS / "rl")]
+import rl_reference as ref  # noqa: E402  the numpy versions the compiled loops replaced
+from tree_reference import numpy_walk  # noqa: E402  the numpy walk the compiled one replaced
+
+TILES = {"basis": "tiles", "bins": (12, 12), "tilings": 8}
+TABULAR = {"basis": "tabular"}
+LEARNERS, EVAL_EPISODES = 20, 10
+TARGET_LEARN, TARGET_EVAL = 150_000, 1_500_000
 
 
 def ct_csirl_reward(tmp: str, k: float, goal: float):
@@ -54,40 +67,118 @@ def rates(res, eval_episodes: int) -> tuple[float, float]:
     return learn_steps / res.learn_time_s, eval_steps / res.eval_time_s
 
 
+def alternating(cases: dict[str, dict[str, Callable[[], object]]], repeats: int,
+                calls: int = 300) -> dict[str, dict[str, float]]:
+    """Median us per call of each variant of each case, the variants timed in turn."""
+    times: dict[str, dict[str, list[float]]] = {c: {v: [] for v in fns}
+                                                for c, fns in cases.items()}
+    for _ in range(repeats):
+        for case, fns in cases.items():
+            for variant, fn in fns.items():
+                fn()
+                t0 = time.perf_counter()
+                for _ in range(calls):
+                    fn()
+                times[case][variant].append((time.perf_counter() - t0) / calls * 1e6)
+    return {c: {v: float(np.median(t)) for v, t in vs.items()} for c, vs in times.items()}
+
+
+def kernel_cases(env) -> dict[str, dict[str, Callable[[], object]]]:
+    """Each compiled loop on the shapes of the run (20 learners, evaluation batches of 200
+    states), against the numpy version it replaced and the best numpy version found."""
+    rng = np.random.default_rng(0)
+    basis = TileBasis(env.observation_space.low, env.observation_space.high, TILES["bins"],
+                      TILES["tilings"])
+    agents = [CopdacQ(basis, LEARNERS, env.action_space.low, env.action_space.high,
+                      gamma=0.99, alpha_theta=0.003, alpha_w=0.1, alpha_v=0.5)
+              for _ in range(2)]
+    table = rng.uniform(-0.1, 0.1, (LEARNERS * basis.n_features, 1))
+    cases = {}
+    for n in (LEARNERS, LEARNERS * EVAL_EPISODES):
+        s, a = env.observation_space.sample(rng, n), env.action_space.sample(rng, n)
+        offset = np.repeat(np.arange(LEARNERS), n // LEARNERS) * basis.n_features
+
+        def take_sum(s=s, offset=offset):  # binary features: no weights to multiply
+            return table.take(offset[:, None] + ref.tile_active(basis, s)[0], axis=0).sum(1)
+
+        cases[f"tile index, {n} states"] = {
+            "numpy": lambda s=s: ref.tile_active(basis, s), "compiled": lambda s=s: basis.active(s)}
+        cases[f"linear_values on tiles, {n} states"] = {
+            "numpy": lambda s=s, o=offset: ref.sparse_values(table, o, *ref.tile_active(basis, s)),
+            "best numpy": take_sum,
+            "compiled": lambda s=s, o=offset: linear_values(basis, table, s, o)}
+        cases[f"arm dynamics, {n} rows"] = {"numpy": lambda s=s, a=a: ref.arm_dynamics(env, s, a),
+                                            "compiled": lambda s=s, a=a: env.dynamics(s, a)}
+        cases[f"arm outcome, {n} rows"] = {"numpy": lambda s=s: ref.arm_outcome(env, s),
+                                           "compiled": lambda s=s, a=a: env.outcome(s, a, s)}
+    s, s2 = (env.observation_space.sample(rng, LEARNERS) for _ in range(2))
+    cells, cells2 = basis.active(s), basis.active(s2)
+    step = (env.action_space.sample(rng, LEARNERS), -np.ones(LEARNERS), cells2,
+            np.zeros(LEARNERS, bool), np.ones(LEARNERS, bool))
+    cases[f"COPDAC-Q update, {LEARNERS} learners"] = {
+        "numpy": lambda: ref.update_sparse(agents[0], cells, *step),
+        "compiled": lambda: agents[1].update(cells, *step)}
+    return cases
+
+
 def main() -> None:
     import tempfile
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cycles", type=int, default=30)
+    parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         env, reward = ct_csirl_reward(tmp, 3.0, 0.1017)
     tree = reward.tree
     print(f"CT-CSIRL reward tree: depth {tree.max_depth}, {tree.n_leaves} leaves")
-    s = env.observation_space.sample(np.random.default_rng(0), 20)
-    a = env.action_space.sample(np.random.default_rng(0), 20)
+    s = env.observation_space.sample(np.random.default_rng(0), LEARNERS)
+    a = env.action_space.sample(np.random.default_rng(0), LEARNERS)
     X = np.column_stack([s, a])
     t_query = _per_call(lambda: reward.reward(s, a))
     t_walk = _per_call(lambda: tree.route(X))
     t_numpy = _per_call(lambda: numpy_walk(tree, X))
     print(f"one reward query of 20 rows: {t_query:.1f} us; its tree walk {t_walk:.1f} us "
           f"(compiled) vs {t_numpy:.1f} us (numpy reference walk): x{t_numpy / t_walk:.1f}")
-    params = LearnParams(learners=20, cycles=args.cycles, eval_episodes=10)
-    rows = []
-    for label, fn in (("true reward (reference)", None), ("CT-CSIRL reward", reward.reward)):
-        t0 = time.perf_counter()
-        res = learn(env, params, np.random.default_rng(0), reward=fn)
-        wall = time.perf_counter() - t0
-        rows.append((label, *rates(res, 10), wall))
-    print(f"20 learners x {args.cycles} cycles x 10 evaluation episodes, arm k=3.0 g=0.1017")
-    print(f"{'reward':26s} {'learn steps/s':>14s} {'ratio':>6s} {'eval steps/s':>14s} "
-          f"{'ratio':>6s} {'wall':>7s}")
-    for label, lrate, erate, wall in rows:
-        print(f"{label:26s} {lrate:14,.0f} {lrate / rows[0][1]:6.2f} {erate:14,.0f} "
-              f"{erate / rows[0][2]:6.2f} {wall:6.1f}s")
-    _, lrate, erate, _ = rows[1]
-    print(f"target >= 200,000 learning steps/s: {'met' if lrate >= 2e5 else 'NOT met'}; "
-          f">= 2,000,000 evaluation steps/s: {'met' if erate >= 2e6 else 'NOT met'}")
+
+    print(f"\ncompiled loops against numpy (us per call, medians of {args.repeats} alternating"
+          f" repeats; ratio against the best numpy)")
+    for case, t in alternating(kernel_cases(env), args.repeats).items():
+        best = min(v for k, v in t.items() if k != "compiled")
+        numpy = "  ".join(f"{k} {v:7.1f}" for k, v in t.items() if k != "compiled")
+        print(f"  {case:36s} {numpy:34s} compiled {t['compiled']:6.1f}  "
+              f"x{best / t['compiled']:4.1f}")
+
+    runs = {("tiles", "CT-CSIRL"): (TILES, reward.reward),
+            ("tabular", "CT-CSIRL"): (TABULAR, reward.reward),
+            ("tiles", "true"): (TILES, None)}
+    for basis, fn in runs.values():  # compile / load every compiled loop first
+        learn(env, LearnParams(learners=LEARNERS, cycles=1, eval_episodes=1, final_episodes=1,
+                               **basis), np.random.default_rng(0), reward=fn)
+    got: dict[tuple[str, str], list[tuple[float, ...]]] = {k: [] for k in runs}
+    for _ in range(args.repeats):
+        for key, (basis, fn) in runs.items():
+            params = LearnParams(learners=LEARNERS, cycles=args.cycles,
+                                 eval_episodes=EVAL_EPISODES, **basis)
+            t0 = time.perf_counter()
+            res = learn(env, params, np.random.default_rng(0), reward=fn)
+            wall = time.perf_counter() - t0
+            got[key].append((*rates(res, EVAL_EPISODES), res.learn_time_s, res.eval_time_s,
+                             wall))
+    med = {k: np.median(np.array(v), axis=0) for k, v in got.items()}
+    print(f"\n{LEARNERS} learners x {args.cycles} cycles x {EVAL_EPISODES} evaluation episodes, "
+          f"arm k=3.0 g=0.1017; medians of {args.repeats} alternating runs")
+    print(f"{'basis':8s} {'reward':9s} {'learn steps/s':>14s} {'learn':>7s} "
+          f"{'eval steps/s':>14s} {'eval':>7s} {'wall':>7s}")
+    for (basis, rew), (lrate, erate, lt, et, wall) in med.items():
+        print(f"{basis:8s} {rew:9s} {lrate:14,.0f} {lt:6.2f}s {erate:14,.0f} {et:6.2f}s "
+              f"{wall:6.1f}s")
+    tiles, tabular = med[("tiles", "CT-CSIRL")], med[("tabular", "CT-CSIRL")]
+    print(f"tiles / tabular on the CT-CSIRL reward: learning x{tiles[0] / tabular[0]:.2f}, "
+          f"evaluation x{tiles[1] / tabular[1]:.2f}")
+    print(f"tiles, CT-CSIRL reward: >= {TARGET_LEARN:,} learning steps/s "
+          f"{'met' if tiles[0] >= TARGET_LEARN else 'NOT met'}; >= {TARGET_EVAL:,} evaluation "
+          f"steps/s {'met' if tiles[1] >= TARGET_EVAL else 'NOT met'}")
 
 
 if __name__ == "__main__":

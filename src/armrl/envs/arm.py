@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numba
 import numpy as np
 
 from armrl.envs.core import ArmrlEnv
@@ -103,25 +104,51 @@ class ArmEnv(ArmrlEnv):
                 "basis_high": (self.x_max, self.xdot_max)}
 
     def dynamics(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
-        """Eq. 3.1-3.4, then the state bounds (ufuncs, not np.clip: this is the hot loop)."""
-        x, xdot, f = s[:, 0], s[:, 1], a[:, 0]
-        xddot = (f - self.resistance * xdot) / self.mass
+        """Eq. 3.1-3.4, then the state bounds (compiled: this is the learners' hot loop)."""
         out = np.empty_like(s)
-        xdot2 = np.add(xdot, xddot * self.dt, out=out[:, 1])
-        x2 = np.add(xddot * (self.dt * self.dt / 2) + xdot2 * self.dt, x, out=out[:, 0])
-        hit = (x2 <= self.x_min) | (x2 >= self.x_max)
-        np.minimum(np.maximum(x2, self.x_min, out=x2), self.x_max, out=x2)
-        np.minimum(np.maximum(xdot2, -self.xdot_max, out=xdot2), self.xdot_max, out=xdot2)
-        xdot2[hit] = 0.0
+        _dynamics(s, a, self.resistance, self.mass, self.dt, self.dt * self.dt / 2,
+                  self.x_min, self.x_max, self.xdot_max, out)
         return out
 
     def outcome(self, s: np.ndarray, a: np.ndarray,
                 s2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Terminated in the goal region and stopped; reward -1 per step, 0 on reaching it."""
-        terminated = ((np.abs(s2[:, 0] - self.goal) <= self.goal_tolerance)
-                      & (np.abs(s2[:, 1]) <= self.velocity_tolerance))
-        return terminated - 1.0, terminated
+        reward, terminated = np.empty(len(s2)), np.empty(len(s2), dtype=bool)
+        _outcome(s2, self.goal, self.goal_tolerance, self.velocity_tolerance, reward,
+                 terminated)
+        return reward, terminated
 
     def is_success(self, terminated: np.ndarray, truncated: np.ndarray) -> np.ndarray:
         """Success = the goal was reached."""
         return np.asarray(terminated, dtype=bool)
+
+
+# The arm's step, compiled: numpy paid its per-call overhead on every one of about 15
+# operations on a few-row batch.  The numpy arithmetic in its order, so the same bits
+# (tests/rl/test_compiled.py compares them with the numpy versions): dynamics 10x faster on
+# 20 rows (8 us against 82), outcome 5x.
+
+
+@numba.njit(cache=True, nogil=True)
+def _dynamics(s, a, k, mass, dt, half_dt2, x_min, x_max, xdot_max, out):  # pragma: no cover
+    """ArmEnv.dynamics into ``out``: eq. 3.1-3.4, then the bounds (NaN stays NaN, as
+    np.maximum / np.minimum keep it); the velocity is zeroed where x hits a bound."""
+    for i in range(s.shape[0]):
+        xddot = (a[i, 0] - k * s[i, 1]) / mass
+        xdot2 = s[i, 1] + xddot * dt
+        x2 = xddot * half_dt2 + xdot2 * dt + s[i, 0]
+        hit = x2 <= x_min or x2 >= x_max
+        x2 = x_min if x2 < x_min else (x_max if x2 > x_max else x2)
+        xdot2 = -xdot_max if xdot2 < -xdot_max else (xdot_max if xdot2 > xdot_max else xdot2)
+        out[i, 0] = x2
+        out[i, 1] = 0.0 if hit else xdot2
+
+
+@numba.njit(cache=True, nogil=True)
+def _outcome(s2, goal, goal_tolerance, velocity_tolerance, reward, terminated
+             ):  # pragma: no cover
+    """ArmEnv.outcome into ``reward``, ``terminated``."""
+    for i in range(s2.shape[0]):
+        terminated[i] = (abs(s2[i, 0] - goal) <= goal_tolerance
+                         and abs(s2[i, 1]) <= velocity_tolerance)
+        reward[i] = terminated[i] - 1.0

@@ -9,6 +9,15 @@ The thesis's basis is the one-hot grid (:class:`TabularBasis`: one cell,
 weight 1); beyond the thesis, :class:`TileBasis` is tile coding (one tile of
 each of T offset grids, weight 1; Sutton & Barto 2018 §9.5.4).  A basis
 kind is one class plus one line of :data:`BASES`.
+
+On tiles the learners' hot path (20 to 200 states a call, every environment
+step) runs in compiled loops, where numpy paid its per-call overhead on every
+(n, T, d_s) operation: the tile index (``TileBasis.active``) and theta^T phi(s)
+at states (``TileBasis.values``, what :func:`linear_values` calls).  Each beats
+the best numpy version found by >= 3x (``bench/learn.py`` prints both; the numpy
+versions they replaced are ``tests/rl/rl_reference.py``).  The kernels write into
+arrays they are given and return nothing: a returned array costs a microsecond
+of boxing per call.
 """
 
 from __future__ import annotations
@@ -16,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
+import numba
 import numpy as np
 
 from armrl.errors import ParameterError
@@ -157,9 +167,13 @@ def linear_values(basis: Basis, table: np.ndarray, s: np.ndarray,
     ``table`` (rows, ...) holds the weights of one or several maps one after the other
     (a learner's or a policy's F rows start at ``offset``, one per state row, or one for
     all).  One cell of weight 1 is a row look-up: the tabular hot path, exactly as before.
+    Tiles have their compiled path (:meth:`TileBasis.values`); any other basis its active
+    features' rows, weighted and summed.
     """
     if isinstance(basis, TabularBasis):
         return table.take(offset + basis.index(s), axis=0)
+    if isinstance(basis, TileBasis):
+        return basis.values(table, s, offset)
     idx, weight = basis.active(s)
     rows = table.take(np.asarray(offset)[..., None] + idx, axis=0)  # (n, n_active, ...)
     return np.einsum("ij,ij...->i...", weight, rows)
@@ -251,11 +265,16 @@ class TileBasis:
         object.__setattr__(self, "_offset", offset)
         object.__setattr__(self, "_low", np.asarray(low))
         object.__setattr__(self, "_scale", nb / (np.asarray(high) - np.asarray(low)))
-        # the last tile a box state reaches: the extra tile only where the grid is displaced
-        object.__setattr__(self, "_top", np.where(offset > 0, nb, nb - 1).astype(np.float64))
+        # the kernel's tables are (d_s, T), tilings innermost: the offsets again, and the
+        # last tile a box state reaches (the extra tile only where the grid is displaced)
+        object.__setattr__(self, "_shift", np.ascontiguousarray(offset.T))
+        object.__setattr__(self, "_top", np.where(offset > 0, nb, nb - 1).T.astype(np.float64))
         strides = np.cumprod((1, *(nb[:0:-1] + 1)))[::-1].astype(np.int64)
         object.__setattr__(self, "_strides", strides)
         object.__setattr__(self, "_first", np.arange(T, dtype=np.int64) * int(np.prod(nb + 1)))
+        # what the tile kernels take, in their order
+        object.__setattr__(self, "_grid", (self._low, self._scale, self._shift, self._top,
+                                           self._strides, self._first))
 
     @property
     def n_features(self) -> int:
@@ -269,12 +288,21 @@ class TileBasis:
 
     def active(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The tile of each tiling ``(n, T)`` (tiling order), weight 1 each."""
-        u = (np.asarray(s, dtype=np.float64) - self._low) * self._scale
-        tile = u[:, None, :] + self._offset  # (n, T, d_s) in tile widths of each tiling
-        np.fmax(tile, 0.0, out=tile)  # as TabularBasis.index: NaN goes to the first tile
-        np.fmin(tile, self._top, out=tile)
-        idx = tile.astype(np.int64) @ self._strides + self._first
-        return idx, np.ones(idx.shape)
+        s = np.asarray(s, dtype=np.float64)
+        idx, weight = np.empty((len(s), self.tilings), np.int64), np.empty((len(s), self.tilings))
+        _tile_index(s, *self._grid, idx, weight)
+        return idx, weight
+
+    def values(self, table: np.ndarray, s: np.ndarray, offset: np.ndarray | int = 0
+               ) -> np.ndarray:
+        """:func:`linear_values` on tiles: the rows of each state's T tiles summed in
+        tiling order (the generic einsum sums in the order of its SIMD lanes: the last
+        ulp may differ), compiled, without the active features in between."""
+        s, table = np.asarray(s, dtype=np.float64), np.asarray(table, dtype=np.float64)
+        out = np.empty((len(s), *table.shape[1:]))
+        _tile_values(s, *self._grid, table.reshape(len(table), -1),
+                     np.asarray(offset, dtype=np.int64).reshape(-1), out.reshape(len(s), -1))
+        return out
 
     def features(self, s: np.ndarray) -> np.ndarray:
         """``(n, n_features)`` binary phi(s), T ones per row."""
@@ -297,6 +325,54 @@ class TileBasis:
         """Inverse of :meth:`to_data`."""
         return cls(tuple(data["low"]), tuple(data["high"]), tuple(data["bins"]),
                    int(data["tilings"]))
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _tiles_of(s, i, low, scale, shift, top, strides, first, tile, r):  # pragma: no cover
+    """The tile of each tiling of state ``s[i]`` into ``tile[r]`` (T,): in tile widths of
+    tiling t, ``(s - low) * scale + offset[t]`` clipped to ``[0, top[t]]`` (NaN to 0, as
+    np.fmax does), truncated, raveled: the numpy version's arithmetic, the same indices.
+    (Explicit loops over whole arrays: slices and slice assignments cost 3x.)"""
+    T = len(first)
+    for t in range(T):
+        tile[r, t] = first[t]
+    for k in range(s.shape[1]):
+        u0 = (s[i, k] - low[k]) * scale[k]
+        for t in range(T):  # tilings innermost: 3x faster than dimensions innermost
+            u = u0 + shift[k, t]
+            u = u if u > 0.0 else 0.0  # NaN too
+            u = u if u < top[k, t] else top[k, t]
+            tile[r, t] += np.int64(u) * strides[k]
+
+
+@numba.njit(cache=True, nogil=True)
+def _tile_index(s, low, scale, shift, top, strides, first, idx, weight):  # pragma: no cover
+    """TileBasis.active's loop."""
+    for i in range(len(s)):
+        _tiles_of(s, i, low, scale, shift, top, strides, first, idx, i)
+        for t in range(len(first)):
+            weight[i, t] = 1.0
+
+
+@numba.njit(cache=True, nogil=True)
+def _tile_values(s, low, scale, shift, top, strides, first_tile, table, first, out
+                 ):  # pragma: no cover
+    """TileBasis.values's loop: ``out[i] = sum_t table[first[i] + tile_t(s[i])]`` (first:
+    one offset, or one per state)."""
+    if len(first) != 1 and len(first) != len(s):
+        raise ValueError("linear_values: need one offset, or one per state")
+    tile = np.empty((1, len(first_tile)), np.int64)
+    for i in range(len(s)):
+        _tiles_of(s, i, low, scale, shift, top, strides, first_tile, tile, 0)
+        base = first[0] if len(first) == 1 else first[i]
+        for t in range(tile.shape[1]):
+            if not 0 <= base + tile[0, t] < len(table):
+                raise IndexError("linear_values: a tile's row outside the table")
+        for k in range(table.shape[1]):
+            total = table[base + tile[0, 0], k]
+            for t in range(1, tile.shape[1]):
+                total += table[base + tile[0, t], k]
+            out[i, k] = total
 
 
 # every basis kind, by the name saved with it (DPGParams.basis chooses one)

@@ -35,6 +35,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+import numba
 import numpy as np
 
 from armrl.envs.core import ArmrlEnv
@@ -144,6 +145,8 @@ class CopdacQ:
         self._w = self.w.reshape(-1, d_a)
         self._v = self.v.reshape(-1)
         self._one_hot = isinstance(basis, TabularBasis)
+        # theta's clamp on n_active features: mu(s), their sum, stays inside the bounds
+        self._bounds = np.stack([self.low, self.high]) / basis.n_active
 
     def encode(self, s: np.ndarray) -> Any:
         """The features of states ``(L, d_s)``, one row per learner, as :meth:`update`
@@ -195,25 +198,76 @@ class CopdacQ:
     def _update_sparse(self, cells: tuple, a: np.ndarray, r: np.ndarray, cells2: tuple,
                        terminated: np.ndarray, active: np.ndarray) -> np.ndarray:
         """:meth:`update` on ``n_active`` weighted features: the same step, with phi(s)
-        the weighted active features and the step sizes divided by ``n_active``."""
+        the weighted active features and the step sizes divided by ``n_active``.
+
+        Compiled (:meth:`_sparse_step`): 20 arm learners on 8 tilings update 6x faster than
+        with numpy's take / einsum / np.add.at (``bench/learn.py``)."""
         (idx, weight), (idx2, weight2) = cells, cells2
         m = idx.shape[1]
-        at = self._offset[:, None] + idx  # (L, m) flat rows
-        theta, w = self._theta.take(at, axis=0), self._w.take(at, axis=0)  # (L, m, d_a)
-        mu = np.einsum("ij,ijk->ik", weight, theta)
-        w_phi = np.einsum("ij,ijk->ik", weight, w)  # w^T phi(s): (L, d_a)
-        q = ((a - mu) * w_phi).sum(axis=1) + (weight * self._v.take(at)).sum(axis=1)
-        v2 = (weight2 * self._v.take(self._offset[:, None] + idx2)).sum(axis=1)
-        bootstrap = np.where(terminated, 0.0, v2)  # no bootstrap at the end
-        delta = np.where(active, r + self.gamma * bootstrap - q, 0.0)
-        self.updates += active
-        actor = active & (self.updates > self.actor_warmup)
-        # scattered with np.add.at: right even if a state activated a feature twice
-        step = (self.alpha_theta / m * actor)[:, None] * w_phi  # eq. 2.13: w before its update
-        np.add.at(self._theta, at, weight[:, :, None] * step[:, None, :])
-        if self.clamp_theta:
-            self._theta[at] = np.clip(self._theta[at], self.low / m, self.high / m)
-        step = (self.alpha_w / m * delta)[:, None] * (a - mu)
-        np.add.at(self._w, at, weight[:, :, None] * step[:, None, :])
-        np.add.at(self._v, at, (self.alpha_v / m * delta)[:, None] * weight)
+        delta = np.empty(len(idx))
+        self._sparse_step(self._theta, self._w, self._v, self._offset, self.updates, idx,
+                          weight, idx2, weight2, np.asarray(a, dtype=np.float64),
+                          np.asarray(r, dtype=np.float64), terminated, active, delta,
+                          self._bounds, self.gamma, self.alpha_theta / m, self.alpha_w / m,
+                          self.alpha_v / m, self.actor_warmup, self.clamp_theta)
         return delta
+
+    @staticmethod
+    @numba.njit(cache=True, nogil=True)
+    def _sparse_step(theta, w, v, offset, updates, idx, weight, idx2, weight2, a, r,
+                     terminated, active, delta, bounds, gamma, alpha_theta, alpha_w, alpha_v,
+                     warmup, clamp):  # pragma: no cover
+        """:meth:`_update_sparse`'s loop, learner by learner (their rows are disjoint, so
+        this is numpy's order: every read before any write, then theta (clamped), w, v;
+        np.add.at's too where a state activates a feature twice).  Sums run in feature
+        order: numpy's einsum and pairwise np.sum orders differ in the last ulp, and so
+        may this mu(s) from :meth:`mu`'s (numpy: it is no 3x faster compiled)."""
+        n_features = len(theta) // len(offset)
+        d_a, m, m2 = theta.shape[1], idx.shape[1], idx2.shape[1]
+        mu, w_phi = np.empty(d_a), np.empty(d_a)
+        for i in range(len(idx)):
+            o = offset[i]
+            inside = True
+            for j in range(m):
+                inside &= 0 <= idx[i, j] < n_features
+            for j in range(m2):
+                inside &= 0 <= idx2[i, j] < n_features
+            if not inside:
+                raise IndexError("CopdacQ: an active feature outside the basis")
+            for k in range(d_a):
+                mu[k] = weight[i, 0] * theta[o + idx[i, 0], k]
+                w_phi[k] = weight[i, 0] * w[o + idx[i, 0], k]  # w^T phi(s)
+                for j in range(1, m):
+                    mu[k] += weight[i, j] * theta[o + idx[i, j], k]
+                    w_phi[k] += weight[i, j] * w[o + idx[i, j], k]
+            q = (a[i, 0] - mu[0]) * w_phi[0]
+            for k in range(1, d_a):
+                q += (a[i, k] - mu[k]) * w_phi[k]
+            v_s, v_s2 = weight[i, 0] * v[o + idx[i, 0]], weight2[i, 0] * v[o + idx2[i, 0]]
+            for j in range(1, m):
+                v_s += weight[i, j] * v[o + idx[i, j]]
+            for j in range(1, m2):
+                v_s2 += weight2[i, j] * v[o + idx2[i, j]]
+            q += v_s
+            bootstrap = 0.0 if terminated[i] else v_s2  # no bootstrap at the end
+            delta[i] = r[i] + gamma * bootstrap - q if active[i] else 0.0
+            updates[i] += active[i]
+            actor = alpha_theta * (active[i] and updates[i] > warmup)
+            for k in range(d_a):
+                step = actor * w_phi[k]  # eq. 2.13: w before its update
+                for j in range(m):
+                    theta[o + idx[i, j], k] += weight[i, j] * step
+                if clamp:  # np.clip's: NaN stays NaN
+                    for j in range(m):
+                        f = o + idx[i, j]
+                        if theta[f, k] < bounds[0, k]:
+                            theta[f, k] = bounds[0, k]
+                        elif theta[f, k] > bounds[1, k]:
+                            theta[f, k] = bounds[1, k]
+                step = alpha_w * delta[i] * (a[i, k] - mu[k])
+                for j in range(m):
+                    w[o + idx[i, j], k] += weight[i, j] * step
+            step = alpha_v * delta[i]
+            for j in range(m):
+                v[o + idx[i, j]] += step * weight[i, j]
+

@@ -294,18 +294,23 @@ def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
     noise_shape = (batch.n, len(env.action_names))
     while active.any():
         a = agent.mu(cells) + sigma * rng.standard_normal(noise_shape)
-        s2, r, terminated, truncated, applied = batch.step(a)
+        s2, r, terminated, _, applied = batch.step(a)  # truncated: in batch.done
         if reward is not None:
             r = reward(s, applied)  # the learning reward sees the action actually applied
         cells2 = agent.encode(s2)
         # a non-finite next state (a diverged gym env) ends the bootstrap like a terminal
-        agent.update(cells, a, r, cells2, terminated | ~np.isfinite(s2).all(axis=1), active)
-        step = LearnStep(s, applied, r, s2, terminated, active)
-        for hook in hooks:
-            hook.on_step(step, agent)
+        # (the rows are looked at only if there is one: a reduction per row costs)
+        end = terminated if np.isfinite(s2).all() else \
+            terminated | ~np.isfinite(s2).all(axis=1)
+        agent.update(cells, a, r, cells2, end, active)
+        if hooks:
+            step = LearnStep(s, applied, r, s2, terminated, active)
+            for hook in hooks:
+                hook.on_step(step, agent)
         steps += active
-        # a new array, not in place: a hook may keep the step (and its active mask)
-        active = active & ~(terminated | truncated)
+        # a new array, not in place: a hook may keep the step (and its active mask); the
+        # batch's done is what ended since the reset: active & ~(terminated | truncated)
+        active = ~batch.done
         s, cells = s2, cells2
     return steps
 

@@ -184,24 +184,26 @@ def evaluate(env: ArmrlEnv, act: ActFn | None, n_episodes: int, rng: np.random.G
 def _outcomes(env: ArmrlEnv, act_rows, first: int, width: int, rng: np.random.Generator,
               start: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Return, success and length of ``width`` episodes; an episode leaves the batch when
-    it ends, so the batch shrinks to the episodes still running."""
+    it ends, so the batch shrinks to the episodes still running (its running returns
+    with it: no scatter per step)."""
     batch = env.vector(width, rng=rng)
     s = batch.reset(start=start)
-    rows = np.arange(width)
+    rows = first + np.arange(width)  # the episodes of the batch, in act_rows' numbering
+    running = np.zeros(width)  # their returns so far
     returns, steps = np.zeros(width), np.zeros(width, dtype=np.int64)
     success = np.zeros(width, dtype=bool)
-    while rows.size:
-        s, r, term, trunc, _ = batch.step(act_rows(s, first + rows))
-        returns[rows] += r
-        steps[rows] += 1
-        ended = term | trunc
+    while True:
+        s, r, term, trunc, _ = batch.step(act_rows(s, rows))
+        running += r
+        ended = batch.done  # term | trunc: no episode of the batch had ended before
         if ended.any():
-            success[rows[ended]] = env.is_success(term[ended], trunc[ended])
-            running = ~ended
-            if not running.any():
-                break
-            batch, rows, s = batch.subset(running), rows[running], s[running]
-    return returns, success, steps
+            out = rows[ended] - first
+            returns[out], steps[out] = running[ended], batch.elapsed[ended]
+            success[out] = env.is_success(term[ended], trunc[ended])
+            keep = ~ended
+            if not keep.any():
+                return returns, success, steps
+            batch, rows, s, running = batch.subset(keep), rows[keep], s[keep], running[keep]
 
 
 def checked_act(env: ArmrlEnv, policy: Policy) -> ActFn:
