@@ -1,7 +1,5 @@
 """Every compiled loop of the learner against the numpy version it replaced (rl_reference)."""
 
-from dataclasses import dataclass
-
 import numpy as np
 import pytest
 import rl_reference as ref
@@ -9,6 +7,7 @@ import rl_reference as ref
 from armrl.envs import make_env
 from armrl.rl.basis import TileBasis, linear_values
 from armrl.rl.dpg import CopdacQ
+from armrl.rl.learn import LearnParams, learn
 
 BASES = [TileBasis((0.0,), (1.0,), (2,), tilings=2),
          TileBasis((-0.02, -0.5), (0.15, 0.5), (12, 12), tilings=8),  # the arm's
@@ -62,15 +61,30 @@ def test_linear_values_on_tiles_are_the_numpy_ones(basis):
         linear_values(basis, table, s, np.zeros(7, dtype=np.int64))
 
 
-@dataclass(frozen=True)
-class HalfTiles(TileBasis):
-    """A basis of weights other than 1 (tiles at weight 1/2), through the generic path."""
+class HalfTiles:
+    """Another basis, of weights other than 1 (tiles at weight 1/2)."""
 
     kind = "half-tiles"
 
+    def __init__(self, *args) -> None:
+        self.tiles = TileBasis(*args)
+        self.low, self.high = self.tiles.low, self.tiles.high
+        self.n_features, self.n_active = self.tiles.n_features, self.tiles.n_active
+
     def active(self, s):
-        idx, weight = super().active(s)
+        idx, weight = self.tiles.active(s)
         return idx, weight / 2
+
+
+def test_any_other_basis_takes_the_generic_path():
+    basis = HalfTiles((0.0, 0.0), (1.0, 2.0), (3, 4), 3)
+    rng = np.random.default_rng(2)
+    table, s = rng.normal(size=(2 * basis.n_features, 2)), states(basis, 30, rng)
+    offset = rng.integers(0, 2, 30) * basis.n_features
+    got = linear_values(basis, table, s, offset)
+    np.testing.assert_array_equal(got, ref.sparse_values(table, offset, *basis.active(s)))
+    np.testing.assert_allclose(got, linear_values(basis.tiles, table, s, offset) / 2,
+                               rtol=1e-12, atol=1e-15)
 
 
 def pair(basis, d_a, clamp, warmup):
@@ -149,3 +163,14 @@ def test_the_compiled_arm_step_gives_the_numpy_bits(resistance):
     assert reward.tobytes() == ref_reward.tobytes() and terminated.dtype == bool
     np.testing.assert_array_equal(terminated, ref_terminated)
     assert 0 < terminated.sum() < n and np.isnan(s2).any()
+
+
+def test_tile_coded_learning_is_deterministic():
+    """Same seed, same bytes: the compiled loops add no nondeterminism."""
+    env = make_env("arm", resistance=3.0, goal=0.0726)
+    params = LearnParams(learners=3, cycles=2, eval_episodes=2, final_episodes=2,
+                         basis="tiles", bins=(6, 6), tilings=4)
+    a, b = (learn(env, params, np.random.default_rng(7)) for _ in range(2))
+    for x, y in ((a.theta_final, b.theta_final), (a.critic_final["v"], b.critic_final["v"]),
+                 (a.mean_return, b.mean_return), (a.learn_steps, b.learn_steps)):
+        assert np.asarray(x).tobytes() == np.asarray(y).tobytes()

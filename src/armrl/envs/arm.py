@@ -124,9 +124,10 @@ class ArmEnv(ArmrlEnv):
 
 
 # The arm's step, compiled: numpy paid its per-call overhead on every one of about 15
-# operations on a few-row batch.  The numpy arithmetic in its order, so the same bits
-# (tests/rl/test_compiled.py compares them with the numpy versions): dynamics 10x faster on
-# 20 rows (8 us against 82), outcome 5x.
+# operations on a batch of 20 to 200 rows.  The numpy arithmetic in its order, so the
+# same bits (tests/rl/test_compiled.py compares them with the numpy versions).
+# bench/learn.py, 20 / 200 rows: dynamics 9x / 10x faster (5.7 us against 52 on 20 rows),
+# outcome 4x / 4x (5.0 us against 20.5).
 
 
 @numba.njit(cache=True, nogil=True)

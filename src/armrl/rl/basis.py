@@ -338,7 +338,7 @@ def _tiles_of(s, i, low, scale, shift, top, strides, first, tile, r):  # pragma:
         tile[r, t] = first[t]
     for k in range(s.shape[1]):
         u0 = (s[i, k] - low[k]) * scale[k]
-        for t in range(T):  # tilings innermost: 3x faster than dimensions innermost
+        for t in range(T):  # tilings innermost: 2.5x faster than dimensions innermost
             u = u0 + shift[k, t]
             u = u if u > 0.0 else 0.0  # NaN too
             u = u if u < top[k, t] else top[k, t]
@@ -347,7 +347,8 @@ def _tiles_of(s, i, low, scale, shift, top, strides, first, tile, r):  # pragma:
 
 @numba.njit(cache=True, nogil=True)
 def _tile_index(s, low, scale, shift, top, strides, first, idx, weight):  # pragma: no cover
-    """TileBasis.active's loop."""
+    """TileBasis.active's loop (bench/learn.py: 7x the numpy version on 20 and on 200
+    states, 8.8 us against 59 on 20)."""
     for i in range(len(s)):
         _tiles_of(s, i, low, scale, shift, top, strides, first, idx, i)
         for t in range(len(first)):
@@ -358,7 +359,8 @@ def _tile_index(s, low, scale, shift, top, strides, first, idx, weight):  # prag
 def _tile_values(s, low, scale, shift, top, strides, first_tile, table, first, out
                  ):  # pragma: no cover
     """TileBasis.values's loop: ``out[i] = sum_t table[first[i] + tile_t(s[i])]`` (first:
-    one offset, or one per state)."""
+    one offset, or one per state).  bench/learn.py: 4x / 6x the best numpy version (the
+    numpy tile index, then take and sum) on 20 / 200 states, 36 us against 218 on 200."""
     if len(first) != 1 and len(first) != len(s):
         raise ValueError("linear_values: need one offset, or one per state")
     tile = np.empty((1, len(first_tile)), np.int64)

@@ -200,8 +200,9 @@ class CopdacQ:
         """:meth:`update` on ``n_active`` weighted features: the same step, with phi(s)
         the weighted active features and the step sizes divided by ``n_active``.
 
-        Compiled (:meth:`_sparse_step`): 20 arm learners on 8 tilings update 6x faster than
-        with numpy's take / einsum / np.add.at (``bench/learn.py``)."""
+        Compiled (:meth:`_sparse_step`): 20 arm learners on 8 tilings update 11x faster
+        than with numpy's take / einsum / np.add.at, 21 us against 240 (``bench/learn.py``;
+        fancy-index ``+=`` instead of np.add.at is no faster)."""
         (idx, weight), (idx2, weight2) = cells, cells2
         m = idx.shape[1]
         delta = np.empty(len(idx))
@@ -221,7 +222,8 @@ class CopdacQ:
         this is numpy's order: every read before any write, then theta (clamped), w, v;
         np.add.at's too where a state activates a feature twice).  Sums run in feature
         order: numpy's einsum and pairwise np.sum orders differ in the last ulp, and so
-        may this mu(s) from :meth:`mu`'s (numpy: it is no 3x faster compiled)."""
+        may this mu(s) from :meth:`mu`'s (numpy still: a compiled gather of 20 rows was
+        2.5x faster than take + sum, short of 3x)."""
         n_features = len(theta) // len(offset)
         d_a, m, m2 = theta.shape[1], idx.shape[1], idx2.shape[1]
         mu, w_phi = np.empty(d_a), np.empty(d_a)
