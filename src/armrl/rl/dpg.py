@@ -160,10 +160,7 @@ class CopdacQ:
         """``theta`` (..., F, d_a) inside the set the update keeps theta in: clamped to the
         action bounds / ``n_active`` (if clamping; a biasing target, eq. 6.6, then pulls
         theta along a segment that stays inside it)."""
-        if not self.clamp_theta:
-            return theta
-        m = self.basis.n_active
-        return np.clip(theta, self.low / m, self.high / m)
+        return np.clip(theta, *self._bounds) if self.clamp_theta else theta
 
     def encode(self, s: np.ndarray) -> Any:
         """The features of states ``(L, d_s)``, one row per learner, as :meth:`update`
