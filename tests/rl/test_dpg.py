@@ -73,8 +73,7 @@ def test_domain_defaults_fill_what_is_not_given():
     env = make_env("cartpole", discrete=True)
     cfg = DPGParams(alpha_theta=0.5).resolve(env)
     assert cfg["alpha_theta"] == 0.5 and cfg["alpha_w"] == 0.03 and cfg["sigma"] == 1.0
-    assert cfg["gamma"] == 0.9 and cfg["bins"] == (3, 13) and cfg["basis"] == "tiles"
-    assert DPGParams(basis="tabular").resolve(env)["bins"] == (4, 20)  # the thesis's grid
+    assert cfg["gamma"] == 0.9 and cfg["bins"] == (4, 20) and cfg["basis"] == "tabular"
     with pytest.raises(ParameterError, match="bins"):
         DPGParams(bins=(3,)).resolve(env)
 

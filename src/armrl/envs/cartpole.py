@@ -91,11 +91,10 @@ class CartPoleEnv(ArmrlEnv):
     def dpg_defaults(self) -> dict[str, Any]:
         """4 x 20 bins (docs/design.md); the thesis's 0.001 rates learn nothing in 20
         cycles."""
-        if self.discrete:  # tiles 3 x 13: 200.0 / 100% against 191.5 / 83% (docs/learner.md)
+        if self.discrete:  # one-hot: tiles fail on IRL rewards (Fig. 4.1, docs/learner.md)
             return {"alpha_theta": 0.03, "alpha_w": 0.03, "alpha_v": 1.0, "sigma": 1.0,
                     "bins": (4, 20), "basis_low": (-self.theta_limit, -6.0),
-                    "basis_high": (self.theta_limit, 6.0),
-                    "basis": "tiles", "bases": {"tiles": {"bins": (3, 13), "tilings": 8}}}
+                    "basis_high": (self.theta_limit, 6.0)}
         return {"alpha_theta": 0.03, "alpha_w": 0.01, "alpha_v": 1.0, "sigma": 0.3,
                 "bins": (4, 20), "basis_low": (-self.theta_limit, -4.0),
                 "basis_high": (self.theta_limit, 4.0)}
