@@ -153,14 +153,16 @@ def main() -> None:
     t0 = time.perf_counter()
     window = min(50, args.cycles)
     print(f"Fig. 4.2(a): 20 learners x {args.cycles} cycles x 10 evaluation episodes, random "
-          f"starts; last {window} cycles (return / success); rows as they finish")
-    cols = "".join(f" {basis + ' CT-CSIRL':>17s} {basis + ' true':>17s}" for basis in args.bases)
+          f"starts; last {window} cycles return / success (cycles 1-{min(100, args.cycles)} "
+          f"return); rows as they finish")
+    cols = "".join(f" {basis + ' CT-CSIRL':>23s} {basis + ' true':>23s}" for basis in args.bases)
     print(f"{'k':>4s} {'goal':>7s} {'demo steps':>10s}{cols} {'time':>6s}", flush=True)
     rows = []
     for r in Parallel(n_jobs=args.jobs, return_as="generator_unordered")(
             delayed(combination)(k, g, args.cycles, args.seed, args.bases) for k, g in combos):
         rows.append(r)
-        cells = "".join(f" {r[f'{b} {x} return']:10.1f} / {r[f'{b} {x} success']:4.0%}"
+        cells = "".join(f" {r[f'{b} {x} return']:7.1f} / {r[f'{b} {x} success']:4.0%}"
+                        f" ({r[f'{b} {x} early']:6.1f})"
                         for b in args.bases for x in ("ct", "true"))
         print(f"{r['k']:4.1f} {r['goal']:7.4f} {r['demo_steps']:10.0f}{cells} "
               f"{r['time_s']:5.0f}s", flush=True)
