@@ -198,3 +198,29 @@ def test_t_csirl_reward_tree_does_not_extrapolate_beyond_its_targets():
     for act in (-1.0, 1.0):
         r = result.reward.reward(grid, np.full((len(grid), 1), act))
         assert r.min() > lo - 0.5 and r.max() < hi + 0.5, (act, r.min(), r.max())
+
+
+def test_tree_reward_gives_the_bytes_and_the_errors_of_tree_predict():
+    import pytest
+
+    from armrl.errors import InputDataError
+    from armrl.rl.reward import TreeReward
+    from armrl.trees import TreeParams, fit_tree
+
+    rng = np.random.default_rng(3)
+    X = rng.normal(size=(400, 3))
+    tree = fit_tree(X, X[:, 0] * X[:, 2] + X[:, 1], TreeParams(criterion="r2", max_depth=8))
+    reward = TreeReward(tree)
+    s, a = rng.normal(size=(20, 2)), rng.normal(size=(20, 1))
+    for args in ((s, a), (s.tolist(), a), (s, a[:, 0]), (np.asfortranarray(s), a),
+                 (s.astype(np.float32), a), (s[:0], a[:0])):
+        got = reward.reward(*args)
+        want = tree.predict(np.column_stack(args))
+        assert got.shape == want.shape and np.array_equal(got.view(np.int64),
+                                                          want.view(np.int64))
+    bad = s.copy()
+    bad[4, 1] = np.nan
+    with pytest.raises(InputDataError, match=r"^row 4: non-finite$"):
+        reward.reward(bad, a)
+    with pytest.raises(InputDataError, match=r"X must have shape \(n, 3\), got \(20, 4\)"):
+        reward.reward(s, np.column_stack([a, a]))

@@ -104,7 +104,19 @@ class TreeReward:
         self.tree = tree
 
     def reward(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
-        return self.tree.predict(np.column_stack([s, a]))
+        tree = self.tree
+        # the learners' hot loop (one query per environment step) gives C-contiguous float64
+        # (n, d_s) and (n, d_a) arrays: predicted without joining or checking them, bit for
+        # bit (their join is C-contiguous too: einsum's order depends on the layout);
+        # anything else, or a row that is not finite, takes the checked path and its errors
+        if (type(s) is np.ndarray and type(a) is np.ndarray and s.dtype == a.dtype == np.float64
+                and s.ndim == a.ndim == 2 and len(s) == len(a)
+                and s.shape[1] + a.shape[1] == tree.n_features
+                and s.flags.c_contiguous and a.flags.c_contiguous):
+            out = tree.predict_trusted(s, a)
+            if out is not None:
+                return out
+        return tree.predict(np.column_stack([s, a]))
 
     def to_data(self) -> dict:
         return {"type": "tree", "tree": self.tree.to_dict()}

@@ -4,12 +4,26 @@ A reward tree is queried once per environment step for all lockstep learners
 (a few rows, depth 20).  Vectorised numpy pays its per-call overhead at every
 level (about 90 us for 20 rows at depth 20); this compiled walk costs about
 2.4 us (``bench/learn.py`` prints both).  numba earns its place here (>= 3x over numpy).
+
+:func:`predict_split` is the whole prediction of a tree in one compiled call, for the
+hot loops (a reward query per environment step): rows given as two blocks ``[S | A]``
+(states and actions, not joined), the finiteness check, the walk, and a linear leaf's
+value (one output, at most 4 inputs) in numpy's einsum order.  Against the best numpy
+version (``np.column_stack`` + the finiteness check + the walk + ``LinearLeaf.predict``'s
+gather and einsum: ``bench/learn.py`` prints both), 20 rows on the depth-16 CT-CSIRL
+tree: 8.6 us against 64 us, x7.4 (the compiled walk alone was 12 us of the 64).
 """
 
 from __future__ import annotations
 
+import functools
+
 import numba
 import numpy as np
+
+MAX_EINSUM_INPUTS = 4
+"""Linear leaves with at most this many inputs get their value compiled (see
+:func:`_einsum_dot`); wider ones go through numpy's einsum."""
 
 
 @numba.njit(cache=True, nogil=True)
@@ -38,3 +52,139 @@ def walk(feature: np.ndarray, threshold: np.ndarray, children_lt: np.ndarray,
     out = np.empty(len(X), dtype=np.int64)
     return _walk(feature, threshold, children_lt, children_eq, children_gt,
                  np.ascontiguousarray(X, dtype=np.float64), start, out)
+
+
+@numba.njit(cache=True, nogil=True)
+def _first_nonfinite(S, A):  # pragma: no cover - compiled
+    """The first row of ``[S | A]`` holding a NaN or an infinity, or -1."""
+    for i in range(S.shape[0]):
+        for j in range(S.shape[1]):
+            if not np.isfinite(S[i, j]):
+                return i
+        for j in range(A.shape[1]):
+            if not np.isfinite(A[i, j]):
+                return i
+    return -1
+
+
+@numba.njit(cache=True, nogil=True)
+def _walk_split(feature, threshold, lt, eq, gt, S, A, nodes):  # pragma: no cover
+    """``nodes`` = the leaf of each row of ``[S | A]`` (as :func:`_walk`); returns -1, or
+    (nothing written) the first row that is not finite."""
+    bad = _first_nonfinite(S, A)
+    if bad >= 0:
+        return bad
+    ds = S.shape[1]
+    for i in range(S.shape[0]):
+        node = 0
+        while feature[node] >= 0:
+            f = feature[node]
+            x = S[i, f] if f < ds else A[i, f - ds]
+            t = threshold[node]
+            if x < t:
+                node = lt[node]
+            elif x == t:
+                node = eq[node]
+            else:
+                node = gt[node]
+        nodes[i] = node
+    return -1
+
+
+@numba.njit(cache=True, nogil=True)
+def _linear_at(S, A, nodes, coef, intercept, out):  # pragma: no cover - compiled
+    """``out`` = ``LinearLeaf.predict`` of the rows of ``[S | A]`` at the leaves ``nodes``,
+    one output, d <= 4 inputs, bit for bit: einsum ("nd,ndk->nk") sums the d products
+    of a row in SIMD lanes, zero padded, as (p0 + p2) + (p1 + p3) on x86's 2, 4 or 8
+    lanes alike, adds that to its zero-filled output, and the intercept is added after
+    (:func:`einsum_order_holds` checks the order once against this numpy)."""
+    ds = S.shape[1]
+    d = ds + A.shape[1]
+    for i in range(S.shape[0]):
+        node = nodes[i]
+        p0 = p1 = p2 = p3 = 0.0
+        for j in range(d):
+            p = (S[i, j] if j < ds else A[i, j - ds]) * coef[node, j, 0]
+            if j == 0:
+                p0 = p
+            elif j == 1:
+                p1 = p
+            elif j == 2:
+                p2 = p
+            else:
+                p3 = p
+        if d == 1:
+            acc = p0
+        elif d == 2:
+            acc = p0 + p1
+        elif d == 3:
+            acc = (p0 + p2) + p1
+        else:
+            acc = (p0 + p2) + (p1 + p3)
+        out[i] = (acc + 0.0) + intercept[node, 0]
+
+
+@numba.njit(cache=True, nogil=True)
+def _predict_linear(feature, threshold, lt, eq, gt, coef, intercept, S, A, out
+                    ):  # pragma: no cover - compiled
+    """``out`` = one-output linear-leaf predictions at the rows of ``[S | A]``; returns
+    -1, or (nothing written) the first row that is not finite."""
+    nodes = np.empty(S.shape[0], dtype=np.int64)
+    bad = _walk_split(feature, threshold, lt, eq, gt, S, A, nodes)
+    if bad < 0:
+        _linear_at(S, A, nodes, coef, intercept, out)
+    return bad
+
+
+@functools.cache
+def einsum_order_holds(d: int) -> bool:
+    """Whether :func:`_einsum_dot` equals ``LinearLeaf.predict`` bit for bit on ``d``
+    inputs with this numpy on this machine (checked once per ``d``, on 4096 random rows
+    of widely spread magnitudes, in batches of 1, 20 and 4096 rows, coefficients in C and
+    Fortran order).  A summation order that differs (another SIMD reduction, fused
+    multiply-adds) shows in about one row in five; where it does, predictions keep
+    numpy's einsum."""
+    from armrl.trees.leaves import LinearLeaf
+
+    if not 1 <= d <= MAX_EINSUM_INPUTS:
+        return False
+    rng = np.random.default_rng(20240601)
+    n = 4096
+    X = rng.standard_normal((n, d)) * 10.0 ** rng.integers(-6, 7, (n, d))
+    coef = rng.standard_normal((n, d, 1)) * 10.0 ** rng.integers(-6, 7, (n, d, 1))
+    intercept = rng.standard_normal((n, 1)) * 10.0 ** rng.integers(-6, 7, (n, 1))
+    nodes = rng.permutation(n)
+    got = np.empty(n)
+    _linear_at(X, X[:, :0], nodes, coef, intercept, got)
+    for c in (coef, np.asfortranarray(coef)):
+        values = {"coef": c, "intercept": intercept}
+        for rows in (slice(0, 1), slice(0, 20), slice(0, n)):
+            want = LinearLeaf.predict(values, {}, nodes[rows], X[rows])[:, 0]
+            if not np.array_equal(got[rows].view(np.int64), want.view(np.int64)):
+                return False
+    return True
+
+
+def predict_split(feature: np.ndarray, threshold: np.ndarray, children_lt: np.ndarray,
+                  children_eq: np.ndarray, children_gt: np.ndarray, coef: np.ndarray,
+                  intercept: np.ndarray, S: np.ndarray, A: np.ndarray) -> np.ndarray | None:
+    """One-output linear-leaf predictions ``(n,)`` at the rows of ``[S | A]`` (float64,
+    2-D, as many rows, widths summing to at most 4 inputs: not checked), or None if a row
+    is not finite."""
+    out = np.empty(len(S))
+    if _predict_linear(feature, threshold, children_lt, children_eq, children_gt, coef,
+                       intercept, S, A, out) >= 0:
+        return None
+    return out
+
+
+def walk_split(feature: np.ndarray, threshold: np.ndarray, children_lt: np.ndarray,
+               children_eq: np.ndarray, children_gt: np.ndarray, S: np.ndarray,
+               A: np.ndarray) -> np.ndarray | None:
+    """The leaf of each row of ``[S | A]`` (float64, 2-D, as many rows: not checked), or
+    None if a row is not finite."""
+    nodes = np.empty(len(S), dtype=np.int64)
+    if _walk_split(feature, threshold, children_lt, children_eq, children_gt, S, A,
+                   nodes) >= 0:
+        return None
+    return nodes

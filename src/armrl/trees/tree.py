@@ -16,7 +16,7 @@ import numpy as np
 
 from armrl.errors import ArtifactError, InputDataError, ParameterError
 from armrl.trees.leaves import LEAVES
-from armrl.trees.route import walk
+from armrl.trees.route import MAX_EINSUM_INPUTS, einsum_order_holds, predict_split, walk, walk_split
 
 LEAF = -1
 """Child index of a leaf."""
@@ -111,8 +111,41 @@ class Tree:
     def predict(self, X: np.ndarray) -> np.ndarray:
         """Predictions: (n,) for 1-D training labels, else (n, k); class labels for class leaves."""
         X = self.check_X(X)
+        if X.flags.c_contiguous:  # einsum's order on other layouts is another's
+            return self.predict_trusted(X)
         leaf = LEAVES[self.leaf_kind]
         return self._output(leaf.predict(self.node_values, self.leaf_info, self.route(X), X))
+
+    def predict_trusted(self, S: np.ndarray, A: np.ndarray | None = None) -> np.ndarray | None:
+        """:meth:`predict` at the rows of ``[S | A]`` (``A``: trailing columns, default
+        none) for internal hot loops, or None if a row is not finite (the caller's public
+        path then reports it): the same values, bit for bit, as :meth:`predict` of the
+        joined rows, without its checks (as scikit-learn's ``check_input=False``).
+
+        Trusted: C-contiguous float64 2-D arrays, as many rows, widths summing to
+        :attr:`n_features` (the values are :meth:`predict`'s of the C-contiguous join: on
+        other layouts einsum sums in another order).  A one-output linear leaf on at most
+        ``MAX_EINSUM_INPUTS`` inputs is one compiled call (:func:`predict_split`)."""
+        if A is None:
+            A = S[:, :0]
+        values = self.node_values
+        if (self.leaf_kind in ("linear", "linear_gaussian") and self.n_outputs == 1
+                and self.n_features <= MAX_EINSUM_INPUTS
+                and values["coef"].dtype == values["intercept"].dtype == np.float64
+                and einsum_order_holds(self.n_features)):
+            out = predict_split(self.feature, self.threshold, self.children_lt,
+                                self.children_eq, self.children_gt, values["coef"],
+                                values["intercept"], S, A)
+            if out is None or self.output_1d:
+                return out
+            return out[:, None]
+        nodes = walk_split(self.feature, self.threshold, self.children_lt, self.children_eq,
+                           self.children_gt, S, A)
+        if nodes is None:
+            return None
+        X = S if A.shape[1] == 0 else np.ascontiguousarray(np.column_stack([S, A]))
+        leaf = LEAVES[self.leaf_kind]
+        return self._output(leaf.predict(self.node_values, self.leaf_info, nodes, X))
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Class probabilities (n, n_classes), columns in the order of ``leaf_info['classes']``."""
