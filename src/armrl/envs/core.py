@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
+import numba
 import numpy as np
 
 from armrl.envs.spaces import Box
@@ -247,8 +248,28 @@ class VectorEnv:
         a = env.control(np.asarray(actions, dtype=np.float64).reshape(self.n, -1))
         s2 = env.dynamics(self.state, a)
         reward, terminated = env.outcome(self.state, a, s2)
-        self.elapsed += 1
-        truncated = (self.elapsed >= env.max_episode_steps) & ~terminated
-        self.done |= terminated | truncated
+        elapsed, done = self.elapsed, self.done
+        if (type(terminated) is np.ndarray and terminated.dtype == np.bool_
+                and terminated.shape == done.shape == elapsed.shape
+                and elapsed.dtype == np.int64 and done.dtype == np.bool_):
+            truncated = np.empty(self.n, dtype=bool)
+            _advance(elapsed, terminated, env.max_episode_steps, done, truncated)
+        else:
+            self.elapsed += 1
+            truncated = (self.elapsed >= env.max_episode_steps) & ~terminated
+            self.done |= terminated | truncated
         self.state = s2
         return s2, reward, terminated, truncated, a
+
+
+# The bookkeeping of VectorEnv.step, compiled: numpy paid its per-call overhead on six
+# operations on 20 to 200 rows (elapsed += 1, >=, ~, &, |, |=); the same values.
+# bench/learn.py, 20 rows: 2.1 us against 8.4 us (x4.0).
+@numba.njit(cache=True, nogil=True)
+def _advance(elapsed, terminated, max_steps, done, truncated):  # pragma: no cover - compiled
+    """One step of every episode: ``elapsed += 1``, ``truncated`` where the time limit
+    is reached without termination, ``done |= terminated | truncated``."""
+    for i in range(elapsed.shape[0]):
+        elapsed[i] += 1
+        truncated[i] = elapsed[i] >= max_steps and not terminated[i]
+        done[i] = done[i] or terminated[i] or truncated[i]
