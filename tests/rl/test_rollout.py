@@ -112,3 +112,32 @@ def test_shrinking_evaluation_equals_the_full_lockstep_one(name, params):
         np.testing.assert_array_equal(ev.steps, full.steps)
         np.testing.assert_array_equal(ev.success, full.success)
     assert len(set(full.steps)) > 1  # episodes of different lengths: the batch did shrink
+
+
+@pytest.mark.parametrize(("name", "params"), [("arm", {"goal": 0.05}), ("cartpole", {})])
+def test_one_batch_from_several_starts_is_one_evaluation_per_start(name, params):
+    from armrl.rl.rollout import evaluate, evaluate_starts
+
+    env = make_env(name, **params)
+    d = env.dpg_defaults()
+    basis = TabularBasis(d["basis_low"], d["basis_high"], d["bins"])
+    thetas = np.random.default_rng(0).uniform(-1, 1, (3, basis.n_features, 1))
+    table = thetas.reshape(-1, 1)
+    policy_of = np.array([0, 1, 2] * 10 + [2, 0, 1, 1])  # episode -> policy (30 + 4)
+
+    def act_rows(s, rows, first=0):
+        return table[basis.index(s) + policy_of[first + rows] * basis.n_features]
+
+    rng = np.random.default_rng(4)
+    both = evaluate_starts(env, act_rows, [(30, "eval"), (4, "zero")], rng)
+    after = rng.random()
+    rng = np.random.default_rng(4)
+    one = [evaluate(env, None, 30, rng, act_rows=act_rows),
+           evaluate(env, None, 4, rng, start="zero",
+                    act_rows=lambda s, rows: act_rows(s, rows, 30))]
+    assert rng.random() == after  # the same draws, in the same order
+    for got, want in zip(both, one, strict=True):
+        for field in ("returns", "steps", "success"):
+            np.testing.assert_array_equal(getattr(got, field), getattr(want, field))
+    with pytest.raises(ParameterError, match="episodes"):
+        evaluate_starts(env, act_rows, [(3, "eval"), (0, "zero")], rng)

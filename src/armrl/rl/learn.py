@@ -31,7 +31,7 @@ from armrl.rl.basis import Basis, linear_values
 from armrl.rl.dpg import CopdacQ, DPGParams, make_basis
 from armrl.rl.hooks import Hook, LearnStep
 from armrl.rl.policies import LinearPolicy
-from armrl.rl.rollout import Evaluation, evaluate
+from armrl.rl.rollout import Evaluation, evaluate_starts
 
 RewardFn = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (S, A) -> r
 
@@ -249,12 +249,14 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
         if c == 0:
             kept.first_episode(agent)
         t1 = time.perf_counter()
-        ev = _evaluate_policies(env, basis, agent.theta, params.eval_episodes, rng, start)
+        # the zero-state episode of each learner (where the domain has one) runs in the
+        # evaluation episodes' batch, its start drawn after theirs: the generator's order
+        ev, zero = _evaluate_policies(env, basis, agent.theta, params.eval_episodes, rng,
+                                      start, zero=has_zero)
         for key, outcome in (("mean_return", ev.returns), ("success_rate", ev.success),
                              ("mean_steps", ev.steps)):
             curves[key][c] = outcome.mean(axis=1)  # over each learner's episodes
-        if has_zero:  # after the evaluation episodes: the generator's order is fixed
-            zero = _evaluate_policies(env, basis, agent.theta, 1, rng, "zero")
+        if has_zero:
             curves["zero_return"][c], zero_success[c] = zero.returns[:, 0], zero.success[:, 0]
             kept.zero_state(c, zero_success[c], agent)
         kept.evaluated(c, curves["mean_return"][c], agent)
@@ -293,7 +295,9 @@ def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
     steps = np.zeros(batch.n)
     noise_shape = (batch.n, len(env.action_names))
     while active.any():
-        a = agent.mu(cells) + sigma * rng.standard_normal(noise_shape)
+        a = rng.standard_normal(noise_shape)  # mu + sigma * noise, without temporaries
+        a *= sigma
+        a += agent.mu(cells)
         s2, r, terminated, _, applied = batch.step(a)  # truncated: in batch.done
         if reward is not None:
             r = reward(s, applied)  # the learning reward sees the action actually applied
@@ -316,17 +320,29 @@ def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
 
 
 def _evaluate_policies(env: ArmrlEnv, basis: Basis, theta: np.ndarray, episodes: int,
-                       rng: np.random.Generator, start: str) -> Evaluation:
-    """Each linear policy of ``theta`` (P, F, d_a) on ``episodes`` episodes, all in one
-    batch; the outcomes come back as (P, episodes) arrays."""
-    slot = np.repeat(np.arange(len(theta)), episodes)  # episode -> policy
+                       rng: np.random.Generator, start: str, zero: bool = False
+                       ) -> tuple[Evaluation, Evaluation | None]:
+    """Each linear policy of ``theta`` (P, F, d_a) on ``episodes`` episodes from ``start``
+    and, with ``zero``, one more from the zero state, all in one batch; the outcomes come
+    back as (P, episodes) and (P, 1) arrays (None without ``zero``)."""
+    P = len(theta)
+    slot = np.repeat(np.arange(P), episodes)  # episode -> policy
+    groups = [(len(slot), start)]
+    if zero:
+        slot, groups = np.concatenate([slot, np.arange(P)]), [*groups, (P, "zero")]
     offset = slot * basis.n_features
     flat = theta.reshape(-1, theta.shape[-1])  # one index per (policy, feature)
-    ev = evaluate(env, None, len(slot), rng, start=start, width=len(slot),
-                  act_rows=lambda s, rows: linear_values(basis, flat, s, offset[rows]))
-    shape = (len(theta), episodes)
-    return Evaluation(ev.returns.reshape(shape), ev.success.reshape(shape),
-                      ev.steps.reshape(shape))
+    seen: list = [None, None]  # the batch's rows and their offsets, until the batch shrinks
+
+    def act_rows(s: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        if seen[0] is not rows:
+            seen[:] = rows, offset[rows]
+        return linear_values(basis, flat, s, seen[1])
+
+    evs = evaluate_starts(env, act_rows, groups, rng)
+    out = [Evaluation(ev.returns.reshape(P, -1), ev.success.reshape(P, -1),
+                      ev.steps.reshape(P, -1)) for ev in evs]
+    return out[0], (out[1] if zero else None)
 
 
 def _champion(env: ArmrlEnv, basis: Basis, kept: Snapshots, theta_final: np.ndarray,
@@ -334,8 +350,8 @@ def _champion(env: ArmrlEnv, basis: Basis, kept: Snapshots, theta_final: np.ndar
               start: str) -> dict[str, Any]:
     """Evaluate every learner's best and final policy on ``episodes`` more episodes (one
     batch) and return the best of them (earliest learner, "best" before "final", on ties)."""
-    ev = _evaluate_policies(env, basis, np.concatenate([kept.theta_best, theta_final]),
-                            episodes, rng, start)
+    ev, _ = _evaluate_policies(env, basis, np.concatenate([kept.theta_best, theta_final]),
+                               episodes, rng, start)
     returns = ev.returns.mean(axis=1)
     i = int(np.argmax(returns))
     L = len(theta_final)

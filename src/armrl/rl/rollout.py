@@ -9,7 +9,7 @@ and the last episode is cut there), and :func:`evaluate` into returns.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -181,13 +181,41 @@ def evaluate(env: ArmrlEnv, act: ActFn | None, n_episodes: int, rng: np.random.G
     return Evaluation(*(np.concatenate(x) for x in zip(*parts, strict=True)))
 
 
+def evaluate_starts(env: ArmrlEnv, act_rows: Callable[[np.ndarray, np.ndarray], np.ndarray],
+                    groups: Sequence[tuple[int, str]], rng: np.random.Generator
+                    ) -> list[Evaluation]:
+    """The outcomes of each group of ``groups`` = ``(episodes, start)`` pairs, all run in
+    one batch: what one :func:`evaluate` (``act_rows``, one batch) per group, in turn,
+    gives, for the per-step cost of one batch (episodes of a batch do not interact, and
+    the starts are drawn group after group, as those calls draw them).  ``act_rows(s,
+    rows)`` numbers the episodes 0.. across the groups, in order."""
+    counts = [int(n) for n, _ in groups]
+    if min(counts, default=0) < 1:
+        raise ParameterError(f"episodes: need at least one per start, got {counts}")
+    returns, success, steps = _outcomes(env, act_rows, 0, sum(counts), rng, groups)
+    cuts = np.cumsum(counts)[:-1]
+    return [Evaluation(*parts) for parts in zip(np.split(returns, cuts),
+                                                np.split(success, cuts),
+                                                np.split(steps, cuts), strict=True)]
+
+
 def _outcomes(env: ArmrlEnv, act_rows, first: int, width: int, rng: np.random.Generator,
-              start: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Return, success and length of ``width`` episodes; an episode leaves the batch when
-    it ends, so the batch shrinks to the episodes still running (its running returns
-    with it: no scatter per step)."""
+              start: str | Sequence[tuple[int, str]]
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return, success and length of ``width`` episodes, all from ``start`` or from each
+    start of ``(episodes, start)`` groups in turn; an episode leaves the batch when it
+    ends, so the batch shrinks to the episodes still running (its running returns with
+    it: no scatter per step)."""
     batch = env.vector(width, rng=rng)
-    s = batch.reset(start=start)
+    if isinstance(start, str):
+        s = batch.reset(start=start)
+    else:  # one group after the other: the draws of one batch per group
+        at = 0
+        for n, group_start in start:
+            mask = np.zeros(width, dtype=bool)
+            mask[at:at + n] = True
+            s = batch.reset(mask=mask, start=group_start)
+            at += n
     rows = first + np.arange(width)  # the episodes of the batch, in act_rows' numbering
     running = np.zeros(width)  # their returns so far
     returns, steps = np.zeros(width), np.zeros(width, dtype=np.int64)
