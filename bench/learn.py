@@ -34,7 +34,7 @@ from armrl.stages.synth_logs import SynthLogsParams, synth_logs
 TESTS = Path(__file__).resolve().parents[1] / "tests"
 sys.path[:0] = [str(TESTS / "trees"), str(TESTS / "rl")]
 import rl_reference as ref  # noqa: E402  the numpy versions the compiled loops replaced
-from tree_reference import numpy_walk  # noqa: E402  the numpy walk the compiled one replaced
+from tree_reference import numpy_predict, numpy_walk  # noqa: E402  what the compiled ones replaced
 
 TILES = {"basis": "tiles", "bins": (12, 12), "tilings": 8}
 TABULAR = {"basis": "tabular"}
@@ -83,9 +83,11 @@ def alternating(cases: dict[str, dict[str, Callable[[], object]]], repeats: int,
     return {c: {v: float(np.median(t)) for v, t in vs.items()} for c, vs in times.items()}
 
 
-def kernel_cases(env) -> dict[str, dict[str, Callable[[], object]]]:
+def kernel_cases(env, reward) -> dict[str, dict[str, Callable[[], object]]]:
     """Each compiled loop on the shapes of the run (20 learners, evaluation batches of 200
     states), against the numpy version it replaced and the best numpy version found."""
+    from armrl.envs.core import _advance
+
     rng = np.random.default_rng(0)
     basis = TileBasis(env.observation_space.low, env.observation_space.high, TILES["bins"],
                       TILES["tilings"])
@@ -111,6 +113,16 @@ def kernel_cases(env) -> dict[str, dict[str, Callable[[], object]]]:
                                             "compiled": lambda s=s, a=a: env.dynamics(s, a)}
         cases[f"arm outcome, {n} rows"] = {"numpy": lambda s=s: ref.arm_outcome(env, s),
                                            "compiled": lambda s=s, a=a: env.outcome(s, a, s)}
+    s, a = env.observation_space.sample(rng, LEARNERS), env.action_space.sample(rng, LEARNERS)
+    cases[f"reward query, {LEARNERS} rows"] = {  # column_stack, check_X, walk, einsum
+        "numpy": lambda s=s, a=a: numpy_predict(reward.tree, np.column_stack([s, a])),
+        "compiled": lambda s=s, a=a: reward.reward(s, a)}
+    elapsed, done = np.zeros(LEARNERS, dtype=np.int64), np.zeros(LEARNERS, dtype=bool)
+    terminated = rng.random(LEARNERS) < 0.1
+    cases[f"step bookkeeping, {LEARNERS} rows"] = {
+        "numpy": lambda: ref.step_bookkeeping(elapsed, terminated, env.max_episode_steps, done),
+        "compiled": lambda: _advance(elapsed, terminated, env.max_episode_steps, done,
+                                     np.empty(LEARNERS, dtype=bool))}
     s, s2 = (env.observation_space.sample(rng, LEARNERS) for _ in range(2))
     cells, cells2 = basis.active(s), basis.active(s2)
     step = (env.action_space.sample(rng, LEARNERS), -np.ones(LEARNERS), cells2,
@@ -143,7 +155,7 @@ def main() -> None:
 
     print(f"\ncompiled loops against numpy (us per call, medians of {args.repeats} alternating"
           f" repeats; ratio against the best numpy)")
-    for case, t in alternating(kernel_cases(env), args.repeats).items():
+    for case, t in alternating(kernel_cases(env, reward), args.repeats).items():
         best = min(v for k, v in t.items() if k != "compiled")
         numpy = "  ".join(f"{k} {v:7.1f}" for k, v in t.items() if k != "compiled")
         print(f"  {case:36s} {numpy:34s} compiled {t['compiled']:6.1f}  "

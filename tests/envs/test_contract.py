@@ -173,20 +173,3 @@ def test_an_exception_inside_the_environment_is_named_and_chained():
                                                "RuntimeError: boom") as caught:
         check_env(Crashes())
     assert isinstance(caught.value.__cause__, RuntimeError)
-
-
-def test_the_compiled_step_bookkeeping_is_the_numpy_one():
-    from armrl.envs.core import _advance
-
-    rng = np.random.default_rng(0)
-    for n in (1, 20, 200):
-        elapsed = rng.integers(0, 12, n)
-        done, terminated = rng.random(n) < 0.3, rng.random(n) < 0.3
-        want_elapsed = elapsed + 1
-        want_truncated = (want_elapsed >= 10) & ~terminated
-        want_done = done | terminated | want_truncated
-        truncated = np.empty(n, dtype=bool)
-        _advance(elapsed, terminated, 10, done, truncated)
-        np.testing.assert_array_equal(elapsed, want_elapsed)
-        np.testing.assert_array_equal(truncated, want_truncated)
-        np.testing.assert_array_equal(done, want_done)

@@ -100,3 +100,12 @@ def arm_outcome(env: ArmEnv, s2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     terminated = ((np.abs(s2[:, 0] - env.goal) <= env.goal_tolerance)
                   & (np.abs(s2[:, 1]) <= env.velocity_tolerance))
     return terminated - 1.0, terminated
+
+
+def step_bookkeeping(elapsed: np.ndarray, terminated: np.ndarray, max_steps: int,
+                     done: np.ndarray) -> np.ndarray:
+    """VectorEnv.step's bookkeeping as it was in numpy (in place; returns truncated)."""
+    elapsed += 1
+    truncated = (elapsed >= max_steps) & ~terminated
+    done |= terminated | truncated
+    return truncated

@@ -174,3 +174,20 @@ def test_tile_coded_learning_is_deterministic():
     for x, y in ((a.theta_final, b.theta_final), (a.critic_final["v"], b.critic_final["v"]),
                  (a.mean_return, b.mean_return), (a.learn_steps, b.learn_steps)):
         assert np.asarray(x).tobytes() == np.asarray(y).tobytes()
+
+
+def test_the_step_bookkeeping_is_the_numpy_one():
+    from armrl.envs.core import _advance
+
+    rng = np.random.default_rng(0)
+    for n in (1, 20, 200):
+        elapsed = rng.integers(0, 12, n)
+        done, terminated = rng.random(n) < 0.3, rng.random(n) < 0.3
+        want_elapsed, want_done = elapsed.copy(), done.copy()
+        want_truncated = ref.step_bookkeeping(want_elapsed, terminated, 10, want_done)
+        truncated = np.empty(n, dtype=bool)
+        _advance(elapsed, terminated, 10, done, truncated)
+        np.testing.assert_array_equal(elapsed, want_elapsed)
+        np.testing.assert_array_equal(truncated, want_truncated)
+        np.testing.assert_array_equal(done, want_done)
+

@@ -3,7 +3,7 @@
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from tree_reference import numpy_walk
+from tree_reference import numpy_predict, numpy_walk
 
 from armrl.trees import TreeParams, fit_tree
 from armrl.trees.route import walk
@@ -23,15 +23,6 @@ def test_compiled_walk_equals_the_numpy_walk(seed, split):
     assert np.all(tree.feature[leaves] < 0)
 
 
-def reference_predict(tree, X):
-    """Tree.predict as it was before the compiled linear leaves: check, walk, leaf."""
-    from armrl.trees.leaves import LEAVES
-
-    X = tree.check_X(X)
-    return tree._output(LEAVES[tree.leaf_kind].predict(tree.node_values, tree.leaf_info,
-                                                       tree.route(X), X))
-
-
 def same_bits(a, b):
     return a.shape == b.shape and a.dtype == b.dtype and np.array_equal(
         np.ascontiguousarray(a).view(np.uint8), np.ascontiguousarray(b).view(np.uint8))
@@ -49,10 +40,10 @@ def test_predict_and_predict_trusted_give_the_bytes_of_the_numpy_leaves(seed, d,
     tree = fit_tree(X, y, TreeParams(criterion=criterion, max_depth=6, split=split))
     for n in (0, 1, 20, 500):
         Q = np.round(rng.normal(size=(n, d)) * 10.0 ** rng.integers(-3, 4, d), 1)
-        want = reference_predict(tree, Q)
+        want = numpy_predict(tree, Q)
         assert same_bits(tree.predict(Q), want)
         F = np.asfortranarray(Q)  # einsum's order on it is another: the numpy path's
-        assert same_bits(tree.predict(F), reference_predict(tree, F))
+        assert same_bits(tree.predict(F), numpy_predict(tree, F))
         for k in range(d + 1):  # every split of the columns into [S | A]
             S, A = np.ascontiguousarray(Q[:, :k]), np.ascontiguousarray(Q[:, k:])
             assert same_bits(tree.predict_trusted(S, A), want)

@@ -122,3 +122,12 @@ def numpy_walk(tree, X):
                                 np.where(x == t, tree.children_eq[nd], tree.children_gt[nd]))
         active = active[tree.feature[node[active]] >= 0]
     return node
+
+
+def numpy_predict(tree, X):
+    """Tree.predict as it was in numpy: check, compiled walk, the leaf's numpy prediction."""
+    from armrl.trees.leaves import LEAVES
+
+    X = tree.check_X(X)
+    return tree._output(LEAVES[tree.leaf_kind].predict(tree.node_values, tree.leaf_info,
+                                                       tree.route(X), X))

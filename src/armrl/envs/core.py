@@ -249,9 +249,9 @@ class VectorEnv:
         s2 = env.dynamics(self.state, a)
         reward, terminated = env.outcome(self.state, a, s2)
         elapsed, done = self.elapsed, self.done
-        if (type(terminated) is np.ndarray and terminated.dtype == np.bool_
+        if (type(terminated) is np.ndarray and terminated.dtype is _BOOL
                 and terminated.shape == done.shape == elapsed.shape
-                and elapsed.dtype == np.int64 and done.dtype == np.bool_):
+                and elapsed.dtype is _INT64 and done.dtype is _BOOL):  # else numpy's casts
             truncated = np.empty(self.n, dtype=bool)
             _advance(elapsed, terminated, env.max_episode_steps, done, truncated)
         else:
@@ -262,9 +262,13 @@ class VectorEnv:
         return s2, reward, terminated, truncated, a
 
 
+_BOOL, _INT64 = np.dtype(np.bool_), np.dtype(np.int64)  # (a dtype that is not these: numpy)
+
+
 # The bookkeeping of VectorEnv.step, compiled: numpy paid its per-call overhead on six
 # operations on 20 to 200 rows (elapsed += 1, >=, ~, &, |, |=); the same values.
-# bench/learn.py, 20 rows: 2.1 us against 8.4 us (x4.0).
+# bench/learn.py ("step bookkeeping"), 20 rows: 1.6 us against 5.7 (x3.5), 3.2 against
+# 12.3 on a busier machine (x3.8).
 @numba.njit(cache=True, nogil=True)
 def _advance(elapsed, terminated, max_steps, done, truncated):  # pragma: no cover - compiled
     """One step of every episode: ``elapsed += 1``, ``truncated`` where the time limit

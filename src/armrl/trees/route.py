@@ -10,8 +10,9 @@ hot loops (a reward query per environment step): rows given as two blocks ``[S |
 (states and actions, not joined), the finiteness check, the walk, and a linear leaf's
 value (one output, at most 4 inputs) in numpy's einsum order.  Against the best numpy
 version (``np.column_stack`` + the finiteness check + the walk + ``LinearLeaf.predict``'s
-gather and einsum: ``bench/learn.py`` prints both), 20 rows on the depth-16 CT-CSIRL
-tree: 8.6 us against 64 us, x7.4 (the compiled walk alone was 12 us of the 64).
+gather and einsum: ``bench/learn.py`` prints both as "reward query"), 20 rows on the
+depth-16 CT-CSIRL tree: 7.9 us against 51 us (x6.5), 13.5 against 74 on a busier machine
+(x5.4); the compiled walk alone was 5-12 us of the numpy version's time.
 """
 
 from __future__ import annotations
