@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
+import numba
 import numpy as np
 
 from armrl.envs.spaces import Box
@@ -247,8 +248,32 @@ class VectorEnv:
         a = env.control(np.asarray(actions, dtype=np.float64).reshape(self.n, -1))
         s2 = env.dynamics(self.state, a)
         reward, terminated = env.outcome(self.state, a, s2)
-        self.elapsed += 1
-        truncated = (self.elapsed >= env.max_episode_steps) & ~terminated
-        self.done |= terminated | truncated
+        elapsed, done = self.elapsed, self.done
+        if (type(terminated) is np.ndarray and terminated.dtype is _BOOL
+                and terminated.shape == done.shape == elapsed.shape
+                and elapsed.dtype is _INT64 and done.dtype is _BOOL):  # else numpy's casts
+            truncated = np.empty(self.n, dtype=bool)
+            _advance(elapsed, terminated, env.max_episode_steps, done, truncated)
+        else:
+            self.elapsed += 1
+            truncated = (self.elapsed >= env.max_episode_steps) & ~terminated
+            self.done |= terminated | truncated
         self.state = s2
         return s2, reward, terminated, truncated, a
+
+
+_BOOL, _INT64 = np.dtype(np.bool_), np.dtype(np.int64)  # (a dtype that is not these: numpy)
+
+
+# The bookkeeping of VectorEnv.step, compiled: numpy paid its per-call overhead on six
+# operations on 20 to 200 rows (elapsed += 1, >=, ~, &, |, |=); the same values.
+# bench/learn.py ("step bookkeeping"), 20 rows: 1.6 us against 5.7 (x3.5), 3.2 against
+# 12.3 on a busier machine (x3.8).
+@numba.njit(cache=True, nogil=True)
+def _advance(elapsed, terminated, max_steps, done, truncated):  # pragma: no cover - compiled
+    """One step of every episode: ``elapsed += 1``, ``truncated`` where the time limit
+    is reached without termination, ``done |= terminated | truncated``."""
+    for i in range(elapsed.shape[0]):
+        elapsed[i] += 1
+        truncated[i] = elapsed[i] >= max_steps and not terminated[i]
+        done[i] = done[i] or terminated[i] or truncated[i]
