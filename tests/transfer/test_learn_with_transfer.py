@@ -6,7 +6,7 @@ import pytest
 from armrl.envs import make_env
 from armrl.errors import ParameterError
 from armrl.models import ModelParams, NewModel, add_models, create_library, fit_model
-from armrl.rl.basis import TabularBasis
+from armrl.rl.dpg import make_basis
 from armrl.rl.learn import learn
 from armrl.rl.policies import LinearPolicy
 from armrl.rl.rollout import sample_random
@@ -34,10 +34,9 @@ def library(tmp_path_factory, env):
 
 
 def target(env):
-    """A constant policy on the learners' own basis."""
-    cfg = LearnParams().resolve(env)
-    basis = TabularBasis(cfg["basis_low"], cfg["basis_high"], cfg["bins"])
-    return LinearPolicy(basis, np.full((basis.n_features, 1), 0.25))
+    """A constant policy, mu(s) = 0.25, on the learners' own basis (the arm's default)."""
+    basis = make_basis(LearnParams().resolve(env))
+    return LinearPolicy(basis, np.full((basis.n_features, 1), 0.25 / basis.n_active))
 
 
 @pytest.mark.slow
