@@ -2,8 +2,9 @@
 
 Figures (same run, same machine, medians of alternating repeats): learning steps/s and
 evaluation steps/s in total over the learners, on the CT-CSIRL reward tree, for the
-tile-coded basis (bins (12, 12), 8 tilings) and the tabular basis (the reference), and
-for tiles on the true reward (reference: no reward model to query); the cost of one
+tile-coded basis (the arm's default: bins (8, 8), 8 tilings) and the tabular basis (the
+reference), and for tiles on the true reward (reference: no reward model to query); the
+cost of one
 reward query of 20 rows; and each compiled loop of the learner against the numpy
 version it replaced (tests/rl/rl_reference.py) and the best numpy version found, where
 that is another.  Targets for tiles on the CT-CSIRL reward: >= 150,000 learning
@@ -36,7 +37,7 @@ sys.path[:0] = [str(TESTS / "trees"), str(TESTS / "rl")]
 import rl_reference as ref  # noqa: E402  the numpy versions the compiled loops replaced
 from tree_reference import numpy_predict, numpy_walk  # noqa: E402  what the compiled ones replaced
 
-TILES = {"basis": "tiles", "bins": (12, 12), "tilings": 8}
+TILES = {"basis": "tiles", "bins": (8, 8), "tilings": 8}  # the arm's default (docs/learner.md)
 TABULAR = {"basis": "tabular"}
 LEARNERS, EVAL_EPISODES = 20, 10
 TARGET_LEARN, TARGET_EVAL = 150_000, 1_500_000
