@@ -4,10 +4,9 @@ Figures (same run, same machine, medians of alternating repeats): learning steps
 evaluation steps/s in total over the learners, on the CT-CSIRL reward tree, for the
 tile-coded basis (the arm's default: bins (8, 8), 8 tilings) and the tabular basis (the
 reference), and for tiles on the true reward (reference: no reward model to query); the
-cost of one
-reward query of 20 rows; and each compiled loop of the learner against the numpy
-version it replaced (tests/rl/rl_reference.py) and the best numpy version found, where
-that is another.  Targets for tiles on the CT-CSIRL reward: >= 150,000 learning
+cost of one reward query of 20 rows; and each compiled loop of the learner against the
+numpy version it replaced (tests/rl/rl_reference.py) and the best numpy version found,
+where that is another. Targets for tiles on the CT-CSIRL reward: >= 150,000 learning
 steps/s and >= 1,500,000 evaluation steps/s.
 
     python bench/learn.py [--cycles 30] [--repeats 3]
