@@ -30,7 +30,7 @@ Ernst's FQI on the same samples in the same run (medians over the sets).
 scikit-learn is a reference here, not a dependency of armrl.
 
     python bench/table5.py [--sets 5] [--episodes 100] [--jobs 2] [--rows all]
-                           [--reward true|ct-csirl] [--seed 0]
+                           [--reward true|ct-csirl] [--seed 0] [--no-ernst]
 """
 
 from __future__ import annotations
@@ -156,7 +156,7 @@ def score(env, policy, episodes: int, seed: int) -> float:
 
 
 def one_set(name: str, k: int, expert, reward, episodes: int, seed: int,
-            ensemble: bool) -> dict:
+            ensemble: bool, ernst: bool = True) -> dict:
     """FQI (one tree, ensemble), Ernst's FQI and pi_random on sample set ``k`` of a row."""
     _, _, s_r, s_e, n_init, n_fqi, _ = ROWS[name]
     env = make_row_env(name)
@@ -179,12 +179,13 @@ def one_set(name: str, k: int, expert, reward, episodes: int, seed: int,
         out[f"{label}_linear"] = score(env, res.pi_linear, episodes, seeds[2])
         out[f"{label}_tabular"] = score(env, thesis_linear(env, samples, res.pi_tree),
                                         episodes, seeds[2])
-    t0 = time.perf_counter()
-    ernst = ernst_fqi(samples, r, env.gamma, n_init + n_fqi + 1, env.action_space.low[0],
-                      env.action_space.high[0], int(seeds[3] % 2**31))
-    out["ernst_time"] = time.perf_counter() - t0
-    out["ernst_iterations"] = n_init + n_fqi + 1
-    out["ernst"] = score(env, ernst, episodes, seeds[2])
+    if ernst:
+        t0 = time.perf_counter()
+        model = ernst_fqi(samples, r, env.gamma, n_init + n_fqi + 1, env.action_space.low[0],
+                          env.action_space.high[0], int(seeds[3] % 2**31))
+        out["ernst_time"] = time.perf_counter() - t0
+        out["ernst_iterations"] = n_init + n_fqi + 1
+        out["ernst"] = score(env, model, episodes, seeds[2])
     out["random"] = score(env, RandomPolicy(env, np.random.default_rng(seeds[4])), episodes,
                           seeds[2])
     log(f"{name} set {k}: " + ", ".join(f"{key} {v:.1f}" for key, v in out.items()
@@ -236,8 +237,10 @@ def print_tables(rows: dict[str, list[dict]], experts: dict, ensemble: bool,
                 lines += [(f"ensemble {ENSEMBLE} pi_{w} ({len(ens_sets)} sets)",
                            cell([s[f"ensemble_{w}"] for s in ens_sets]) if ens_sets else "not run")
                           for w in ("tree", "linear", "tabular")]
-            lines.append(("Ernst ExtraTrees(50), 11 actions", cell([s["ernst"] for s in sets])))
-            if ensemble and ens_sets and len(ens_sets) < len(sets):
+            if "ernst" in sets[0]:
+                lines.append(("Ernst ExtraTrees(50), 11 actions",
+                              cell([s["ernst"] for s in sets])))
+            if ensemble and ens_sets and len(ens_sets) < len(sets) and "ernst" in sets[0]:
                 lines.append((f"Ernst on the ensemble's {len(ens_sets)} sets",
                               cell([s["ernst"] for s in ens_sets])))
             for label, text in lines:
@@ -256,7 +259,7 @@ def print_tables(rows: dict[str, list[dict]], experts: dict, ensemble: bool,
                 gap = abs(ens - tree) / abs(tree)
                 verdicts[f"{name}: ensemble pi_linear within 25% of its pi_tree"] = (
                     gap, gap <= 0.25)
-            if ens_sets:
+            if ens_sets and "ernst" in sets[0]:
                 ern = np.mean([s["ernst"] for s in ens_sets])
                 for which in ("tree", "linear"):
                     ens = np.mean([s[f"ensemble_{which}"] for s in ens_sets])
@@ -311,6 +314,8 @@ def main() -> None:
                         "arm row 0, 1.5 min on cart-pole)")
     parser.add_argument("--ensemble-rows", default="arm0,cp0.1,cp1.0,cp2.0",
                         help="rows that run the ensemble")
+    parser.add_argument("--no-ernst", action="store_true",
+                        help="skip Ernst's FQI (10-20 min per arm set) and the speed rows")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     EPISODES = args.episodes
@@ -331,12 +336,12 @@ def main() -> None:
     results = Parallel(n_jobs=args.jobs)(
         delayed(one_set)(n, k, experts[n][0], rewards[n], args.episodes, args.seed,
                          ensemble and n in args.ensemble_rows.split(",")
-                         and k < args.ensemble_sets)
+                         and k < args.ensemble_sets, not args.no_ernst)
         for n, k in jobs)
     rows = {n: sorted([r for r in results if r["row"] == n], key=lambda r: r["set"])
             for n in names}
     verdicts = print_tables(rows, {n: e[1] for n, e in experts.items()}, ensemble, args.reward)
-    if "arm0" in rows:
+    if "arm0" in rows and not args.no_ernst:
         verdicts.update(print_speed(rows["arm0"], ensemble))
     print("\nTargets")
     for label, (value, ok) in verdicts.items():
