@@ -27,19 +27,23 @@ MAX_EINSUM_INPUTS = 4
 :func:`_einsum_dot`); wider ones go through numpy's einsum."""
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _child(node, x, threshold, lt, eq, gt):  # pragma: no cover - compiled
+    """The child of ``node`` that value ``x`` goes to (NaN: the ``gt`` child)."""
+    t = threshold[node]
+    if x < t:
+        return lt[node]
+    if x == t:
+        return eq[node]
+    return gt[node]
+
+
 @numba.njit(cache=True, nogil=True)
 def _walk(feature, threshold, lt, eq, gt, X, start, out):  # pragma: no cover - compiled
     for i in range(X.shape[0]):
         node = start[i]
         while feature[node] >= 0:
-            x = X[i, feature[node]]
-            t = threshold[node]
-            if x < t:
-                node = lt[node]
-            elif x == t:
-                node = eq[node]
-            else:
-                node = gt[node]
+            node = _child(node, X[i, feature[node]], threshold, lt, eq, gt)
         out[i] = node
     return out
 
@@ -80,14 +84,7 @@ def _walk_split(feature, threshold, lt, eq, gt, S, A, nodes):  # pragma: no cove
         node = 0
         while feature[node] >= 0:
             f = feature[node]
-            x = S[i, f] if f < ds else A[i, f - ds]
-            t = threshold[node]
-            if x < t:
-                node = lt[node]
-            elif x == t:
-                node = eq[node]
-            else:
-                node = gt[node]
+            node = _child(node, S[i, f] if f < ds else A[i, f - ds], threshold, lt, eq, gt)
         nodes[i] = node
     return -1
 
