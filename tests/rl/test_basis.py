@@ -4,7 +4,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from armrl.errors import ParameterError
-from armrl.rl.basis import BASES, TabularBasis, TileBasis, basis_from_data, cell_means
+from armrl.rl.basis import (
+    BASES,
+    TabularBasis,
+    TileBasis,
+    basis_from_data,
+    cell_means,
+    ridge_fit,
+)
 from armrl.rl.policies import LinearPolicy, linearize_policy, load_policy, save_policy
 
 
@@ -134,6 +141,16 @@ def test_bad_tile_settings_are_one_line_parameter_errors():
         with pytest.raises(ParameterError, match=field) as err:
             TileBasis(**args)
         assert "\n" not in str(err.value)
+
+
+def test_a_ridge_penalty_that_is_not_positive_is_a_one_line_parameter_error():
+    basis = TileBasis((0.0,), (1.0,), (2,), 2)
+    s = np.array([[0.2], [0.7]])
+    for ridge in (-1e-6, 0.0, float("nan")):
+        with pytest.raises(ParameterError, match="ridge") as err:
+            ridge_fit(basis, s, np.ones(2), ridge=ridge)
+        assert "\n" not in str(err.value)
+    assert ridge_fit(basis, s, np.ones(2), ridge=1e-3).shape == (basis.n_features,)
 
 
 def test_bases_round_trip_through_their_data_and_compare_by_value():

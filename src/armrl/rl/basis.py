@@ -404,6 +404,8 @@ def ridge_fit(basis: Basis, states: np.ndarray, values: np.ndarray,
     only defined up to constants traded between tilings).  Memory F^2 (1352 features:
     15 MB).
     """
+    if not ridge > 0.0:  # NaN too; 0 would leave the unseen tiles' weights undetermined
+        raise ParameterError(f"ridge: need a penalty > 0, got {ridge}")
     values = np.asarray(values, dtype=np.float64)
     columns = values[:, None] if values.ndim == 1 else values
     idx, weight = basis.active(states)
