@@ -15,11 +15,16 @@ def batch(s, a, s2, r=None):
                        truncated=np.zeros(n, bool), state_names=("x", "v"), action_names=("u",))
 
 
-def test_score_and_baseline_of_a_known_linear_gaussian():
+def known_linear_gaussian():
     rng = np.random.default_rng(0)
     s, a = rng.normal(size=(500, 2)), rng.normal(size=(500, 1))
     r = 2 * s[:, 0] - a[:, 0] + rng.choice([-0.3, 0.3], size=500)
-    model = fit_model(batch(s, a, s, r), "reward", ModelParams(model="lg"))
+    return s, a, r
+
+
+def test_the_thesis_score_and_baseline_of_a_known_linear_gaussian():
+    s, a, r = known_linear_gaussian()
+    model = fit_model(batch(s, a, s, r), "reward", ModelParams(model="lg", score="f_cdf"))
     design = np.column_stack([s, a, np.ones(500)])
     beta = np.linalg.lstsq(design, r, rcond=None)[0]
     sigma = np.sqrt(np.mean((r - design @ beta) ** 2))
@@ -32,6 +37,47 @@ def test_score_and_baseline_of_a_known_linear_gaussian():
     assert model.score(batch(s, a, s, r)) == pytest.approx(0.0, abs=1e-12)
     shifted = batch(s, a, s, r + 1.0)  # a different reward: far less likely
     assert model.score(shifted) < -1.0
+
+
+def test_the_gaussian_score_of_a_known_linear_gaussian_by_hand():
+    """Median Gaussian log density minus the training median; residuals +-0.3 exactly,
+    so sigma = 0.3 (above the 0.01 x sd floor) and every training sample has the same
+    log density: a shift by d costs -((0.3 +- d)^2 - 0.3^2) / (2 sigma^2) per sample."""
+    s, a, r = known_linear_gaussian()
+    model = fit_model(batch(s, a, s, r), "reward", ModelParams(model="lg"))
+    design = np.column_stack([s, a, np.ones(500)])
+    res = r - design @ np.linalg.lstsq(design, r, rcond=None)[0]
+    sigma = np.sqrt(np.mean(res ** 2))
+    ll = norm.logpdf(res, 0, sigma)
+    assert model.score_kind == "gaussian" and model.sigma_min == (pytest.approx(0.01 * r.std()),)
+    assert model.baseline == pytest.approx(np.median(ll), rel=1e-9)
+    assert model.reject_below == pytest.approx(np.percentile(ll, 30), rel=1e-9)
+    assert model.score(batch(s, a, s, r)) == pytest.approx(0.0, abs=1e-9)
+    shifted = norm.logpdf(res + 0.1, 0, sigma)
+    assert model.score(batch(s, a, s, r + 0.1)) == pytest.approx(
+        np.median(shifted) - np.median(ll), rel=1e-9)
+    # where f_CDF's box saturates the Gaussian does not: a shift of 1 sigma costs > 0.4
+    assert model.score(batch(s, a, s, r + sigma)) < -0.4
+
+
+def test_the_gaussian_floor_bounds_an_exact_fit():
+    """An exact fit (sigma 0) scores with sigma = density_floor x the output's sd."""
+    rng = np.random.default_rng(4)
+    s, a = rng.normal(size=(300, 2)), rng.normal(size=(300, 1))
+    r = s[:, 0] + a[:, 0]
+    model = fit_model(batch(s, a, s, r), "reward", ModelParams(model="lg", density_floor=0.1))
+    floor = 0.1 * r.std()
+    assert model.score(batch(s, a, s, r + floor)) == pytest.approx(-0.5, abs=1e-6)
+
+
+def test_a_model_saved_before_the_gaussian_score_scores_with_f_cdf():
+    s, a, r = known_linear_gaussian()
+    model = fit_model(batch(s, a, s, r), "reward", ModelParams(model="lg", score="f_cdf"))
+    old = model.to_data()
+    del old["score"], old["sigma_min"]
+    again = type(model).from_data(old)
+    assert again.score_kind == "f_cdf"
+    assert again.assess(batch(s, a, s, r + 0.2)) == model.assess(batch(s, a, s, r + 0.2))
 
 
 def test_best_subset_drops_the_pure_noise_input():
@@ -69,7 +115,7 @@ def test_the_median_test_rejects_only_when_most_of_a_batch_is_unlikely():
     rng = np.random.default_rng(3)
     s, a = rng.uniform(size=(2000, 2)), rng.uniform(size=(2000, 1))
     r = s[:, 0] - a[:, 0] + 0.1 * rng.normal(size=2000)
-    model = fit_model(batch(s, a, s, r), "reward", ModelParams(model="lg"))
+    model = fit_model(batch(s, a, s, r), "reward", ModelParams(model="lg", score="f_cdf"))
     for share, rejected in ((0.2, False), (0.4, True)):
         far = r + np.where(np.arange(2000) < share * 2000, 2.0, 0.0)
         assert model.rejects(batch(s, a, s, far)) is rejected

@@ -32,7 +32,8 @@ def test_models_commands_add_show_and_match(tmp_path):
     assert set(doc) >= {"models", "batches", "scores", "best", "rejected"}
     table = invoke("models", "match", tmp_path / "lib", "--samples",
                    tmp_path / "test_k0.0.parquet")
-    assert "baseline-adjusted mean log-likelihood per sample" in table.output
+    assert "baseline-adjusted log-likelihood per sample" in table.output
+    assert "margins (below 0: rejected)" in table.output
     bad = invoke("models", "match", tmp_path / "nolib", "--samples",
                  tmp_path / "test_k0.0.parquet")
     assert bad.exit_code == 2 and "not a model library" in bad.stderr

@@ -29,7 +29,7 @@ def scripted(monkeypatch, keys):
     env = make_env("arm", resistance=3.0, goal=0.0726)
     aug = augmented.Augmentation(env, library=None, biasing=Biasing(1, W_IN, W_DECAY),
                                  fqi=FQIParams(), schedule=("every", 10),
-                                 rng=np.random.default_rng(0))
+                                 rng=np.random.default_rng(0), evidence="models")
     aug.on_start(one_learner())
     thetas = {}
     for key in keys:
@@ -38,7 +38,7 @@ def scripted(monkeypatch, keys):
     aug.cache.update(thetas)
     answers = iter(keys)
 
-    def fake_match(lib, batch):
+    def fake_match(lib, batch, admissible=None):
         key = next(answers)
         if key is None:
             return Match(None, None)

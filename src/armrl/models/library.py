@@ -6,6 +6,8 @@ On disk, a folder::
     LIB/<name>.transition.joblib   a transition model (artifact, hash-checked)
     LIB/<name>.samples.parquet     the transitions it was made from (FQI uses them)
     LIB/<name>.reward.joblib       a reward model
+    LIB/<name>.demonstration.joblib  where the task's demonstrations ended (beyond the
+                                   thesis: :mod:`armrl.models.demonstration`)
     LIB/<name>.policy.joblib       the task's best policy (the fixed-reward shortcut, §6.4)
 
 A policy is opaque here: the library saves what its ``to_data()`` gives as a
@@ -34,10 +36,17 @@ from armrl.io.artifacts import load_artifact, save_artifact
 from armrl.io.atomic import atomic_dir, atomic_write_text
 from armrl.io.names import SAFE_NAME_RULE, is_safe_name
 from armrl.io.transitions import Transitions, read_transitions, write_transitions
-from armrl.models.model import KINDS, TaskModel
+from armrl.models.demonstration import DemonstrationModel
+from armrl.models.model import TaskModel
 
 INDEX = "index.json"
 INDEX_SCHEMA = 1
+LISTS: dict[str, type] = {"transition": TaskModel, "reward": TaskModel,
+                          "demonstration": DemonstrationModel}
+"""The library's lists and the model each holds (an index written before the
+demonstration list has none: it reads as empty)."""
+KINDS = tuple(LISTS)
+AnyModel = TaskModel | DemonstrationModel
 
 
 class PolicyData(Protocol):
@@ -77,12 +86,12 @@ class Library:
     entries: dict[str, list[Entry]]
     _cache: dict = field(default_factory=dict, repr=False)
 
-    def model(self, entry: Entry) -> TaskModel:
+    def model(self, entry: Entry) -> AnyModel:
         """The model of an entry (loaded once, hash-checked)."""
         key = entry.model_file()
         if key not in self._cache:
             art = load_artifact(self.folder / key, kind=f"{entry.kind}_model")
-            self._cache[key] = TaskModel.from_data(art.data)
+            self._cache[key] = LISTS[entry.kind].from_data(art.data)
         return self._cache[key]
 
     def samples(self, entry: Entry) -> Transitions:
@@ -116,8 +125,9 @@ def open_library(folder: str | os.PathLike) -> Library:
     try:
         if doc["schema"] > INDEX_SCHEMA:
             raise InputDataError(f"{path}: schema {doc['schema']} is newer than this armrl")
-        entries = {k: [Entry(**e) for e in doc["lists"][k]] for k in KINDS}
-        lib = Library(folder, {k: int(doc["max_size"][k]) for k in KINDS},
+        entries = {k: [Entry(**e) for e in doc["lists"].get(k, [])] for k in KINDS}
+        size = int(doc["max_size"]["transition"])
+        lib = Library(folder, {k: int(doc["max_size"].get(k, size)) for k in KINDS},
                       bool(doc["fixed_reward"]), entries)
     except (KeyError, TypeError) as exc:
         raise InputDataError(f"{path}: corrupt library index (field {exc})") from None
@@ -145,7 +155,7 @@ class NewModel:
     for FQI on a match) and, optionally, its task's best policy."""
 
     name: str
-    model: TaskModel
+    model: AnyModel
     batch: Transitions
     policy: PolicyData | None = None
     source: dict = field(default_factory=dict)

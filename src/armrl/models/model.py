@@ -1,11 +1,21 @@
 """Task models for matching (thesis §6.3, docs/design.md §10): transition (s, a) -> s' and
 reward (s, a) -> r, as linear-Gaussian trees or plain linear-Gaussians.
 
-Score of a batch (eq. 6.4 divided by n, the thesis's "log odds"): the mean
-log f_CDF per sample, minus the model's own mean on its training data (the
-baseline adjustment of §6.6.3).  Rejection (§7.2): a model keeps the
-``reject_percentile`` percentile of its training log-likelihoods; a batch
-whose median log-likelihood falls below it does not match.
+Two scores of a batch, each baseline-adjusted by the model's own value on its training
+data (§6.6.3):
+
+- ``"gaussian"`` (the default, beyond the thesis): the *median* per-sample Gaussian
+  log density, each leaf's sigma floored at ``density_floor`` times the output's
+  training standard deviation, minus the training median.  It does not saturate: a
+  neighbouring task's residuals, a few sigmas out, cost a few nats each.
+- ``"f_cdf"`` (the thesis's, Tables 6.1-6.4): the *mean* log f_CDF per sample (eq. 6.4
+  divided by n) minus the training mean.  Its box (0.1 x the output's standard
+  deviation) is far wider than a good model's residuals, so every sample near the
+  model scores about 0 and close tasks tie (docs/design.md §10.4).
+
+Rejection (§7.2), either score: a model keeps the ``reject_percentile`` percentile of
+its training log-likelihoods; a batch whose median log-likelihood falls below it does
+not match.
 """
 
 from __future__ import annotations
@@ -21,7 +31,8 @@ from armrl.io.transitions import Transitions
 from armrl.params import Choice, Interval
 from armrl.trees import Tree, TreeParams, fit_tree
 
-KINDS = ("transition", "reward")
+KINDS = ("transition", "reward")  # the thesis's lists; the library adds "demonstration"
+SCORES = ("gaussian", "f_cdf")
 REJECT_SLACK = 1e-9
 
 
@@ -39,6 +50,14 @@ class ModelParams:
     min_leaf : smallest leaf of an ``lg-tree``.
     reject_percentile : percentile of the training log-likelihoods below which a
         batch's median is rejected (§7.2's N_reject).
+    score : ``"gaussian"`` (median Gaussian log density; the default) or ``"f_cdf"``
+        (the thesis's mean log f_CDF, Tables 6.1-6.4); see the module.
+    density_floor : ``gaussian`` only: leaf standard deviations are floored at this
+        times the output's standard deviation in the training data.
+    end_floor, end_radius : the demonstration model (:mod:`armrl.models.demonstration`):
+        its end-state standard deviations are floored at ``end_floor`` times each state
+        dimension's range over the demonstrations, and a batch whose median end state
+        is more than ``end_radius`` floored standard deviations away is rejected.
     """
 
     model: str = "lg-tree"
@@ -46,10 +65,18 @@ class ModelParams:
     inputs: int | None = None
     min_leaf: int = 20
     reject_percentile: float = 30.0
+    score: str = "gaussian"
+    density_floor: float = 0.01
+    end_floor: float = 0.1
+    end_radius: float = 2.0
 
     constraints: ClassVar = {"model": Choice(("lg-tree", "lg")), "max_depth": Interval(0),
                              "inputs": Interval(1), "min_leaf": Interval(1),
-                             "reject_percentile": Interval(0.0, 100.0)}
+                             "reject_percentile": Interval(0.0, 100.0),
+                             "score": Choice(SCORES),
+                             "density_floor": Interval(0.0, open_low=True),
+                             "end_floor": Interval(0.0, open_low=True),
+                             "end_radius": Interval(0.0, open_low=True)}
 
 
 def targets(tr: Transitions, kind: str) -> np.ndarray:
@@ -65,29 +92,39 @@ def targets(tr: Transitions, kind: str) -> np.ndarray:
 
 @dataclass
 class TaskModel:
-    """A fitted transition or reward model of one task."""
+    """A fitted transition or reward model of one task.
+
+    ``baseline`` is the training data's mean (``f_cdf``) or median (``gaussian``)
+    log-likelihood; ``sigma_min`` the ``gaussian`` score's floor, one per output.
+    """
 
     kind: str
     tree: Tree
     inputs: tuple[int, ...]  # columns of [s, a] the model reads
-    baseline: float  # mean training log-likelihood per sample
+    baseline: float
     reject_below: float  # reject_percentile-th percentile of the training log-likelihoods
     n_train: int
     params: dict
+    score_kind: str = "f_cdf"
+    sigma_min: tuple[float, ...] = ()
 
     def log_likelihood(self, tr: Transitions) -> np.ndarray:
-        """Per-sample log f_CDF of the batch's s' (or r) given (s, a), floored (eq. 4.6)."""
+        """Per-sample log-likelihood of the batch's s' (or r) given (s, a): log f_CDF
+        (eq. 4.6, floored) or the floored Gaussian log density, as ``score_kind`` says."""
         X = np.column_stack([tr.s, tr.a])[:, list(self.inputs)]
-        return self.tree.log_prob(X, targets(tr, self.kind))
+        if self.score_kind == "f_cdf":
+            return self.tree.log_prob(X, targets(tr, self.kind))
+        return self.tree.log_density(X, targets(tr, self.kind), np.array(self.sigma_min))
 
     def assess(self, tr: Transitions) -> tuple[float, float]:
         """:meth:`score` and :meth:`margin` of a batch from one log-likelihood pass."""
         ll = self.log_likelihood(tr)
-        return float(np.mean(ll) - self.baseline), float(np.median(ll) - self.reject_below)
+        return float(summary(ll, self.score_kind) - self.baseline), \
+            float(np.median(ll) - self.reject_below)
 
     def score(self, tr: Transitions) -> float:
-        """Baseline-adjusted mean log-likelihood per sample (Tables 6.1-6.4)."""
-        return float(np.mean(self.log_likelihood(tr)) - self.baseline)
+        """Baseline-adjusted score of a batch (Tables 6.1-6.4; see the module)."""
+        return self.assess(tr)[0]
 
     def margin(self, tr: Transitions) -> float:
         """The batch's median log-likelihood minus the model's p_reject: what §7.2's
@@ -102,13 +139,22 @@ class TaskModel:
     def to_data(self) -> dict[str, Any]:
         return {"kind": self.kind, "tree": self.tree.to_dict(), "inputs": list(self.inputs),
                 "baseline": self.baseline, "reject_below": self.reject_below,
-                "n_train": self.n_train, "params": self.params}
+                "n_train": self.n_train, "params": self.params, "score": self.score_kind,
+                "sigma_min": list(self.sigma_min)}
 
     @classmethod
     def from_data(cls, data: dict) -> TaskModel:
+        """A saved model; one saved before the ``gaussian`` score scores with f_CDF."""
         return cls(data["kind"], Tree.from_dict(data["tree"]), tuple(data["inputs"]),
                    float(data["baseline"]), float(data["reject_below"]), int(data["n_train"]),
-                   dict(data["params"]))
+                   dict(data["params"]), str(data.get("score", "f_cdf")),
+                   tuple(float(v) for v in data.get("sigma_min", ())))
+
+
+def summary(ll: np.ndarray, score_kind: str) -> float:
+    """A batch's log-likelihoods in one number: the mean (``f_cdf``, eq. 6.4 / n) or the
+    median (``gaussian``: a few samples in a leaf with a tiny sigma cannot sink it)."""
+    return float(np.mean(ll) if score_kind == "f_cdf" else np.median(ll))
 
 
 def rejected(margin: float) -> bool:
@@ -130,18 +176,21 @@ def fit_model(tr: Transitions, kind: str, params: ModelParams,
     depth = params.max_depth if params.model == "lg-tree" else 0
     tree_params = TreeParams(criterion="log_cdf", max_depth=depth,
                              min_samples_leaf=params.min_leaf)
+    sd = Y.std(axis=0)
+    sigma_min = tuple(float(v) for v in params.density_floor * np.where(sd > 0, sd, 1.0))
     best = None
     for cols in itertools.combinations(range(n_inputs), k):  # best subset (§6.6.3)
         tree = fit_tree(X[:, cols], Y, tree_params, feature_names=[names[c] for c in cols],
                         rng=rng)
-        ll = tree.log_prob(X[:, cols], Y)
-        if best is None or ll.mean() > best[2].mean():
-            best = (cols, tree, ll)
-    cols, tree, ll = best
-    return TaskModel(kind=kind, tree=tree, inputs=tuple(int(c) for c in cols),
-                     baseline=float(ll.mean()),
-                     reject_below=float(np.percentile(ll, params.reject_percentile)),
-                     n_train=len(tr), params={"model": params.model, "max_depth": depth,
-                                              "inputs": [names[c] for c in cols],
-                                              "min_leaf": params.min_leaf,
-                                              "reject_percentile": params.reject_percentile})
+        model = TaskModel(kind, tree, tuple(int(c) for c in cols), 0.0, 0.0, len(tr), {},
+                          params.score, sigma_min)
+        ll = model.log_likelihood(tr)
+        if best is None or summary(ll, params.score) > summary(best[1], params.score):
+            best = (model, ll)
+    model, ll = best
+    model.baseline = summary(ll, params.score)
+    model.reject_below = float(np.percentile(ll, params.reject_percentile))
+    model.params = {"model": params.model, "max_depth": depth,
+                    "inputs": [names[c] for c in model.inputs], "min_leaf": params.min_leaf,
+                    "reject_percentile": params.reject_percentile, "score": params.score}
+    return model

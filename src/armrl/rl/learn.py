@@ -67,6 +67,11 @@ class LearnParams(DPGParams):
     world_reward : with a model library, what labels the matched world's samples for
         FQI: ``"model"`` (the matched reward model, Alg. 6.3) or ``"own"`` (the reward
         this learner learns on; beyond the thesis, docs/design.md §11.4).
+    evidence : with a model library, which evidence decides the candidate sources:
+        ``"all"`` (beyond the thesis: also where the new task's demonstrations end, given
+        as the ``expert`` input, and where the learner's episodes terminate, on each
+        source's demonstration model; docs/design.md §10.5) or ``"models"`` (the
+        transition and reward lists alone, Alg. 6.3).
     actor_warmup : each learner's first that many learning steps update only its critic
         (beyond the thesis; meant for learners biased toward a policy, whose cold
         critic's first gradients pull them off it; docs/design.md §11.4).  0: none.
@@ -94,6 +99,7 @@ class LearnParams(DPGParams):
     fqi_n_fqi: int = 5
     bias_critic: bool = False
     world_reward: str = "model"
+    evidence: str = "all"
     actor_warmup: int = 0
 
     constraints: ClassVar = {**DPGParams.constraints, "learners": Interval(1),
@@ -103,7 +109,8 @@ class LearnParams(DPGParams):
                              "final_episodes": Interval(1), "fqi_n_init": Interval(0),
                              "schedule": Pattern(r"pow2|every:[1-9][0-9]*", "pow2 or every:N"),
                              "fqi_n_fqi": Interval(0), "actor_warmup": Interval(0),
-                             "world_reward": Choice(("model", "own"))}
+                             "world_reward": Choice(("model", "own")),
+                             "evidence": Choice(("all", "models"))}
 
 
 @dataclass

@@ -9,7 +9,7 @@ import numpy as np
 
 from armrl.envs.core import ArmrlEnv
 from armrl.io.tables import write_table
-from armrl.io.transitions import write_transitions
+from armrl.io.transitions import read_transitions, write_transitions
 from armrl.models import open_library
 from armrl.params import params_dict
 from armrl.rl.policies import load_policy, save_policy
@@ -83,8 +83,9 @@ def run(ctx: StageContext) -> dict:
     reward = None if reward_path in (None, "true") else load_reward(reward_path).reward
     bias = load_policy(bias_path) if bias_path else None
     library = open_library(ctx.inputs["library"]) if ctx.inputs.get("library") else None
+    expert = read_transitions(ctx.inputs["expert"]) if ctx.inputs.get("expert") else None
     result = learn_with_transfer(env, ctx.params, ctx.rng(), reward=reward, bias=bias,
-                                 library=library, progress=ctx.progress)
+                                 library=library, expert=expert, progress=ctx.progress)
     return write_learn_outputs(env, result, ctx.outputs,
                                {"seed": ctx.seed, **params_dict(ctx.params)})
 
@@ -113,7 +114,9 @@ STAGE = StageSpec(
             "bias": InputSpec("bias the policy gradient toward this policy (Alg. 6.2, eq. 6.6)",
                               optional=True),
             "library": InputSpec("model library: match, solve and bias as Alg. 6.1 (writes "
-                                 "bias.parquet)", optional=True)},
+                                 "bias.parquet)", optional=True),
+            "expert": InputSpec("with a library, this task's demonstrations: sources whose "
+                                "demonstrations end elsewhere are not matched", optional=True)},
     command=Command(
         "learn", env=True, output="*", output_kind="folder", options={"library": ("--models",)},
         render=_render,

@@ -18,6 +18,7 @@ from armrl.models import (
     ModelParams,
     NewModel,
     add_models,
+    fit_demonstration_model,
     fit_model,
     matching_matrix,
     open_library,
@@ -41,7 +42,8 @@ class ModelsAddParams(ModelParams):
 
     Attributes
     ----------
-    kind : ``"transition"``, ``"reward"`` or ``"both"``.
+    kind : ``"transition"``, ``"reward"`` or ``"both"`` (and, with the task's
+        demonstrations given as ``expert``, its demonstration model either way).
     max_size : models per list (a new library only).
     fixed_reward : the shortcut of §6.4 (a new library only): no reward list; each
         transition model keeps its task's best policy, returned by a match.
@@ -69,9 +71,10 @@ def read_batches(paths: list, reward: str | os.PathLike | None = None) -> Transi
 
 def add_to_library(lib_dir: str | os.PathLike, batch: Transitions, params: ModelsAddParams,
                    name: str, rng: np.random.Generator, policy=None,
-                   out: str | os.PathLike | None = None, source: dict | None = None
-                   ) -> tuple[Library, list[str]]:
-    """Fit the models of one task and add them (Alg. 6.4); returns the library and notes."""
+                   out: str | os.PathLike | None = None, source: dict | None = None,
+                   demos: Transitions | None = None) -> tuple[Library, list[str]]:
+    """Fit the models of one task and add them (Alg. 6.4); returns the library and notes.
+    With the task's ``demos``, its demonstration model too (docs/design.md §10.5)."""
     lib = open_or_create(lib_dir, params.max_size, params.fixed_reward)
     kinds = ["transition", "reward"] if params.kind == "both" else [params.kind]
     if lib.fixed_reward:
@@ -79,6 +82,9 @@ def add_to_library(lib_dir: str | os.PathLike, batch: Transitions, params: Model
     new = [NewModel(name, fit_model(batch, kind, params, rng), batch,
                     policy=policy if kind == "transition" else None, source=source or {})
            for kind in kinds]
+    if demos is not None:
+        model = fit_demonstration_model(demos, params.end_floor, params.end_radius)
+        new.append(NewModel(name, model, demos, source=source or {}))
     return add_models(lib, new, out)
 
 
@@ -89,20 +95,28 @@ def describe_library(lib_dir: str) -> str:
              f"max {lib.max_size['transition']} per list)"]
     for kind, entries in lib.entries.items():
         lines.append(f"  {kind} list: {len(entries)}/{lib.max_size[kind]}")
-        for e in entries:
-            m = lib.model(e)
-            tree = m.tree
-            lines.append(f"    {e.name}: {m.params['model']} on {', '.join(m.params['inputs'])}"
-                         f" (depth {tree.max_depth}, {tree.n_leaves} leaves), {e.n_samples} "
-                         f"samples, baseline {m.baseline:.3f}, p_reject {m.reject_below:.3f}"
-                         + (", with policy" if e.policy else ""))
+        lines += [f"    {e.name}: {_describe(lib.model(e), e)}" for e in entries]
     return "\n".join(lines)
+
+
+def _describe(m, e) -> str:
+    """One line about a model of the library."""
+    if m.kind == "demonstration":
+        ends = ", ".join(f"{n} {mu:.4g} +- {sd:.2g}"
+                         for n, mu, sd in zip(m.params["states"], m.mean, m.sd, strict=True))
+        return f"ends at {ends} ({m.n_train} end states, radius {m.radius:g} sd)"
+    tree = m.tree
+    return (f"{m.params['model']} on {', '.join(m.params['inputs'])} (depth {tree.max_depth}, "
+            f"{tree.n_leaves} leaves), {e.n_samples} samples, {m.score_kind} score, baseline "
+            f"{m.baseline:.3f}, p_reject {m.reject_below:.3f}"
+            + (", with policy" if e.policy else ""))
 
 
 def run(ctx: StageContext) -> dict:
     paths = ctx.paths("samples", "more_samples")
     batch = read_batches(paths, ctx.inputs.get("reward"))
     policy = load_policy(ctx.inputs["policy"]) if ctx.inputs.get("policy") else None
+    demos = read_samples([ctx.inputs["expert"]]) if ctx.inputs.get("expert") else None
     previous = ctx.inputs.get("library")
     matrices = {}
     if ctx.outputs.get("matching"):  # how this task matches the library its learners used
@@ -115,7 +129,7 @@ def run(ctx: StageContext) -> dict:
         "policy": _text(ctx.inputs.get("policy"))}
     _, notes = add_to_library(previous or ctx.outputs["library"], batch, ctx.params,
                               ctx.params.name or ctx.task or Path(paths[0]).stem, ctx.rng(),
-                              policy, out=ctx.outputs["library"], source=source)
+                              policy, out=ctx.outputs["library"], source=source, demos=demos)
     return {"notes": notes, "best_match": {k: m["best"][0] for k, m in matrices.items()}}
 
 
@@ -135,7 +149,9 @@ STAGE = StageSpec(
                                       manifest_only=True),
             "reward": InputSpec(REWARD_HELP, optional=True, words=REWARD_WORDS),
             "policy": InputSpec("the task's best policy, kept with its transition model",
-                                optional=True)},
+                                optional=True),
+            "expert": InputSpec("the task's demonstrations: where they end becomes its "
+                                "demonstration model", optional=True)},
     command=Command(
         "models add", argument="library", in_place=True, output="library",
         render=lambda summary, ctx: "\n".join(summary["notes"]), examples=EXAMPLES),
@@ -175,7 +191,8 @@ def _match_batch(path, reward, kind: str) -> Transitions:
 
 
 def _render_matrix(matrix: dict, ctx: StageContext) -> str:
-    return MatchingMatrix(**{**matrix, "scores": np.array(matrix["scores"])}).render()
+    arrays = {k: np.array(matrix[k]) for k in ("scores", "margins") if matrix.get(k) is not None}
+    return MatchingMatrix(**{**matrix, **arrays}).render()
 
 
 MATCH_STAGE = StageSpec(

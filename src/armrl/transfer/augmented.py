@@ -21,6 +21,13 @@ informed choice among the models, the reason §6.2.4 gives for the reset.  The
 FQI result of each (transition, reward) pair is cached: the same match gives
 the same samples, so it is solved once.
 
+Which sources may match at all is decided first, beyond the thesis (``evidence="all"``,
+the default; docs/design.md §10.5): a source whose demonstration model rejects where the
+new task's own demonstrations end (before any learning step) or where this learner's
+episodes terminated (as they arrive) is not a candidate in either list, so the learner
+is biased only toward a source that every list accepts.  ``evidence="models"`` matches
+on the transition and reward lists alone, as Alg. 6.3.
+
 ``own_reward`` (beyond the thesis, off by default) labels the matched world's samples
 with the learner's own reward (the reward it learns on) instead of the matched reward
 model's: only the transition knowledge (the samples, their ends) is transferred, and the
@@ -37,7 +44,14 @@ import numpy as np
 from armrl.envs.core import ArmrlEnv
 from armrl.errors import ParameterError
 from armrl.io.transitions import Transitions
-from armrl.models import Library, Match, match
+from armrl.models import (
+    Library,
+    Match,
+    admissible_sources,
+    demonstration_evidence,
+    end_states,
+    match,
+)
 from armrl.rl.dpg import CopdacQ
 from armrl.rl.fqi import FQIParams, fitted_q_iteration
 from armrl.rl.hooks import Hook, LearnStep
@@ -46,12 +60,21 @@ from armrl.transfer.world import stored_policy, world_samples
 
 # bias.parquet: one row per matching decision, name -> dtype.  A margin is the best
 # model's median log-likelihood minus its p_reject (below 0 rejected, §7.2; NaN where
-# that list was not reached); lambda is the one of the learner's next step.
+# that list was not reached); lambda is the one of the learner's next step.  The
+# demonstration and ends columns are the evidence about ``source`` (the best transition
+# candidate, else the source nearest by demonstrations): where the task's demonstrations
+# end and where this learner's episodes terminated, on its demonstration model (NaN: no
+# such evidence or model); ``admissible`` counts the sources no evidence rejected (-1:
+# every source, ``evidence="models"``).
 BIAS_COLUMNS: dict[str, type] = {
     "learner": np.int64, "cycle": np.int64, "step": np.int64, "transition_model": str,
     "reward_model": str, "transition_score": float, "reward_score": float,
-    "transition_margin": float, "reward_margin": float, "biasing": bool, "lambda": float,
+    "transition_margin": float, "reward_margin": float, "source": str,
+    "demonstration_score": float, "demonstration_margin": float, "ends_score": float,
+    "ends_margin": float, "admissible": np.int64, "biasing": bool, "lambda": float,
     "fqi_time_s": float}
+EVIDENCE = ("all", "models")
+NO_EVIDENCE = (float("nan"), float("nan"))
 
 
 def schedule_steps(schedule: str) -> tuple[str, int]:
@@ -125,6 +148,9 @@ class Augmentation(Hook):
     rng : the learner's generator (FQI draws from it).
     bias_critic : also bias the critic toward the one kept with a stored policy.
     own_reward : samples -> the learner's own reward for them (``world_reward="own"``).
+    evidence : ``"all"`` (demonstration evidence decides the candidates) or ``"models"``
+        (Alg. 6.3's lists alone).
+    demos : the new task's demonstrations (their end states are evidence), if any.
 
     Attributes
     ----------
@@ -135,10 +161,17 @@ class Augmentation(Hook):
     def __init__(self, env: ArmrlEnv, library: Library, biasing: Biasing, fqi: FQIParams,
                  schedule: tuple[str, int], rng: np.random.Generator, *,
                  bias_critic: bool = False,
-                 own_reward: Callable[[Transitions], np.ndarray] | None = None) -> None:
+                 own_reward: Callable[[Transitions], np.ndarray] | None = None,
+                 evidence: str = "all", demos: Transitions | None = None) -> None:
+        if evidence not in EVIDENCE:
+            raise ParameterError(f"evidence: expected one of {EVIDENCE}, got {evidence!r}")
         self.env, self.library, self.biasing, self.fqi = env, library, biasing, fqi
         self.schedule, self.rng = schedule, rng
         self.bias_critic, self.own_reward = bias_critic, own_reward
+        self.use_evidence = evidence == "all"
+        # where the new task's demonstrations end, on each source's demonstration model
+        self.demo_evidence = (demonstration_evidence(library, end_states(demos))
+                              if self.use_evidence and demos is not None else {})
         self.log: dict[str, list] = {k: [] for k in BIAS_COLUMNS}
         self.cache: dict = {}
         self.cycle = 0
@@ -167,7 +200,12 @@ class Augmentation(Hook):
         """Alg. 6.1 steps 8-10 for learner ``i``, and its new target (step 3 restarts
         lambda; step 11 is the Biasing hook's)."""
         n = int(self.recorded.steps[i])
-        found = match(self.library, self.recorded.batch(i))  # step 8 (Alg. 6.3 steps 1-2)
+        batch = self.recorded.batch(i)
+        ends = (demonstration_evidence(self.library, end_states(batch, episode_ends=False))
+                if self.use_evidence else {})
+        admissible = (admissible_sources(self.library, self.demo_evidence, ends)
+                      if self.use_evidence else None)
+        found = match(self.library, batch, admissible)  # step 8 (Alg. 6.3 steps 1-2)
         t0 = time.perf_counter()
         theta_m = self._solve(found) if found.transition is not None else None  # 9-10
         if found.key != self.current[i]:  # a new match restarts lambda (§6.2.4)
@@ -177,11 +215,18 @@ class Augmentation(Hook):
             self.current[i] = found.key
         lam = float(lambda_schedule(self.biasing.k[i] + 1, self.biasing.w_input,
                                     self.biasing.w_decay)) if theta_m is not None else 0.0
+        source = found.candidate or _nearest(self.demo_evidence or ends)
         row = {"learner": i, "cycle": self.cycle, "step": n,
                "transition_model": found.key[0] or "", "reward_model": found.key[1] or "",
                "transition_score": found.transition_score, "reward_score": found.reward_score,
                "transition_margin": found.transition_margin,
-               "reward_margin": found.reward_margin, "biasing": theta_m is not None,
+               "reward_margin": found.reward_margin, "source": source,
+               "demonstration_score": self.demo_evidence.get(source, NO_EVIDENCE)[0],
+               "demonstration_margin": self.demo_evidence.get(source, NO_EVIDENCE)[1],
+               "ends_score": ends.get(source, NO_EVIDENCE)[0],
+               "ends_margin": ends.get(source, NO_EVIDENCE)[1],
+               "admissible": -1 if admissible is None else len(admissible),
+               "biasing": theta_m is not None,
                "lambda": lam, "fqi_time_s": time.perf_counter() - t0}
         for key in BIAS_COLUMNS:
             self.log[key].append(row[key])
@@ -216,3 +261,8 @@ class Augmentation(Hook):
         if not self.bias_critic or not found.transition.policy:
             return None
         return policy_critic(stored_policy(self.library, found.transition), self.basis)
+
+
+def _nearest(evidence: dict[str, tuple[float, float]]) -> str:
+    """The source with the best evidence score ("" if there is no evidence)."""
+    return max(evidence, key=lambda name: evidence[name][0]) if evidence else ""

@@ -37,7 +37,7 @@ class LearnResult(plain.LearnResult):
 
 def learn_with_transfer(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
                         reward: RewardFn | None = None, bias: Policy | None = None,
-                        library: Library | None = None,
+                        library: Library | None = None, expert: Transitions | None = None,
                         progress: Callable[[int, int], None] | None = None) -> LearnResult:
     """Run the learners of ``params``, biased toward ``bias`` or ``library`` if given.
 
@@ -48,6 +48,8 @@ def learn_with_transfer(env: ArmrlEnv, params: LearnParams, rng: np.random.Gener
         thesis Fig. 6.1).
     library : the model-augmented learner of Alg. 6.1 instead: match, FQI, bias
         (:mod:`armrl.transfer.augmented`).
+    expert : with ``library``, the new task's demonstrations: where they end decides
+        which sources may match (``params.evidence``).
 
     Raises
     ------
@@ -63,7 +65,7 @@ def learn_with_transfer(env: ArmrlEnv, params: LearnParams, rng: np.random.Gener
         if bias is not None:
             hooks.append(FixedTarget(biasing, bias, with_critic=params.bias_critic))
         else:
-            augment = _augmentation(env, params, rng, reward, library, biasing)
+            augment = _augmentation(env, params, rng, reward, library, biasing, expert)
             hooks.append(augment)
         hooks.append(biasing)  # last: the pull after the target is set (Alg. 6.1 step 11)
     result = plain.learn(env, params, rng, reward=reward, hooks=hooks, progress=progress)
@@ -72,15 +74,16 @@ def learn_with_transfer(env: ArmrlEnv, params: LearnParams, rng: np.random.Gener
 
 
 def _augmentation(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
-                  reward: RewardFn | None, library: Library, biasing: Biasing
-                  ) -> Augmentation:
+                  reward: RewardFn | None, library: Library, biasing: Biasing,
+                  expert: Transitions | None) -> Augmentation:
     """The model-augmented learner's hook for ``params``' settings."""
     cfg = params.resolve(env)  # the learners' gamma and basis, for the world's FQI
     fqi = FQIParams(n_init=params.fqi_n_init, n_fqi=params.fqi_n_fqi, gamma=cfg["gamma"],
                     basis=cfg["basis"], tilings=cfg.get("tilings"), bins=cfg["bins"])
     own = _labeller(env, reward) if params.world_reward == "own" else None
     return Augmentation(env, library, biasing, fqi, schedule_steps(params.schedule), rng,
-                        bias_critic=params.bias_critic, own_reward=own)
+                        bias_critic=params.bias_critic, own_reward=own,
+                        evidence=params.evidence, demos=expert)
 
 
 def _labeller(env: ArmrlEnv, reward: RewardFn | None) -> Callable[[Transitions], np.ndarray]:

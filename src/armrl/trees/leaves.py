@@ -34,6 +34,13 @@ def log_f_cdf(residual: np.ndarray, sigma: np.ndarray, delta: np.ndarray) -> np.
     return np.log(np.maximum(box, F_CDF_FLOOR))
 
 
+def gaussian_log_pdf(residual: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+    """log N(r; 0, sigma^2) elementwise: the density that f_CDF approximates when its box
+    is small against sigma (eq. 4.6), without the box's saturation at 0 when it is not."""
+    z = residual / sigma
+    return -0.5 * z * z - np.log(sigma) - 0.5 * np.log(2.0 * np.pi)
+
+
 class Leaf:
     """Base class of leaf models."""
 
@@ -79,6 +86,17 @@ class LinearGaussianLeaf(LinearLeaf):
         mean = LinearLeaf.predict(node_values, leaf_info, nodes, X)
         sigma = node_values["sigma"][nodes]
         return log_f_cdf(Y - mean, sigma, leaf_info["delta"]).sum(axis=1)
+
+    @staticmethod
+    def log_density(
+        node_values: dict, leaf_info: dict, nodes: np.ndarray, X: np.ndarray, Y: np.ndarray,
+        sigma_min: np.ndarray,
+    ) -> np.ndarray:
+        """Sum over outputs of the Gaussian log density (n,), each leaf's sigma floored at
+        ``sigma_min`` (k,)."""
+        mean = LinearLeaf.predict(node_values, leaf_info, nodes, X)
+        sigma = np.maximum(node_values["sigma"][nodes], sigma_min)
+        return gaussian_log_pdf(Y - mean, sigma).sum(axis=1)
 
 
 class ClassLeaf(Leaf):

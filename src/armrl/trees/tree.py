@@ -154,13 +154,26 @@ class Tree:
 
     def log_prob(self, X: np.ndarray, y: np.ndarray) -> np.ndarray:
         """log f_CDF of labels ``y`` given ``X`` (n,): sum over outputs (eq. 4.6, floored)."""
-        self._require("linear_gaussian", "log_prob")
+        X, Y = self._labelled(X, y, "log_prob")
+        leaf = LEAVES["linear_gaussian"]
+        return leaf.log_prob(self.node_values, self.leaf_info, self.route(X), X, Y)
+
+    def log_density(self, X: np.ndarray, y: np.ndarray, sigma_min: np.ndarray) -> np.ndarray:
+        """Gaussian log density of labels ``y`` given ``X`` (n,), summed over outputs, each
+        leaf's standard deviation floored at ``sigma_min`` (one per output)."""
+        X, Y = self._labelled(X, y, "log_density")
+        leaf = LEAVES["linear_gaussian"]
+        return leaf.log_density(self.node_values, self.leaf_info, self.route(X), X, Y,
+                                np.asarray(sigma_min, dtype=float))
+
+    def _labelled(self, X: np.ndarray, y: np.ndarray, what: str) -> tuple[np.ndarray, np.ndarray]:
+        """Checked inputs and labels (n, n_outputs) for a linear-Gaussian tree's densities."""
+        self._require("linear_gaussian", what)
         X = self.check_X(X)
         Y = np.asarray(y, dtype=float).reshape(len(X), -1)
         if Y.shape[1] != self.n_outputs:
             raise InputDataError(f"y must have {self.n_outputs} output(s), got {Y.shape[1]}")
-        leaf = LEAVES["linear_gaussian"]
-        return leaf.log_prob(self.node_values, self.leaf_info, self.route(X), X, Y)
+        return X, Y
 
     def _require(self, kind: str, what: str) -> None:
         if self.leaf_kind != kind:
