@@ -11,16 +11,20 @@ biased and the median reward score of their matchings (bias.parquet), whether
 the source's kept policy solves the target used directly, and the wall time
 of both learners.
 
-Targets: similar source, median episodes to first success at most
-half the plain learners' (thesis 13 vs 113), at most 0.6x for a source that
-does not itself solve the target; far source, final performance within 10% of
-plain; the augmented learner at most 3x the plain one's wall time.
+Targets: similar source (Fig. 7.1) and zero state (Fig. 7.4), median episodes to the
+first success at most 0.6x / 0.5x the plain learners' (thesis 13 vs 113); never worse
+than no library: the far source (Fig. 7.3) within 5% of plain over cycles 1-100 and
+over the last 20, the medium source (Fig. 7.2) no later to its first success and
+within 5% over the last 20; the augmented learner at most 3x the plain one's wall time.
 
-``--basis default`` drops the manifests' ``basis: tabular`` (the thesis's one-hot
-grid) so that every learner uses the arm's default basis (docs/learner.md); run the
-bench once per basis to print both.
+``--setting thesis`` runs the manifests as written (the thesis's one-hot grid, f_CDF
+matching on the transition and reward lists); ``--setting default`` drops those pins
+(``basis``, ``score``, ``evidence``), so every stage runs on armrl's defaults: tile
+basis, Gaussian score, demonstration evidence (docs/design.md §10.5).  ``--seeds``
+runs each manifest once per seed and prints each seed's row and the mean (+- sd over
+seeds) of the per-seed figures; first successes are pooled over all learners.
 
-    python bench/ch7.py [--jobs 2] [--keep DIR] [--basis tabular|default]
+    python bench/ch7.py [--seeds 0 1 2] [--setting thesis|default] [--jobs 2] [--keep DIR]
 """
 
 from __future__ import annotations
@@ -41,6 +45,7 @@ from armrl.rl.policies import load_policy
 from armrl.rl.rollout import evaluate
 
 REPO = Path(__file__).resolve().parents[1]
+PINS = ("basis", "score", "evidence")  # the thesis's settings a manifest names
 PAIRS = {"Fig. 7.1 similar": ("src1_g0.0792", "tgt1_g0.0726"),
          "Fig. 7.2 medium": ("src2_g0.0528", "tgt2_g0.0726"),
          "Fig. 7.3 far": ("src3_g0.1017", "tgt3_g0.0528")}
@@ -57,23 +62,21 @@ def first_successes(curve: Path) -> np.ndarray:
     return np.array(out, dtype=float)
 
 
-def curve_means(curve: Path) -> tuple[float, float, float]:
-    """Mean return over all cycles, over the last 20, and the standard error of the
-    latter over learners."""
+def curve_means(curve: Path) -> tuple[float, float]:
+    """Mean return over cycles 1-100 and over the last 20 cycles (all learners)."""
     cols, _ = read_table(curve, required=("learner", "cycle", "mean_return"))
     last = cols["cycle"] >= cols["cycle"].max() - 19
-    per = np.array([cols["mean_return"][last & (cols["learner"] == i)].mean()
-                    for i in np.unique(cols["learner"])])
-    return (float(cols["mean_return"].mean()), float(per.mean()),
-            float(per.std(ddof=1) / np.sqrt(per.size)))
+    return (float(cols["mean_return"][cols["cycle"] < 100].mean()),
+            float(cols["mean_return"][last].mean()))
 
 
-def run_manifest(name: str, artifacts: Path, jobs: int, basis: str) -> Path:
+def run_manifest(name: str, artifacts: Path, jobs: int, setting: str, seed: int) -> Path:
     doc = yaml.safe_load((REPO / "configs" / "thesis" / name).read_text())
-    doc["artifacts"] = str(artifacts)
-    if basis == "default":  # the thesis's grid is named per stage; the default is not
+    doc["artifacts"], doc["seed"] = str(artifacts), seed
+    if setting == "default":  # the thesis's settings are named per stage; defaults are not
         for stage in doc["stages"]:
-            (stage.get("params") or {}).pop("basis", None)
+            for pin in PINS:
+                (stage.get("params") or {}).pop(pin, None)
     path = artifacts / name
     artifacts.mkdir(parents=True, exist_ok=True)
     path.write_text(yaml.safe_dump(doc))
@@ -93,64 +96,105 @@ def compare(run_dir: Path, source: str, target: str, params: dict) -> dict:
             for d in (aug, plain)]
     return {"aug": curve_means(aug / "curve.parquet"),
             "plain": curve_means(plain / "curve.parquet"),
-            "first_aug": np.median(first_successes(aug / "curve.parquet")),
-            "first_plain": np.median(first_successes(plain / "curve.parquet")),
+            "first_aug": first_successes(aug / "curve.parquet"),
+            "first_plain": first_successes(plain / "curve.parquet"),
             "biased": float(np.mean(bias["biasing"])) if len(bias["biasing"]) else 0.0,
-            "reward_score": float(np.nanmedian(bias["reward_score"]))
-            if np.isfinite(bias["reward_score"]).any() else float("nan"),
-            "reuse": reuse, "wall": wall}
+            "reuse": reuse["success_rate"], "wall": wall}
+
+
+def one_seed(base: Path, jobs: int, setting: str, seed: int) -> dict[str, dict]:
+    seq = run_manifest("ch7_sequence.yaml", base / f"seed{seed}", jobs, setting, seed)
+    zero = run_manifest("fig7_4_zero_start.yaml", base / f"seed{seed}", jobs, setting, seed)
+    rows = {label: compare(seq, s, t, {"resistance": 3.0, "goal": float(t.split("_g")[1])})
+            for label, (s, t) in PAIRS.items()}
+    rows["Fig. 7.4 zero state"] = compare(zero, "src_g0.1081", "tgt_g0.1017",
+                                          {"resistance": 0.0, "goal": 0.1017, "start": "zero"})
+    return rows
+
+
+def first_ratio(aug: np.ndarray, plain: np.ndarray) -> float:
+    """Median episodes to the first success, library over plain.  Never reaching the goal
+    counts as infinitely many episodes: if only the plain learners never do, the ratio is
+    0; if neither does, it is undefined (NaN, not met)."""
+    a, p = np.median(aug), np.median(plain)
+    if np.isfinite(p):
+        return float(a / p)
+    return 0.0 if np.isfinite(a) else float("nan")
+
+
+def within(aug: float, plain: float, share: float) -> bool:
+    """``aug`` no worse than ``plain`` by more than ``share`` of it (returns are < 0)."""
+    return aug >= plain - share * abs(plain)
+
+
+def verdicts(label: str, r: dict) -> list[str]:
+    """The targets of one experiment, pooled over seeds."""
+    aug, plain = np.mean(r["aug"], axis=0), np.mean(r["plain"], axis=0)
+    ratio = first_ratio(np.concatenate(r["first_aug"]), np.concatenate(r["first_plain"]))
+    out = []
+    if "far" in label:
+        ok = within(aug[0], plain[0], 0.05) and within(aug[1], plain[1], 0.05)
+        out.append(f"cycles 1-100 and last 20 within 5% of plain: {_met(ok)}")
+    elif "medium" in label:
+        ok = ratio <= 1.0 and within(aug[1], plain[1], 0.05)
+        out.append(f"first success no later (ratio {ratio:.2f}) and last 20 within 5%: "
+                   f"{_met(ok)}")
+    else:
+        bound = 0.5 if "7.4" in label else 0.6
+        out.append(f"first success ratio {ratio:.2f} (target <= {bound}): "
+                   f"{_met(ratio <= bound)}")
+    wall = np.mean(r["wall"], axis=0)
+    out.append(f"wall time ratio {wall[0] / wall[1]:.2f} (target <= 3): "
+               f"{_met(wall[0] <= 3 * wall[1])}")
+    return [f"{label}: {v}" for v in out]
+
+
+def _met(ok: bool) -> str:
+    return "met" if ok else "NOT met"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--keep", default=None, help="artifacts folder to keep (default tmp)")
-    parser.add_argument("--basis", choices=("tabular", "default"), default="tabular",
-                        help="the learners' basis: the thesis's grid or the arm's default")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0])
+    parser.add_argument("--setting", choices=("thesis", "default"), default="default",
+                        help="the manifests as written (the thesis's settings) or armrl's "
+                             "defaults")
     args = parser.parse_args()
     t0 = time.perf_counter()
+    per_seed = {}
     with tempfile.TemporaryDirectory() as tmp:
-        base = Path(args.keep or tmp)
-        seq = run_manifest("ch7_sequence.yaml", base, args.jobs, args.basis)
-        zero = run_manifest("fig7_4_zero_start.yaml", base, args.jobs, args.basis)
-        rows = {label: compare(seq, s, t, {"resistance": 3.0,
-                                           "goal": float(t.split("_g")[1])})
-                for label, (s, t) in PAIRS.items()}
-        rows["Fig. 7.4 zero state"] = compare(zero, "src_g0.1081", "tgt_g0.1017",
-                                              {"resistance": 0.0, "goal": 0.1017,
-                                               "start": "zero"})
-    print(f"Chapter 7: 20 augmented (library) vs 20 plain learners per target, CT-CSIRL "
-          f"rewards, through armrl run; {args.basis} basis")
-    print(f"{'experiment':22s} {'source reuse':>14s} {'biased':>7s} {'r-score':>8s} "
-          f"{'mean aug/plain':>16s} {'last 20 aug/plain (+-se)':>26s} "
+        for seed in args.seeds:
+            per_seed[seed] = one_seed(Path(args.keep or tmp), args.jobs, args.setting, seed)
+    print(f"Chapter 7 ({args.setting} setting): 20 augmented (library) vs 20 plain learners "
+          f"per target and seed, CT-CSIRL rewards, through armrl run; seeds {args.seeds}")
+    print(f"{'experiment':22s} {'seed':>4s} {'reuse':>6s} {'biased':>7s} "
+          f"{'cycles 1-100 aug/plain':>23s} {'last 20 aug/plain':>18s} "
           f"{'1st success aug/plain':>22s} {'wall aug/plain':>15s}")
-    verdicts = []
-    for label, r in rows.items():
-        print(f"{label:22s} {r['reuse']['mean_return']:7.1f}/{r['reuse']['success_rate']:4.0%} "
-              f"{r['biased']:6.0%} {r['reward_score']:8.2f} "
-              f"{r['aug'][0]:7.1f}/{r['plain'][0]:7.1f} "
-              f"{r['aug'][1]:6.1f}+-{r['aug'][2]:4.1f}/{r['plain'][1]:6.1f}+-{r['plain'][2]:4.1f} "
-              f"{r['first_aug']:10.0f}/{r['first_plain']:<10.0f} "
-              f"{r['wall'][0]:6.1f}/{r['wall'][1]:5.1f}s")
-        solves = r["reuse"]["success_rate"] >= 0.9
-        # never reaching the goal counts as infinitely many episodes: if only the plain
-        # learners never do, the ratio is 0; if neither does, it is undefined (not met)
-        with np.errstate(invalid="ignore"):
-            ratio = (r["first_aug"] / r["first_plain"] if np.isfinite(r["first_plain"])
-                     else (0.0 if np.isfinite(r["first_aug"]) else np.nan))
-        if "far" in label:
-            ok = r["aug"][1] >= r["plain"][1] - 0.10 * abs(r["plain"][1])
-            verdicts.append(f"{label}: last 20 within 10% of plain: {'met' if ok else 'NOT met'}")
-        else:
-            bound = 0.5 if solves else 0.6
-            ok = ratio <= bound
-            verdicts.append(f"{label}: first success ratio {ratio:.2f} (target <= {bound}, "
-                            f"source {'solves' if solves else 'does not solve'} the target): "
-                            f"{'met' if ok else 'NOT met'}")
-        fast = r["wall"][0] <= 3 * r["wall"][1]
-        verdicts.append(f"{label}: wall time ratio {r['wall'][0] / r['wall'][1]:.2f} "
-                        f"(target <= 3): {'met' if fast else 'NOT met'}")
-    print("\n".join(verdicts))
+    pooled: dict[str, dict] = {}
+    for seed, rows in per_seed.items():
+        for label, r in rows.items():
+            print(f"{label:22s} {seed:4d} {r['reuse']:6.0%} {r['biased']:6.0%} "
+                  f"{r['aug'][0]:10.1f}/{r['plain'][0]:<10.1f} "
+                  f"{r['aug'][1]:8.1f}/{r['plain'][1]:<8.1f} "
+                  f"{np.median(r['first_aug']):10.0f}/{np.median(r['first_plain']):<10.0f} "
+                  f"{r['wall'][0]:6.1f}/{r['wall'][1]:5.1f}s")
+            for key in ("aug", "plain", "first_aug", "first_plain", "wall"):
+                pooled.setdefault(label, {}).setdefault(key, []).append(r[key])
+    print("\nmean over seeds (+- sd over seeds); first success: median over all learners")
+    lines = []
+    for label, r in pooled.items():
+        aug, plain = np.array(r["aug"]), np.array(r["plain"])
+        sd = (lambda x: x.std(axis=0, ddof=1)) if len(aug) > 1 else np.zeros_like
+        print(f"{label:22s} cycles 1-100 {aug[:, 0].mean():7.1f} +- {sd(aug)[0]:4.1f} / "
+              f"{plain[:, 0].mean():7.1f} +- {sd(plain)[0]:4.1f}   last 20 "
+              f"{aug[:, 1].mean():7.1f} +- {sd(aug)[1]:4.1f} / {plain[:, 1].mean():7.1f} +- "
+              f"{sd(plain)[1]:4.1f}   1st success "
+              f"{np.median(np.concatenate(r['first_aug'])):.0f} / "
+              f"{np.median(np.concatenate(r['first_plain'])):.0f}")
+        lines += verdicts(label, r)
+    print("\n".join(lines))
     print(f"total time {time.perf_counter() - t0:.0f} s")
 
 

@@ -4,8 +4,10 @@
 #   raw (synth_logs) -> demos (preprocess) -> irl (CT-CSIRL, with random samples)
 #   -> learn: DPG learners on the IRL reward, biased by the model library built from
 #      the tasks before (Alg. 6.1: match, FQI, gradient biasing); the first task has none
-#   -> rollout of the task's best policy -> models: its transition and reward models
-#      added to the library (Alg. 6.4), which the next task's learners use.
+#   -> rollout of the task's best policy -> models: its transition and reward models,
+#      and where its demonstrations end, added to the library (Alg. 6.4), which the
+#      next task's learners use (a source whose demonstrations end far from this
+#      task's is not matched: docs/design.md §10.5).
 #   learn_plain is the same learner without the library, for comparison.
 # The raw logs are SYNTHETIC (simulated people, `armrl synth-logs`).  For real PHANToM
 # recordings give each task `inputs: {raw: path/to/raw}` and bind demos to `input:raw`.
@@ -36,7 +38,7 @@ stages:
     inputs: {expert: demos.transitions, random: random.transitions}
   - name: learn
     params: &learners {learners: 10, cycles: 60, eval_episodes: 5}
-    inputs: {reward: irl.reward, library: prev/models.library}
+    inputs: {reward: irl.reward, library: prev/models.library, expert: demos.transitions}
   - name: learn_plain
     uses: learn
     params: *learners
@@ -49,4 +51,4 @@ stages:
     params: {max_depth: 3, max_size: 10}
     inputs: {library: prev/models.library, samples: random.transitions,
              more_samples: rollout.transitions, reward: irl.reward,
-             policy: learn.policy_best}
+             policy: learn.policy_best, expert: demos.transitions}

@@ -38,14 +38,14 @@ stages:
     inputs: {policy: source.policy_best}
     tasks: [src1_g0.0792, src2_g0.0528, src3_g0.1017]
   - name: models
-    params: {max_depth: 3}
+    params: {max_depth: 3, score: f_cdf}
     inputs: {samples: random.transitions, more_samples: rollout.transitions,
-             reward: irl.reward, policy: source.policy_best}
+             reward: irl.reward, policy: source.policy_best, expert: demos.transitions}
     tasks: [src1_g0.0792, src2_g0.0528, src3_g0.1017]
   - name: augmented
     uses: learn
-    params: &target {basis: tabular, learners: 20, cycles: 100, eval_episodes: 10}
-    inputs: {reward: irl.reward, library: prev/models.library}
+    params: &target {basis: tabular, evidence: models, learners: 20, cycles: 100, eval_episodes: 10}
+    inputs: {reward: irl.reward, library: prev/models.library, expert: demos.transitions}
     tasks: [tgt1_g0.0726, tgt2_g0.0726, tgt3_g0.0528]
   - name: plain
     uses: learn

@@ -32,14 +32,14 @@ stages:
     inputs: {policy: source.policy_best}
     tasks: [src_g0.1081]
   - name: models
-    params: {max_depth: 3}
+    params: {max_depth: 3, score: f_cdf}
     inputs: {samples: random.transitions, more_samples: rollout.transitions,
-             reward: irl.reward, policy: source.policy_best}
+             reward: irl.reward, policy: source.policy_best, expert: demos.transitions}
     tasks: [src_g0.1081]
   - name: augmented
     uses: learn
-    params: &target {basis: tabular, learners: 20, cycles: 300, eval_episodes: 3, start: zero}
-    inputs: {reward: irl.reward, library: prev/models.library}
+    params: &target {basis: tabular, evidence: models, learners: 20, cycles: 300, eval_episodes: 3, start: zero}
+    inputs: {reward: irl.reward, library: prev/models.library, expert: demos.transitions}
     tasks: [tgt_g0.1017]
   - name: plain
     uses: learn

@@ -21,15 +21,15 @@ stages:
     params: {n: 2000, episode_steps: 10}
   - name: trees
     uses: models
-    params: {kind: transition, model: lg-tree, max_depth: 3}
+    params: {kind: transition, model: lg-tree, max_depth: 3, score: f_cdf}
     inputs: {library: prev/trees.library, samples: train.transitions}
   - name: lg3
     uses: models
-    params: {kind: transition, model: lg, inputs: 3}
+    params: {kind: transition, model: lg, inputs: 3, score: f_cdf}
     inputs: {library: prev/lg3.library, samples: train.transitions}
   - name: lg2
     uses: models
-    params: {kind: transition, model: lg, inputs: 2}
+    params: {kind: transition, model: lg, inputs: 2, score: f_cdf}
     inputs: {library: prev/lg2.library, samples: train.transitions}
   - name: match_trees
     uses: match
