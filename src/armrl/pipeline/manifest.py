@@ -1,4 +1,4 @@
-"""Read and validate a run manifest (YAML, ``safe_load`` only).
+"""Read and validate a run manifest (strict YAML: :func:`armrl.io.yamlfile.load_yaml`).
 
 Shape::
 
@@ -32,11 +32,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from armrl.envs import resolve_params
 from armrl.errors import ArmrlError, ManifestError
 from armrl.io.names import SAFE_NAME_RULE, is_safe_name
+from armrl.io.yamlfile import load_yaml
 from armrl.params import build_params, params_dict
 from armrl.stages import STAGES
 
@@ -113,17 +112,7 @@ class Manifest:
 def load_manifest(path: str | os.PathLike) -> Manifest:
     """Read, parse and validate a manifest file; raises ManifestError."""
     path = Path(path)
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise ManifestError(f"{path}: manifest not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ManifestError(f"{path}: cannot read it ({exc})") from exc
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" line {mark.line + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ManifestError(f"{path}:{where}: invalid YAML ({problem})") from None
+    raw = load_yaml(path, ManifestError, "manifest")
     return parse_manifest(raw, path)
 
 

@@ -1,0 +1,137 @@
+"""The one YAML reader of armrl: ``safe_load`` made strict (docs/security.md).
+
+PyYAML's ``safe_load`` builds no objects but plain data, yet it lets a second
+``seed:`` silently replace the first and it expands aliases without limit (a
+"billion laughs" document of a few lines stands for billions of nodes, which
+hashing or printing the parsed manifest then walks).  :func:`load_yaml`
+refuses both, and any other YAML error, in one line naming the file and line.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from armrl.errors import ArmrlError, InputDataError
+
+MAX_EXPANDED_NODES = 100_000
+"""The most nodes a document may stand for once its aliases are expanded (a manifest
+of every thesis experiment has a few hundred)."""
+
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """``SafeLoader`` that records where each alias is used and refuses duplicate keys."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self.alias_uses: list[tuple[yaml.Node, yaml.Mark]] = []
+
+    def compose_node(self, parent, index):
+        mark = self.peek_event().start_mark if self.check_event(yaml.AliasEvent) else None
+        node = super().compose_node(parent, index)
+        if mark is not None:
+            self.alias_uses.append((node, mark))
+        return node
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen: dict[Any, yaml.Mark] = {}
+            for key_node, _ in node.value:
+                if key_node.tag == _MERGE_TAG:
+                    continue  # '<<: *base' merges, and explicit keys override it: not a dup
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    first = seen.setdefault(key, key_node.start_mark)
+                except TypeError:
+                    continue  # an unhashable key: SafeConstructor's own error says so
+                if first is not key_node.start_mark:
+                    raise _Refused(key_node.start_mark, f"duplicate key {key!r} (first on "
+                                                        f"line {first.line + 1})")
+        return super().construct_mapping(node, deep=deep)
+
+
+class _Refused(Exception):
+    def __init__(self, mark: yaml.Mark, problem: str) -> None:
+        super().__init__(problem)
+        self.mark, self.problem = mark, problem
+
+
+def load_yaml(path: str | os.PathLike, error: type[ArmrlError] = InputDataError,
+              what: str = "YAML file") -> Any:
+    """The plain data of the YAML file ``path``, strictly: duplicate keys, recursive
+    aliases and documents whose aliases expand past :data:`MAX_EXPANDED_NODES` nodes are
+    refused, as are unreadable files and invalid YAML (``what`` the file is, for messages).
+
+    Raises
+    ------
+    ``error`` (an ArmrlError)
+        One line ``PATH: line N: ...`` (the line where known).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise error(f"{path}: {what} not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error(f"{path}: cannot read it ({exc})") from None
+    loader = _StrictLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _check_expansion(loader.alias_uses)
+        return loader.construct_document(node)
+    except _Refused as exc:
+        raise error(f"{path}: line {exc.mark.line + 1}: {exc.problem}") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}:" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise error(f"{path}:{where} invalid YAML ({problem})") from None
+    finally:
+        loader.dispose()
+
+
+def _check_expansion(alias_uses: list[tuple[yaml.Node, yaml.Mark]]) -> None:
+    """Count the nodes every alias use stands for, in document order; refuse the use that
+    takes the total past :data:`MAX_EXPANDED_NODES`, or an alias inside its own anchor."""
+    sizes: dict[int, int] = {}
+    total = 0
+    for node, mark in alias_uses:
+        total += _size(node, sizes, mark)
+        if total > MAX_EXPANDED_NODES:
+            raise _Refused(mark, f"aliases expand to more than {MAX_EXPANDED_NODES:,} nodes "
+                                 "(an alias bomb?); write the values out")
+
+
+def _size(node: yaml.Node, sizes: dict[int, int], mark: yaml.Mark) -> int:
+    """The nodes ``node`` stands for, aliases expanded (memoised by identity: a shared
+    node is counted at each use, computed once).  Iterative: no recursion limit."""
+    stack = [(node, False)]
+    while stack:
+        current, children_done = stack.pop()
+        key = id(current)
+        if children_done:
+            sizes[key] = 1 + sum(sizes[id(c)] for c in _children(current))
+            continue
+        if sizes.get(key, 0) > 0:
+            continue
+        if key in sizes:  # 0: on the stack, unfinished: the node contains itself
+            raise _Refused(mark, "recursive alias (a node inside its own anchor)")
+        sizes[key] = 0
+        stack.append((current, True))
+        stack += [(c, False) for c in _children(current) if sizes.get(id(c), 0) == 0]
+    return sizes[id(node)]
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    return []

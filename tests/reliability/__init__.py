@@ -1,0 +1,1 @@
+"""Reliability and security: bad or hostile input refused in one line (issue 16)."""

@@ -1,0 +1,75 @@
+"""Item 7: strict YAML.  Duplicate keys, alias bombs and recursive aliases in a manifest
+are refused in one line naming the file and the line."""
+
+from __future__ import annotations
+
+import pytest
+
+from armrl.errors import InputDataError
+from armrl.io.yamlfile import MAX_EXPANDED_NODES, load_yaml
+
+from .conftest import assert_refused, invoke
+
+GOOD = """\
+run: demo
+seed: 0
+domain: arm
+artifacts: artifacts
+tasks:
+  - name: a
+    params: {resistance: 0.0, goal: 0.0528}
+stages:
+  - name: random
+    uses: sample
+    params: {n: 100, episode_steps: 10}
+"""
+
+BOMB = "".join(f"l{i}: &l{i} [{', '.join([f'*l{i - 1}'] * 10)}]\n" for i in range(1, 7))
+
+
+@pytest.mark.parametrize(("text", "culprits"), [
+    (GOOD.replace("seed: 0\n", "seed: 0\nseed: 1\n"),
+     ("line 3:", "duplicate key 'seed'", "first on line 2")),
+    (GOOD.replace("{n: 100, episode_steps: 10}", "{n: 100, n: 5}"),
+     ("line 11:", "duplicate key 'n'")),
+    (GOOD.replace("  - name: a\n", "  - name: a\n    name: b\n"), ("line 7:", "'name'")),
+    (GOOD + "description: &b0 [x, x, x, x, x, x, x, x, x, x]\n" + BOMB.replace("l0", "b0"),
+     ("aliases expand to more than", "line 16:")),
+    (GOOD + "description: &r [1, *r]\n", ("recursive alias", "line 12:")),
+    (GOOD.replace("seed: 0", "seed: [0"), ("invalid YAML", "line")),
+], ids=["dup-top", "dup-params", "dup-task", "alias-bomb", "recursive-alias", "syntax"])
+def test_manifest_yaml_refused_with_file_and_line(tmp_path, text, culprits):
+    m = tmp_path / "m.yaml"
+    m.write_text(text)
+    for command in ("run", "status"):
+        line = assert_refused(invoke(command, m), str(m), *culprits)
+        assert "line" in line
+    assert not (tmp_path / "artifacts").exists() and not (tmp_path / "m.lock").exists()
+
+
+def test_good_manifest_with_anchors_and_merge_keys_still_loads(tmp_path):
+    m = tmp_path / "m.yaml"
+    m.write_text("base: &b {x: 1, y: 2}\nc:\n  <<: *b\n  x: 3\nd: [*b, *b]\n")
+    assert load_yaml(m) == {"base": {"x": 1, "y": 2}, "c": {"x": 3, "y": 2},
+                            "d": [{"x": 1, "y": 2}] * 2}
+
+
+def test_expansion_limit_counts_every_use(tmp_path):
+    m = tmp_path / "m.yaml"
+    m.write_text("a: &a [" + ", ".join(["0"] * 999) + "]\nb: [" + ", ".join(["*a"] * 101)
+                 + "]\n")
+    assert 101 * 1000 > MAX_EXPANDED_NODES
+    with pytest.raises(InputDataError, match="line 2"):
+        load_yaml(m)
+
+
+def test_every_yaml_reader_uses_the_one_loader():
+    """armrl reads YAML in one place (armrl.io.yamlfile): no other module calls PyYAML's
+    loaders."""
+    from pathlib import Path
+
+    src = Path(__file__).resolve().parents[2] / "src" / "armrl"
+    offenders = [str(p) for p in src.rglob("*.py") if p.name != "yamlfile.py"
+                 and any(word in p.read_text() for word in ("yaml.safe_load", "yaml.load(",
+                                                            "SafeLoader", "yaml.Loader"))]
+    assert offenders == []
