@@ -10,6 +10,7 @@ ParameterError that names the field.
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 import types
 import typing
@@ -246,7 +247,9 @@ def coerce(where: str, hint: Any, value: Any) -> Any:
 
     Strings from the command line are converted (``"3"`` to 3, ``"true"`` to
     True, ``"none"`` to None where allowed); anything else must already have
-    the right type.
+    the right type.  A float must be finite: NaN and infinities (``inf``, YAML's
+    ``.inf``) are refused here, at the edge, for every params field and environment
+    parameter.
     """
     args = typing.get_args(hint)
     if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
@@ -277,6 +280,8 @@ def coerce(where: str, hint: Any, value: Any) -> Any:
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
             raise ParameterError(f"{where}: expected a number, got {value!r}")
+        if not math.isfinite(value):  # inf and 1e309: a NaN later, or a diverged learner
+            raise ParameterError(f"{where}: expected a finite number, got {value!r}")
         return float(value)
     if hint is str:
         if not isinstance(value, str):

@@ -13,6 +13,7 @@ import numpy as np
 from armrl.envs.core import ArmrlEnv, VectorEnv
 from armrl.envs.spaces import Box
 from armrl.errors import ParameterError
+from armrl.params import Interval, coerce
 
 _ADAPTER_KEYS = {"gamma": 0.99, "success": "terminated"}
 
@@ -67,6 +68,9 @@ class GymnasiumEnv(ArmrlEnv):
         if self._options["success"] not in ("terminated", "truncated"):
             raise ParameterError(f"gym:{env_id}: parameter 'success' must be terminated or "
                                  f"truncated, got {self._options['success']!r}")
+        where = f"gym:{env_id}: parameter 'gamma'"
+        self.gamma = coerce(where, float, self._options["gamma"])
+        Interval(0.0, 1.0).check(where, self.gamma)
         self._make_kwargs = params
         try:
             self.gym_env = gymnasium.make(env_id, **params)
@@ -80,7 +84,6 @@ class GymnasiumEnv(ArmrlEnv):
         self.observation_space = Box(obs.low.ravel(), obs.high.ravel())
         self.action_space = Box(act.low.ravel(), act.high.ravel())
         self.start_space = self.sampling_space = self.observation_space
-        self.gamma = float(self._options["gamma"])
         dt = getattr(self.gym_env.unwrapped, "dt", None)
         self.dt = None if dt is None else float(dt)
         spec = self.gym_env.spec
