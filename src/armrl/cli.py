@@ -14,15 +14,17 @@ traceback).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 import traceback
 import typing
+import warnings
 
 import click
 
 from armrl import __version__
-from armrl.errors import ArmrlError
+from armrl.errors import ArmrlError, ArmrlWarning
 from armrl.params import FieldSpec, field_specs
 from armrl.stages import STAGES, StageSpec, command_context
 
@@ -64,9 +66,11 @@ class ArmrlGroup(click.Group):
         args = list(sys.argv[1:] if args is None else args)
         debug = "--debug" in args
         kwargs.pop("standalone_mode", None)
+        quiet = "-q" in args or "--quiet" in args
         try:
-            code = super().main(args=args, prog_name=prog_name or "armrl",
-                                standalone_mode=False, **kwargs)
+            with _warnings_as_lines(quiet):
+                code = super().main(args=args, prog_name=prog_name or "armrl",
+                                    standalone_mode=False, **kwargs)
         except click.UsageError as exc:
             hint = f" (see 'armrl {exc.ctx.info_name} --help')" if exc.ctx and exc.ctx.parent \
                 else ""
@@ -276,6 +280,24 @@ def envs(verbose, quiet):
 def main() -> None:
     """Console-script entry point."""
     cli.main()
+
+
+@contextlib.contextmanager
+def _warnings_as_lines(quiet: bool):
+    """Print the library's ArmrlWarnings as one line ``armrl: warning: ...`` (none with
+    ``-q``); other warnings as Python prints them."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", ArmrlWarning)
+        previous = warnings.showwarning
+
+        def show(message, category, filename, lineno, file=None, line=None):
+            if not issubclass(category, ArmrlWarning):
+                previous(message, category, filename, lineno, file, line)
+            elif not quiet:
+                click.echo(f"armrl: warning: {' '.join(str(message).split())}", err=True)
+
+        warnings.showwarning = show
+        yield
 
 
 def _fail(message: str, code: int, debug: bool) -> None:

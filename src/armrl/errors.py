@@ -28,3 +28,8 @@ class ArtifactError(ArmrlError):
 
 class ManifestError(ArmrlError):
     """A manifest is malformed: unknown key, wrong type, missing input, cycle, bad path."""
+
+
+class ArmrlWarning(UserWarning):
+    """Something the user should know that does not stop the command (e.g. learners
+    stopped because they diverged); the CLI prints it as one line ``armrl: warning: ...``."""

@@ -156,6 +156,17 @@ class CopdacQ:
         # theta's clamp on n_active features: mu(s), their sum, stays inside the bounds
         self._bounds = np.stack([self.low, self.high]) / basis.n_active
 
+    def finite(self) -> np.ndarray:
+        """(n_learners,) True where every weight of the learner (theta, w, v) is finite:
+        a learner whose step sizes are too large overflows to inf, then NaN."""
+        return (np.isfinite(self.theta).all(axis=(1, 2)) & np.isfinite(self.w).all(axis=(1, 2))
+                & np.isfinite(self.v).all(axis=1))
+
+    def stop(self, learners: np.ndarray) -> None:
+        """Zero the weights of ``learners`` (a mask): a diverged learner then acts and is
+        evaluated without NaNs while the caller keeps it out of updates and results."""
+        self.theta[learners], self.w[learners], self.v[learners] = 0.0, 0.0, 0.0
+
     def feasible(self, theta: np.ndarray) -> np.ndarray:
         """``theta`` (..., F, d_a) inside the set the update keeps theta in: clamped to the
         action bounds / ``n_active`` (if clamping; a biasing target, eq. 6.6, then pulls

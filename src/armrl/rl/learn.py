@@ -13,11 +13,18 @@ pair of hooks, :mod:`armrl.transfer`.
 One generator drives everything, in a fixed order (learning noise and starts,
 evaluation starts, then the champion's evaluation, and whatever the hooks
 draw): the same seed gives the same bytes.
+
+A learner whose weights become non-finite (step sizes too large) is stopped after
+that cycle's learning episode: its weights are zeroed, it learns no more, its curves
+are NaN from that cycle on and it is never the champion; the others go on, with a
+warning naming it and the cycle.  When every learner has diverged, ``learn`` raises a
+ParameterError naming the step size to lower (docs/security.md).
 """
 
 from __future__ import annotations
 
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -25,7 +32,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from armrl.envs.core import STARTS, ArmrlEnv
-from armrl.errors import ParameterError
+from armrl.errors import ArmrlWarning, ParameterError
 from armrl.params import Choice, Interval, Pattern
 from armrl.rl.basis import Basis, linear_values
 from armrl.rl.dpg import CopdacQ, DPGParams, make_basis
@@ -119,7 +126,10 @@ class LearnResult:
     theta_best, best_cycle : each learner's best evaluated policy and its cycle.
     theta_first_success, first_success_cycle : at the first zero-state success (-1: never).
     champion : the policy kept as "best": ``learner``, ``which`` ("best" or "final"
-        snapshot), ``cycle``, and its re-evaluated ``mean_return`` / ``success_rate``.
+        snapshot), ``cycle``, and its re-evaluated ``mean_return`` / ``success_rate``
+        (and ``diverged``: ``[learner, cycle]`` pairs, when learners were stopped).
+    diverged_cycle : (L,) the cycle at which each learner's weights became non-finite
+        and it was stopped (-1: never).
     """
 
     basis: Basis
@@ -141,6 +151,7 @@ class LearnResult:
     champion: dict[str, Any]
     critic_best: dict[str, np.ndarray]
     critic_final: dict[str, np.ndarray]
+    diverged_cycle: np.ndarray | None = None
 
     def policy(self, theta: np.ndarray) -> LinearPolicy:
         """A saveable policy from one learner's weights ``(F, d_a)``."""
@@ -240,12 +251,15 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
     for hook in hooks:
         hook.on_start(agent)
     learn_time = eval_time = 0.0
+    diverged = np.full(L, -1)
     for c in range(C):
         t0 = time.perf_counter()
         for hook in hooks:
             hook.on_cycle(c)
+        alive = diverged < 0
         curves["learn_steps"][c] = _learning_episode(env, batch, agent, cfg["sigma"], rng,
-                                                     reward, start, hooks)
+                                                     reward, start, hooks, alive)
+        alive = _stop_diverged(env, params, cfg, agent, diverged, c)
         if c == 0:
             kept.first_episode(agent)
         t1 = time.perf_counter()
@@ -258,6 +272,10 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
             curves[key][c] = outcome.mean(axis=1)  # over each learner's episodes
         if has_zero:
             curves["zero_return"][c], zero_success[c] = zero.returns[:, 0], zero.success[:, 0]
+            zero_success[c] &= alive
+        for key in curves:  # a stopped learner has no results
+            curves[key][c, ~alive] = np.nan
+        if has_zero:
             kept.zero_state(c, zero_success[c], agent)
         kept.evaluated(c, curves["mean_return"][c], agent)
         eval_time += time.perf_counter() - t1
@@ -265,7 +283,12 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
         if progress:
             progress(c + 1, C)
     champion = _champion(env, basis, kept, agent.theta, C - 1, params.final_episodes, rng,
-                         start)
+                         start, diverged < 0)
+    if (diverged >= 0).any():
+        champion["diverged"] = [[int(i), int(diverged[i])] for i in np.flatnonzero(diverged >= 0)]
+        warnings.warn(f"{_stopped(diverged)} ({int((diverged >= 0).sum())} of {L} learners): "
+                      f"stopped and left out of the results; "
+                      f"{_to_lower(env, params, cfg)}", ArmrlWarning, stacklevel=2)
     return LearnResult(
         basis=basis, settings=cfg, zero_success=zero_success, theta_first=kept.theta_first,
         theta_final=agent.theta.copy(),
@@ -274,7 +297,46 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
         first_success_cycle=kept.first_success_cycle,
         critic_best={"w": kept.w_best, "v": kept.v_best},
         critic_final={"w": agent.w.copy(), "v": agent.v.copy()},
-        learn_time_s=learn_time, eval_time_s=eval_time, champion=champion, **curves)
+        learn_time_s=learn_time, eval_time_s=eval_time, champion=champion,
+        diverged_cycle=diverged, **curves)
+
+
+def _stop_diverged(env: ArmrlEnv, params: LearnParams, cfg: dict[str, Any], agent: CopdacQ,
+                   diverged: np.ndarray, cycle: int) -> np.ndarray:
+    """Stop the learners whose weights became non-finite in ``cycle`` (recorded in
+    ``diverged``); returns the mask of those still learning.  One reduction over the
+    weights per cycle, not per step.
+
+    Raises
+    ------
+    ParameterError
+        Every learner has diverged: the message names the step size to lower.
+    """
+    new = (diverged < 0) & ~agent.finite()
+    if new.any():
+        diverged[new] = cycle
+        agent.stop(new)
+    if (diverged >= 0).all():
+        raise ParameterError(f"learn: every learner diverged, {_stopped(diverged)}; "
+                             f"{_to_lower(env, params, cfg)}")
+    return diverged < 0
+
+
+def _stopped(diverged: np.ndarray, most: int = 5) -> str:
+    """``weights non-finite: learner 0 at cycle 3, learner 4 at cycle 7, ...``."""
+    stopped = np.flatnonzero(diverged >= 0)
+    shown = ", ".join(f"learner {i} at cycle {diverged[i]}" for i in stopped[:most])
+    return f"weights non-finite: {shown}{', ...' if len(stopped) > most else ''}"
+
+
+def _to_lower(env: ArmrlEnv, params: LearnParams, cfg: dict[str, Any]) -> str:
+    """Which step size to lower: the one furthest above the domain's default."""
+    defaults = DPGParams(basis=cfg["basis"]).resolve(env)
+    ratio = {k: cfg[k] / defaults[k] if defaults[k] > 0 else np.inf
+             for k in ("alpha_w", "alpha_theta", "alpha_v")}
+    key = max(ratio, key=ratio.get)
+    return (f"lower {key} (--{key.replace('_', '-')}; now {cfg[key]:g}, the domain's "
+            f"default {defaults[key]:g})")
 
 
 def _agent(env: ArmrlEnv, params: LearnParams, cfg: dict[str, Any]) -> CopdacQ:
@@ -287,11 +349,12 @@ def _agent(env: ArmrlEnv, params: LearnParams, cfg: dict[str, Any]) -> CopdacQ:
 
 def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
                       rng: np.random.Generator, reward: RewardFn | None, start: str,
-                      hooks: Sequence[Hook]) -> np.ndarray:
-    """One exploratory episode per learner with COPDAC-Q updates; returns steps taken."""
+                      hooks: Sequence[Hook], alive: np.ndarray) -> np.ndarray:
+    """One exploratory episode per learner with COPDAC-Q updates; returns steps taken.
+    Only the ``alive`` learners learn (a stopped learner's copy steps, unused)."""
     s = batch.reset(start=start)
     cells = agent.encode(s)
-    active = np.ones(batch.n, dtype=bool)
+    active = alive.copy()
     steps = np.zeros(batch.n)
     noise_shape = (batch.n, len(env.action_names))
     while active.any():
@@ -314,7 +377,7 @@ def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
         steps += active
         # a new array, not in place: a hook may keep the step (and its active mask); the
         # batch's done is what ended since the reset: active & ~(terminated | truncated)
-        active = ~batch.done
+        active = ~batch.done & alive
         s, cells = s2, cells2
     return steps
 
@@ -347,16 +410,20 @@ def _evaluate_policies(env: ArmrlEnv, basis: Basis, theta: np.ndarray, episodes:
 
 def _champion(env: ArmrlEnv, basis: Basis, kept: Snapshots, theta_final: np.ndarray,
               last_cycle: int, episodes: int, rng: np.random.Generator,
-              start: str) -> dict[str, Any]:
-    """Evaluate every learner's best and final policy on ``episodes`` more episodes (one
-    batch) and return the best of them (earliest learner, "best" before "final", on ties)."""
-    ev, _ = _evaluate_policies(env, basis, np.concatenate([kept.theta_best, theta_final]),
+              start: str, alive: np.ndarray) -> dict[str, Any]:
+    """Evaluate every ``alive`` learner's best and final policy on ``episodes`` more
+    episodes (one batch) and return the best of them (earliest learner, "best" before
+    "final", on ties); a stopped learner is never a candidate."""
+    learners = np.flatnonzero(alive)
+    ev, _ = _evaluate_policies(env, basis, np.concatenate([kept.theta_best[learners],
+                                                           theta_final[learners]]),
                                episodes, rng, start)
     returns = ev.returns.mean(axis=1)
     i = int(np.argmax(returns))
-    L = len(theta_final)
-    return {"learner": i % L, "which": "best" if i < L else "final",
-            "cycle": int(kept.best_cycle[i % L]) if i < L else last_cycle,
+    n = len(learners)
+    learner = int(learners[i % n])
+    return {"learner": learner, "which": "best" if i < n else "final",
+            "cycle": int(kept.best_cycle[learner]) if i < n else last_cycle,
             "mean_return": float(returns[i]), "success_rate": float(ev.success[i].mean())}
 
 
