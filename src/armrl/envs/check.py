@@ -129,7 +129,7 @@ def check_declarations(env: ArmrlEnv, seed: int = 0) -> None:
     params = env.params
     _require(isinstance(params, dict), f"params must be a dict, got {params!r}")
     if env.name in ENVS or env.name.startswith(GYM_PREFIX):
-        again = make_env(env.name, **params).params
+        again = make_env(env.name, trusted=True, **params).params
         _require(again == params, f"make_env({env.name!r}, **params) has params {again}, "
                                   f"not {params}")
 

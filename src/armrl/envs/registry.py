@@ -11,9 +11,8 @@ from armrl.envs.cartpole import CartPoleEnv
 from armrl.envs.core import ArmrlEnv
 from armrl.envs.mountaincar import MountainCarEnv
 from armrl.errors import ParameterError
+from armrl.io.names import GYM_PREFIX, PLAIN_DOMAIN_RULE, is_plain_domain
 from armrl.params import Choice, Interval, coerce
-
-GYM_PREFIX = "gym:"
 
 
 @dataclass(frozen=True)
@@ -61,8 +60,12 @@ ENVS: dict[str, EnvEntry] = {
 }
 
 
-def make_env(name: str, **params: Any) -> ArmrlEnv:
+def make_env(name: str, /, *, trusted: bool = False, **params: Any) -> ArmrlEnv:
     """Make a registered environment (or ``"gym:<id>"`` for a wrapped Gymnasium one).
+
+    ``gym:<module>:<id>`` (gymnasium imports ``<module>`` first) is made only when
+    ``trusted``: the user typed it (``--env``); a name read from a file is data and
+    must be plain (:func:`check_domain`).
 
     Examples
     --------
@@ -71,6 +74,7 @@ def make_env(name: str, **params: Any) -> ArmrlEnv:
     >>> make_env("cartpole", pole_mass="0.1", discrete="true").discrete
     True
     """
+    check_domain(name, trusted)
     if name.startswith(GYM_PREFIX):
         from armrl.envs.gym_adapter import GymnasiumEnv
 
@@ -78,8 +82,11 @@ def make_env(name: str, **params: Any) -> ArmrlEnv:
     return ENVS[_known(name)].cls(**resolve_params(name, params))
 
 
-def resolve_params(name: str, params: dict[str, Any]) -> dict[str, Any]:
-    """Declared parameters of ``name`` with defaults filled in, each converted and checked."""
+def resolve_params(name: str, params: dict[str, Any], *, trusted: bool = False
+                   ) -> dict[str, Any]:
+    """Declared parameters of ``name`` with defaults filled in, each converted and checked
+    (``name`` itself by :func:`check_domain`)."""
+    check_domain(name, trusted)
     if name.startswith(GYM_PREFIX):
         return dict(params)
     entry = ENVS[_known(name)]
@@ -89,6 +96,14 @@ def resolve_params(name: str, params: dict[str, Any]) -> dict[str, Any]:
         known = ", ".join(declared) or "none"
         raise ParameterError(f"{name}: unknown parameter '{unknown[0]}' (known: {known})")
     return {p.name: p.coerce(name, params.get(p.name, p.default)) for p in entry.params}
+
+
+def check_domain(name: str, trusted: bool = False) -> str:
+    """``name``, if it may be made: a plain name (:func:`armrl.io.names.is_plain_domain`),
+    or anything when ``trusted`` (typed by the user on the command line)."""
+    if not trusted and not is_plain_domain(name):
+        raise ParameterError(f"environment {name!r}: expected {PLAIN_DOMAIN_RULE}")
+    return name
 
 
 def describe_envs() -> str:

@@ -24,6 +24,7 @@ import pyarrow.parquet as pq
 
 from armrl.errors import InputDataError
 from armrl.io.atomic import atomic_path
+from armrl.io.names import PLAIN_DOMAIN_RULE, is_plain_domain
 
 SCHEMA_VERSION = 1
 _META_KEYS = ("armrl.schema_version", "armrl.domain", "armrl.params",
@@ -184,6 +185,9 @@ def _read_meta(path: Path, schema: pa.Schema) -> dict:
             f"{path}: transitions schema version {version} is newer than this armrl "
             f"understands ({SCHEMA_VERSION}); upgrade armrl")
     meta["armrl.domain"] = raw["armrl.domain"]
+    if not is_plain_domain(meta["armrl.domain"]):
+        raise InputDataError(f"{path}: metadata 'armrl.domain' {meta['armrl.domain']!r}: "
+                             f"expected {PLAIN_DOMAIN_RULE}")
     for key in ("armrl.state_names", "armrl.action_names"):
         names = meta[key]
         if not isinstance(names, list) or not all(isinstance(n, str) for n in names):

@@ -64,6 +64,8 @@ class StageContext:
         output, inside a temporary folder renamed into place once the stage succeeds.
     seed : this stage's seed (the manifest's derives from its seed, task and stage).
     progress : called as ``progress(done, total)`` by long loops, if given.
+    trusted_domain : ``domain`` was typed by the user (``--env``), so it may be a
+        ``gym:<module>:<id>`` (docs/security.md); a manifest's may not.
     """
 
     task: str | None
@@ -74,12 +76,13 @@ class StageContext:
     outputs: dict[str, Path | None]
     seed: int
     progress: Progress | None = None
+    trusted_domain: bool = False
 
     def make_env(self) -> ArmrlEnv:
         """The task's environment."""
         if self.domain is None:
             raise ParameterError("this stage needs an environment (--env NAME --param K=V)")
-        return make_env(self.domain, **self.env_params)
+        return make_env(self.domain, trusted=self.trusted_domain, **self.env_params)
 
     def rng(self) -> np.random.Generator:
         """A fresh generator from this stage's seed."""
@@ -197,7 +200,8 @@ def command_context(spec: StageSpec, values: Mapping[str, Any],
         outputs[cmd.output] = Path(output)
     env_kwargs = parse_param_strings(env_params) if env else {}
     return StageContext(task=None, domain=env, env_params=env_kwargs, params=params,
-                        inputs=bound, outputs=outputs, seed=seed, progress=progress)
+                        inputs=bound, outputs=outputs, seed=seed, progress=progress,
+                        trusted_domain=True)
 
 
 def _input(spec: InputSpec, value: str | Iterable[str] | None) -> InputValue:
