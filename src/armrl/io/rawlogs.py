@@ -15,7 +15,10 @@ optionally ``q1, q2, q3`` (joint angles, rad).  Other files in the folder
 
 The reader checks everything once and refuses bad input with an
 InputDataError whose one-line message names the file, the row (0-based data
-row; for CSV also the line number) and the column.
+row; for CSV also the line number) and the column.  A trial file must resolve
+inside the folder: an absolute name, a ``..`` part or a symlink leading out of
+it is refused before anything is read (docs/security.md), so no file outside
+the folder is opened and no message quotes one.
 """
 
 from __future__ import annotations
@@ -234,7 +237,7 @@ def _index_entry(folder: Path, path: Path, row: int, values: dict) -> TrialEntry
     if Path(name).suffix not in SUFFIXES:
         raise InputDataError(f"{_where(path, row, 'file')}: '{name}' is not a .csv or "
                              f".parquet file")
-    if not (folder / name).is_file():
+    if not trial_path(folder, name, _where(path, row, "file")).is_file():
         raise InputDataError(f"{_where(path, row, 'file')}: '{name}' not found in {folder}")
     numbers = {}
     for col in ("resistance", "goal"):
@@ -263,7 +266,9 @@ def _index_entry(folder: Path, path: Path, row: int, values: dict) -> TrialEntry
 def read_trial(folder: str | os.PathLike, entry: TrialEntry,
                checks: LogChecks = LogChecks()) -> RawTrial:
     """Read and validate the trial file of ``entry`` (see the module docstring)."""
-    path = Path(folder) / entry.file
+    path = trial_path(folder, entry.file,
+                      _where(Path(folder) / INDEX_NAME, entry.row, "file") if entry.row >= 0
+                      else f"{Path(folder) / INDEX_NAME}: file")
     table = _read_csv(path, {}) if path.suffix == ".csv" else _read_parquet(path)
     _require(path, table, TRIAL_COLUMNS, "no data rows")
     has_q = all(c in table.column_names for c in ANGLE_COLUMNS)
@@ -283,6 +288,21 @@ def read_trial(folder: str | os.PathLike, entry: TrialEntry,
                      button=button.astype(np.int8),
                      q=np.column_stack([arrays[c] for c in ANGLE_COLUMNS]) if has_q else None)
     return RawTrial(entry=entry, path=path, data=data)
+
+
+def trial_path(folder: str | os.PathLike, name: str, where: str) -> Path:
+    """``folder / name``, refused (InputDataError at ``where``) unless it stays inside
+    ``folder``: ``name`` relative, without ``..``, and no symlink leading out."""
+    folder = Path(folder)
+    rel = Path(name)
+    if rel.is_absolute() or ".." in rel.parts or rel.drive:
+        raise InputDataError(f"{where}: '{name}' must be a path inside the log folder "
+                             "(no absolute path, no '..')")
+    path = folder / rel
+    if not path.resolve().is_relative_to(folder.resolve()):
+        raise InputDataError(f"{where}: '{name}' is a symlink leading out of the log folder "
+                             f"{folder}; copy the file in instead")
+    return path
 
 
 def _require(path: Path, table: pa.Table, columns: tuple[str, ...], empty: str) -> None:
