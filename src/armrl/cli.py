@@ -258,14 +258,16 @@ def report(run_dir, output, verbose, quiet):
 
 @cli.command()
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("--load", is_flag=True,
+              help="Also unpickle artifacts to list their fields (runs code: trusted files only).")
 @_common
-def show(files, verbose, quiet):
-    """Summarise transitions (.parquet) or artifacts (.joblib), checking them."""
+def show(files, load, verbose, quiet):
+    """Summarise transitions (.parquet) or artifacts (.joblib, from the sidecar), checking them."""
     from armrl.io.describe import describe_file
 
     out = Output(verbose, quiet)
     for path in files:
-        out.result(describe_file(path))
+        out.result(describe_file(path, load=load))
 
 
 @cli.command()

@@ -7,7 +7,10 @@ made it.  Both are written atomically (artifact first, sidecar last), and
 :func:`load_artifact` checks the hash before unpickling.
 
 Security: a joblib file is a pickle.  Loading one runs code chosen by whoever
-wrote it: never load an artifact from an untrusted source.
+wrote it: never load an artifact from an untrusted source.  The sidecar's hash
+proves the file is whole, not who wrote it (docs/security.md).
+:func:`check_artifact` reads only the sidecar and hashes the file: it unpickles
+nothing (``armrl show`` without ``--load``).
 """
 
 from __future__ import annotations
@@ -86,6 +89,21 @@ def load_artifact(path: str | os.PathLike, kind: str | tuple[str, ...] | None = 
         match (a corrupt or half-written file), the schema version is newer
         than this armrl understands, or the kind is not the expected one.
     """
+    info = check_artifact(path, kind)
+    try:
+        blob = joblib.load(info.path)
+    except Exception as exc:  # a pickle can fail in many ways; all mean a bad file
+        raise ArtifactError(f"{info.path}: cannot be read by joblib ({exc})") from exc
+    if not isinstance(blob, dict) or "data" not in blob:
+        raise ArtifactError(f"{info.path}: not an armrl artifact payload")
+    return Artifact(data=blob["data"], kind=info.kind, params=info.params, sha256=info.sha256,
+                    armrl_version=info.armrl_version, path=info.path)
+
+
+def check_artifact(path: str | os.PathLike,
+                   kind: str | tuple[str, ...] | None = None) -> Artifact:
+    """What the sidecar says of an artifact, its hash checked, without unpickling it
+    (``data`` is None): the checks of :func:`load_artifact` but the load."""
     path = Path(path)
     if not path.is_file():
         raise ArtifactError(f"{path}: artifact not found")
@@ -106,14 +124,13 @@ def load_artifact(path: str | os.PathLike, kind: str | tuple[str, ...] | None = 
         raise ArtifactError(
             f"{path}: is a {meta.get('kind')!r} artifact, expected {' or '.join(map(repr, wanted))}"
         )
-    try:
-        blob = joblib.load(path)
-    except Exception as exc:  # a pickle can fail in many ways; all mean a bad file
-        raise ArtifactError(f"{path}: cannot be read by joblib ({exc})") from exc
+    params = meta.get("params", {})
+    if not isinstance(params, dict):
+        raise ArtifactError(f"{sidecar_path(path)}: sidecar 'params' must be a JSON object")
     return Artifact(
-        data=blob["data"],
+        data=None,
         kind=meta["kind"],
-        params=meta.get("params", {}),
+        params=params,
         sha256=sha,
         armrl_version=meta.get("armrl_version", "?"),
         path=path,

@@ -9,23 +9,30 @@ from pathlib import Path
 import numpy as np
 
 from armrl.errors import InputDataError
-from armrl.io.artifacts import load_artifact
+from armrl.io.artifacts import check_artifact, load_artifact
 from armrl.io.transitions import read_transitions
 
 
-def describe_file(path: str | os.PathLike) -> str:
-    """A few lines about a transitions Parquet file or a joblib artifact (validated)."""
+def describe_file(path: str | os.PathLike, load: bool = False) -> str:
+    """A few lines about a transitions Parquet file or a joblib artifact (validated).
+
+    An artifact is described from its sidecar, its hash checked: it is unpickled (which
+    runs whatever code its author put in it, docs/security.md) only with ``load``, which
+    adds the payload's fields."""
     path = Path(path)
     if path.suffix == ".parquet":
         return describe_transitions(path)
     if path.suffix == ".joblib":
-        art = load_artifact(path)
+        art = load_artifact(path) if load else check_artifact(path)
         lines = [f"{path}: {art.kind} artifact (armrl {art.armrl_version}, "
                  f"sha256 {art.sha256[:12]})"]
         if art.params:
             lines.append(f"  params: {json.dumps(art.params, sort_keys=True)}")
         if isinstance(art.data, dict):
             lines.append(f"  fields: {', '.join(map(str, art.data))}")
+        elif not load:
+            lines.append("  payload not loaded (--load unpickles it: only for a file you "
+                         "trust)")
         return "\n".join(lines)
     raise InputDataError(f"{path}: expected a .parquet transitions file or a .joblib artifact")
 
