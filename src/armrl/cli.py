@@ -24,7 +24,7 @@ import warnings
 import click
 
 from armrl import __version__
-from armrl.errors import ArmrlError, ArmrlWarning
+from armrl.errors import ArmrlError, ArmrlWarning, os_error_message
 from armrl.params import FieldSpec, field_specs
 from armrl.stages import STAGES, StageSpec, command_context
 
@@ -79,6 +79,11 @@ class ArmrlGroup(click.Group):
             _fail("interrupted", 130, debug)
         except ArmrlError as exc:
             _fail(str(exc), exc.exit_code, debug)
+        except (OSError, MemoryError) as exc:  # the machine's errors: one line, or a bug
+            message = os_error_message(exc)
+            if message is None:
+                raise
+            _fail(message, 2, debug)
         sys.exit(code if isinstance(code, int) else 0)
 
 
@@ -143,8 +148,8 @@ def stage_command(spec: StageSpec) -> click.Command:
                    click.Option(["--param", "param"], multiple=True, metavar="KEY=VALUE",
                                 help="Environment parameter (repeatable), e.g. resistance=3.0.")]
     if cmd.seeded:
-        params.append(click.Option(["--seed", "seed"], type=int, default=0, show_default=True,
-                                   help="Random seed."))
+        params.append(click.Option(["--seed", "seed"], type=click.IntRange(min=0), default=0,
+                                   show_default=True, help="Random seed (>= 0)."))
     params.append(click.Option(["--json", "as_json"], is_flag=True,
                                help="Print the summary (what a manifest run records) as JSON."))
     command = click.Command(cmd.name.split()[-1], callback=callback, params=params,

@@ -38,8 +38,9 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes it private; give it the usual mode
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         tmp.unlink(missing_ok=True)
+        _name_target(exc, tmp, path)
         raise
 
 
@@ -70,8 +71,9 @@ def atomic_dir(path: str | os.PathLike) -> Iterator[Path]:
     tmp = Path(tempfile.mkdtemp(prefix=TMP_MARK + path.name + ".", dir=path.parent))
     try:
         yield tmp
-    except BaseException:
+    except BaseException as exc:
         shutil.rmtree(tmp, ignore_errors=True)
+        _name_target(exc, tmp, path)
         raise
     os.chmod(tmp, 0o777 & ~_UMASK)
     old = None
@@ -81,6 +83,39 @@ def atomic_dir(path: str | os.PathLike) -> Iterator[Path]:
     os.replace(tmp, path)
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
+
+
+def _name_target(exc: BaseException, tmp: Path, path: Path) -> None:
+    """An OSError of a write names the file the user asked for, not the temporary one
+    (and one at all: pyarrow's and a plain write's name none)."""
+    if not isinstance(exc, OSError):
+        return
+    name = str(exc.filename or "")
+    if not name:
+        exc.filename = str(path)
+    elif name.startswith(str(tmp)):
+        exc.filename = str(path) + name[len(str(tmp)):]
+
+
+def check_writable(path: str | os.PathLike) -> None:
+    """Refuse, before a long computation, an output path that cannot be written: the
+    nearest existing folder above ``path`` (where the atomic write puts its temporary
+    file, or makes the missing folders) must be a folder this process may write into.
+
+    Raises
+    ------
+    InputDataError
+        An ancestor of ``path`` is a file, or the folder is not writable.
+    """
+    path = Path(path)
+    folder = path.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    if not folder.is_dir():
+        raise InputDataError(f"{path}: {folder} is not a folder; choose another output path")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise InputDataError(f"{path}: permission denied: cannot write into {folder}; "
+                             "choose another output path or fix the permissions")
 
 
 def remove_leftovers(folder: str | os.PathLike) -> int:

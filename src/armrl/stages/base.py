@@ -22,6 +22,7 @@ import numpy as np
 from armrl.envs import make_env, parse_param_strings
 from armrl.envs.core import ArmrlEnv
 from armrl.errors import ParameterError
+from armrl.io.atomic import check_writable
 from armrl.params import build_params
 
 InputValue = Path | tuple[Path, ...] | str | None
@@ -198,6 +199,9 @@ def command_context(spec: StageSpec, values: Mapping[str, Any],
         outputs = {name: Path(output) / rel for name, rel in spec.outputs.items()}
     elif output is not None:
         outputs[cmd.output] = Path(output)
+    for path in outputs.values():  # before the computation, not after it
+        if path is not None:
+            check_writable(path)
     env_kwargs = parse_param_strings(env_params) if env else {}
     return StageContext(task=None, domain=env, env_params=env_kwargs, params=params,
                         inputs=bound, outputs=outputs, seed=seed, progress=progress,
