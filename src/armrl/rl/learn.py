@@ -18,7 +18,7 @@ A learner whose weights become non-finite (step sizes too large) is stopped afte
 that cycle's learning episode: its weights are zeroed, it learns no more, its curves
 are NaN from that cycle on and it is never the champion; the others go on, with a
 warning naming it and the cycle.  When every learner has diverged, ``learn`` raises a
-ParameterError naming the step size to lower (docs/security.md).
+ParameterError naming the step size to lower (docs/design.md §8.2).
 """
 
 from __future__ import annotations
