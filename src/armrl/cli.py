@@ -14,15 +14,17 @@ traceback).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 import traceback
 import typing
+import warnings
 
 import click
 
 from armrl import __version__
-from armrl.errors import ArmrlError
+from armrl.errors import ArmrlError, ArmrlWarning, os_error_message
 from armrl.params import FieldSpec, field_specs
 from armrl.stages import STAGES, StageSpec, command_context
 
@@ -64,9 +66,11 @@ class ArmrlGroup(click.Group):
         args = list(sys.argv[1:] if args is None else args)
         debug = "--debug" in args
         kwargs.pop("standalone_mode", None)
+        quiet = "-q" in args or "--quiet" in args
         try:
-            code = super().main(args=args, prog_name=prog_name or "armrl",
-                                standalone_mode=False, **kwargs)
+            with _warnings_as_lines(quiet):
+                code = super().main(args=args, prog_name=prog_name or "armrl",
+                                    standalone_mode=False, **kwargs)
         except click.UsageError as exc:
             hint = f" (see 'armrl {exc.ctx.info_name} --help')" if exc.ctx and exc.ctx.parent \
                 else ""
@@ -75,6 +79,11 @@ class ArmrlGroup(click.Group):
             _fail("interrupted", 130, debug)
         except ArmrlError as exc:
             _fail(str(exc), exc.exit_code, debug)
+        except (OSError, MemoryError) as exc:  # the machine's errors: one line, or a bug
+            message = os_error_message(exc)
+            if message is None:
+                raise
+            _fail(message, 2, debug)
         sys.exit(code if isinstance(code, int) else 0)
 
 
@@ -139,8 +148,8 @@ def stage_command(spec: StageSpec) -> click.Command:
                    click.Option(["--param", "param"], multiple=True, metavar="KEY=VALUE",
                                 help="Environment parameter (repeatable), e.g. resistance=3.0.")]
     if cmd.seeded:
-        params.append(click.Option(["--seed", "seed"], type=int, default=0, show_default=True,
-                                   help="Random seed."))
+        params.append(click.Option(["--seed", "seed"], type=click.IntRange(min=0), default=0,
+                                   show_default=True, help="Random seed (>= 0)."))
     params.append(click.Option(["--json", "as_json"], is_flag=True,
                                help="Print the summary (what a manifest run records) as JSON."))
     command = click.Command(cmd.name.split()[-1], callback=callback, params=params,
@@ -254,14 +263,16 @@ def report(run_dir, output, verbose, quiet):
 
 @cli.command()
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("--load", is_flag=True,
+              help="Also unpickle artifacts to list their fields (runs code: trusted files only).")
 @_common
-def show(files, verbose, quiet):
-    """Summarise transitions (.parquet) or artifacts (.joblib), checking them."""
+def show(files, load, verbose, quiet):
+    """Summarise transitions (.parquet) or artifacts (.joblib, from the sidecar), checking them."""
     from armrl.io.describe import describe_file
 
     out = Output(verbose, quiet)
     for path in files:
-        out.result(describe_file(path))
+        out.result(describe_file(path, load=load))
 
 
 @cli.command()
@@ -276,6 +287,24 @@ def envs(verbose, quiet):
 def main() -> None:
     """Console-script entry point."""
     cli.main()
+
+
+@contextlib.contextmanager
+def _warnings_as_lines(quiet: bool):
+    """Print the library's ArmrlWarnings as one line ``armrl: warning: ...`` (none with
+    ``-q``); other warnings as Python prints them."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", ArmrlWarning)
+        previous = warnings.showwarning
+
+        def show(message, category, filename, lineno, file=None, line=None):
+            if not issubclass(category, ArmrlWarning):
+                previous(message, category, filename, lineno, file, line)
+            elif not quiet:
+                click.echo(f"armrl: warning: {' '.join(str(message).split())}", err=True)
+
+        warnings.showwarning = show
+        yield
 
 
 def _fail(message: str, code: int, debug: bool) -> None:

@@ -22,6 +22,7 @@ import numpy as np
 from armrl.envs import make_env, parse_param_strings
 from armrl.envs.core import ArmrlEnv
 from armrl.errors import ParameterError
+from armrl.io.atomic import check_writable
 from armrl.params import build_params
 
 InputValue = Path | tuple[Path, ...] | str | None
@@ -64,6 +65,8 @@ class StageContext:
         output, inside a temporary folder renamed into place once the stage succeeds.
     seed : this stage's seed (the manifest's derives from its seed, task and stage).
     progress : called as ``progress(done, total)`` by long loops, if given.
+    trusted_domain : ``domain`` was typed by the user (``--env``), so it may be a
+        ``gym:<module>:<id>`` (docs/security.md); a manifest's may not.
     """
 
     task: str | None
@@ -74,12 +77,13 @@ class StageContext:
     outputs: dict[str, Path | None]
     seed: int
     progress: Progress | None = None
+    trusted_domain: bool = False
 
     def make_env(self) -> ArmrlEnv:
         """The task's environment."""
         if self.domain is None:
             raise ParameterError("this stage needs an environment (--env NAME --param K=V)")
-        return make_env(self.domain, **self.env_params)
+        return make_env(self.domain, trusted=self.trusted_domain, **self.env_params)
 
     def rng(self) -> np.random.Generator:
         """A fresh generator from this stage's seed."""
@@ -195,9 +199,13 @@ def command_context(spec: StageSpec, values: Mapping[str, Any],
         outputs = {name: Path(output) / rel for name, rel in spec.outputs.items()}
     elif output is not None:
         outputs[cmd.output] = Path(output)
+    for path in outputs.values():  # before the computation, not after it
+        if path is not None:
+            check_writable(path)
     env_kwargs = parse_param_strings(env_params) if env else {}
     return StageContext(task=None, domain=env, env_params=env_kwargs, params=params,
-                        inputs=bound, outputs=outputs, seed=seed, progress=progress)
+                        inputs=bound, outputs=outputs, seed=seed, progress=progress,
+                        trusted_domain=True)
 
 
 def _input(spec: InputSpec, value: str | Iterable[str] | None) -> InputValue:
