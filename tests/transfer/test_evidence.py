@@ -3,6 +3,7 @@
 
 import numpy as np
 import pytest
+from tests.straight_demos import episodes
 
 from armrl.envs import make_env
 from armrl.models import (
@@ -16,7 +17,6 @@ from armrl.models import (
 from armrl.rl.learn import learn
 from armrl.rl.rollout import sample_random
 from armrl.transfer import LearnParams, learn_with_transfer
-from tests.models.test_demonstration import episodes
 
 SHAPE = {"learners": 2, "cycles": 2, "eval_episodes": 2, "final_episodes": 2,
          "fqi_n_init": 2, "fqi_n_fqi": 1}
@@ -65,8 +65,16 @@ def test_the_same_source_is_matched_on_the_models_alone(env, library):
 
 
 @pytest.mark.slow
-def test_demonstrations_that_end_at_the_sources_goal_admit_it(env, library):
+def test_demonstrations_admit_a_source_until_the_learners_own_terminations_reject_it(
+        env, library):
+    """Demonstrations that end at the source's 0.02 m admit it; once a learner's own
+    episodes terminate (at the target's goal, 0.0792 m), they reject it for that learner."""
     res = learn_with_transfer(env, LearnParams(**SHAPE), np.random.default_rng(0),
                               library=library, expert=episodes([0.02, 0.0202], steps=20))
-    assert set(res.bias_log["admissible"]) == {1}
-    assert min(res.bias_log["demonstration_margin"]) > 0
+    log = {k: np.asarray(v) for k, v in res.bias_log.items()}
+    assert (log["demonstration_margin"] > 0).all()
+    before = np.isnan(log["ends_margin"])
+    assert before.any() and (~before).any()  # seed 0: both learners reach the goal
+    assert (log["admissible"][before] == 1).all() and log["biasing"][before].any()
+    assert (log["ends_margin"][~before] < 0).all()
+    assert (log["admissible"][~before] == 0).all() and not log["biasing"][~before].any()
