@@ -49,3 +49,40 @@ def test_trajectory_time_axes_use_the_declared_time_step(tmp_path, domain, param
     x = np.concatenate([line.get_xdata() for line in ax.get_lines()])
     assert ax.get_xlabel() == ("step" if dt is None else "time (s)")
     np.testing.assert_allclose(x.max(), 19 * (1.0 if dt is None else dt))
+
+
+def test_the_evidence_lines_say_which_list_accepted_or_rejected_each_source(tmp_path):
+    from armrl.io.tables import write_table
+    from armrl.report import evidence_lines
+
+    nan = float("nan")
+    path = tmp_path / "bias.parquet"
+    write_table(path, {
+        "source": np.array(["near", "near", "far"]),
+        "demonstration_margin": np.array([1.1, 1.1, -3.0]),
+        "ends_margin": np.array([nan, 0.5, nan]),
+        "transition_margin": np.array([0.2, -0.4, nan]),
+        "reward_margin": np.array([0.1, nan, nan]),
+        "biasing": np.array([True, False, False])})
+    far, near = evidence_lines("learn", path)
+    assert far == ("learn: source far: demonstrations reject 100% of 1 (median margin -3.00); "
+                   "biased on 0% of 1 decisions")
+    assert near.startswith("learn: source near: demonstrations reject 0% of 2 (median margin "
+                           "+1.10); learners' own ends reject 0% of 1")
+    assert "transition list reject 50% of 2" in near and near.endswith("biased on 50% of 2 "
+                                                                       "decisions")
+
+
+def test_a_library_learner_is_compared_with_the_plain_one_over_both_windows(tmp_path):
+    from armrl.io.tables import write_table
+    from armrl.report import TaskRuns, _comparisons
+
+    curves = {}
+    for stage, level in (("learn", -100.0), ("learn_plain", -200.0)):
+        cycle = np.repeat(np.arange(120), 2)
+        curves[stage] = tmp_path / f"{stage}.parquet"
+        write_table(curves[stage], {"learner": np.tile([0, 1], 120), "cycle": cycle,
+                                    "mean_return": np.where(cycle < 100, level, level / 2)})
+    runs = TaskRuns("t", curves=curves, bias={"learn": tmp_path / "bias.parquet"})
+    assert _comparisons(runs) == ["learn (library) vs learn_plain: cycles 1-100 -100.0 vs "
+                                  "-200.0 (+50.0%), last 20 cycles -50.0 vs -100.0 (+50.0%)"]

@@ -22,6 +22,7 @@ from armrl.errors import ArmrlError, InputDataError
 from armrl.io.atomic import atomic_path, atomic_write_text
 from armrl.io.tables import read_table
 from armrl.io.transitions import read_transitions
+from armrl.models.model import REJECT_SLACK
 
 DEMO_KINDS = ("preprocess", "expert")
 
@@ -90,8 +91,11 @@ def make_report(run_dir: str | os.PathLike, out_dir: str | os.PathLike | None = 
             pictures.append(_save(plot_biasing(path, f"{runs.task} / {stage}"),
                                   out / f"{runs.task}_{stage}_biasing.png"))
         written += pictures
+        evidence = [line for stage, path in runs.bias.items()
+                    for line in evidence_lines(stage, path)]
         sections.append((runs.task, [p.name for p in pictures],
-                         _summaries(runs) + _matching_lines(runs.matching)))
+                         _summaries(runs) + _comparisons(runs) + evidence
+                         + _matching_lines(runs.matching)))
     page = out / "index.html"
     atomic_write_text(page, _html(run_dir.name, sections))
     return [*written, page]
@@ -234,6 +238,61 @@ def _summaries(runs: TaskRuns) -> list[str]:
         lines.append(f"{stage}: mean return over the last {window} cycles "
                      f"{np.mean(mean[-window:]):.1f}, success {np.mean(success[-window:]):.0%}")
     return lines
+
+
+def _comparisons(runs: TaskRuns) -> list[str]:
+    """Each library learner against each plain one of the task (a learn stage without a
+    bias log): mean return over cycles 1-100 and over the last 20 cycles."""
+    plain = [stage for stage in runs.curves if stage not in runs.bias]
+    lines = []
+    for stage in runs.bias:
+        if stage not in runs.curves:
+            continue
+        ours = curve_windows(runs.curves[stage])
+        for other in plain:
+            theirs = curve_windows(runs.curves[other])
+            parts = [f"{label} {a:.1f} vs {b:.1f} ({(a - b) / abs(b):+.1%})"
+                     for label, a, b in zip(("cycles 1-100", "last 20 cycles"), ours, theirs,
+                                            strict=True)]
+            lines.append(f"{stage} (library) vs {other}: " + ", ".join(parts))
+    return lines
+
+
+def curve_windows(path: Path) -> tuple[float, float]:
+    """Mean return over all learners in cycles 1-100 and in the last 20 cycles."""
+    cols, _ = read_table(path, required=("cycle", "mean_return"))
+    last = cols["cycle"] >= cols["cycle"].max() - 19
+    return (float(np.mean(cols["mean_return"][cols["cycle"] < 100])),
+            float(np.mean(cols["mean_return"][last])))
+
+
+def evidence_lines(stage: str, path: Path) -> list[str]:
+    """Per source in a bias log: which evidence accepted or rejected it (docs/design.md
+    §10.5), and how often the learners biased toward it."""
+    cols, _ = read_table(path)
+    if "source" not in cols:  # a log written before the demonstration evidence
+        return []
+    lines = []
+    for source in sorted(set(cols["source"].tolist())):
+        rows = cols["source"] == source
+        parts = [_verdict(name, cols[f"{name}_margin"][rows])
+                 for name in ("demonstration", "ends", "transition", "reward")]
+        biased = cols["biasing"][rows].mean()
+        lines.append(f"{stage}: source {source or '(none)'}: " + "; ".join(
+            p for p in parts if p) + f"; biased on {biased:.0%} of {rows.sum()} decisions")
+    return lines
+
+
+def _verdict(name: str, margins: np.ndarray) -> str:
+    """'<list> accepts/rejects in x% (median margin m)' over the decisions it judged."""
+    judged = margins[np.isfinite(margins)]
+    if not judged.size:
+        return ""
+    words = {"demonstration": "demonstrations", "ends": "learners' own ends",
+             "transition": "transition list", "reward": "reward list"}
+    rejected = float(np.mean(judged < -REJECT_SLACK))
+    return (f"{words[name]} reject {rejected:.0%} of {judged.size} "
+            f"(median margin {np.median(judged):+.2f})")
 
 
 def _html(run: str, sections: list[tuple[str, list[str], list[str]]]) -> str:
