@@ -18,4 +18,5 @@ def episodes(ends, steps=5, terminate=True, start=0.0):
     return Transitions(episode=ep, step=step, s=np.column_stack([s, np.zeros(n)]),
                        a=np.zeros((n, 1)), s2=np.column_stack([s2, np.zeros(n)]),
                        r=np.zeros(n), terminated=term, truncated=np.zeros(n, bool),
-                       state_names=("x", "xdot"), action_names=("f",))
+                       state_names=("x", "xdot"), action_names=("f",), domain="arm",
+                       params={"resistance": 3.0})

@@ -39,6 +39,43 @@ def test_models_commands_add_show_and_match(tmp_path):
     assert bad.exit_code == 2 and "not a model library" in bad.stderr
 
 
+def test_models_match_all_shows_every_list_and_the_decision(tmp_path):
+    """Two sources of the same resistance whose demonstrations end at 0.02 and 0.10 m:
+    for a new task whose demonstrations end at 0.10, the demonstration list admits only
+    the second, so the decision is that one whatever the transition list prefers."""
+    from armrl.io.transitions import write_transitions
+    from tests.straight_demos import episodes
+
+    for name, end in (("a", 0.02), ("b", 0.10)):
+        invoke("sample", "--env", "arm", "--param", "resistance=3.0", "--n", 400,
+               "--seed", 1 if name == "a" else 2, "-o", tmp_path / f"{name}.parquet")
+        write_transitions(tmp_path / f"{name}_demos.parquet",
+                          episodes([end - 0.001, end + 0.001], steps=20))
+        added = invoke("models", "add", tmp_path / "lib", "--samples",
+                       tmp_path / f"{name}.parquet", "--reward", "true", "--name", name,
+                       "--expert", tmp_path / f"{name}_demos.parquet", "--max-depth", 1)
+        assert added.exit_code == 0, added.output
+        assert f"demonstration list: added {name}" in added.output
+    write_transitions(tmp_path / "new_demos.parquet", episodes([0.099, 0.1], steps=20))
+    args = ["models", "match", tmp_path / "lib", "--samples", tmp_path / "a.parquet",
+            "--expert", tmp_path / "new_demos.parquet", "--kind", "all"]
+    doc = json.loads(invoke(*args, "--json").output)
+    assert set(doc) == {"transition", "reward", "demonstration", "decisions"}
+    assert doc["demonstration"]["best"] == ["b"]
+    assert doc["demonstration"]["margins"][0][0] < 0 < doc["demonstration"]["margins"][0][1]
+    assert doc["decisions"] == [{"batch": "a", "admissible": ["b"], "transition": "b",
+                                 "reward": doc["decisions"][0]["reward"],
+                                 "biases": doc["decisions"][0]["biases"]}]
+    text = invoke(*args).output
+    assert "demonstration models: minus the median end-state distance" in text
+    assert "decision for a: admitted by the demonstrations: b;" in text
+    shown = invoke("models", "show", tmp_path / "lib").output
+    assert "demonstration list: 2/10" in shown and "b: ends at s_x 0.1 +-" in shown
+    missing = invoke("models", "match", tmp_path / "lib", "--samples", tmp_path / "a.parquet",
+                     "--kind", "demonstration")
+    assert missing.exit_code == 2 and "--expert" in missing.stderr
+
+
 @pytest.mark.slow
 def test_a_library_grows_along_a_task_sequence_and_the_next_task_uses_it(tmp_path):
     doc = {"run": "seq", "seed": 0, "domain": "arm", "artifacts": "artifacts",

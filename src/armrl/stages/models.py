@@ -10,6 +10,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from armrl.errors import ParameterError
 from armrl.io.atomic import atomic_write_text
 from armrl.io.transitions import Transitions
 from armrl.models import (
@@ -18,8 +19,12 @@ from armrl.models import (
     ModelParams,
     NewModel,
     add_models,
+    admissible_sources,
+    demonstration_evidence,
+    end_states,
     fit_demonstration_model,
     fit_model,
+    match,
     matching_matrix,
     open_library,
     open_or_create,
@@ -33,6 +38,7 @@ EXAMPLES = """\
   armrl models add lib/ --samples k3.0.parquet --reward reward.joblib --name k3.0
   armrl models add lib/ --samples k0.0.parquet --kind transition --model lg --inputs 3
   armrl models match lib/ --samples a.parquet --samples b.parquet --kind transition --json
+  armrl models match lib/ --samples new.parquet --expert new_demos.parquet --kind all
   armrl models show lib/"""
 
 
@@ -164,25 +170,72 @@ class MatchParams:
 
     Attributes
     ----------
-    kind : which list to match: ``"transition"`` or ``"reward"``.
+    kind : which list to match: ``"transition"``, ``"reward"``, ``"demonstration"``
+        (the ``expert`` files, by where their episodes end) or ``"all"``: every list
+        there is something to match with, and the decision per batch (the sources that
+        the demonstrations admit, then Alg. 6.3 among them; docs/design.md §10.5).
     """
 
     kind: str = "transition"
 
-    constraints: ClassVar = {"kind": Choice(("transition", "reward"))}
+    constraints: ClassVar = {"kind": Choice(("transition", "reward", "demonstration", "all"))}
 
 
 def run_match(ctx: StageContext) -> dict:
-    """One row of the matching matrix per sample file."""
-    reward = ctx.inputs.get("reward") or ("true" if ctx.params.kind == "reward" else "own")
-    paths = ctx.paths("samples")
-    batches = [_match_batch(p, reward, ctx.params.kind) for p in paths]
-    names = [ctx.task] if ctx.task else [Path(p).stem for p in paths]
-    matrix = matching_matrix(open_library(ctx.inputs["library"]), ctx.params.kind, batches,
-                             names).as_dict()
+    """One row of the matching matrix per sample (or expert) file; ``all``: every list's
+    matrix and the decisions."""
+    lib = open_library(ctx.inputs["library"])
+    kinds = _match_kinds(ctx, lib) if ctx.params.kind == "all" else [ctx.params.kind]
+    matrices = {kind: _matrix(ctx, lib, kind) for kind in kinds}
+    if ctx.params.kind == "all":
+        result = {**matrices, "decisions": _decisions(ctx, lib)}
+    else:
+        result = matrices[ctx.params.kind]
     if ctx.outputs.get("matching"):
-        atomic_write_text(ctx.outputs["matching"], json.dumps(matrix, indent=2) + "\n")
-    return matrix
+        atomic_write_text(ctx.outputs["matching"], json.dumps(result, indent=2) + "\n")
+    return result
+
+
+def _match_kinds(ctx: StageContext, lib: Library) -> list[str]:
+    """The lists ``all`` matches: the non-empty ones it has batches for."""
+    kinds = [k for k in ("transition", "reward") if lib.entries[k]]
+    if ctx.inputs.get("expert") and lib.entries["demonstration"]:
+        kinds.append("demonstration")
+    return kinds
+
+
+def _matrix(ctx: StageContext, lib: Library, kind: str) -> dict:
+    """The matching matrix of one list, as JSON data."""
+    if kind == "demonstration":
+        paths = ctx.paths("expert")
+        if not paths:
+            raise ParameterError("kind demonstration: give the new task's demonstrations "
+                                 "(--expert)")
+        batches = [read_samples([p]) for p in paths]
+    else:
+        paths = ctx.paths("samples")
+        batches = [_match_batch(p, _reward_of(ctx, kind), kind) for p in paths]
+    names = [ctx.task] if ctx.task else [Path(p).stem for p in paths]
+    return matching_matrix(lib, kind, batches, names).as_dict()
+
+
+def _decisions(ctx: StageContext, lib: Library) -> list[dict]:
+    """Per samples batch: the sources the demonstrations admit, and what Alg. 6.3 matches
+    among them (with every expert file's end states as evidence)."""
+    ends = [end_states(read_samples([p])) for p in ctx.paths("expert")]
+    evidence = [demonstration_evidence(lib, e) for e in ends]
+    admissible = admissible_sources(lib, *evidence)
+    out = []
+    for path in ctx.paths("samples"):
+        found = match(lib, read_batches([path], _reward_of(ctx, "reward")), admissible)
+        out.append({"batch": ctx.task or Path(path).stem, "admissible": sorted(admissible),
+                    "transition": found.key[0], "reward": found.key[1],
+                    "biases": found.transition is not None})
+    return out
+
+
+def _reward_of(ctx: StageContext, kind: str):
+    return ctx.inputs.get("reward") or ("true" if kind == "reward" else "own")
 
 
 def _match_batch(path, reward, kind: str) -> Transitions:
@@ -191,6 +244,18 @@ def _match_batch(path, reward, kind: str) -> Transitions:
 
 
 def _render_matrix(matrix: dict, ctx: StageContext) -> str:
+    if "decisions" not in matrix:
+        return _render_one(matrix)
+    parts = [_render_one(m) for kind, m in matrix.items() if kind != "decisions"]
+    for d in matrix["decisions"]:
+        chosen = (f"biases toward transition {d['transition']} / reward {d['reward'] or '-'}"
+                  if d["biases"] else "no match (no bias)")
+        parts.append(f"decision for {d['batch']}: admitted by the demonstrations: "
+                     f"{', '.join(d['admissible']) or 'none'}; {chosen}")
+    return "\n\n".join(parts)
+
+
+def _render_one(matrix: dict) -> str:
     arrays = {k: np.array(matrix[k]) for k in ("scores", "margins") if matrix.get(k) is not None}
     return MatchingMatrix(**{**matrix, **arrays}).render()
 
@@ -205,7 +270,9 @@ MATCH_STAGE = StageSpec(
             "samples": InputSpec("a batch of transitions to match (repeatable: one row each)",
                                  many=True),
             "reward": InputSpec(REWARD_HELP + "; for reward matching", optional=True,
-                                words=REWARD_WORDS)},
+                                words=REWARD_WORDS),
+            "expert": InputSpec("the new task's demonstrations, for the demonstration list "
+                                "(repeatable)", optional=True, many=True)},
     command=Command("models match", argument="library", seeded=False, render=_render_matrix,
                     examples=EXAMPLES),
 )
