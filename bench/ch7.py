@@ -20,7 +20,7 @@ within 5% over the last 20; the augmented learner at most 3x the plain one's wal
 ``--setting thesis`` runs the manifests as written (the thesis's one-hot grid, f_CDF
 matching on the transition and reward lists); ``--setting default`` drops those pins
 (``basis``, ``score``, ``evidence``), so every stage runs on armrl's defaults: tile
-basis, Gaussian score, demonstration evidence (docs/design.md §10.5).  ``--seeds``
+basis, Gaussian score, demonstration evidence (docs/design.md §10.8).  ``--seeds``
 runs each manifest once per seed and prints each seed's row and the mean (+- sd over
 seeds) of the per-seed figures; first successes are pooled over all learners.
 

@@ -1,7 +1,7 @@
 """A mixed task sequence (configs/sequence_mixed.yaml): does the library never hurt?
 
 Runs the manifest once per seed through ``armrl run`` and prints, per task, the
-library learners (Alg. 6.1 with the demonstration evidence, docs/design.md §10.5)
+library learners (Alg. 6.1 with the demonstration evidence, docs/design.md §10.8)
 beside the plain ones (20 each): mean return over cycles 1-100 and over the last 20
 cycles, per seed and as the mean over seeds (+- sd over seeds), and which evidence
 accepted or rejected which source (from bias.parquet, as ``armrl report`` shows it).

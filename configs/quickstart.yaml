@@ -7,7 +7,7 @@
 #   -> rollout of the task's best policy -> models: its transition and reward models,
 #      and where its demonstrations end, added to the library (Alg. 6.4), which the
 #      next task's learners use (a source whose demonstrations end far from this
-#      task's is not matched: docs/design.md §10.5).
+#      task's is not matched: docs/design.md §10.8).
 #   learn_plain is the same learner without the library, for comparison.
 # The raw logs are SYNTHETIC (simulated people, `armrl synth-logs`).  For real PHANToM
 # recordings give each task `inputs: {raw: path/to/raw}` and bind demos to `input:raw`.
@@ -41,6 +41,7 @@ stages:
     inputs: {reward: irl.reward, library: prev/models.library, expert: demos.transitions}
   - name: learn_plain
     uses: learn
+    seed_from: learn   # the library learners' seed: a paired comparison
     params: *learners
     inputs: {reward: irl.reward}
   - name: rollout

@@ -1,6 +1,6 @@
 # A mixed task sequence (Alg. 3.1) on seven arm tasks: some have a near predecessor in
 # the library, some have none.  Library learners (Alg. 6.1, with the demonstration
-# evidence of docs/design.md §10.5) beside plain ones, 20 each, per task.
+# evidence of docs/design.md §10.8) beside plain ones, 20 each, per task.
 #
 #   task            predecessor in the library            expected
 #   k3.0_g0.0792    (the library is empty)                 -
@@ -47,6 +47,7 @@ stages:
     inputs: {reward: irl.reward, library: prev/models.library, expert: demos.transitions}
   - name: learn_plain
     uses: learn
+    seed_from: learn   # the library learners' seed: a paired comparison
     params: *learners
     inputs: {reward: irl.reward}
   - name: rollout

@@ -49,6 +49,7 @@ stages:
     tasks: [tgt1_g0.0726, tgt2_g0.0726, tgt3_g0.0528]
   - name: plain
     uses: learn
+    seed_from: augmented   # the library learners' seed: a paired comparison
     params: *target
     inputs: {reward: irl.reward}
     tasks: [tgt1_g0.0726, tgt2_g0.0726, tgt3_g0.0528]

@@ -43,6 +43,7 @@ stages:
     tasks: [tgt_g0.1017]
   - name: plain
     uses: learn
+    seed_from: augmented   # the library learners' seed: a paired comparison
     params: *target
     inputs: {reward: irl.reward}
     tasks: [tgt_g0.1017]

@@ -268,7 +268,7 @@ def curve_windows(path: Path) -> tuple[float, float]:
 
 def evidence_lines(stage: str, path: Path) -> list[str]:
     """Per source in a bias log: which evidence accepted or rejected it (docs/design.md
-    §10.5), and how often the learners biased toward it."""
+    §10.8), and how often the learners biased toward it."""
     cols, _ = read_table(path)
     if "source" not in cols:  # a log written before the demonstration evidence
         return []

@@ -1,4 +1,4 @@
-"""The demonstration list: where a task's demonstrations end (docs/design.md §10.5)."""
+"""The demonstration list: where a task's demonstrations end (docs/design.md §10.8)."""
 
 import numpy as np
 import pytest

@@ -60,6 +60,8 @@ CASES = [
     ("duplicate task", _set(["tasks", 1, "name"], "near"), "tasks: duplicate name 'near'"),
     ("no tasks", _set(["tasks"], []), "tasks: needs at least one entry"),
     ("not a mapping", _set(["tasks", 0], "near"), "tasks[0]: expected a mapping"),
+    ("seed of no stage", _set(["stages", 0, "seed_from"], "plain"),
+     "stages[0].seed_from: no stage named 'plain'"),
 ]
 
 
@@ -117,3 +119,22 @@ def test_yaml_is_read_safely(tmp_path):
 def test_missing_manifest(tmp_path):
     result = CliRunner().invoke(cli, ["status", str(tmp_path / "none.yaml")])
     assert result.exit_code == 2 and "manifest not found" in result.stderr
+
+
+def test_seed_from_gives_a_stage_the_seed_of_another_stage_of_the_same_task(tmp_path):
+    """A paired comparison: two sample stages, the second drawing the first's seed,
+    write the same transitions; without seed_from they differ."""
+    from armrl.pipeline import run
+
+    doc = copy.deepcopy(QUICK)
+    doc["stages"] += [{"name": "twin", "uses": "sample", "seed_from": "random",
+                       "params": {"n": 400, "episode_steps": 10}},
+                      {"name": "other", "uses": "sample",
+                       "params": {"n": 400, "episode_steps": 10}}]
+    assert run(write_manifest(tmp_path, doc)).exit_code == 0
+    folder = tmp_path / "artifacts" / "demo" / "near"
+
+    def data(stage):
+        return (folder / stage / "transitions.parquet").read_bytes()
+
+    assert data("twin") == data("random") != data("other")

@@ -1,5 +1,5 @@
 """The library learner biases only toward a source that every list accepts
-(docs/design.md §10.5): a source the demonstrations reject is never a candidate."""
+(docs/design.md §10.8): a source the demonstrations reject is never a candidate."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Where a task's demonstrations end: the library's demonstration list (docs/design.md §10.5).
+"""Where a task's demonstrations end: the library's demonstration list (docs/design.md §10.8).
 
 Beyond the thesis.  Transition and reward models say little about *which goal* a task
 has: same-resistance tasks share their dynamics, and a CT-CSIRL reward is about -1 per
@@ -17,7 +17,7 @@ mean (in floored standard deviations), and the batch's median of those.
 - margin: ``end_radius`` minus the median distance; below 0 the batch is rejected.
 
 The defaults (floor 0.1, radius 2) are a choice made on the arm's demonstrations
-(docs/design.md §10.5): goals 6.4-6.6 mm apart (Fig. 7.1 and 7.4's pairs, where
+(docs/design.md §10.8): goals 6.4-6.6 mm apart (Fig. 7.1 and 7.4's pairs, where
 biasing helps) lie within the radius (margins +1.1 to +1.6) and goals 19.8 mm or more
 apart (Fig. 7.2 and 7.3's, where it hurt) do not (-0.1 to -8.7).
 """

@@ -1,5 +1,5 @@
 """Matching a batch of transitions against a library (thesis Alg. 6.3, §7.2), and the
-demonstration evidence that decides which sources may match (docs/design.md §10.5)."""
+demonstration evidence that decides which sources may match (docs/design.md §10.8)."""
 
 from __future__ import annotations
 

@@ -11,7 +11,7 @@ data (§6.6.3):
 - ``"f_cdf"`` (the thesis's, Tables 6.1-6.4): the *mean* log f_CDF per sample (eq. 6.4
   divided by n) minus the training mean.  Its box (0.1 x the output's standard
   deviation) is far wider than a good model's residuals, so every sample near the
-  model scores about 0 and close tasks tie (docs/design.md §10.4).
+  model scores about 0 and close tasks tie (docs/design.md §10.7).
 
 Rejection (§7.2), either score: a model keeps the ``reject_percentile`` percentile of
 its training log-likelihoods; a batch whose median log-likelihood falls below it does

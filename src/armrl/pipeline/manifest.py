@@ -42,7 +42,8 @@ from armrl.stages import STAGES
 _TOP = {"run": str, "seed": int, "domain": str, "artifacts": str, "tasks": list,
         "stages": list, "description": str}
 _TASK = {"name": str, "params": dict, "inputs": dict, "stages": dict}
-_STAGE = {"name": str, "uses": str, "params": dict, "inputs": dict, "tasks": list}
+_STAGE = {"name": str, "uses": str, "params": dict, "inputs": dict, "tasks": list,
+          "seed_from": str}
 _REQUIRED_TOP = ("run", "seed", "domain", "tasks", "stages")
 
 
@@ -67,6 +68,12 @@ class StageDecl:
     inputs: dict[str, Binding]
     tasks: tuple[str, ...] | None
     where: str
+    seed_from: str = ""  # draw the seed of this stage of the same task (paired runs)
+
+    @property
+    def seed_name(self) -> str:
+        """The stage name its seed derives from (docs/design.md §12.3)."""
+        return self.seed_from or self.name
 
 
 @dataclass(frozen=True)
@@ -181,7 +188,8 @@ def _parse_stage(path: Path, i: int, raw: Any) -> StageDecl:
     if tasks is not None and not all(isinstance(t, str) for t in tasks):
         raise ManifestError(f"{path}: {where}.tasks: expected a list of task names")
     return StageDecl(name=name, uses=uses, params=params, inputs=inputs,
-                     tasks=tuple(tasks) if tasks is not None else None, where=where)
+                     tasks=tuple(tasks) if tasks is not None else None, where=where,
+                     seed_from=raw.get("seed_from", ""))
 
 
 def _parse_task(path: Path, i: int, raw: Any, domain: str, base: Path) -> TaskDecl:
@@ -223,6 +231,9 @@ def _check_references(m: Manifest) -> None:
         for t in stage.tasks or ():
             if t not in tasks:
                 raise ManifestError(f"{m.path}: {stage.where}.tasks: no task named {t!r}")
+        if stage.seed_from and stage.seed_from not in stages:
+            raise ManifestError(f"{m.path}: {stage.where}.seed_from: no stage named "
+                                f"{stage.seed_from!r}")
         for key, b in stage.inputs.items():
             where = f"{m.path}: {stage.where}.inputs.{key}"
             if b.kind == "stage":

@@ -62,7 +62,7 @@ def make_job(graph: Graph, node_id: str, records: Mapping[str, dict | None]) -> 
         env_params=node.task.env_params,
         params=full_params(node.stage.uses, m.stage_params(node.task, node.stage), node_id),
         inputs=inputs, input_hashes=hashes, stage_dir=str(graph.stage_dir(node_id)),
-        seed=derive_seed(m.seed, node.task.name, node.stage.name))
+        seed=derive_seed(m.seed, node.task.name, node.stage.seed_name))
 
 
 def explain(job: Job, record: dict | None, stage_dir: Path) -> list[str]:

@@ -77,7 +77,7 @@ class LearnParams(DPGParams):
     evidence : with a model library, which evidence decides the candidate sources:
         ``"all"`` (beyond the thesis: also where the new task's demonstrations end, given
         as the ``expert`` input, and where the learner's episodes terminate, on each
-        source's demonstration model; docs/design.md §10.5) or ``"models"`` (the
+        source's demonstration model; docs/design.md §10.8) or ``"models"`` (the
         transition and reward lists alone, Alg. 6.3).
     actor_warmup : each learner's first that many learning steps update only its critic
         (beyond the thesis; meant for learners biased toward a policy, whose cold

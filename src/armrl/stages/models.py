@@ -80,7 +80,7 @@ def add_to_library(lib_dir: str | os.PathLike, batch: Transitions, params: Model
                    out: str | os.PathLike | None = None, source: dict | None = None,
                    demos: Transitions | None = None) -> tuple[Library, list[str]]:
     """Fit the models of one task and add them (Alg. 6.4); returns the library and notes.
-    With the task's ``demos``, its demonstration model too (docs/design.md §10.5)."""
+    With the task's ``demos``, its demonstration model too (docs/design.md §10.8)."""
     lib = open_or_create(lib_dir, params.max_size, params.fixed_reward)
     kinds = ["transition", "reward"] if params.kind == "both" else [params.kind]
     if lib.fixed_reward:
@@ -173,7 +173,7 @@ class MatchParams:
     kind : which list to match: ``"transition"``, ``"reward"``, ``"demonstration"``
         (the ``expert`` files, by where their episodes end) or ``"all"``: every list
         there is something to match with, and the decision per batch (the sources that
-        the demonstrations admit, then Alg. 6.3 among them; docs/design.md §10.5).
+        the demonstrations admit, then Alg. 6.3 among them; docs/design.md §10.8).
     """
 
     kind: str = "transition"

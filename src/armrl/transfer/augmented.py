@@ -22,7 +22,7 @@ FQI result of each (transition, reward) pair is cached: the same match gives
 the same samples, so it is solved once.
 
 Which sources may match at all is decided first, beyond the thesis (``evidence="all"``,
-the default; docs/design.md §10.5): a source whose demonstration model rejects where the
+the default; docs/design.md §10.8): a source whose demonstration model rejects where the
 new task's own demonstrations end (before any learning step) or where this learner's
 episodes terminated (as they arrive) is not a candidate in either list, so the learner
 is biased only toward a source that every list accepts.  ``evidence="models"`` matches
