@@ -39,25 +39,49 @@ def test_the_thesis_score_and_baseline_of_a_known_linear_gaussian():
     assert model.score(shifted) < -1.0
 
 
-def test_the_gaussian_score_of_a_known_linear_gaussian_by_hand():
-    """Median Gaussian log density minus the training median; residuals +-0.3 exactly,
-    so sigma = 0.3 (above the 0.01 x sd floor) and every training sample has the same
-    log density: a shift by d costs -((0.3 +- d)^2 - 0.3^2) / (2 sigma^2) per sample."""
-    s, a, r = known_linear_gaussian()
+def noisy_linear_gaussian():
+    rng = np.random.default_rng(2)
+    s, a = rng.normal(size=(500, 2)), rng.normal(size=(500, 1))
+    return s, a, 2 * s[:, 0] - a[:, 0] + 0.3 * rng.normal(size=500)
+
+
+def by_hand(s, a, y):
+    """Least-squares residuals of y on [s, a, 1] and their ML sigma."""
+    design = np.column_stack([s, a, np.ones(len(y))])
+    res = y - design @ np.linalg.lstsq(design, y, rcond=None)[0]
+    return res, np.sqrt(np.mean(res ** 2))
+
+
+def test_the_gaussian_score_of_a_reward_model_by_hand():
+    """Clipped mean: log densities below the training 1st percentile count as it."""
+    s, a, r = noisy_linear_gaussian()
     model = fit_model(batch(s, a, s, r), "reward", ModelParams(model="lg"))
-    design = np.column_stack([s, a, np.ones(500)])
-    res = r - design @ np.linalg.lstsq(design, r, rcond=None)[0]
-    sigma = np.sqrt(np.mean(res ** 2))
+    res, sigma = by_hand(s, a, r)
     ll = norm.logpdf(res, 0, sigma)
+    clip = np.percentile(ll, 1)
     assert model.score_kind == "gaussian" and model.sigma_min == (pytest.approx(0.01 * r.std()),)
-    assert model.baseline == pytest.approx(np.median(ll), rel=1e-9)
+    assert model.clip_below == pytest.approx(clip, rel=1e-9)
+    assert model.baseline == pytest.approx(np.maximum(ll, clip).mean(), rel=1e-9)
     assert model.reject_below == pytest.approx(np.percentile(ll, 30), rel=1e-9)
     assert model.score(batch(s, a, s, r)) == pytest.approx(0.0, abs=1e-9)
-    shifted = norm.logpdf(res + 0.1, 0, sigma)
-    assert model.score(batch(s, a, s, r + 0.1)) == pytest.approx(
-        np.median(shifted) - np.median(ll), rel=1e-9)
-    # where f_CDF's box saturates the Gaussian does not: a shift of 1 sigma costs > 0.4
+    shifted = np.maximum(norm.logpdf(res + 0.3, 0, sigma), clip).mean()
+    assert model.score(batch(s, a, s, r + 0.3)) == pytest.approx(
+        shifted - model.baseline, rel=1e-9)
+    # where f_CDF's box saturates the Gaussian does not: 1 sigma costs about 0.5 nats
     assert model.score(batch(s, a, s, r + sigma)) < -0.4
+
+
+def test_the_gaussian_score_of_a_transition_model_by_hand():
+    """Median log density minus the training median, summed over the outputs."""
+    s, a, y = noisy_linear_gaussian()
+    s2 = np.column_stack([y, -y])  # two outputs, same residuals up to sign
+    model = fit_model(batch(s, a, s2), "transition", ModelParams(model="lg"))
+    res, sigma = by_hand(s, a, y)
+    ll = 2 * norm.logpdf(res, 0, sigma)
+    assert model.baseline == pytest.approx(np.median(ll), rel=1e-9)
+    moved = batch(s, a, s2 + 0.2)
+    expected = np.median(norm.logpdf(res + 0.2, 0, sigma) + norm.logpdf(-res + 0.2, 0, sigma))
+    assert model.score(moved) == pytest.approx(expected - np.median(ll), rel=1e-9)
 
 
 def test_the_gaussian_floor_bounds_an_exact_fit():
@@ -65,9 +89,11 @@ def test_the_gaussian_floor_bounds_an_exact_fit():
     rng = np.random.default_rng(4)
     s, a = rng.normal(size=(300, 2)), rng.normal(size=(300, 1))
     r = s[:, 0] + a[:, 0]
-    model = fit_model(batch(s, a, s, r), "reward", ModelParams(model="lg", density_floor=0.1))
+    s2 = np.column_stack([r, r])
+    model = fit_model(batch(s, a, s2), "transition", ModelParams(model="lg", density_floor=0.1))
     floor = 0.1 * r.std()
-    assert model.score(batch(s, a, s, r + floor)) == pytest.approx(-0.5, abs=1e-6)
+    assert model.sigma_min == (pytest.approx(floor), pytest.approx(floor))
+    assert model.score(batch(s, a, s2 + floor)) == pytest.approx(-1.0, abs=1e-6)  # 2 x 0.5
 
 
 def test_a_model_saved_before_the_gaussian_score_scores_with_f_cdf():

@@ -4,10 +4,17 @@ reward (s, a) -> r, as linear-Gaussian trees or plain linear-Gaussians.
 Two scores of a batch, each baseline-adjusted by the model's own value on its training
 data (§6.6.3):
 
-- ``"gaussian"`` (the default, beyond the thesis): the *median* per-sample Gaussian
-  log density, each leaf's sigma floored at ``density_floor`` times the output's
-  training standard deviation, minus the training median.  It does not saturate: a
-  neighbouring task's residuals, a few sigmas out, cost a few nats each.
+- ``"gaussian"`` (the default, beyond the thesis): the per-sample Gaussian log
+  density, each leaf's sigma floored at ``density_floor`` times the output's training
+  standard deviation, summarised as the training data was and minus that.  It does
+  not saturate: a neighbouring task's residuals, a few sigmas out, cost a few nats
+  each.  A transition model's batch is summarised by its *median* (other dynamics
+  move every sample, and a few samples in a leaf with a tiny sigma would sink a
+  mean); a reward model's by its *mean*, each sample's log density clipped from below
+  at the training 1st percentile (learned rewards of different goals differ on the
+  few samples near the goals, which a median ignores).  Measured on Tables 6.1 and
+  6.2's arm tasks (docs/design.md §10.7): the median put 35 of 35 transition batches
+  on their own model and 9 of 15 reward batches, the clipped mean 34 of 35 and 15 of 15.
 - ``"f_cdf"`` (the thesis's, Tables 6.1-6.4): the *mean* log f_CDF per sample (eq. 6.4
   divided by n) minus the training mean.  Its box (0.1 x the output's standard
   deviation) is far wider than a good model's residuals, so every sample near the
@@ -33,6 +40,7 @@ from armrl.trees import Tree, TreeParams, fit_tree
 
 KINDS = ("transition", "reward")  # the thesis's lists; the library adds "demonstration"
 SCORES = ("gaussian", "f_cdf")
+CLIP_PERCENTILE = 1.0  # the gaussian score's clip of a reward model's log densities
 REJECT_SLACK = 1e-9
 
 
@@ -94,8 +102,10 @@ def targets(tr: Transitions, kind: str) -> np.ndarray:
 class TaskModel:
     """A fitted transition or reward model of one task.
 
-    ``baseline`` is the training data's mean (``f_cdf``) or median (``gaussian``)
-    log-likelihood; ``sigma_min`` the ``gaussian`` score's floor, one per output.
+    ``baseline`` is the training data's log-likelihoods summarised as the score does
+    (:meth:`summary`); ``sigma_min`` is the ``gaussian`` score's floor, one per output,
+    and ``clip_below`` its clip of a reward model's log densities (the training 1st
+    percentile; -inf where nothing is clipped).
     """
 
     kind: str
@@ -107,6 +117,17 @@ class TaskModel:
     params: dict
     score_kind: str = "f_cdf"
     sigma_min: tuple[float, ...] = ()
+    clip_below: float = -np.inf
+
+    def summary(self, ll: np.ndarray) -> float:
+        """A batch's log-likelihoods in one number (see the module): the mean (``f_cdf``,
+        eq. 6.4 / n), the median (``gaussian``, transition) or the clipped mean
+        (``gaussian``, reward)."""
+        if self.score_kind == "f_cdf":
+            return float(np.mean(ll))
+        if self.kind == "transition":
+            return float(np.median(ll))
+        return float(np.mean(np.maximum(ll, self.clip_below)))
 
     def log_likelihood(self, tr: Transitions) -> np.ndarray:
         """Per-sample log-likelihood of the batch's s' (or r) given (s, a): log f_CDF
@@ -119,7 +140,7 @@ class TaskModel:
     def assess(self, tr: Transitions) -> tuple[float, float]:
         """:meth:`score` and :meth:`margin` of a batch from one log-likelihood pass."""
         ll = self.log_likelihood(tr)
-        return float(summary(ll, self.score_kind) - self.baseline), \
+        return float(self.summary(ll) - self.baseline), \
             float(np.median(ll) - self.reject_below)
 
     def score(self, tr: Transitions) -> float:
@@ -140,7 +161,7 @@ class TaskModel:
         return {"kind": self.kind, "tree": self.tree.to_dict(), "inputs": list(self.inputs),
                 "baseline": self.baseline, "reject_below": self.reject_below,
                 "n_train": self.n_train, "params": self.params, "score": self.score_kind,
-                "sigma_min": list(self.sigma_min)}
+                "sigma_min": list(self.sigma_min), "clip_below": self.clip_below}
 
     @classmethod
     def from_data(cls, data: dict) -> TaskModel:
@@ -148,13 +169,8 @@ class TaskModel:
         return cls(data["kind"], Tree.from_dict(data["tree"]), tuple(data["inputs"]),
                    float(data["baseline"]), float(data["reject_below"]), int(data["n_train"]),
                    dict(data["params"]), str(data.get("score", "f_cdf")),
-                   tuple(float(v) for v in data.get("sigma_min", ())))
-
-
-def summary(ll: np.ndarray, score_kind: str) -> float:
-    """A batch's log-likelihoods in one number: the mean (``f_cdf``, eq. 6.4 / n) or the
-    median (``gaussian``: a few samples in a leaf with a tiny sigma cannot sink it)."""
-    return float(np.mean(ll) if score_kind == "f_cdf" else np.median(ll))
+                   tuple(float(v) for v in data.get("sigma_min", ())),
+                   float(data.get("clip_below", -np.inf)))
 
 
 def rejected(margin: float) -> bool:
@@ -185,10 +201,12 @@ def fit_model(tr: Transitions, kind: str, params: ModelParams,
         model = TaskModel(kind, tree, tuple(int(c) for c in cols), 0.0, 0.0, len(tr), {},
                           params.score, sigma_min)
         ll = model.log_likelihood(tr)
-        if best is None or summary(ll, params.score) > summary(best[1], params.score):
+        if params.score == "gaussian" and kind == "reward":
+            model.clip_below = float(np.percentile(ll, CLIP_PERCENTILE))
+        model.baseline = model.summary(ll)
+        if best is None or model.baseline > best[0].baseline:
             best = (model, ll)
     model, ll = best
-    model.baseline = summary(ll, params.score)
     model.reject_below = float(np.percentile(ll, params.reject_percentile))
     model.params = {"model": params.model, "max_depth": depth,
                     "inputs": [names[c] for c in model.inputs], "min_leaf": params.min_leaf,
