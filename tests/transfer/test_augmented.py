@@ -164,3 +164,25 @@ def test_a_fixed_reward_match_biases_toward_the_stored_policy_if_one_was_kept(mo
     np.testing.assert_array_equal(theta, kept.theta)
     assert aug._solve(Match(Entry("bare", "transition", 6), None)) is None
     assert list(aug.cache) == [("kept", None), ("bare", None)]
+
+
+def test_theta_m_stored_biases_toward_the_kept_policy_and_fqi_solves_the_rest(monkeypatch):
+    from armrl.rl.policies import LinearPolicy
+
+    kept = LinearPolicy(BASIS, np.full((BASIS.n_features, 1), 0.5))
+    monkeypatch.setattr(augmented, "stored_policy", lambda lib, entry: kept)
+    monkeypatch.setattr(augmented.Augmentation, "_fqi",
+                        lambda self, found: np.full((BASIS.n_features, 1), -0.25))
+    make = lambda stored: augmented.Augmentation(  # noqa: E731
+        make_env("arm", resistance=3.0, goal=0.0726), library=None,
+        biasing=Biasing(1, 0.1, 0.0), fqi=FQIParams(), schedule=("every", 10),
+        rng=np.random.default_rng(0), stored=stored)
+    with_policy = Match(Entry("kept", "transition", 6, policy=True), Entry("r", "reward", 6))
+    without = Match(Entry("bare", "transition", 6), Entry("r", "reward", 6))
+    aug = make(stored=True)
+    aug.on_start(one_learner())
+    np.testing.assert_array_equal(aug._solve(with_policy), kept.theta)
+    assert (aug._solve(without) == -0.25).all()  # no kept policy: FQI as Alg. 6.1
+    thesis = make(stored=False)
+    thesis.on_start(one_learner())
+    assert (thesis._solve(with_policy) == -0.25).all()

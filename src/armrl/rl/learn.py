@@ -74,6 +74,10 @@ class LearnParams(DPGParams):
     world_reward : with a model library, what labels the matched world's samples for
         FQI: ``"model"`` (the matched reward model, Alg. 6.3) or ``"own"`` (the reward
         this learner learns on; beyond the thesis, docs/design.md §11.4).
+    theta_m : with a model library, what a match is biased toward: ``"fqi"`` (Alg. 6.1
+        steps 9-10: continuous FQI on the matched model world, linearised) or
+        ``"stored"`` (beyond the thesis: the matched source's kept policy on the
+        learners' basis, as §6.4's fixed-reward shortcut does; FQI where none was kept).
     evidence : with a model library, which evidence decides the candidate sources:
         ``"all"`` (beyond the thesis: also where the new task's demonstrations end, given
         as the ``expert`` input, and where the learner's episodes terminate, on each
@@ -106,6 +110,7 @@ class LearnParams(DPGParams):
     fqi_n_fqi: int = 5
     bias_critic: bool = False
     world_reward: str = "model"
+    theta_m: str = "fqi"
     evidence: str = "all"
     actor_warmup: int = 0
 
@@ -117,6 +122,7 @@ class LearnParams(DPGParams):
                              "schedule": Pattern(r"pow2|every:[1-9][0-9]*", "pow2 or every:N"),
                              "fqi_n_fqi": Interval(0), "actor_warmup": Interval(0),
                              "world_reward": Choice(("model", "own")),
+                             "theta_m": Choice(("fqi", "stored")),
                              "evidence": Choice(("all", "models"))}
 
 

@@ -150,6 +150,7 @@ class Augmentation(Hook):
     own_reward : samples -> the learner's own reward for them (``world_reward="own"``).
     evidence : ``"all"`` (demonstration evidence decides the candidates) or ``"models"``
         (Alg. 6.3's lists alone).
+    stored : theta_M is the matched source's kept policy where it has one, not FQI's.
     demos : the new task's demonstrations (their end states are evidence), if any.
 
     Attributes
@@ -162,13 +163,14 @@ class Augmentation(Hook):
                  schedule: tuple[str, int], rng: np.random.Generator, *,
                  bias_critic: bool = False,
                  own_reward: Callable[[Transitions], np.ndarray] | None = None,
-                 evidence: str = "all", demos: Transitions | None = None) -> None:
+                 evidence: str = "all", demos: Transitions | None = None,
+                 stored: bool = False) -> None:
         if evidence not in EVIDENCE:
             raise ParameterError(f"evidence: expected one of {EVIDENCE}, got {evidence!r}")
         self.env, self.library, self.biasing, self.fqi = env, library, biasing, fqi
         self.schedule, self.rng = schedule, rng
         self.bias_critic, self.own_reward = bias_critic, own_reward
-        self.use_evidence = evidence == "all"
+        self.use_evidence, self.stored = evidence == "all", stored
         # where the new task's demonstrations end, on each source's demonstration model
         self.demo_evidence = (demonstration_evidence(library, end_states(demos))
                               if self.use_evidence and demos is not None else {})
@@ -234,8 +236,9 @@ class Augmentation(Hook):
     def _solve(self, found: Match) -> np.ndarray | None:
         """theta_M of a match (steps 9-10), cached per pair: FQI on the model world,
         linearised; or, in a fixed-reward library (§6.4: only there does a transition
-        model match alone), the stored policy on our basis (None if none was kept)."""
-        fixed = found.reward is None
+        model match alone), the stored policy on our basis (None if none was kept); with
+        ``stored``, that policy wherever the source kept one."""
+        fixed = found.reward is None or (self.stored and found.transition.policy)
         key = (found.key[0], "own") if self.own_reward and not fixed else found.key
         if key not in self.cache:
             self.cache[key] = self._stored(found) if fixed else self._fqi(found)

@@ -83,7 +83,8 @@ def _augmentation(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
     own = _labeller(env, reward) if params.world_reward == "own" else None
     return Augmentation(env, library, biasing, fqi, schedule_steps(params.schedule), rng,
                         bias_critic=params.bias_critic, own_reward=own,
-                        evidence=params.evidence, demos=expert)
+                        evidence=params.evidence, demos=expert,
+                        stored=params.theta_m == "stored")
 
 
 def _labeller(env: ArmrlEnv, reward: RewardFn | None) -> Callable[[Transitions], np.ndarray]:
