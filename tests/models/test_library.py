@@ -56,6 +56,20 @@ def test_a_rejected_match_reports_the_negative_margin(tmp_path):
     assert found.transition_margin == pytest.approx(model.margin(arm(3.0, 2)))
 
 
+def test_without_the_reward_veto_a_rejecting_reward_list_still_chooses(tmp_path):
+    """Same dynamics, another reward: the reward list rejects; without its veto the
+    match stands, with the reward margin still reported."""
+    tr = arm(3.0, 1)
+    tr.r = make_env("arm", resistance=3.0, goal=0.0792).outcome(tr.s, tr.a, tr.s2)[0]
+    lib, _ = add_models(create_library(tmp_path / "lib"), new("src", tr))
+    batch = arm(3.0, 2)
+    batch.r = 5.0 + batch.s[:, 0]  # a reward unlike the source's
+    vetoed = match(lib, batch)
+    assert vetoed.key == (None, None) and vetoed.reward_margin < 0
+    chosen = match(lib, batch, reward_veto=False)
+    assert chosen.key == ("src", "src") and chosen.reward_margin == vetoed.reward_margin
+
+
 @pytest.mark.slow
 def test_a_full_list_evicts_the_model_most_similar_to_the_new_one(tmp_path):
     lib = create_library(tmp_path / "lib", max_size=2)

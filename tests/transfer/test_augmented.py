@@ -38,7 +38,7 @@ def scripted(monkeypatch, keys):
     aug.cache.update(thetas)
     answers = iter(keys)
 
-    def fake_match(lib, batch, admissible=None):
+    def fake_match(lib, batch, admissible=None, reward_veto=True):
         key = next(answers)
         if key is None:
             return Match(None, None)

@@ -78,11 +78,13 @@ class LearnParams(DPGParams):
         steps 9-10: continuous FQI on the matched model world, linearised) or
         ``"stored"`` (beyond the thesis: the matched source's kept policy on the
         learners' basis, as §6.4's fixed-reward shortcut does; FQI where none was kept).
-    evidence : with a model library, which evidence decides the candidate sources:
-        ``"all"`` (beyond the thesis: also where the new task's demonstrations end, given
-        as the ``expert`` input, and where the learner's episodes terminate, on each
-        source's demonstration model; docs/design.md §10.8) or ``"models"`` (the
-        transition and reward lists alone, Alg. 6.3).
+    evidence : with a model library, which evidence decides the candidate sources
+        (docs/design.md §10.8): ``"demonstrations"`` (beyond the thesis: where the new
+        task's demonstrations end, given as the ``expert`` input, and where the
+        learner's episodes terminate, on each source's demonstration model, judge the
+        goal, and the transition list the dynamics; the reward list only chooses the
+        reward model), ``"all"`` (the same, and the reward list's rejection vetoes
+        too) or ``"models"`` (the transition and reward lists alone, Alg. 6.3).
     actor_warmup : each learner's first that many learning steps update only its critic
         (beyond the thesis; meant for learners biased toward a policy, whose cold
         critic's first gradients pull them off it; docs/design.md §11.4).  0: none.
@@ -111,7 +113,7 @@ class LearnParams(DPGParams):
     bias_critic: bool = False
     world_reward: str = "model"
     theta_m: str = "fqi"
-    evidence: str = "all"
+    evidence: str = "demonstrations"
     actor_warmup: int = 0
 
     constraints: ClassVar = {**DPGParams.constraints, "learners": Interval(1),
@@ -123,7 +125,7 @@ class LearnParams(DPGParams):
                              "fqi_n_fqi": Interval(0), "actor_warmup": Interval(0),
                              "world_reward": Choice(("model", "own")),
                              "theta_m": Choice(("fqi", "stored")),
-                             "evidence": Choice(("all", "models"))}
+                             "evidence": Choice(("demonstrations", "all", "models"))}
 
 
 @dataclass

@@ -21,12 +21,14 @@ informed choice among the models, the reason §6.2.4 gives for the reset.  The
 FQI result of each (transition, reward) pair is cached: the same match gives
 the same samples, so it is solved once.
 
-Which sources may match at all is decided first, beyond the thesis (``evidence="all"``,
-the default; docs/design.md §10.8): a source whose demonstration model rejects where the
-new task's own demonstrations end (before any learning step) or where this learner's
-episodes terminated (as they arrive) is not a candidate in either list, so the learner
-is biased only toward a source that every list accepts.  ``evidence="models"`` matches
-on the transition and reward lists alone, as Alg. 6.3.
+Which sources may match at all is decided first, beyond the thesis (docs/design.md
+§10.8): a source whose demonstration model rejects where the new task's own
+demonstrations end (before any learning step) or where this learner's episodes
+terminated (as they arrive) is not a candidate in either list.  With
+``evidence="demonstrations"`` (the default) that evidence judges the goal, the
+transition list the dynamics, and the reward list only chooses the reward model (its
+likelihood test cannot tell near goals from far ones); ``"all"`` lets the reward list
+veto too; ``"models"`` matches on the transition and reward lists alone, as Alg. 6.3.
 
 ``own_reward`` (beyond the thesis, off by default) labels the matched world's samples
 with the learner's own reward (the reward it learns on) instead of the matched reward
@@ -73,7 +75,7 @@ BIAS_COLUMNS: dict[str, type] = {
     "demonstration_score": float, "demonstration_margin": float, "ends_score": float,
     "ends_margin": float, "admissible": np.int64, "biasing": bool, "lambda": float,
     "fqi_time_s": float}
-EVIDENCE = ("all", "models")
+EVIDENCE = ("demonstrations", "all", "models")
 NO_EVIDENCE = (float("nan"), float("nan"))
 
 
@@ -148,8 +150,9 @@ class Augmentation(Hook):
     rng : the learner's generator (FQI draws from it).
     bias_critic : also bias the critic toward the one kept with a stored policy.
     own_reward : samples -> the learner's own reward for them (``world_reward="own"``).
-    evidence : ``"all"`` (demonstration evidence decides the candidates) or ``"models"``
-        (Alg. 6.3's lists alone).
+    evidence : ``"demonstrations"`` (demonstration evidence decides the candidates and
+        the goal: the reward list chooses but does not veto), ``"all"`` (every list
+        vetoes) or ``"models"`` (Alg. 6.3's lists alone).
     stored : theta_M is the matched source's kept policy where it has one, not FQI's.
     demos : the new task's demonstrations (their end states are evidence), if any.
 
@@ -163,14 +166,15 @@ class Augmentation(Hook):
                  schedule: tuple[str, int], rng: np.random.Generator, *,
                  bias_critic: bool = False,
                  own_reward: Callable[[Transitions], np.ndarray] | None = None,
-                 evidence: str = "all", demos: Transitions | None = None,
+                 evidence: str = "demonstrations", demos: Transitions | None = None,
                  stored: bool = False) -> None:
         if evidence not in EVIDENCE:
             raise ParameterError(f"evidence: expected one of {EVIDENCE}, got {evidence!r}")
         self.env, self.library, self.biasing, self.fqi = env, library, biasing, fqi
         self.schedule, self.rng = schedule, rng
         self.bias_critic, self.own_reward = bias_critic, own_reward
-        self.use_evidence, self.stored = evidence == "all", stored
+        self.use_evidence, self.stored = evidence != "models", stored
+        self.reward_veto = evidence != "demonstrations"
         # where the new task's demonstrations end, on each source's demonstration model
         self.demo_evidence = (demonstration_evidence(library, end_states(demos))
                               if self.use_evidence and demos is not None else {})
@@ -207,7 +211,8 @@ class Augmentation(Hook):
                 if self.use_evidence else {})
         admissible = (admissible_sources(self.library, self.demo_evidence, ends)
                       if self.use_evidence else None)
-        found = match(self.library, batch, admissible)  # step 8 (Alg. 6.3 steps 1-2)
+        found = match(self.library, batch, admissible,  # step 8 (Alg. 6.3 steps 1-2)
+                      reward_veto=self.reward_veto)
         t0 = time.perf_counter()
         theta_m = self._solve(found) if found.transition is not None else None  # 9-10
         if found.key != self.current[i]:  # a new match restarts lambda (§6.2.4)
