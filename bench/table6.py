@@ -131,7 +131,7 @@ def seven(score: str, seeds: int) -> tuple[bool, bool]:
     """The seven-resistance library: own model best on every set; far batches rejected."""
     envs = [make_env("arm", resistance=k, goal=0.0792) for k in SEVEN]
     more = [make_env("arm", resistance=k, goal=0.0792) for k in FAR]
-    wins, margins, far, gap = np.zeros(len(SEVEN), int), [], [], []
+    wins, margins, far, gap, near = np.zeros(len(SEVEN), int), [], [], [], []
     for seed in range(seeds):
         a = assessed("transition", envs, None, ModelParams(score=score), 2000, 2000, seed,
                      more)
@@ -139,16 +139,20 @@ def seven(score: str, seeds: int) -> tuple[bool, bool]:
         best = own.argmax(axis=1)
         wins += best == np.arange(len(SEVEN))
         margins.append([a[i, i, 1] for i in range(len(SEVEN))])  # own batch's margin
+        near += [a[i, j, 1] for i in range(len(SEVEN)) for j in (i - 1, i + 1)
+                 if 0 <= j < len(SEVEN)]  # a neighbour's (0.5 away) batch on a model
         far.append([a[len(SEVEN) + j, a[len(SEVEN) + j, :, 0].argmax(), 1]
                     for j in range(len(FAR))])
         j = GAP[int(a[3, GAP, 0].argmax())]
         gap.append(a[3, j, 1])
-    margins, far, gap = np.array(margins), np.array(far), np.array(gap)
+    margins, far, gap, near = (np.array(x) for x in (margins, far, gap, near))
     print(f"\nSeven transition trees (k {SEVEN}), {score} score, {seeds} sets")
     print("  batch:                  " + "".join(f"{k:>8}" for k in SEVEN))
     print("  own model best on       " + "".join(f"{w:>6}/{seeds}" for w in wins))
     print("  own model's margin      " + "".join(f"{m:8.2f}" for m in margins.mean(axis=0))
           + "   (mean over sets; below 0: rejected)")
+    print(f"  a neighbour's batch (0.5 away) on a model: margin mean {near.mean():.2f}, max "
+          f"{near.max():.2f}; rejected {(near < 0).sum()}/{near.size}")
     for j, k in enumerate(FAR):
         print(f"  k {k} batch, best model's margin: mean {far[:, j].mean():.2f}, "
               f"max {far[:, j].max():.2f}; rejected on {(far[:, j] < 0).sum()}/{seeds}")
