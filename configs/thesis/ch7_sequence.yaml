@@ -44,7 +44,8 @@ stages:
     tasks: [src1_g0.0792, src2_g0.0528, src3_g0.1017]
   - name: augmented
     uses: learn
-    params: &target {basis: tabular, evidence: models, learners: 20, cycles: 100, eval_episodes: 10}
+    params: &target {basis: tabular, evidence: models, theta_m: fqi, bias_critic: false,
+                      learners: 20, cycles: 100, eval_episodes: 10}
     inputs: {reward: irl.reward, library: prev/models.library, expert: demos.transitions}
     tasks: [tgt1_g0.0726, tgt2_g0.0726, tgt3_g0.0528]
   - name: plain

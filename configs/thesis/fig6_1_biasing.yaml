@@ -21,7 +21,7 @@ stages:
     tasks: [g0.0726, g0.0528, g0.1017]
   - name: no_biasing
     uses: learn
-    params: &target {basis: tabular, learners: 40, cycles: 200, eval_episodes: 10,
+    params: &target {basis: tabular, bias_critic: false, learners: 40, cycles: 200, eval_episodes: 10,
                      w_input: 0.01, w_decay: 0.001}
     tasks: [target_g0.0792]
   - name: near

@@ -38,7 +38,8 @@ stages:
     tasks: [src_g0.1081]
   - name: augmented
     uses: learn
-    params: &target {basis: tabular, evidence: models, learners: 20, cycles: 300, eval_episodes: 3, start: zero}
+    params: &target {basis: tabular, evidence: models, theta_m: fqi, bias_critic: false,
+                      learners: 20, cycles: 300, eval_episodes: 3, start: zero}
     inputs: {reward: irl.reward, library: prev/models.library, expert: demos.transitions}
     tasks: [tgt_g0.1017]
   - name: plain

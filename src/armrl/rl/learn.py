@@ -69,8 +69,9 @@ class LearnParams(DPGParams):
     fqi_n_init, fqi_n_fqi : the FQI run on a matched model world (Alg. 5.3 / 5.4; 20 init
         iterations solved a matched arm world to -298, 100 to -164: docs/design.md §11.3).
     bias_critic : also bias the critic (w, v) toward the critic kept with the biasing
-        policy (beyond the thesis: a learner started at a good theta forgets it while
-        its own critic is still zero).
+        policy, when it is on the learners' basis (beyond the thesis; on by default: a
+        learner pulled toward a good theta forgets it while its own critic is still
+        zero).
     world_reward : with a model library, what labels the matched world's samples for
         FQI: ``"model"`` (the matched reward model, Alg. 6.3) or ``"own"`` (the reward
         this learner learns on; beyond the thesis, docs/design.md §11.4).
@@ -96,8 +97,15 @@ class LearnParams(DPGParams):
     for the medium and far sources over cycles 1-100, and far sources' last 20 cycles
     stay within 10% of no biasing with each (pooled -0.6% / +1.3% / -0.3% / +2.3%).  The
     head start still fades: a warmed critic does not stop the drift off a good policy
-    once lambda has decayed.  Both stay off by default: with a model library (Ch. 7)
-    ``bias_critic`` was worse on Fig. 7.1's last 20 cycles (-306.7 vs -247.0, one seed).
+    once lambda has decayed.
+
+    Ch. 7 on the default basis (3 manifest seeds, 20 library learners against 20 paired
+    plain ones, mean over seeds of cycles 1-100 / last 20; docs/design.md §11.4):
+    Fig. 7.1 plain -176.1 / -108.8; ``theta_m="fqi"`` -172.0 / -99.7; ``"stored"``
+    -112.4 / -70.8; ``"stored"`` with ``bias_critic`` -132.9 / -63.3.  Fig. 7.4 plain
+    -279.9 / -84.8; ``"fqi"`` -235.8 / -84.3; ``"stored"`` -445.4 / -82.0 (the cold
+    critic drags the learners off the stored policy); ``"stored"`` with ``bias_critic``
+    -110.6 / -78.7.  Hence the defaults ``theta_m="stored"``, ``bias_critic=True``.
     """
 
     learners: int = 20
@@ -110,9 +118,9 @@ class LearnParams(DPGParams):
     schedule: str = "pow2"
     fqi_n_init: int = 100
     fqi_n_fqi: int = 5
-    bias_critic: bool = False
+    bias_critic: bool = True
     world_reward: str = "model"
-    theta_m: str = "fqi"
+    theta_m: str = "stored"
     evidence: str = "demonstrations"
     actor_warmup: int = 0
 
