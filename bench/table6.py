@@ -12,7 +12,7 @@ baseline-adjusted mean log-likelihood per sample, mean over sample sets
 Targets: every row's best on the diagonal for depth-3 trees and
 3-input linear-Gaussians; 2-input models blur it (the thesis's Table 6.4).  Printed
 per score (``--scores``): the thesis's f_CDF (mean log f_CDF) and armrl's default
-Gaussian (median floored Gaussian log density; docs/design.md §10.7).
+Gaussian (floored Gaussian log density; docs/design.md §10.7).
 
 Then a library of seven transition trees (resistances 0.0, 0.5, ..., 3.0; 2000
 random transitions each) matched with fresh batches of 2000, per score.  Targets

@@ -58,8 +58,9 @@ class ModelParams:
     min_leaf : smallest leaf of an ``lg-tree``.
     reject_percentile : percentile of the training log-likelihoods below which a
         batch's median is rejected (§7.2's N_reject).
-    score : ``"gaussian"`` (median Gaussian log density; the default) or ``"f_cdf"``
-        (the thesis's mean log f_CDF, Tables 6.1-6.4); see the module.
+    score : ``"gaussian"`` (floored Gaussian log density: a transition batch's median,
+        a reward batch's clipped mean; the default) or ``"f_cdf"`` (the thesis's mean
+        log f_CDF, Tables 6.1-6.4); see the module.
     density_floor : ``gaussian`` only: leaf standard deviations are floored at this
         times the output's standard deviation in the training data.
     end_floor, end_radius : the demonstration model (:mod:`armrl.models.demonstration`):
