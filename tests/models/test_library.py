@@ -56,9 +56,9 @@ def test_a_rejected_match_reports_the_negative_margin(tmp_path):
     assert found.transition_margin == pytest.approx(model.margin(arm(3.0, 2)))
 
 
-def test_without_the_reward_veto_a_rejecting_reward_list_still_chooses(tmp_path):
-    """Same dynamics, another reward: the reward list rejects; without its veto the
-    match stands, with the reward margin still reported."""
+def test_for_a_vouched_source_a_rejecting_reward_list_still_chooses(tmp_path):
+    """Same dynamics, another reward: the reward list rejects; for a source whose goal
+    demonstration evidence vouched for, the match stands, the reward margin reported."""
     tr = arm(3.0, 1)
     tr.r = make_env("arm", resistance=3.0, goal=0.0792).outcome(tr.s, tr.a, tr.s2)[0]
     lib, _ = add_models(create_library(tmp_path / "lib"), new("src", tr))
@@ -66,8 +66,9 @@ def test_without_the_reward_veto_a_rejecting_reward_list_still_chooses(tmp_path)
     batch.r = 5.0 + batch.s[:, 0]  # a reward unlike the source's
     vetoed = match(lib, batch)
     assert vetoed.key == (None, None) and vetoed.reward_margin < 0
-    chosen = match(lib, batch, reward_veto=False)
+    chosen = match(lib, batch, vouched={"src"})
     assert chosen.key == ("src", "src") and chosen.reward_margin == vetoed.reward_margin
+    assert match(lib, batch, vouched={"other"}).key == (None, None)
 
 
 @pytest.mark.slow

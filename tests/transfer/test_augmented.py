@@ -38,7 +38,7 @@ def scripted(monkeypatch, keys):
     aug.cache.update(thetas)
     answers = iter(keys)
 
-    def fake_match(lib, batch, admissible=None, reward_veto=True):
+    def fake_match(lib, batch, admissible=None, vouched=()):
         key = next(answers)
         if key is None:
             return Match(None, None)
@@ -186,3 +186,31 @@ def test_theta_m_stored_biases_toward_the_kept_policy_and_fqi_solves_the_rest(mo
     thesis = make(stored=False)
     thesis.on_start(one_learner())
     assert (thesis._solve(with_policy) == -0.25).all()
+
+
+def test_only_sources_whose_goal_evidence_accepted_lift_the_reward_veto(monkeypatch):
+    """evidence "demonstrations": a source the task's demonstrations (or the learner's
+    own terminations) accepted is vouched for; without any such evidence, none is."""
+    from armrl.models import DemonstrationModel
+
+    class Lib:
+        def __init__(self):
+            self.entries = {k: [Entry("near", k, 5)]
+                            for k in ("transition", "reward", "demonstration")}
+
+        def model(self, entry):
+            return DemonstrationModel((0.07, 0.0), (0.007, 0.01), 2.0, 10, {})
+
+    seen = []
+    monkeypatch.setattr(augmented, "match", lambda lib, batch, admissible=None, vouched=():
+                        seen.append((set(admissible), set(vouched))) or Match(None, None))
+    from tests.straight_demos import episodes
+
+    for demos, vouched in ((None, set()), (episodes([0.07, 0.071]), {"near"})):
+        aug = augmented.Augmentation(make_env("arm", resistance=3.0, goal=0.0726),
+                                     library=Lib(), biasing=Biasing(1, 0.1, 0.0),
+                                     fqi=FQIParams(), schedule=("every", 1),
+                                     rng=np.random.default_rng(0), demos=demos)
+        aug.on_start(one_learner())
+        aug.on_step(a_step(), one_learner())
+        assert seen[-1] == ({"near"}, vouched)

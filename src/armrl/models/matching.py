@@ -104,12 +104,13 @@ class Match:
 
 
 def match(lib: Library, batch: Transitions, admissible: Collection[str] | None = None,
-          reward_veto: bool = True) -> Match:
+          vouched: Collection[str] = ()) -> Match:
     """Alg. 6.3 steps 1-2 with §7.2's rejection: no match if the best model rejects the
     batch.  With ``admissible``, only the sources of those names are candidates in either
-    list (:func:`admissible_sources`); None: every model, as the thesis.  Without
-    ``reward_veto`` the reward list only chooses the reward model (its margin is still
-    reported): where the demonstrations judge the goal (docs/design.md §10.8)."""
+    list (:func:`admissible_sources`); None: every model, as the thesis.  For a
+    ``vouched`` source (one whose goal demonstration evidence accepted; docs/design.md
+    §10.8) the reward list only chooses the reward model: its rejection (still
+    reported) does not veto."""
     t_entries = _candidates(lib, "transition", admissible)
     if not t_entries:
         return Match(None, None)
@@ -125,7 +126,7 @@ def match(lib: Library, batch: Transitions, admissible: Collection[str] | None =
         return Match(None, None, **found)
     r_entry, r_score, r_margin = _best(lib, r_entries, batch)
     found.update(reward_score=r_score, reward_margin=r_margin)
-    if reward_veto and is_rejected(r_margin):
+    if is_rejected(r_margin) and r_entry.name not in vouched:
         return Match(None, None, **found)
     return Match(t_entry, r_entry, **found)
 

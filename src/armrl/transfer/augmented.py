@@ -25,10 +25,13 @@ Which sources may match at all is decided first, beyond the thesis (docs/design.
 §10.8): a source whose demonstration model rejects where the new task's own
 demonstrations end (before any learning step) or where this learner's episodes
 terminated (as they arrive) is not a candidate in either list.  With
-``evidence="demonstrations"`` (the default) that evidence judges the goal, the
-transition list the dynamics, and the reward list only chooses the reward model (its
-likelihood test cannot tell near goals from far ones); ``"all"`` lets the reward list
-veto too; ``"models"`` matches on the transition and reward lists alone, as Alg. 6.3.
+``evidence="demonstrations"`` (the default) that evidence judges the goal of every
+source it accepted, the transition list the dynamics, and for those sources the
+reward list only chooses the reward model (its likelihood test cannot tell near
+goals from far ones); a source no evidence has judged yet (no demonstrations given,
+no termination yet) keeps the reward list's veto.  ``"all"`` lets the reward list
+veto always; ``"models"`` matches on the transition and reward lists alone, as Alg.
+6.3.
 
 ``own_reward`` (beyond the thesis, off by default) labels the matched world's samples
 with the learner's own reward (the reward it learns on) instead of the matched reward
@@ -150,9 +153,9 @@ class Augmentation(Hook):
     rng : the learner's generator (FQI draws from it).
     bias_critic : also bias the critic toward the one kept with a stored policy.
     own_reward : samples -> the learner's own reward for them (``world_reward="own"``).
-    evidence : ``"demonstrations"`` (demonstration evidence decides the candidates and
-        the goal: the reward list chooses but does not veto), ``"all"`` (every list
-        vetoes) or ``"models"`` (Alg. 6.3's lists alone).
+    evidence : ``"demonstrations"`` (demonstration evidence decides the candidates, and
+        the goal of those it accepted: for them the reward list chooses but does not
+        veto), ``"all"`` (every list vetoes) or ``"models"`` (Alg. 6.3's lists alone).
     stored : theta_M is the matched source's kept policy where it has one, not FQI's.
     demos : the new task's demonstrations (their end states are evidence), if any.
 
@@ -174,7 +177,7 @@ class Augmentation(Hook):
         self.schedule, self.rng = schedule, rng
         self.bias_critic, self.own_reward = bias_critic, own_reward
         self.use_evidence, self.stored = evidence != "models", stored
-        self.reward_veto = evidence != "demonstrations"
+        self.vouching = evidence == "demonstrations"  # accepted goals lift the reward veto
         # where the new task's demonstrations end, on each source's demonstration model
         self.demo_evidence = (demonstration_evidence(library, end_states(demos))
                               if self.use_evidence and demos is not None else {})
@@ -211,8 +214,9 @@ class Augmentation(Hook):
                 if self.use_evidence else {})
         admissible = (admissible_sources(self.library, self.demo_evidence, ends)
                       if self.use_evidence else None)
-        found = match(self.library, batch, admissible,  # step 8 (Alg. 6.3 steps 1-2)
-                      reward_veto=self.reward_veto)
+        vouched = ({n for n in admissible if n in self.demo_evidence or n in ends}
+                   if self.vouching else ())
+        found = match(self.library, batch, admissible, vouched)  # step 8 (Alg. 6.3 1-2)
         t0 = time.perf_counter()
         theta_m = self._solve(found) if found.transition is not None else None  # 9-10
         if found.key != self.current[i]:  # a new match restarts lambda (§6.2.4)
