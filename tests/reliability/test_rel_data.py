@@ -46,6 +46,10 @@ def with_domain(src, dst, domain):
 def test_a_gym_module_named_by_a_transitions_file_is_not_imported(tmp_path, random_parquet,
                                                                   planted, command):
     bad = with_domain(random_parquet, tmp_path / "bad.parquet", EVIL)
+    if command == "models match":  # a real library to match against
+        made = invoke("models", "add", tmp_path / "lib", "--samples", random_parquet,
+                      "--kind", "transition", "--max-depth", 1)
+        assert made.exit_code == 0, made.output
     before = tree_digest(tmp_path)
     out = tmp_path / "out"
     args = {"show": ["show", bad],
