@@ -20,9 +20,9 @@ within 5% over the last 20; the augmented learner at most 3x the plain one's wal
 ``--setting thesis`` runs the manifests as written (the thesis's one-hot grid, f_CDF
 matching on the transition and reward lists, FQI's theta_M, no critic biasing);
 ``--setting default`` drops those pins (``basis``, ``score``, ``evidence``,
-``theta_m``, ``bias_critic``), so every stage runs on armrl's defaults: tile basis,
-Gaussian score, demonstration evidence, the stored policy and its critic
-(docs/design.md §10.7, §10.8, §11.4).  ``--seeds``
+``theta_m``, ``bias_critic``, ``w_input``), so every stage runs on armrl's defaults:
+tile basis, Gaussian score, demonstration evidence, the stored policy and its critic,
+w_input 0.003 (docs/design.md §10.7, §10.8, §11.2, §11.4).  ``--seeds``
 runs each manifest once per seed and prints each seed's row and the mean (+- sd over
 seeds) of the per-seed figures; first successes are pooled over all learners.
 
@@ -47,7 +47,7 @@ from armrl.rl.policies import load_policy
 from armrl.rl.rollout import evaluate
 
 REPO = Path(__file__).resolve().parents[1]
-PINS = ("basis", "score", "evidence", "theta_m", "bias_critic")  # the thesis's settings
+PINS = ("basis", "score", "evidence", "theta_m", "bias_critic", "w_input")  # thesis settings
 PAIRS = {"Fig. 7.1 similar": ("src1_g0.0792", "tgt1_g0.0726"),
          "Fig. 7.2 medium": ("src2_g0.0528", "tgt2_g0.0726"),
          "Fig. 7.3 far": ("src3_g0.1017", "tgt3_g0.0528")}

@@ -5,7 +5,7 @@ of 20 DPG learners x 300 cycles on resistance 3.0 with goal 0.0726 (near),
 0.0528 (medium) or 0.1017 (far), for each of ``--source-sets`` independently
 trained sets; and no biasing.  Learners: ``--learners`` per condition (in
 batches of 40), 200 cycles x 10 evaluation episodes from random starts, on
-the true reward, eq. 6.6 with w_input 0.01, w_decay 0.001 (docs/design.md §11.2).
+the true reward, eq. 6.6 with the default biasing rate (docs/design.md §11.2).
 Printed: each source policy's own return on the target used directly (policy
 reuse), and per condition the mean return over cycles 1-100 and 181-200 with
 the gain over no biasing and its 95% bootstrap interval (over learners).

@@ -26,7 +26,8 @@ def test_every_thesis_learner_names_the_one_hot_grid(path):
             assert (stage.get("params") or {}).get("basis") == "tabular", stage["name"]
 
 
-THESIS_MATCHING = {"evidence": "models", "theta_m": "fqi", "bias_critic": False}
+THESIS_MATCHING = {"evidence": "models", "theta_m": "fqi", "bias_critic": False,
+                   "w_input": 0.01}
 
 
 @pytest.mark.parametrize("path", sorted(THESIS.glob("*.yaml")), ids=lambda p: p.name)
@@ -34,7 +35,8 @@ def test_every_thesis_transfer_names_the_thesis_matching(path):
     """The defaults match with the Gaussian score and the demonstration evidence, bias
     toward the stored policy and its critic (docs/design.md §10.7, §10.8, §11.4); a
     reproduction of the thesis must say f_CDF, Alg. 6.3's lists, FQI's theta_M and no
-    critic biasing itself."""
+    critic biasing itself, and the biasing rate its figures were measured with (w_input
+    0.01, armrl's default before the critic was biased too; docs/design.md §11.2)."""
     doc = yaml.safe_load(path.read_text())
     for stage in doc["stages"]:
         params, inputs = stage.get("params") or {}, stage.get("inputs") or {}
@@ -45,3 +47,4 @@ def test_every_thesis_transfer_names_the_thesis_matching(path):
             assert {k: params.get(k) for k in THESIS_MATCHING} == THESIS_MATCHING, stage["name"]
         if kind == "learn" and "bias" in inputs:
             assert params.get("bias_critic") is False, stage["name"]
+            assert params.get("w_input") == 0.01, stage["name"]

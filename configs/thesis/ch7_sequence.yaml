@@ -45,7 +45,7 @@ stages:
   - name: augmented
     uses: learn
     params: &target {basis: tabular, evidence: models, theta_m: fqi, bias_critic: false,
-                      learners: 20, cycles: 100, eval_episodes: 10}
+                      w_input: 0.01, learners: 20, cycles: 100, eval_episodes: 10}
     inputs: {reward: irl.reward, library: prev/models.library, expert: demos.transitions}
     tasks: [tgt1_g0.0726, tgt2_g0.0726, tgt3_g0.0528]
   - name: plain

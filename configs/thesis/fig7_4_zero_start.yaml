@@ -39,7 +39,7 @@ stages:
   - name: augmented
     uses: learn
     params: &target {basis: tabular, evidence: models, theta_m: fqi, bias_critic: false,
-                      learners: 20, cycles: 300, eval_episodes: 3, start: zero}
+                      w_input: 0.01, learners: 20, cycles: 300, eval_episodes: 3, start: zero}
     inputs: {reward: irl.reward, library: prev/models.library, expert: demos.transitions}
     tasks: [tgt_g0.1017]
   - name: plain

@@ -49,7 +49,8 @@ def test_matches_are_those_of_before(library):
 def test_a_library_learner_decides_as_before(library):
     env = make_env("arm", resistance=3.0, goal=0.0792)
     params = LearnParams(learners=3, cycles=3, eval_episodes=2, final_episodes=2,
-                         fqi_n_init=2, fqi_n_fqi=1, basis="tabular", evidence="models")
+                         fqi_n_init=2, fqi_n_fqi=1, basis="tabular", evidence="models",
+                         theta_m="fqi", bias_critic=False, w_input=0.01)
     res = learn_with_transfer(env, params, np.random.default_rng(0), library=library)
     for column, before in BEFORE["log"].items():
         now = res.bias_log[column]

@@ -60,7 +60,8 @@ class LearnParams(DPGParams):
         :data:`armrl.envs.STARTS`: ``"eval"`` (the domain's evaluation starts),
         ``"zero"`` (the all-zero state, the arm's real-data start) or ``"sampling"``.
     w_input, w_decay : the biasing rate of eq. 6.3, when learning is biased toward a
-        policy (docs/design.md §11.2's defaults; the thesis's 0.001 / 0.001 is too weak).
+        policy (docs/design.md §11.2's defaults: 0.003 / 0.001 with the critic biased
+        too; configs/thesis use 0.01 / 0.001; the thesis's 0.001 / 0.001 is too weak).
     final_episodes : each learner's best and final policies are evaluated again on
         this many episodes to choose the one kept as "best": the best of a few
         evaluation episodes per cycle is mostly luck.
@@ -112,7 +113,7 @@ class LearnParams(DPGParams):
     cycles: int = 500
     eval_episodes: int = 10
     start: str = "eval"
-    w_input: float = 0.01
+    w_input: float = 0.003
     w_decay: float = 0.001
     final_episodes: int = 100
     schedule: str = "pow2"
