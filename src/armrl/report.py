@@ -249,11 +249,12 @@ def _comparisons(runs: TaskRuns) -> list[str]:
         if stage not in runs.curves:
             continue
         ours = curve_windows(runs.curves[stage])
+        cycles = len(curve_stats(runs.curves[stage])[0])
+        labels = (f"cycles 1-{min(cycles, 100)}", f"last {min(cycles, 20)} cycles")
         for other in plain:
             theirs = curve_windows(runs.curves[other])
             parts = [f"{label} {a:.1f} vs {b:.1f} ({(a - b) / abs(b):+.1%})"
-                     for label, a, b in zip(("cycles 1-100", "last 20 cycles"), ours, theirs,
-                                            strict=True)]
+                     for label, a, b in zip(labels, ours, theirs, strict=True)]
             lines.append(f"{stage} (library) vs {other}: " + ", ".join(parts))
     return lines
 
