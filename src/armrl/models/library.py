@@ -131,8 +131,17 @@ def open_library(folder: str | os.PathLike) -> Library:
                       bool(doc["fixed_reward"]), entries)
     except (KeyError, TypeError) as exc:
         raise InputDataError(f"{path}: corrupt library index (field {exc})") from None
+    except ValueError as exc:  # e.g. max_size "ten"
+        raise InputDataError(f"{path}: corrupt library index ({exc})") from None
     for kind, items in lib.entries.items():
-        for entry in items:
+        for i, entry in enumerate(items):
+            if not isinstance(entry.name, str) or not is_safe_name(entry.name):
+                # an index is data: a name must not lead out of the folder (../../x)
+                raise InputDataError(f"{path}: lists.{kind}[{i}].name: {entry.name!r} is not "
+                                     f"a safe name ({SAFE_NAME_RULE})")
+            if entry.kind != kind:
+                raise InputDataError(f"{path}: lists.{kind}[{i}].kind: {entry.kind!r} in the "
+                                     f"{kind} list")
             if not (folder / entry.model_file()).is_file():
                 raise InputDataError(f"{path}: lists.{kind}: model file {entry.model_file()} "
                                      "is missing")
