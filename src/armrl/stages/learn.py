@@ -9,13 +9,14 @@ import numpy as np
 
 from armrl.envs.core import ArmrlEnv
 from armrl.io.tables import write_table
-from armrl.io.transitions import read_transitions, write_transitions
+from armrl.io.transitions import write_transitions
 from armrl.models import open_library
 from armrl.params import params_dict
 from armrl.rl.policies import load_policy, save_policy
 from armrl.rl.reward import load_reward
 from armrl.rl.rollout import run_episodes, to_transitions
 from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
+from armrl.stages.samples import read_demonstrations
 from armrl.transfer import BIAS_COLUMNS, LearnParams, LearnResult, learn_with_transfer
 
 OUTPUTS = {"curve": "curve.parquet", "policy_best": "policy_best.joblib",
@@ -83,7 +84,8 @@ def run(ctx: StageContext) -> dict:
     reward = None if reward_path in (None, "true") else load_reward(reward_path).reward
     bias = load_policy(bias_path) if bias_path else None
     library = open_library(ctx.inputs["library"]) if ctx.inputs.get("library") else None
-    expert = read_transitions(ctx.inputs["expert"]) if ctx.inputs.get("expert") else None
+    expert = (read_demonstrations([ctx.inputs["expert"]], env.state_names)
+              if ctx.inputs.get("expert") else None)
     result = learn_with_transfer(env, ctx.params, ctx.rng(), reward=reward, bias=bias,
                                  library=library, expert=expert, progress=ctx.progress)
     return write_learn_outputs(env, result, ctx.outputs,

@@ -32,7 +32,14 @@ from armrl.models import (
 from armrl.params import Choice, Interval
 from armrl.rl.policies import load_policy
 from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
-from armrl.stages.samples import REWARD_HELP, REWARD_WORDS, read_samples, rewards_for, samples_env
+from armrl.stages.samples import (
+    REWARD_HELP,
+    REWARD_WORDS,
+    read_demonstrations,
+    read_samples,
+    rewards_for,
+    samples_env,
+)
 
 EXAMPLES = """\
   armrl models add lib/ --samples k3.0.parquet --reward reward.joblib --name k3.0
@@ -122,7 +129,8 @@ def run(ctx: StageContext) -> dict:
     paths = ctx.paths("samples", "more_samples")
     batch = read_batches(paths, ctx.inputs.get("reward"))
     policy = load_policy(ctx.inputs["policy"]) if ctx.inputs.get("policy") else None
-    demos = read_samples([ctx.inputs["expert"]]) if ctx.inputs.get("expert") else None
+    demos = (read_demonstrations([ctx.inputs["expert"]], batch.state_names)
+             if ctx.inputs.get("expert") else None)
     previous = ctx.inputs.get("library")
     matrices = {}
     if ctx.outputs.get("matching"):  # how this task matches the library its learners used
@@ -211,7 +219,7 @@ def _matrix(ctx: StageContext, lib: Library, kind: str) -> dict:
         if not paths:
             raise ParameterError("kind demonstration: give the new task's demonstrations "
                                  "(--expert)")
-        batches = [read_samples([p]) for p in paths]
+        batches = [read_demonstrations([p], _demonstration_states(lib)) for p in paths]
     else:
         paths = ctx.paths("samples")
         batches = [_match_batch(p, _reward_of(ctx, kind), kind) for p in paths]
@@ -222,7 +230,8 @@ def _matrix(ctx: StageContext, lib: Library, kind: str) -> dict:
 def _decisions(ctx: StageContext, lib: Library) -> list[dict]:
     """Per samples batch: the sources the demonstrations admit, and what Alg. 6.3 matches
     among them (with every expert file's end states as evidence)."""
-    ends = [end_states(read_samples([p])) for p in ctx.paths("expert")]
+    ends = [end_states(read_demonstrations([p], _demonstration_states(lib)))
+            for p in ctx.paths("expert")] if lib.entries["demonstration"] else []
     evidence = [demonstration_evidence(lib, e) for e in ends]
     admissible = admissible_sources(lib, *evidence)
     out = []
@@ -232,6 +241,14 @@ def _decisions(ctx: StageContext, lib: Library) -> list[dict]:
                     "transition": found.key[0], "reward": found.key[1],
                     "biases": found.transition is not None})
     return out
+
+
+def _demonstration_states(lib: Library) -> tuple[str, ...]:
+    """The state variables the library's demonstration models are over."""
+    if not lib.entries["demonstration"]:
+        raise ParameterError(f"{lib.folder}: the demonstration list is empty")
+    model = lib.model(lib.entries["demonstration"][0])
+    return tuple(name.removeprefix("s_") for name in model.params["states"])
 
 
 def _reward_of(ctx: StageContext, kind: str):

@@ -38,6 +38,20 @@ def read_samples(paths: Sequence[str | os.PathLike]) -> Transitions:
     return tr
 
 
+def read_demonstrations(paths: Sequence[str | os.PathLike], states: Sequence[str]
+                        ) -> Transitions:
+    """A task's demonstrations (the ``expert`` input of ``learn`` and ``models``): at
+    least one row, over the state variables ``states`` of the task they are for."""
+    tr = read_samples(paths)
+    if not len(tr):
+        raise InputDataError(f"{paths[0]}: no demonstrations (0 rows)")
+    if tuple(tr.state_names) != tuple(states):
+        raise InputDataError(f"{paths[0]}: demonstrations of domain {tr.domain!r} over states "
+                             f"({', '.join(tr.state_names)}); this task's are "
+                             f"({', '.join(states)})")
+    return tr
+
+
 def samples_env(tr: Transitions) -> ArmrlEnv:
     """The environment the samples come from (their metadata)."""
     return make_env(tr.domain, **{k: v for k, v in tr.params.items() if k != "tasks"})
