@@ -43,8 +43,9 @@ from armrl.errors import ParameterError
 from armrl.params import Choice, Interval
 from armrl.rl.basis import BASES, Basis, TabularBasis, linear_values
 
-BASIS_DEFAULTS = {"basis": "tabular", "tilings": 8}
-"""A domain's basis when its ``dpg_defaults`` names none: the thesis's one-hot grid.
+BASIS_DEFAULTS = {"basis": "tabular", "tilings": 8, "trace_decay": 0.0}
+"""What a domain gets when its ``dpg_defaults`` names none: the thesis's one-hot grid and
+TD(0) critic.
 
 A domain's ``dpg_defaults`` may name its default ``basis`` and, under ``"bases"``,
 settings per basis kind that override the rest when that kind is used (e.g. wider tiles
@@ -71,6 +72,8 @@ class DPGParams:
         coding, beyond the thesis; step sizes are divided by the number of tilings)
         (default: the domain's).
     tilings : the number of offset tilings of the tiles basis (default: the domain's).
+    trace_decay : lambda of the critic's eligibility traces (TD(lambda) for w and v,
+        beyond the thesis's TD(0); docs/learner.md) (default: the domain's; 0: none).
     """
 
     gamma: float | None = None
@@ -82,11 +85,12 @@ class DPGParams:
     clamp_theta: bool = True
     basis: str | None = None
     tilings: int | None = None
+    trace_decay: float | None = None
 
     constraints: ClassVar = {"gamma": Interval(0.0, 1.0), "alpha_theta": Interval(0.0),
                              "alpha_w": Interval(0.0), "alpha_v": Interval(0.0),
                              "sigma": Interval(0.0), "basis": Choice(tuple(BASES)),
-                             "tilings": Interval(1)}
+                             "tilings": Interval(1), "trace_decay": Interval(0.0, 1.0)}
 
     def resolve(self, env: ArmrlEnv) -> dict[str, Any]:
         """Every setting, with the domain's defaults filled in."""
@@ -95,7 +99,8 @@ class DPGParams:
         basis = self.basis or defaults.get("basis", BASIS_DEFAULTS["basis"])
         out = {**BASIS_DEFAULTS, **defaults, **per_basis.get(basis, {}), "basis": basis,
                "gamma": env.gamma}
-        for key in ("gamma", "alpha_theta", "alpha_w", "alpha_v", "sigma", "bins", "tilings"):
+        for key in ("gamma", "alpha_theta", "alpha_w", "alpha_v", "sigma", "bins", "tilings",
+                    "trace_decay"):
             if getattr(self, key) is not None:
                 out[key] = getattr(self, key)
         if len(out["bins"]) != len(env.state_names):
@@ -135,7 +140,8 @@ class CopdacQ:
 
     def __init__(self, basis: Basis, n_learners: int, action_low: np.ndarray,
                  action_high: np.ndarray, *, gamma: float, alpha_theta: float, alpha_w: float,
-                 alpha_v: float, clamp_theta: bool = True, actor_warmup: int = 0) -> None:
+                 alpha_v: float, clamp_theta: bool = True, actor_warmup: int = 0,
+                 trace_decay: float = 0.0) -> None:
         self.basis = basis
         d_a = len(action_low)
         self.theta = np.zeros((n_learners, basis.n_features, d_a))
@@ -152,9 +158,17 @@ class CopdacQ:
         self._theta = self.theta.reshape(-1, d_a)
         self._w = self.w.reshape(-1, d_a)
         self._v = self.v.reshape(-1)
-        self._one_hot = isinstance(basis, TabularBasis)
+        self.trace_decay = trace_decay
+        # eligibility traces (trace_decay > 0) run in the sparse kernel on every basis
+        self._one_hot = isinstance(basis, TabularBasis) and trace_decay == 0.0
+        traced = n_learners * basis.n_features if trace_decay > 0.0 else 0
+        self._e_w, self._e_v = np.zeros((traced, d_a)), np.zeros(traced)
         # theta's clamp on n_active features: mu(s), their sum, stays inside the bounds
         self._bounds = np.stack([self.low, self.high]) / basis.n_active
+
+    def start_episode(self) -> None:
+        """A new learning episode: the eligibility traces start at zero."""
+        self._e_w[:], self._e_v[:] = 0.0, 0.0
 
     def finite(self) -> np.ndarray:
         """(n_learners,) True where every weight of the learner (theta, w, v) is finite:
@@ -225,76 +239,134 @@ class CopdacQ:
         """:meth:`update` on ``n_active`` weighted features: the same step, with phi(s)
         the weighted active features and the step sizes divided by ``n_active``.
 
-        Compiled (:meth:`_sparse_step`): 20 arm learners on 8 tilings update 11x faster
+        Compiled (:func:`_sparse_step`): 20 arm learners on 8 tilings update 11x faster
         than with numpy's take / einsum / np.add.at, 21 us against 240 (``bench/learn.py``;
         fancy-index ``+=`` instead of np.add.at is no faster)."""
         (idx, weight), (idx2, weight2) = cells, cells2
         m = idx.shape[1]
         delta = np.empty(len(idx))
-        self._sparse_step(self._theta, self._w, self._v, self._offset, self.updates, idx,
-                          weight, idx2, weight2, np.asarray(a, dtype=np.float64),
-                          np.asarray(r, dtype=np.float64), terminated, active, delta,
-                          self._bounds, self.gamma, self.alpha_theta / m, self.alpha_w / m,
-                          self.alpha_v / m, self.actor_warmup, self.clamp_theta)
+        _sparse_step(self._theta, self._w, self._v, self._e_w, self._e_v, self._offset,
+                     self.updates, idx, weight, idx2, weight2, np.asarray(a, dtype=np.float64),
+                     np.asarray(r, dtype=np.float64), terminated, active, delta, self._bounds,
+                     self.gamma, self.trace_decay, self.alpha_theta / m, self.alpha_w / m,
+                     self.alpha_v / m, self.actor_warmup, self.clamp_theta)
         return delta
 
-    @staticmethod
-    @numba.njit(cache=True, nogil=True)
-    def _sparse_step(theta, w, v, offset, updates, idx, weight, idx2, weight2, a, r,
-                     terminated, active, delta, bounds, gamma, alpha_theta, alpha_w, alpha_v,
-                     warmup, clamp):  # pragma: no cover
-        """:meth:`_update_sparse`'s loop, learner by learner (their rows are disjoint, so
-        this is numpy's order: every read before any write, then theta (clamped), w, v;
-        np.add.at's too where a state activates a feature twice).  Sums run in feature
-        order: numpy's einsum and pairwise np.sum orders differ in the last ulp, and so
-        may this mu(s) from :meth:`mu`'s (numpy still: a compiled gather of 20 rows was
-        2.5x faster than take + sum, short of 3x)."""
-        n_features = len(theta) // len(offset)
-        d_a, m, m2 = theta.shape[1], idx.shape[1], idx2.shape[1]
-        mu, w_phi = np.empty(d_a), np.empty(d_a)
-        for i in range(len(idx)):
-            o = offset[i]
-            inside = True
-            for j in range(m):
-                inside &= 0 <= idx[i, j] < n_features
-            for j in range(m2):
-                inside &= 0 <= idx2[i, j] < n_features
-            if not inside:
-                raise IndexError("CopdacQ: an active feature outside the basis")
-            for k in range(d_a):
-                mu[k] = weight[i, 0] * theta[o + idx[i, 0], k]
-                w_phi[k] = weight[i, 0] * w[o + idx[i, 0], k]  # w^T phi(s)
-                for j in range(1, m):
-                    mu[k] += weight[i, j] * theta[o + idx[i, j], k]
-                    w_phi[k] += weight[i, j] * w[o + idx[i, j], k]
-            q = (a[i, 0] - mu[0]) * w_phi[0]
-            for k in range(1, d_a):
-                q += (a[i, k] - mu[k]) * w_phi[k]
-            v_s, v_s2 = weight[i, 0] * v[o + idx[i, 0]], weight2[i, 0] * v[o + idx2[i, 0]]
-            for j in range(1, m):
-                v_s += weight[i, j] * v[o + idx[i, j]]
-            for j in range(1, m2):
-                v_s2 += weight2[i, j] * v[o + idx2[i, j]]
-            q += v_s
-            bootstrap = 0.0 if terminated[i] else v_s2  # no bootstrap at the end
-            delta[i] = r[i] + gamma * bootstrap - q if active[i] else 0.0
-            updates[i] += active[i]
-            actor = alpha_theta * (active[i] and updates[i] > warmup)
-            for k in range(d_a):
-                step = actor * w_phi[k]  # eq. 2.13: w before its update
-                for j in range(m):
-                    theta[o + idx[i, j], k] += weight[i, j] * step
-                if clamp:  # np.clip's: NaN stays NaN
-                    for j in range(m):
-                        f = o + idx[i, j]
-                        if theta[f, k] < bounds[0, k]:
-                            theta[f, k] = bounds[0, k]
-                        elif theta[f, k] > bounds[1, k]:
-                            theta[f, k] = bounds[1, k]
-                step = alpha_w * delta[i] * (a[i, k] - mu[k])
-                for j in range(m):
-                    w[o + idx[i, j], k] += weight[i, j] * step
-            step = alpha_v * delta[i]
-            for j in range(m):
-                v[o + idx[i, j]] += step * weight[i, j]
 
+@numba.njit(cache=True, nogil=True)
+def _sparse_step(theta, w, v, e_w, e_v, offset, updates, idx, weight, idx2, weight2, a, r,
+                 terminated, active, delta, bounds, gamma, trace_decay, alpha_theta, alpha_w,
+                 alpha_v, warmup, clamp):  # pragma: no cover
+    """:meth:`CopdacQ._update_sparse`'s loop, learner by learner (their rows are disjoint,
+    so this is numpy's order: every read before any write, then theta (clamped), w, v;
+    np.add.at's too where a state activates a feature twice).  Sums run in feature order:
+    numpy's einsum and pairwise np.sum orders differ in the last ulp, and so may this mu(s)
+    from :meth:`CopdacQ.mu`'s (numpy still: a compiled gather of 20 rows was 2.5x faster
+    than take + sum, short of 3x).  With ``trace_decay`` > 0 the critic's step runs along
+    its eligibility traces ``e_w``, ``e_v`` (every feature of the learner) instead of
+    phi(s) alone."""
+    n_features = len(theta) // len(offset)
+    d_a = theta.shape[1]
+    mu, w_phi = np.empty(d_a), np.empty(d_a)
+    for i in range(len(idx)):
+        o = offset[i]
+        _check_features(idx[i], idx2[i], n_features)
+        td = _td_error(theta, w, v, o, idx[i], weight[i], idx2[i], weight2[i], a[i], r[i],
+                       terminated[i], gamma, mu, w_phi)
+        delta[i] = td if active[i] else 0.0
+        updates[i] += active[i]
+        _actor_step(theta, o, idx[i], weight[i], w_phi,
+                    alpha_theta * (active[i] and updates[i] > warmup), bounds, clamp)
+        if trace_decay > 0.0:
+            if active[i]:
+                _trace_critic_step(w, v, e_w, e_v, o, n_features, idx[i], weight[i], a[i], mu,
+                                   gamma * trace_decay, alpha_w * delta[i], alpha_v * delta[i])
+        else:
+            _critic_step(w, v, o, idx[i], weight[i], a[i], mu, alpha_w * delta[i],
+                         alpha_v * delta[i])
+
+
+@numba.njit(cache=True, nogil=True)
+def _check_features(idx, idx2, n_features):  # pragma: no cover
+    """An active feature outside the basis would write another learner's weights."""
+    inside = True
+    for j in range(len(idx)):
+        inside &= 0 <= idx[j] < n_features
+    for j in range(len(idx2)):
+        inside &= 0 <= idx2[j] < n_features
+    if not inside:
+        raise IndexError("CopdacQ: an active feature outside the basis")
+
+
+@numba.njit(cache=True, nogil=True)
+def _td_error(theta, w, v, o, idx, weight, idx2, weight2, a, r, terminated, gamma, mu,
+              w_phi):  # pragma: no cover
+    """Eq. 2.11's delta = r + gamma V(s') - Q(s, a) of one learner, with
+    Q(s, a) = (a - mu(s))^T (phi(s)^T w) + V(s); fills ``mu`` and ``w_phi``."""
+    d_a, m, m2 = len(mu), len(idx), len(idx2)
+    for k in range(d_a):
+        mu[k] = weight[0] * theta[o + idx[0], k]
+        w_phi[k] = weight[0] * w[o + idx[0], k]  # w^T phi(s)
+        for j in range(1, m):
+            mu[k] += weight[j] * theta[o + idx[j], k]
+            w_phi[k] += weight[j] * w[o + idx[j], k]
+    q = (a[0] - mu[0]) * w_phi[0]
+    for k in range(1, d_a):
+        q += (a[k] - mu[k]) * w_phi[k]
+    v_s, v_s2 = weight[0] * v[o + idx[0]], weight2[0] * v[o + idx2[0]]
+    for j in range(1, m):
+        v_s += weight[j] * v[o + idx[j]]
+    for j in range(1, m2):
+        v_s2 += weight2[j] * v[o + idx2[j]]
+    q += v_s
+    bootstrap = 0.0 if terminated else v_s2  # no bootstrap at the end
+    return r + gamma * bootstrap - q
+
+
+@numba.njit(cache=True, nogil=True)
+def _actor_step(theta, o, idx, weight, w_phi, actor, bounds, clamp):  # pragma: no cover
+    """Eq. 2.13: theta += alpha_theta phi(s) phi(s)^T w (w before its update), clamped."""
+    for k in range(theta.shape[1]):
+        step = actor * w_phi[k]
+        for j in range(len(idx)):
+            theta[o + idx[j], k] += weight[j] * step
+        if clamp:  # np.clip's: NaN stays NaN
+            for j in range(len(idx)):
+                f = o + idx[j]
+                if theta[f, k] < bounds[0, k]:
+                    theta[f, k] = bounds[0, k]
+                elif theta[f, k] > bounds[1, k]:
+                    theta[f, k] = bounds[1, k]
+
+
+@numba.njit(cache=True, nogil=True)
+def _critic_step(w, v, o, idx, weight, a, mu, alpha_w_delta, alpha_v_delta):  # pragma: no cover
+    """Eq. 2.12 on phi(s): w += alpha_w delta phi(s) (a - mu(s)), v += alpha_v delta phi(s)."""
+    for k in range(w.shape[1]):
+        step = alpha_w_delta * (a[k] - mu[k])
+        for j in range(len(idx)):
+            w[o + idx[j], k] += weight[j] * step
+    for j in range(len(idx)):
+        v[o + idx[j]] += alpha_v_delta * weight[j]
+
+
+@numba.njit(cache=True, nogil=True)
+def _trace_critic_step(w, v, e_w, e_v, o, n_features, idx, weight, a, mu, decay, alpha_w_delta,
+                       alpha_v_delta):  # pragma: no cover
+    """Eq. 2.12 along accumulating traces (TD(lambda), Sutton & Barto 2018 §12.2):
+    e <- gamma lambda e + grad, then w += alpha_w delta e_w and v += alpha_v delta e_v over
+    every feature of the learner."""
+    d_a = w.shape[1]
+    for f in range(o, o + n_features):
+        e_v[f] *= decay
+        for k in range(d_a):
+            e_w[f, k] *= decay
+    for j in range(len(idx)):
+        f = o + idx[j]
+        e_v[f] += weight[j]
+        for k in range(d_a):
+            e_w[f, k] += weight[j] * (a[k] - mu[k])
+    for f in range(o, o + n_features):
+        v[f] += alpha_v_delta * e_v[f]
+        for k in range(d_a):
+            w[f, k] += alpha_w_delta * e_w[f, k]

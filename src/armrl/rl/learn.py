@@ -369,7 +369,7 @@ def _agent(env: ArmrlEnv, params: LearnParams, cfg: dict[str, Any]) -> CopdacQ:
     return CopdacQ(basis, params.learners, env.action_space.low, env.action_space.high,
                    gamma=cfg["gamma"], alpha_theta=cfg["alpha_theta"], alpha_w=cfg["alpha_w"],
                    alpha_v=cfg["alpha_v"], clamp_theta=cfg["clamp_theta"],
-                   actor_warmup=params.actor_warmup)
+                   actor_warmup=params.actor_warmup, trace_decay=cfg["trace_decay"])
 
 def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
                       rng: np.random.Generator, reward: RewardFn | None, start: str,
@@ -377,6 +377,7 @@ def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
     """One exploratory episode per learner with COPDAC-Q updates; returns steps taken.
     Only the ``alive`` learners learn (a stopped learner's copy steps, unused)."""
     s = batch.reset(start=start)
+    agent.start_episode()
     cells = agent.encode(s)
     active = alive.copy()
     steps = np.zeros(batch.n)
