@@ -9,7 +9,7 @@ from armrl.envs import make_env
 from armrl.errors import ParameterError
 from armrl.params import build_params
 from armrl.rl.basis import TabularBasis, TileBasis
-from armrl.rl.dpg import CopdacQ, DPGParams
+from armrl.rl.dpg import TRACE_FLOOR, CopdacQ, DPGParams
 
 GAMMA, LAM, A_W, A_V = 0.9, 0.5, 0.1, 0.2
 
@@ -72,8 +72,10 @@ def dense_reference(basis, steps, gamma, lam, a_w, a_v):
         phi, phi2 = basis.features(s[None])[0], basis.features(s2[None])[0]
         q = a * (phi @ w) + phi @ v  # mu = 0, the actor off: A(s, a) = a phi^T w
         delta = r + gamma * (0.0 if end else phi2 @ v) - q
-        e_v = gamma * lam * e_v + phi
-        e_w = gamma * lam * e_w + phi * a
+        e_v, e_w = gamma * lam * e_v, gamma * lam * e_w
+        cut = np.abs(e_v) < TRACE_FLOOR  # the compiled traces' floor
+        e_v[cut], e_w[cut] = 0.0, 0.0
+        e_v, e_w = e_v + phi, e_w + phi * a
         v = v + a_v / m * delta * e_v
         w = w + a_w / m * delta * e_w
     return w, v
@@ -87,7 +89,7 @@ def test_the_compiled_traces_equal_dense_td_lambda(seed, kind, lam):
     basis = (TabularBasis((0.0, 0.0), (1.0, 1.0), (3, 4)) if kind == "tabular" else
              TileBasis((0.0, 0.0), (1.0, 1.0), (3, 2), tilings=3))
     steps = [(rng.uniform(-0.2, 1.2, 2), rng.uniform(-1, 1), rng.normal(), rng.uniform(0, 1, 2),
-              bool(rng.random() < 0.2)) for _ in range(12)]
+              bool(rng.random() < 0.2)) for _ in range(40)]
     ag = CopdacQ(basis, 1, np.array([-1.0]), np.array([1.0]), gamma=0.95, alpha_theta=0.0,
                  alpha_w=0.3, alpha_v=0.4, trace_decay=lam)
     for s, a, r, s2, end in steps:

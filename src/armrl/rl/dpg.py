@@ -43,6 +43,10 @@ from armrl.errors import ParameterError
 from armrl.params import Choice, Interval
 from armrl.rl.basis import BASES, Basis, TabularBasis, linear_values
 
+TRACE_FLOOR = 1e-4
+"""An eligibility trace below this is cut to zero (a visit adds the feature's weight, 1 on
+the one-hot grid and tiles; at gamma lambda = 0.7 a trace falls below it 26 steps on)."""
+
 BASIS_DEFAULTS = {"basis": "tabular", "tilings": 8, "trace_decay": 0.0}
 """What a domain gets when its ``dpg_defaults`` names none: the thesis's one-hot grid and
 TD(0) critic.
@@ -161,14 +165,15 @@ class CopdacQ:
         self.trace_decay = trace_decay
         # eligibility traces (trace_decay > 0) run in the sparse kernel on every basis
         self._one_hot = isinstance(basis, TabularBasis) and trace_decay == 0.0
-        traced = n_learners * basis.n_features if trace_decay > 0.0 else 0
-        self._e_w, self._e_v = np.zeros((traced, d_a)), np.zeros(traced)
+        self._traces = _empty_traces(n_learners if trace_decay > 0.0 else 0,
+                                     basis.n_features, d_a)
         # theta's clamp on n_active features: mu(s), their sum, stays inside the bounds
         self._bounds = np.stack([self.low, self.high]) / basis.n_active
 
     def start_episode(self) -> None:
         """A new learning episode: the eligibility traces start at zero."""
-        self._e_w[:], self._e_v[:] = 0.0, 0.0
+        e_v, e_w, _, n_listed, position = self._traces
+        e_v[:], e_w[:], n_listed[:], position[:] = 0.0, 0.0, 0, -1
 
     def finite(self) -> np.ndarray:
         """(n_learners,) True where every weight of the learner (theta, w, v) is finite:
@@ -245,7 +250,7 @@ class CopdacQ:
         (idx, weight), (idx2, weight2) = cells, cells2
         m = idx.shape[1]
         delta = np.empty(len(idx))
-        _sparse_step(self._theta, self._w, self._v, self._e_w, self._e_v, self._offset,
+        _sparse_step(self._theta, self._w, self._v, self._traces, self._offset,
                      self.updates, idx, weight, idx2, weight2, np.asarray(a, dtype=np.float64),
                      np.asarray(r, dtype=np.float64), terminated, active, delta, self._bounds,
                      self.gamma, self.trace_decay, self.alpha_theta / m, self.alpha_w / m,
@@ -254,7 +259,7 @@ class CopdacQ:
 
 
 @numba.njit(cache=True, nogil=True)
-def _sparse_step(theta, w, v, e_w, e_v, offset, updates, idx, weight, idx2, weight2, a, r,
+def _sparse_step(theta, w, v, traces, offset, updates, idx, weight, idx2, weight2, a, r,
                  terminated, active, delta, bounds, gamma, trace_decay, alpha_theta, alpha_w,
                  alpha_v, warmup, clamp):  # pragma: no cover
     """:meth:`CopdacQ._update_sparse`'s loop, learner by learner (their rows are disjoint,
@@ -263,8 +268,7 @@ def _sparse_step(theta, w, v, e_w, e_v, offset, updates, idx, weight, idx2, weig
     numpy's einsum and pairwise np.sum orders differ in the last ulp, and so may this mu(s)
     from :meth:`CopdacQ.mu`'s (numpy still: a compiled gather of 20 rows was 2.5x faster
     than take + sum, short of 3x).  With ``trace_decay`` > 0 the critic's step runs along
-    its eligibility traces ``e_w``, ``e_v`` (every feature of the learner) instead of
-    phi(s) alone."""
+    its eligibility ``traces`` (:func:`_empty_traces`) instead of phi(s) alone."""
     n_features = len(theta) // len(offset)
     d_a = theta.shape[1]
     mu, w_phi = np.empty(d_a), np.empty(d_a)
@@ -279,7 +283,7 @@ def _sparse_step(theta, w, v, e_w, e_v, offset, updates, idx, weight, idx2, weig
                     alpha_theta * (active[i] and updates[i] > warmup), bounds, clamp)
         if trace_decay > 0.0:
             if active[i]:
-                _trace_critic_step(w, v, e_w, e_v, o, n_features, idx[i], weight[i], a[i], mu,
+                _trace_critic_step(w, v, traces, i, o, idx[i], weight[i], a[i], mu,
                                    gamma * trace_decay, alpha_w * delta[i], alpha_v * delta[i])
         else:
             _critic_step(w, v, o, idx[i], weight[i], a[i], mu, alpha_w * delta[i],
@@ -350,23 +354,52 @@ def _critic_step(w, v, o, idx, weight, a, mu, alpha_w_delta, alpha_v_delta):  # 
         v[o + idx[j]] += alpha_v_delta * weight[j]
 
 
+def _empty_traces(n_learners: int, n_features: int, d_a: int) -> tuple:
+    """Zero eligibility traces of ``n_learners``: ``e_v`` (L F,) and ``e_w`` (L F, d_a) by
+    flat (learner, feature) row; ``listed`` (L, F) the rows whose traces are non-zero, the
+    first ``n_listed`` (L,) of each learner's; ``position`` (L F,) each row's place there
+    (-1: not listed).  A learner's trace touches the few features of its recent states,
+    so a step visits those, not all F."""
+    rows = n_learners * n_features
+    return (np.zeros(rows), np.zeros((rows, d_a)), np.zeros((n_learners, n_features), np.int64),
+            np.zeros(n_learners, np.int64), np.full(rows, -1, np.int64))
+
+
 @numba.njit(cache=True, nogil=True)
-def _trace_critic_step(w, v, e_w, e_v, o, n_features, idx, weight, a, mu, decay, alpha_w_delta,
+def _trace_critic_step(w, v, traces, i, o, idx, weight, a, mu, decay, alpha_w_delta,
                        alpha_v_delta):  # pragma: no cover
-    """Eq. 2.12 along accumulating traces (TD(lambda), Sutton & Barto 2018 §12.2):
-    e <- gamma lambda e + grad, then w += alpha_w delta e_w and v += alpha_v delta e_v over
-    every feature of the learner."""
+    """Eq. 2.12 along accumulating traces (TD(lambda), Sutton & Barto 2018 §12.2) of
+    learner ``i`` (rows from ``o``): e <- gamma lambda e + grad, then w += alpha_w delta
+    e_w and v += alpha_v delta e_v.  A trace decayed below :data:`TRACE_FLOOR` is cut to
+    zero and unlisted."""
+    e_v, e_w, listed, n_listed, position = traces
     d_a = w.shape[1]
-    for f in range(o, o + n_features):
+    p = 0
+    while p < n_listed[i]:  # decay, unlisting the traces that fall below the floor
+        f = listed[i, p]
         e_v[f] *= decay
         for k in range(d_a):
             e_w[f, k] *= decay
+        if abs(e_v[f]) < TRACE_FLOOR:
+            e_v[f] = 0.0
+            for k in range(d_a):
+                e_w[f, k] = 0.0
+            last = n_listed[i] - 1  # the last listed row takes its place
+            listed[i, p], position[listed[i, last]] = listed[i, last], p
+            position[f] = -1
+            n_listed[i] = last
+        else:
+            p += 1
     for j in range(len(idx)):
         f = o + idx[j]
+        if position[f] < 0:
+            position[f], listed[i, n_listed[i]] = n_listed[i], f
+            n_listed[i] += 1
         e_v[f] += weight[j]
         for k in range(d_a):
             e_w[f, k] += weight[j] * (a[k] - mu[k])
-    for f in range(o, o + n_features):
+    for p in range(n_listed[i]):
+        f = listed[i, p]
         v[f] += alpha_v_delta * e_v[f]
         for k in range(d_a):
             w[f, k] += alpha_w_delta * e_w[f, k]
