@@ -99,11 +99,13 @@ class ArmEnv(ArmrlEnv):
     def dpg_defaults(self) -> dict[str, Any]:
         """Measured to learn (docs/design.md §8.3, docs/learner.md): the thesis's 0.001
         rates reach under 20% success; 8 tilings of 8 x 8 tiles reach -64 / 99% where
-        the thesis's 12 x 12 one-hot grid (``basis: tabular``) reaches -214 / 66%."""
+        the thesis's 12 x 12 one-hot grid (``basis: tabular``) reaches -214 / 66%, and the
+        critic's traces (``trace_decay`` 0.7) learn the first 100 cycles 26% faster."""
         return {"alpha_theta": 0.003, "alpha_w": 0.1, "alpha_v": 0.5, "sigma": 1.0,
                 "bins": (12, 12), "basis_low": (self.x_min, -self.xdot_max),
                 "basis_high": (self.x_max, self.xdot_max),
-                "basis": "tiles", "bases": {"tiles": {"bins": (8, 8), "tilings": 8}}}
+                "basis": "tiles",
+                "bases": {"tiles": {"bins": (8, 8), "tilings": 8, "trace_decay": 0.7}}}
 
     def dynamics(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
         """Eq. 3.1-3.4, then the state bounds (compiled: this is the learners' hot loop)."""
