@@ -94,7 +94,7 @@ def compare(run_dir: Path, source: str, target: str, params: dict) -> dict:
     policy = load_policy(run_dir / source / "source" / "policy_best.joblib")
     reuse = evaluate(env, policy.act, 200, np.random.default_rng(0)).summary()
     bias, _ = read_table(aug / "bias.parquet")
-    wall = [json.loads((d / "stage.json").read_text())["summary"]["wall_time_s"]
+    wall = [sum(json.loads((d / "timings.json").read_text())[k] for k in ("learn_s", "eval_s"))
             for d in (aug, plain)]
     return {"aug": curve_means(aug / "curve.parquet"),
             "plain": curve_means(plain / "curve.parquet"),

@@ -138,9 +138,10 @@ class PreprocessReport:
         return len(self.trials) + len(self.skipped)
 
     def as_dict(self) -> dict:
-        """A JSON-able summary (for stage records), with one row per task."""
+        """A JSON-able summary (for stage records), with one row per task (no path: a
+        record's bytes do not depend on where the run's folder is)."""
         steps = np.array([s.steps for s in self.trials])
-        return {"folder": str(self.folder), "trials_read": self.trials_read,
+        return {"trials_read": self.trials_read,
                 "trials_kept": len(self.trials),
                 "skipped": [{"file": s.file, "reason": s.reason} for s in self.skipped],
                 "transitions": int(steps.sum()),
@@ -150,12 +151,13 @@ class PreprocessReport:
 
     def render(self) -> str:
         """The summary table: per task, trials, steps, time to goal, peak velocity; skips."""
-        return render_report(self.as_dict())
+        return render_report(self.as_dict(), self.folder)
 
 
-def render_report(d: dict) -> str:
-    """:meth:`PreprocessReport.as_dict` as the summary table printed by ``armrl preprocess``."""
-    lines = [f"{d['folder']}: {d['trials_read']} trials read, {d['trials_kept']} kept, "
+def render_report(d: dict, folder: str | os.PathLike) -> str:
+    """:meth:`PreprocessReport.as_dict` of the raw log ``folder`` as the summary table
+    printed by ``armrl preprocess``."""
+    lines = [f"{folder}: {d['trials_read']} trials read, {d['trials_kept']} kept, "
              f"{len(d['skipped'])} skipped",
              f"{'resistance':>10} {'goal':>7} {'trials':>6} {'steps (min-max)':>17} "
              f"{'to goal s':>9} {'peak m/s':>8}"]

@@ -39,6 +39,13 @@ def path_sha256(path: str | os.PathLike) -> str:
     return digest.hexdigest()
 
 
+def file_ref(path: str | os.PathLike) -> dict[str, str]:
+    """How an output names a file it was made from: the file's name and content hash,
+    not its path, so the output's bytes do not depend on where the run's folder is
+    (docs/design.md, "Rerun identity")."""
+    return {"file": Path(path).name, "sha256": path_sha256(path)}
+
+
 def canonical_json(value: Any) -> str:
     """JSON with sorted keys and no whitespace: equal values give equal strings."""
     return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=True)

@@ -27,10 +27,12 @@ from armrl.irl.algorithms import IRL, Context, IRLParams
 
 @dataclass
 class IRLResult:
-    """A fitted reward, and what the fit report shows."""
+    """A fitted reward, what the fit report shows, and the fit's wall time (not in the
+    report, which is recorded: docs/design.md, "Rerun identity")."""
 
     reward: Any
     report: dict[str, Any] = field(default_factory=dict)
+    fit_time_s: float = 0.0
 
 
 def fit_irl(expert: Transitions, random: Transitions, env: ArmrlEnv, params: IRLParams,
@@ -70,10 +72,9 @@ def fit_irl(expert: Transitions, random: Transitions, env: ArmrlEnv, params: IRL
         "r_hat_range": [float(r_hat.min()), float(r_hat.max())],
         "reward_range": [float(fitted.min()), float(fitted.max())],
         "reward_fit_rmse": float(np.sqrt(np.mean((fitted - r_hat) ** 2))),
-        "fit_time_s": time.perf_counter() - t0,
         **_tree_sizes(score, reward, params),
     }
-    return IRLResult(reward=reward, report=report)
+    return IRLResult(reward=reward, report=report, fit_time_s=time.perf_counter() - t0)
 
 
 def _tree_sizes(score, reward, params: IRLParams) -> dict:

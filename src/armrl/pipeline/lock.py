@@ -9,6 +9,7 @@ import yaml
 
 from armrl.io.atomic import atomic_write_text
 from armrl.pipeline.graph import Graph
+from armrl.pipeline.store import record_input_path
 
 LOCK_SCHEMA = 1
 
@@ -26,7 +27,9 @@ def write_lock(graph: Graph, records: dict[str, dict | None]) -> Path:
             "seed": record["seed"],
             "params": record["params"],
             "task_params": record["env"]["params"],
-            "inputs": {k: {"path": _rel(v["path"], m.path.parent), "sha256": v["sha256"]}
+            "inputs": {k: {"path": _rel(str(record_input_path(graph.stage_dir(node_id),
+                                                                v["path"])), m.path.parent),
+                           "sha256": v["sha256"]}
                        for k, v in record["inputs"].items() if v["path"]},
             "outputs": {k: {"path": _rel(str(graph.stage_dir(node_id) / v["path"]),
                                          m.path.parent), "sha256": v["sha256"]}

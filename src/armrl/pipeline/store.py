@@ -2,7 +2,11 @@
 
 Every stage output lives in ``artifacts/<run>/<task>/<stage>/`` beside a
 ``stage.json`` record (parameters, input and output hashes, armrl version,
-seed, wall time, the stage's summary).  A stage runs into a temporary folder
+seed, the stage's summary) and a ``timings.json`` (wall times: the one file of
+a stage folder that differs between two runs, which nothing hashes or reads;
+docs/design.md, "Rerun identity").  Paths in the record are relative to the
+stage folder, so a record does not depend on where the artifacts folder is.
+A stage runs into a temporary folder
 that replaces the stage folder only once the stage has succeeded and its
 record is written, so a kill at any moment leaves the old complete folder,
 the new complete folder, or none.
@@ -12,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +29,7 @@ from armrl.params import build_params, params_dict
 from armrl.stages import STAGES, StageContext
 
 RECORD = "stage.json"
+TIMINGS = "timings.json"
 
 
 def derive_seed(seed: int, task: str, stage: str) -> int:
@@ -110,12 +116,23 @@ def execute(job: Job) -> dict:
             raise RuntimeError(f"stage kind {job.uses!r} did not write its output {missing[0]}")
         record = {
             "stage": job.node_id, "uses": job.uses, "key": job.key, **job.key_material,
-            "inputs": {k: {"path": job.inputs[k], "sha256": job.input_hashes[k]}
-                       for k in job.inputs},
+            "inputs": {k: {"path": _relative(job.inputs[k], stage_dir),
+                           "sha256": job.input_hashes[k]} for k in job.inputs},
             "outputs": {name: {"path": spec.outputs[name], "sha256": path_sha256(path)}
                         for name, path in outputs.items()},
-            "wall_time_s": round(time.perf_counter() - start, 6),
             "summary": summary,
         }
         (tmp / RECORD).write_text(json.dumps(record, indent=2, sort_keys=True) + "\n")
+        timings = {"wall_s": time.perf_counter() - start, **ctx.timings}
+        (tmp / TIMINGS).write_text(json.dumps(timings, indent=2, sort_keys=True) + "\n")
     return record
+
+
+def record_input_path(stage_dir: Path, path: str | None) -> Path | None:
+    """The input path a record holds, as a path (records name them relative to the stage
+    folder; older ones absolutely)."""
+    return None if path is None else stage_dir / path
+
+
+def _relative(path: str | None, stage_dir: Path) -> str | None:
+    return None if path is None else os.path.relpath(path, stage_dir)

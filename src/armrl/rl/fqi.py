@@ -129,13 +129,15 @@ def leaf_actions(tree: Tree, X: np.ndarray, actions: np.ndarray) -> np.ndarray:
 
 @dataclass
 class FQIResult:
-    """The last Q-model, both policies and the per-iteration log."""
+    """The last Q-model, both policies, the per-iteration log and the wall time (kept
+    apart from the log, which is an output: docs/design.md, "Rerun identity")."""
 
     model: Tree | Forest
     pi_tree: TreePolicy
     pi_linear: LinearPolicy
     log: dict[str, list] = field(default_factory=dict)
     settings: dict[str, Any] = field(default_factory=dict)
+    time_s: float = 0.0
 
 
 def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
@@ -149,29 +151,28 @@ def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
     not_end = ~samples.terminated  # truncation is not termination: it bootstraps
     bounds = np.column_stack([env.action_space.low, env.action_space.high])
     fit = _fitter(env, params, rng)
+    start = time.perf_counter()
     log = {k: [] for k in ("phase", "iteration", "nodes", "depth", "bellman_residual",
-                           "mean_q", "changed", "time_s")}
+                           "mean_q", "changed")}
     total = params.n_init + params.n_fqi + 1
     q_next = np.zeros(len(s))
     for k in range(params.n_init):  # Alg. 5.3: the sampling policy's Q, states only
-        t0 = time.perf_counter()
         y = r + gamma * np.where(not_end, q_next, 0.0)
         model = fit(s, y, with_actions=False)
         q_next = model.predict(s2)
-        _record(log, "init", k, model, y, model.predict(s), np.nan, t0)
+        _record(log, "init", k, model, y, model.predict(s), np.nan)
         if progress:
             progress(k + 1, total)
     sa = np.column_stack([s, a])
     greedy = None
     for k in range(params.n_fqi + 1):  # Alg. 5.4 (gamma restored, no terminal bootstrap)
-        t0 = time.perf_counter()
         y = r + gamma * np.where(not_end, q_next, 0.0)
         model = fit(sa, y, with_actions=True)
         q_next, new_greedy = max_and_argmax(model, s2, bounds)  # one walk for both
         changed = np.nan if greedy is None else changed_share(new_greedy, greedy, bounds)
         greedy = new_greedy
         residual_target = r + gamma * np.where(not_end, q_next, 0.0)
-        _record(log, "fqi", k, model, residual_target, model.predict(sa), changed, t0)
+        _record(log, "fqi", k, model, residual_target, model.predict(sa), changed)
         if progress:
             progress(params.n_init + k + 1, total)
         if k > 0 and changed <= params.tol_changed and \
@@ -185,7 +186,8 @@ def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
     theta = linearize_policy(basis, states, greedy_action(
         model, states, bounds, params.rule, np.random.default_rng(seed), leaf_action))
     return FQIResult(model, pi_tree, LinearPolicy(basis, theta), log,
-                     {"gamma": gamma, **basis_settings(basis), "iterations": len(log["phase"])})
+                     {"gamma": gamma, **basis_settings(basis), "iterations": len(log["phase"])},
+                     time_s=time.perf_counter() - start)
 
 
 def basis_settings(basis: Basis) -> dict[str, Any]:
@@ -221,7 +223,7 @@ def _fitter(env: ArmrlEnv, params: FQIParams, rng: np.random.Generator):
 
 
 def _record(log: dict, phase: str, k: int, model, target: np.ndarray, fitted: np.ndarray,
-            changed: float, t0: float) -> None:
+            changed: float) -> None:
     trees = model.trees if isinstance(model, Forest) else [model]
     log["phase"].append(phase)
     log["iteration"].append(k)
@@ -230,4 +232,3 @@ def _record(log: dict, phase: str, k: int, model, target: np.ndarray, fitted: np
     log["bellman_residual"].append(float(np.sqrt(np.mean((fitted - target) ** 2))))
     log["mean_q"].append(float(np.mean(fitted)))
     log["changed"].append(changed)
-    log["time_s"].append(time.perf_counter() - t0)

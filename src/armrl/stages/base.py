@@ -67,6 +67,9 @@ class StageContext:
     progress : called as ``progress(done, total)`` by long loops, if given.
     trusted_domain : ``domain`` was typed by the user (``--env``), so it may be a
         ``gym:<module>:<id>`` (docs/security.md); a manifest's may not.
+    timings : name -> seconds (or a rate) the stage measured: printed by its command and
+        kept in the stage folder's unhashed ``timings.json``, never in an output or the
+        summary, so that reruns give the same bytes (docs/design.md, "Rerun identity").
     """
 
     task: str | None
@@ -78,6 +81,7 @@ class StageContext:
     seed: int
     progress: Progress | None = None
     trusted_domain: bool = False
+    timings: dict[str, float] = field(default_factory=dict)
 
     def make_env(self) -> ArmrlEnv:
         """The task's environment."""

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import json
-
-import numpy as np
+from pathlib import Path
 
 from armrl.io.atomic import atomic_write_text
+from armrl.io.hashing import file_ref
 from armrl.io.tables import write_table
 from armrl.params import params_dict
 from armrl.rl.fqi import FQIParams, fitted_q_iteration
@@ -25,13 +25,14 @@ def run(ctx: StageContext) -> dict:
     r = rewards_for(samples, env, reward, str(paths[0]))
     result = fitted_q_iteration(samples, env, ctx.params, ctx.rng(), reward=r,
                                 progress=ctx.progress)
-    meta = {**params_dict(ctx.params), "samples": [str(p) for p in paths],
-            "reward": "true" if reward is None else str(reward)}
+    ctx.timings["fqi_s"] = result.time_s
+    meta = {**params_dict(ctx.params), "samples": [file_ref(p) for p in paths],
+            "reward": file_ref(reward) if isinstance(reward, Path) else reward or "true"}
     save_policy(ctx.outputs["pi_tree"], result.pi_tree, meta)
     save_policy(ctx.outputs["pi_linear"], result.pi_linear, meta)
     write_table(ctx.outputs["iterations"], result.log, meta=meta)
     summary = {"transitions": len(samples), "domain": env.name, "env_params": env.params,
-               **result.settings, "time_s": float(np.sum(result.log["time_s"])),
+               **result.settings,
                "last": {k: v[-1] for k, v in result.log.items()}}
     atomic_write_text(ctx.outputs["summary"], json.dumps(summary, indent=2) + "\n")
     return summary
@@ -40,7 +41,7 @@ def run(ctx: StageContext) -> dict:
 def _render(summary: dict, ctx: StageContext) -> str:
     last = summary["last"]
     return (f"{summary['iterations']} iterations on {summary['transitions']} transitions in "
-            f"{summary['time_s']:.1f} s; last Q-model {last['nodes']} nodes, depth "
+            f"{ctx.timings['fqi_s']:.1f} s; last Q-model {last['nodes']} nodes, depth "
             f"{last['depth']}, Bellman residual {last['bellman_residual']:.4g}; wrote "
             f"{ctx.outputs['summary'].parent}")
 

@@ -7,6 +7,7 @@ import json
 from armrl.envs import make_env
 from armrl.errors import InputDataError
 from armrl.io.atomic import atomic_write_text
+from armrl.io.hashing import file_ref
 from armrl.io.transitions import Transitions, read_transitions
 from armrl.irl import IRLParams, fit_irl
 from armrl.params import params_dict
@@ -21,10 +22,11 @@ def run(ctx: StageContext) -> dict:
     expert, random = read_transitions(expert_path), read_transitions(random_path)
     env = _env_of(expert, random, expert_path, random_path)
     result = fit_irl(expert, random, env, ctx.params, ctx.rng())
+    ctx.timings["fit_s"] = result.fit_time_s
     save_reward(ctx.outputs["reward"], result.reward,
                 {**params_dict(ctx.params), "report": result.report, "domain": env.name,
-                 "env_params": env.params, "expert": str(expert_path),
-                 "random": str(random_path)})
+                 "env_params": env.params, "expert": file_ref(expert_path),
+                 "random": file_ref(random_path)})
     if ctx.outputs.get("report"):
         atomic_write_text(ctx.outputs["report"], json.dumps(result.report, indent=2) + "\n")
     return result.report
@@ -53,7 +55,7 @@ def _render(report: dict, ctx: StageContext) -> str:
         f"(train {report['score_train_log_likelihood']:.4f})",
         f"  reward range [{report['reward_range'][0]:.4g}, {report['reward_range'][1]:.4g}], "
         f"fit RMSE {report['reward_fit_rmse']:.4g}" + (f"; {sizes}" if sizes else ""),
-        f"  wrote {ctx.outputs['reward']} ({report['fit_time_s']:.2f} s)"])
+        f"  wrote {ctx.outputs['reward']} ({ctx.timings['fit_s']:.2f} s)"])
 
 
 STAGE = StageSpec(

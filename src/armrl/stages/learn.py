@@ -50,9 +50,14 @@ def write_learn_outputs(env: ArmrlEnv, result: LearnResult, outputs: dict[str, P
             "best_return": champ["mean_return"], "best_success_rate": champ["success_rate"],
             "last_window": window,
             "last_mean_return": float(np.nanmean(result.mean_return[-window:])),
-            "last_success_rate": float(np.nanmean(result.success_rate[-window:])),
-            "learn_steps_per_s": float(np.nansum(result.learn_steps) / result.learn_time_s),
-            "wall_time_s": result.learn_time_s + result.eval_time_s}
+            "last_success_rate": float(np.nanmean(result.success_rate[-window:]))}
+
+
+def learn_timings(result: LearnResult) -> dict[str, float]:
+    """The learners' wall times and learning rate (``ctx.timings``, never the summary)."""
+    return {"learn_s": result.learn_time_s, "eval_s": result.eval_time_s,
+            "learn_steps_per_s": float(np.nansum(result.learn_steps)
+                                       / max(result.learn_time_s, 1e-9))}
 
 
 def _trajectories(env: ArmrlEnv, result: LearnResult, learner: int):
@@ -88,6 +93,7 @@ def run(ctx: StageContext) -> dict:
               if ctx.inputs.get("expert") else None)
     result = learn_with_transfer(env, ctx.params, ctx.rng(), reward=reward, bias=bias,
                                  library=library, expert=expert, progress=ctx.progress)
+    ctx.timings.update(learn_timings(result))
     return write_learn_outputs(env, result, ctx.outputs,
                                {"seed": ctx.seed, **params_dict(ctx.params)})
 
@@ -96,7 +102,8 @@ def _render(summary: dict, ctx: StageContext) -> str:
     return (f"last {summary['last_window']} cycles: mean return "
             f"{summary['last_mean_return']:.1f}, success {summary['last_success_rate']:.0%}; "
             f"best {summary['best_return']:.1f} (learner {summary['best_learner']}, cycle "
-            f"{summary['best_cycle']}); {summary['learn_steps_per_s']:,.0f} learning steps/s; "
+            f"{summary['best_cycle']}); {ctx.timings['learn_steps_per_s']:,.0f} learning "
+            "steps/s; "
             f"wrote {ctx.outputs['curve'].parent}")
 
 

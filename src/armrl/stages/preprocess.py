@@ -125,7 +125,7 @@ def _task_trials(tr: Transitions, ctx: StageContext) -> Transitions:
 
 def _render(summary: dict, ctx: StageContext) -> str:
     out = ctx.outputs["transitions"]
-    return render_report(summary) + "\n" + (
+    return render_report(summary, ctx.inputs["raw"]) + "\n" + (
         f"wrote {out}" if summary["files_written"] == 1 and not ctx.params.split_by
         else f"wrote {summary['files_written']} file{'s' * (summary['files_written'] > 1)} "
         f"to {out}")

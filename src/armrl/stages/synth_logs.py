@@ -104,8 +104,9 @@ class SynthLogsSummary:
     peak_speed: np.ndarray
 
     def as_dict(self) -> dict:
-        """A JSON-able summary (for stage records)."""
-        return {"folder": str(self.folder), "trials": len(self.entries),
+        """A JSON-able summary (for stage records; no path: a record's bytes do not depend
+        on where the run's folder is)."""
+        return {"trials": len(self.entries),
                 "samples": int(self.samples.sum()),
                 "median_button_time_s": float(np.median(self.button_times)),
                 "corrected_trials": int((self.corrections > 0).sum()),
@@ -114,12 +115,13 @@ class SynthLogsSummary:
 
     def render(self) -> str:
         """A few lines for the terminal."""
-        return render_summary(self.as_dict())
+        return render_summary(self.as_dict(), self.folder)
 
 
-def render_summary(d: dict) -> str:
-    """:meth:`SynthLogsSummary.as_dict` as a few lines for the terminal."""
-    return (f"wrote {d['trials']} synthetic trials ({d['samples']} samples) to {d['folder']}\n"
+def render_summary(d: dict, folder: str | os.PathLike) -> str:
+    """:meth:`SynthLogsSummary.as_dict` of the log ``folder`` as a few lines for the
+    terminal."""
+    return (f"wrote {d['trials']} synthetic trials ({d['samples']} samples) to {folder}\n"
             f"button press after {d['median_button_time_s']:.2f} s (median); "
             f"{d['corrected_trials']} trials with a corrective sub-movement; "
             f"max |f| {d['max_force_n']:.2f} N, max |xdot| {d['max_speed_m_s']:.2f} m/s")
@@ -227,7 +229,7 @@ STAGE = StageSpec(
     outputs={"raw": "raw"},
     command=Command(
         "synth-logs", output="raw", output_kind="folder", fixed={"collection": "all"},
-        render=lambda summary, ctx: render_summary(summary),
+        render=lambda summary, ctx: render_summary(summary, ctx.outputs["raw"]),
         output_help="Raw log folder to write (replaced whole; refused if it holds other data).",
         examples="""\
   armrl synth-logs -o raw/                       # the thesis's 5 goals x 5 resistances x 10

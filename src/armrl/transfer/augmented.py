@@ -41,7 +41,6 @@ reward list then only decides whether to bias.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 
 import numpy as np
@@ -76,8 +75,7 @@ BIAS_COLUMNS: dict[str, type] = {
     "reward_model": str, "transition_score": float, "reward_score": float,
     "transition_margin": float, "reward_margin": float, "source": str,
     "demonstration_score": float, "demonstration_margin": float, "ends_score": float,
-    "ends_margin": float, "admissible": np.int64, "biasing": bool, "lambda": float,
-    "fqi_time_s": float}
+    "ends_margin": float, "admissible": np.int64, "biasing": bool, "lambda": float}
 EVIDENCE = ("demonstrations", "all", "models")
 NO_EVIDENCE = (float("nan"), float("nan"))
 
@@ -217,7 +215,6 @@ class Augmentation(Hook):
         vouched = ({n for n in admissible if n in self.demo_evidence or n in ends}
                    if self.vouching else ())
         found = match(self.library, batch, admissible, vouched)  # step 8 (Alg. 6.3 1-2)
-        t0 = time.perf_counter()
         theta_m = self._solve(found) if found.transition is not None else None  # 9-10
         if found.key != self.current[i]:  # a new match restarts lambda (§6.2.4)
             critic = self._critic(found) if theta_m is not None else None
@@ -238,7 +235,7 @@ class Augmentation(Hook):
                "ends_margin": ends.get(source, NO_EVIDENCE)[1],
                "admissible": -1 if admissible is None else len(admissible),
                "biasing": theta_m is not None,
-               "lambda": lam, "fqi_time_s": time.perf_counter() - t0}
+               "lambda": lam}
         for key in BIAS_COLUMNS:
             self.log[key].append(row[key])
 
