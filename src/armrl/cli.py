@@ -26,7 +26,7 @@ import click
 from armrl import __version__
 from armrl.errors import ArmrlError, ArmrlWarning, os_error_message
 from armrl.params import FieldSpec, field_specs
-from armrl.stages import STAGES, StageSpec, command_context
+from armrl.stages import STAGES, StageSpec, command_context, run_command
 
 
 class Output:
@@ -133,7 +133,7 @@ def stage_command(spec: StageSpec) -> click.Command:
             output=kw.get("output"), env=kw.get("env"), env_params=kw.get("param", ()),
             seed=kw.get("seed", 0),
             progress=lambda done, total: out.progress(spec.name, done, total))
-        summary = spec.run(ctx)
+        summary = run_command(spec, ctx)
         out.result(json.dumps(summary, sort_keys=True) if kw["as_json"]
                    else cmd.render(summary, ctx))
 
@@ -210,14 +210,18 @@ Examples:
               show_default=True, help="Parallel backend.")
 @click.option("--scheduler", default=None, metavar="ADDRESS",
               help="Dask scheduler address (with --backend dask; default a local cluster).")
+@click.option("--wait", is_flag=True,
+              help="If another armrl run holds this run's folder, wait for it (default: "
+                   "refuse, exit code 3).")
 @_common
-def run(manifest, dry_run, force, only, jobs, backend, scheduler, verbose, quiet):
+def run(manifest, dry_run, force, only, jobs, backend, scheduler, wait, verbose, quiet):
     """Run a manifest's task sequence, re-running only what changed."""
     from armrl.pipeline import run as run_manifest
 
     out = Output(verbose, quiet)
     report = run_manifest(manifest, force=force, only=only, dry_run=dry_run, jobs=jobs,
-                          backend=backend, scheduler=scheduler, progress=out.progress)
+                          backend=backend, scheduler=scheduler, progress=out.progress,
+                          wait=wait)
     for channel, text in report.lines(dry_run):
         getattr(out, channel)(text)
     sys.exit(report.exit_code)

@@ -32,6 +32,13 @@ class ManifestError(ArmrlError):
     """A manifest is malformed: unknown key, wrong type, missing input, cycle, bad path."""
 
 
+class BusyError(ArmrlError):
+    """Another armrl process holds the lock of what the command would write (a manifest's
+    run, a model library); exit code 3, so that scripts can tell it from bad input."""
+
+    exit_code = 3
+
+
 _OS_ERRORS = {
     errno.EACCES: "permission denied",
     errno.EPERM: "operation not permitted",

@@ -12,6 +12,7 @@ from pathlib import Path
 from armrl.errors import InputDataError
 
 TMP_MARK = ".armrl-tmp-"
+OLD_MARK = ".armrl-old-"  # the folder a swap moved aside: ``<parent>/.armrl-old-<name>``
 _UMASK = os.umask(0o022)
 os.umask(_UMASK)
 
@@ -59,15 +60,19 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
 def atomic_dir(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a fresh temporary folder; on success it replaces the folder ``path``.
 
-    The old folder (if any) is moved aside, the new one renamed into place,
-    then the old one deleted.  A kill at any moment leaves either the old
-    folder, the new folder, or no folder at ``path`` (never a mix), plus
-    leftovers marked ``.armrl-tmp-`` that :func:`remove_leftovers` deletes.
+    The old folder (if any) is renamed to ``.armrl-old-<name>`` beside it, the new one
+    renamed into place, then the old one deleted.  A kill at any moment leaves the old
+    folder or the new one at ``path``, or the old one under its ``.armrl-old-`` name
+    (a kill between the two renames), which :func:`recover_swap` renames back; and
+    temporary leftovers marked ``.armrl-tmp-`` that :func:`remove_leftovers` deletes.
+    Two processes must not swap one path at once (callers that may race hold a lock:
+    :mod:`armrl.io.lockfile`).
     """
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise InputDataError(f"{path}: is a file; give the name of a folder to write")
     path.parent.mkdir(parents=True, exist_ok=True)
+    recover_swap(path)
     tmp = Path(tempfile.mkdtemp(prefix=TMP_MARK + path.name + ".", dir=path.parent))
     try:
         yield tmp
@@ -76,13 +81,43 @@ def atomic_dir(path: str | os.PathLike) -> Iterator[Path]:
         _name_target(exc, tmp, path)
         raise
     os.chmod(tmp, 0o777 & ~_UMASK)
-    old = None
+    _fsync_dir(tmp)
+    old = path.parent / (OLD_MARK + path.name)
     if path.exists():
-        old = Path(tempfile.mkdtemp(prefix=TMP_MARK + path.name + ".old.", dir=path.parent))
-        os.replace(path, old / path.name)
+        os.replace(path, old)
     os.replace(tmp, path)
-    if old is not None:
+    _fsync_dir(path.parent)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def swap_interrupted(path: str | os.PathLike) -> bool:
+    """A kill interrupted a swap of ``path`` (its ``.armrl-old-`` folder is there)."""
+    path = Path(path)
+    return (path.parent / (OLD_MARK + path.name)).is_dir()
+
+
+def recover_swap(path: str | os.PathLike) -> bool:
+    """Finish a folder swap of :func:`atomic_dir` that a kill interrupted: the old folder
+    back at ``path`` if the new one never arrived, else the old one deleted.  Returns
+    whether there was anything to recover."""
+    path = Path(path)
+    old = path.parent / (OLD_MARK + path.name)
+    if not swap_interrupted(path):
+        return False
+    if path.exists():
         shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(old, path)
+    return True
+
+
+def _fsync_dir(folder: Path) -> None:
+    """Make a folder's entries (a rename) durable."""
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def _name_target(exc: BaseException, tmp: Path, path: Path) -> None:
@@ -118,14 +153,38 @@ def check_writable(path: str | os.PathLike) -> None:
                              "choose another output path or fix the permissions")
 
 
-def remove_leftovers(folder: str | os.PathLike) -> int:
-    """Delete temporary files and folders left in ``folder`` by an interrupted write."""
+def check_replaceable(folder: str | os.PathLike, marker: str, what: str) -> None:
+    """Refuse to replace a folder that armrl did not write: a folder is replaced whole
+    only if it is absent, empty, or holds ``marker``, the file the writer of its kind
+    leaves in it (docs/security.md, "What armrl replaces").
+
+    Raises
+    ------
+    InputDataError
+        ``folder`` is not a folder, or holds files but no ``marker``.
+    """
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise InputDataError(f"{folder}: is not a folder; give the name of a folder to write")
+    if folder.is_dir() and not (folder / marker).is_file() and any(folder.iterdir()):
+        raise InputDataError(f"{folder}: exists and is not {what} (no {marker}); choose a new "
+                             "folder (armrl replaces its output folder whole)")
+
+
+def remove_leftovers(folder: str | os.PathLike, of: str | None = None) -> int:
+    """Delete temporary files and folders left in ``folder`` by an interrupted write, and
+    recover its interrupted folder swaps (:func:`recover_swap`); with ``of``, only those
+    of the entry of that name.  Only a writer that excludes every other (a lock) may call
+    it, since another writer's temporary files look the same."""
     folder = Path(folder)
     if not folder.is_dir():
         return 0
     count = 0
-    for entry in folder.iterdir():
-        if entry.name.startswith(TMP_MARK):
+    for entry in list(folder.iterdir()):
+        name = entry.name
+        if name.startswith(OLD_MARK) and of in (None, name[len(OLD_MARK):]):
+            count += recover_swap(folder / name[len(OLD_MARK):])
+        elif name.startswith(TMP_MARK) and (of is None or name.startswith(f"{TMP_MARK}{of}.")):
             if entry.is_dir():
                 shutil.rmtree(entry, ignore_errors=True)
             else:

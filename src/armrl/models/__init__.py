@@ -7,6 +7,7 @@ from armrl.models.library import (
                                   NewModel,
                                   add_models,
                                   create_library,
+                                  library_lock,
                                   open_library,
                                   open_or_create,
 )
@@ -23,4 +24,4 @@ from armrl.models.model import ModelParams, TaskModel, fit_model
 __all__ = ["DemonstrationModel", "Entry", "Library", "Match", "MatchingMatrix", "ModelParams",
            "NewModel", "TaskModel", "add_models", "admissible_sources", "create_library",
            "demonstration_evidence", "end_states", "fit_demonstration_model", "fit_model",
-           "match", "matching_matrix", "open_library", "open_or_create"]
+           "library_lock", "match", "matching_matrix", "open_library", "open_or_create"]

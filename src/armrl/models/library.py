@@ -15,15 +15,19 @@ A policy is opaque here: the library saves what its ``to_data()`` gives as a
 :mod:`armrl.transfer` loads it as a policy.
 
 Every update writes a whole new folder beside the old one and swaps it in
-(:func:`armrl.io.atomic.atomic_dir`), so a crash mid-add leaves the old
-library intact.
+(:func:`armrl.io.atomic.atomic_dir`), holding the library's lock
+(:func:`library_lock`): concurrent updates wait for each other, and a kill at any
+moment leaves the old library or the new one, which the next command that
+opens it finds (an interrupted swap is recovered at open, under the lock).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
@@ -33,7 +37,8 @@ import numpy as np
 from armrl import __version__
 from armrl.errors import ArtifactError, InputDataError, ParameterError
 from armrl.io.artifacts import load_artifact, save_artifact
-from armrl.io.atomic import atomic_dir, atomic_write_text
+from armrl.io.atomic import atomic_dir, atomic_write_text, remove_leftovers, swap_interrupted
+from armrl.io.lockfile import hold_lock, lock_beside
 from armrl.io.names import SAFE_NAME_RULE, is_safe_name
 from armrl.io.transitions import Transitions, read_transitions, write_transitions
 from armrl.models.demonstration import DemonstrationModel
@@ -112,10 +117,24 @@ def create_library(folder: str | os.PathLike, max_size: int = 10,
                    {k: [] for k in KINDS})
 
 
+@contextlib.contextmanager
+def library_lock(folder: str | os.PathLike) -> Iterator[None]:
+    """Hold a library's lock (waiting for another holder), what a killed writer left
+    recovered (its swap) or deleted (its temporary folder): what reads a library to write
+    it anew runs inside (not reentrant)."""
+    folder = Path(folder)
+    with hold_lock(lock_beside(folder), f"{folder}: model library", wait=True):
+        remove_leftovers(folder.parent, of=folder.name)
+        yield
+
+
 def open_library(folder: str | os.PathLike) -> Library:
     """Read a library's index; InputDataError naming the field if it is corrupt."""
     folder = Path(folder)
     path = folder / INDEX
+    if not path.is_file() and swap_interrupted(folder):
+        with library_lock(folder):  # a kill mid-swap, or a swap under way: wait for its writer
+            pass
     try:
         doc = json.loads(path.read_text())
     except FileNotFoundError:

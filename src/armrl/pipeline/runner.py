@@ -19,6 +19,7 @@ from pathlib import Path
 
 from armrl.errors import ParameterError
 from armrl.io.atomic import remove_leftovers
+from armrl.io.lockfile import hold_lock, lock_beside
 from armrl.pipeline.graph import Graph, build_graph
 from armrl.pipeline.lock import write_lock
 from armrl.pipeline.manifest import load_manifest
@@ -88,7 +89,7 @@ def status_lines(rows: list[NodeStatus]) -> list[str]:
 def run(manifest_path: str | os.PathLike, *, force: bool = False,
         only: Iterable[str] | None = None, dry_run: bool = False, jobs: int = 1,
         backend: str = "loky", scheduler: str | None = None,
-        progress: Progress | None = None) -> RunReport:
+        progress: Progress | None = None, wait: bool = False) -> RunReport:
     """Run every stale stage of a manifest (or only those named), in dependency order.
 
     Parameters
@@ -111,10 +112,18 @@ def run(manifest_path: str | os.PathLike, *, force: bool = False,
     progress : callable, optional
         Called as ``progress(node_id, finished, total)`` when a node is
         skipped or finishes.
+    wait : bool
+        If another process is running into the same run folder, wait for it
+        to finish instead of refusing.
 
     Returns
     -------
     RunReport
+
+    Raises
+    ------
+    BusyError
+        Another process holds the run folder's lock (and ``wait`` is false).
 
     Notes
     -----
@@ -130,10 +139,12 @@ def run(manifest_path: str | os.PathLike, *, force: bool = False,
     selected = select(graph, only)
     if dry_run:
         return _dry_run(plan(graph, _records(graph), selected=selected, force=force))
-    _clean_leftovers(graph)
-    workers = Workers(jobs, backend, scheduler,
-                      os.environ.get("ARMRL_DASK_TIMEOUT", DEFAULT_DASK_TIMEOUT))
-    return _execute(graph, selected, force, workers, progress)
+    with hold_lock(lock_beside(graph.manifest.run_dir), f"{graph.manifest.path}: run "
+                   f"{graph.manifest.run!r}", wait=wait, hint=", or pass --wait"):
+        _clean_leftovers(graph)  # (another run's temporary folders are not leftovers)
+        workers = Workers(jobs, backend, scheduler,
+                          os.environ.get("ARMRL_DASK_TIMEOUT", DEFAULT_DASK_TIMEOUT))
+        return _execute(graph, selected, force, workers, progress)
 
 
 def status(manifest_path: str | os.PathLike) -> list[NodeStatus]:

@@ -1,7 +1,14 @@
 """The stage registry: name -> StageSpec.  A new stage is one module plus one line here."""
 
 from armrl.stages import evaluate, expert, fqi, irl, learn, models, preprocess, sample, synth_logs
-from armrl.stages.base import Command, InputSpec, StageContext, StageSpec, command_context
+from armrl.stages.base import (
+    Command,
+    InputSpec,
+    StageContext,
+    StageSpec,
+    command_context,
+    run_command,
+)
 
 STAGES: dict[str, StageSpec] = {
     "synth_logs": synth_logs.STAGE,
@@ -16,4 +23,5 @@ STAGES: dict[str, StageSpec] = {
     "match": models.MATCH_STAGE,
 }
 
-__all__ = ["STAGES", "Command", "InputSpec", "StageContext", "StageSpec", "command_context"]
+__all__ = ["STAGES", "Command", "InputSpec", "StageContext", "StageSpec", "command_context",
+           "run_command"]

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -22,10 +22,13 @@ import numpy as np
 from armrl.envs import make_env, parse_param_strings
 from armrl.envs.core import ArmrlEnv
 from armrl.errors import ParameterError
-from armrl.io.atomic import check_writable
+from armrl.io.atomic import atomic_dir, atomic_write_text, check_replaceable, check_writable
 from armrl.params import build_params
 
 InputValue = Path | tuple[Path, ...] | str | None
+OUTPUT_MARK = ".armrl-output.json"
+"""Left in a command's folder of outputs (``learn -o DIR``): armrl wrote it and may
+replace it (:func:`armrl.io.atomic.check_replaceable`)."""
 Progress = Callable[[int, int], None]  # (done, total)
 
 
@@ -200,6 +203,7 @@ def command_context(spec: StageSpec, values: Mapping[str, Any],
         bound[cmd.argument] = folder if folder.exists() else None
         outputs[cmd.output] = folder
     elif output is not None and cmd.output == "*":
+        check_replaceable(output, OUTPUT_MARK, f"an 'armrl {cmd.name}' output folder")
         outputs = {name: Path(output) / rel for name, rel in spec.outputs.items()}
     elif output is not None:
         outputs[cmd.output] = Path(output)
@@ -210,6 +214,26 @@ def command_context(spec: StageSpec, values: Mapping[str, Any],
     return StageContext(task=None, domain=env, env_params=env_kwargs, params=params,
                         inputs=bound, outputs=outputs, seed=seed, progress=progress,
                         trusted_domain=True)
+
+
+def run_command(spec: StageSpec, ctx: StageContext) -> dict:
+    """Run a stage for its command; returns its summary.
+
+    A folder of every output (:attr:`Command.output` ``"*"``) is written whole, as a
+    manifest's stage folder is: into a temporary sibling that replaces the folder once
+    the stage succeeded (with the marker :data:`OUTPUT_MARK` that lets a later run
+    replace it), so a failure part-way (a full disk) leaves the old folder, never one
+    mixing two runs' files.  ``ctx`` keeps the paths the user named (for the message).
+    """
+    if spec.command.output != "*" or not any(ctx.outputs.values()):
+        return spec.run(ctx)
+    folder = next(p for p in ctx.outputs.values() if p is not None).parent
+    with atomic_dir(folder) as tmp:
+        summary = spec.run(replace(ctx, outputs={name: tmp / path.name
+                                                 for name, path in ctx.outputs.items()}))
+        atomic_write_text(tmp / OUTPUT_MARK, json.dumps(
+            {"written_by": f"armrl {spec.command.name}"}) + "\n")
+    return summary
 
 
 def _input(spec: InputSpec, value: str | Iterable[str] | None) -> InputValue:

@@ -24,6 +24,7 @@ from armrl.models import (
     end_states,
     fit_demonstration_model,
     fit_model,
+    library_lock,
     match,
     matching_matrix,
     open_library,
@@ -87,18 +88,21 @@ def add_to_library(lib_dir: str | os.PathLike, batch: Transitions, params: Model
                    out: str | os.PathLike | None = None, source: dict | None = None,
                    demos: Transitions | None = None) -> tuple[Library, list[str]]:
     """Fit the models of one task and add them (Alg. 6.4); returns the library and notes.
-    With the task's ``demos``, its demonstration model too (docs/design.md §10.8)."""
-    lib = open_or_create(lib_dir, params.max_size, params.fixed_reward)
-    kinds = ["transition", "reward"] if params.kind == "both" else [params.kind]
-    if lib.fixed_reward:
-        kinds = [k for k in kinds if k == "transition"]
-    new = [NewModel(name, fit_model(batch, kind, params, rng), batch,
-                    policy=policy if kind == "transition" else None, source=source or {})
-           for kind in kinds]
-    if demos is not None:
-        model = fit_demonstration_model(demos, params.end_floor, params.end_radius)
-        new.append(NewModel(name, model, demos, source=source or {}))
-    return add_models(lib, new, out)
+    With the task's ``demos``, its demonstration model too (docs/design.md §10.8).
+    Holds the lock of the library written, so concurrent adds to one library wait for
+    each other (each adds to what the one before wrote)."""
+    with library_lock(out or lib_dir):
+        lib = open_or_create(lib_dir, params.max_size, params.fixed_reward)
+        kinds = ["transition", "reward"] if params.kind == "both" else [params.kind]
+        if lib.fixed_reward:
+            kinds = [k for k in kinds if k == "transition"]
+        new = [NewModel(name, fit_model(batch, kind, params, rng), batch,
+                        policy=policy if kind == "transition" else None, source=source or {})
+               for kind in kinds]
+        if demos is not None:
+            model = fit_demonstration_model(demos, params.end_floor, params.end_radius)
+            new.append(NewModel(name, model, demos, source=source or {}))
+        return add_models(lib, new, out)
 
 
 def describe_library(lib_dir: str) -> str:

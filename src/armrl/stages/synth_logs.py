@@ -23,10 +23,10 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from armrl import __version__
-from armrl.errors import InputDataError, ParameterError
+from armrl.errors import ParameterError
 from armrl.haptics.kinematics import PhantomGeometry
 from armrl.haptics.subject import PEN_MASS, SubjectModel, draw_person, simulate_trial
-from armrl.io.atomic import atomic_dir, atomic_write_text
+from armrl.io.atomic import atomic_dir, atomic_write_text, check_replaceable
 from armrl.io.rawlogs import TrialData, TrialEntry, write_index, write_trial
 from armrl.params import Choice, Interval, Items, validate_fields
 from armrl.stages.base import Command, StageContext, StageSpec
@@ -141,7 +141,7 @@ def synth_logs(out_dir: str | os.PathLike, params: SynthLogsParams = SynthLogsPa
     -------
     SynthLogsSummary
     """
-    _refuse_foreign(Path(out_dir))
+    check_replaceable(out_dir, LABEL_NAME, "a synth-logs folder")
     geometry = PhantomGeometry(params.l1, params.l2)
     entries, stats = [], []
     with atomic_dir(out_dir) as tmp:
@@ -190,14 +190,6 @@ def _write(folder: Path, trial, params: SynthLogsParams, entry: TrialEntry) -> T
 def _write_truth(path: Path, truth: dict[str, np.ndarray]) -> None:
     table = pa.table({name: pa.array(values, pa.float64()) for name, values in truth.items()})
     pq.write_table(table, path)
-
-
-def _refuse_foreign(out: Path) -> None:
-    """synth-logs replaces its output folder whole: never one that holds other data."""
-    if out.is_file() or (out.is_dir() and any(out.iterdir())
-                         and not (out / LABEL_NAME).is_file()):
-        raise InputDataError(f"{out}: exists and is not a synth-logs folder; choose a new "
-                             "folder (synth-logs replaces its output folder whole)")
 
 
 def _micro(value: float) -> int:
