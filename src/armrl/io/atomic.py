@@ -140,9 +140,13 @@ def check_writable(path: str | os.PathLike) -> None:
     Raises
     ------
     InputDataError
-        An ancestor of ``path`` is a file, or the folder is not writable.
+        ``path`` is a special file (``/dev/full``, a FIFO), an ancestor of ``path`` is a
+        file, or the folder is not writable.
     """
     path = Path(path)
+    if path.exists() and not (path.is_file() or path.is_dir()):
+        raise InputDataError(f"{path}: is a special file (a device, FIFO or socket), not one "
+                             "armrl replaces; choose another output path")
     folder = path.parent
     while not folder.exists() and folder != folder.parent:
         folder = folder.parent

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from armrl import __version__
-from armrl.io.atomic import atomic_dir
+from armrl.io.atomic import atomic_dir, check_replaceable
 from armrl.io.hashing import path_sha256, value_sha256
 from armrl.params import build_params, params_dict
 from armrl.stages import STAGES, StageContext
@@ -102,6 +102,7 @@ def execute(job: Job) -> dict:
     """
     spec = STAGES[job.uses]
     stage_dir = Path(job.stage_dir)
+    check_replaceable(stage_dir, RECORD, "a stage folder armrl wrote")  # a user's folder
     start = time.perf_counter()
     with atomic_dir(stage_dir) as tmp:
         outputs = {name: tmp / rel for name, rel in spec.outputs.items()}

@@ -12,6 +12,7 @@ in ``armrl.stages.STAGES``.
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -21,7 +22,7 @@ import numpy as np
 
 from armrl.envs import make_env, parse_param_strings
 from armrl.envs.core import ArmrlEnv
-from armrl.errors import ParameterError
+from armrl.errors import InputDataError, ParameterError
 from armrl.io.atomic import atomic_dir, atomic_write_text, check_replaceable, check_writable
 from armrl.params import build_params
 
@@ -197,6 +198,8 @@ def command_context(spec: StageSpec, values: Mapping[str, Any],
         raise ParameterError(str(exc).replace(f"parameter '{name}'",
                                               f"option {cmd.option(name)[0]}")) from None
     bound = {name: _input(spec.inputs[name], value) for name, value in inputs.items()}
+    if output is not None and not cmd.in_place:
+        _refuse_input_as_output(cmd, bound, Path(output))
     outputs: dict[str, Path | None] = dict.fromkeys(spec.outputs)
     if cmd.in_place:
         folder = Path(bound[cmd.argument])
@@ -234,6 +237,25 @@ def run_command(spec: StageSpec, ctx: StageContext) -> dict:
         atomic_write_text(tmp / OUTPUT_MARK, json.dumps(
             {"written_by": f"armrl {spec.command.name}"}) + "\n")
     return summary
+
+
+def _refuse_input_as_output(cmd: Command, bound: Mapping[str, InputValue], output: Path
+                             ) -> None:
+    """``-o`` must not be an input of the command, nor a folder holding one (it would be
+    replaced before, or while, being read): ``irl --expert d.parquet -o d.parquet``."""
+    for name, value in bound.items():
+        for path in value if isinstance(value, tuple) else (value,):
+            if isinstance(path, Path) and _same_or_inside(path, output):
+                option = name.upper() if name == cmd.argument else cmd.option(name)[0]
+                raise InputDataError(f"{output}: is (or holds) {path}, the input {option} of "
+                                     "this command; write the output elsewhere")
+
+
+def _same_or_inside(path: Path, folder: Path) -> bool:
+    """``path`` is ``folder`` (also through a link) or lies inside it."""
+    if path.exists() and folder.exists() and os.path.samefile(path, folder):
+        return True
+    return folder.resolve() in path.resolve().parents
 
 
 def _input(spec: InputSpec, value: str | Iterable[str] | None) -> InputValue:

@@ -4,6 +4,7 @@ docs/design.md §4.2)."""
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
@@ -17,9 +18,9 @@ from armrl.haptics.demonstrations import (
     render_report,
     take_rows,
 )
-from armrl.io.atomic import atomic_dir
+from armrl.io.atomic import atomic_dir, atomic_write_text, check_replaceable
 from armrl.io.transitions import Transitions, write_transitions
-from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
+from armrl.stages.base import OUTPUT_MARK, Command, InputSpec, StageContext, StageSpec
 
 
 def split_transitions(tr: Transitions, by: tuple[str, ...]) -> dict[str, Transitions]:
@@ -76,10 +77,18 @@ def write_demonstrations(tr: Transitions, out: str | os.PathLike,
         write_transitions(out, tr)
         return [out]
     groups = split_transitions(tr, split_by)
+    check_split_folder(out)
     with atomic_dir(out) as tmp:
         for name, group in groups.items():
             write_transitions(tmp / f"{name}.parquet", group)
+        atomic_write_text(tmp / OUTPUT_MARK, json.dumps({"written_by": "armrl preprocess"})
+                          + "\n")
     return [out / f"{name}.parquet" for name in groups]
+
+
+def check_split_folder(out: str | os.PathLike) -> None:
+    """``--split-by`` replaces its folder whole: only one armrl wrote (or a new one)."""
+    check_replaceable(out, OUTPUT_MARK, "a folder 'armrl preprocess --split-by' wrote")
 
 
 def run_preprocess(raw_dir: str | os.PathLike, out: str | os.PathLike,
@@ -103,6 +112,8 @@ def run(ctx: StageContext) -> dict:
     if params.split_by and ctx.task is not None:
         raise ParameterError("preprocess: parameter 'split_by': a manifest stage writes one "
                              "file; give each task its own stage instead")
+    if params.split_by and ctx.outputs.get("transitions"):
+        check_split_folder(ctx.outputs["transitions"])  # before the computation
     tr, report = preprocess(ctx.inputs["raw"], params)
     if params.select == "task":
         tr = _task_trials(tr, ctx)
