@@ -331,3 +331,32 @@ def _parse_bool(where: str, text: str) -> bool:
 
 
 _FROM_STRING = {int: _parse_number(int), float: _parse_number(float), bool: _parse_bool}
+
+
+def available_memory() -> int | None:
+    """Bytes of memory this machine can give now (Linux ``MemAvailable``; else the free
+    physical pages), or None where neither is known."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        import os
+
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_memory(estimate: float, what: str) -> None:
+    """Refuse, before the computation, settings whose main arrays alone (``estimate``
+    bytes, an estimate from the settings) would not fit in the memory available now: one
+    line naming the options, instead of a MemoryError or the kernel's kill later."""
+    free = available_memory()
+    if free is not None and estimate > free:
+        raise ParameterError(f"{what}: needs about {estimate / 2**30:,.1f} GiB of memory "
+                             f"(estimated), more than the {free / 2**30:,.1f} GiB available; "
+                             "ask for less")

@@ -56,7 +56,8 @@ def test_fig4_2_manifest_covers_every_task_and_runs_shrunk(tmp_path):
         report = json.loads((run / task / "irl" / "report.json").read_text())
         assert report["algorithm"] == "ct-csirl" and report["preference"] is False
         stage = json.loads((run / task / "learn_ct" / "stage.json").read_text())
-        assert stage["inputs"]["reward"]["path"].endswith(f"{task}/irl/reward.joblib")
+        reward = run / task / "learn_ct" / stage["inputs"]["reward"]["path"]  # relative
+        assert reward.resolve() == (run / task / "irl" / "reward.joblib").resolve()
         truth = json.loads((run / task / "learn_true" / "stage.json").read_text())
         assert truth["inputs"]["reward"]["path"] is None
     stage = json.loads((run / zero["name"] / "learn_ct" / "stage.json").read_text())

@@ -61,6 +61,7 @@ def test_preprocess_command_prints_the_summary_and_splits_by_task(tmp_path):
     assert result.exit_code == 0, result.output
     assert "wrote 2 files" in result.output
     assert sorted(p.name for p in (tmp_path / "demos").iterdir()) == [
+        ".armrl-output.json",  # the marker: armrl wrote this folder and may replace it
         "resistance=0.0_goal=0.0528.parquet", "resistance=3.0_goal=0.0528.parquet"]
     bad = invoke("preprocess", tmp_path / "nowhere", "-o", tmp_path / "x.parquet")
     assert bad.exit_code == 2 and "nowhere" in bad.stderr

@@ -4,22 +4,26 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
+
 from armrl.envs import make_env
 from armrl.errors import InputDataError
 from armrl.io.atomic import atomic_write_text
 from armrl.io.hashing import file_ref
-from armrl.io.transitions import Transitions, read_transitions
+from armrl.io.transitions import Transitions
 from armrl.irl import IRLParams, fit_irl
 from armrl.params import params_dict
 from armrl.rl.reward import save_reward
 from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
+from armrl.stages.samples import checked_transitions
 
 
 def run(ctx: StageContext) -> dict:
     """Read both transition files, fit the reward, save it (with the fit report in its
     sidecar params); returns the report."""
     expert_path, random_path = ctx.inputs["expert"], ctx.inputs["random"]
-    expert, random = read_transitions(expert_path), read_transitions(random_path)
+    expert, random = checked_transitions(expert_path), checked_transitions(random_path)
+    _refuse_degenerate(expert, random, expert_path, random_path)
     env = _env_of(expert, random, expert_path, random_path)
     result = fit_irl(expert, random, env, ctx.params, ctx.rng())
     ctx.timings["fit_s"] = result.fit_time_s
@@ -30,6 +34,24 @@ def run(ctx: StageContext) -> dict:
     if ctx.outputs.get("report"):
         atomic_write_text(ctx.outputs["report"], json.dumps(result.report, indent=2) + "\n")
     return result.report
+
+
+def _refuse_degenerate(expert: Transitions, random: Transitions, expert_path, random_path
+                       ) -> None:
+    """IRL learns how demonstrations differ from random samples: not from one
+    transition, nor from the random samples themselves (docs/design.md §3.1)."""
+    if len(expert) < 2:
+        raise InputDataError(f"{expert_path}: {len(expert)} expert transition; IRL needs at "
+                             "least 2 (demonstrations of the task)")
+    if len(expert) == len(random) and np.array_equal(_sorted_rows(expert),
+                                                     _sorted_rows(random)):
+        raise InputDataError(f"{expert_path}: the same transitions as {random_path} "
+                             "(--random); give demonstrations as --expert")
+
+
+def _sorted_rows(tr: Transitions) -> np.ndarray:
+    rows = np.column_stack([tr.s, tr.a, tr.s2])
+    return rows[np.lexsort(rows.T[::-1])]
 
 
 def _env_of(expert: Transitions, random: Transitions, expert_path, random_path):

@@ -11,7 +11,7 @@ from armrl.envs.core import ArmrlEnv
 from armrl.io.tables import write_table
 from armrl.io.transitions import write_transitions
 from armrl.models import open_library
-from armrl.params import params_dict
+from armrl.params import check_memory, params_dict
 from armrl.rl.policies import load_policy, save_policy
 from armrl.rl.reward import load_reward
 from armrl.rl.rollout import run_episodes, to_transitions
@@ -83,8 +83,24 @@ def _trajectories(env: ArmrlEnv, result: LearnResult, learner: int):
     return tr
 
 
+def check_learn_memory(env: ArmrlEnv, params: LearnParams) -> None:
+    """Refuse learners whose main arrays cannot fit (:func:`armrl.params.check_memory`):
+    per learner, the curves (cycles x 8 values) and about a dozen weight vectors (actor,
+    critic, kept snapshots) over the basis (its features, counted as
+    :mod:`armrl.rl.basis` does, per action)."""
+    cfg = params.resolve(env)
+    bins = np.asarray(cfg["bins"], dtype=float)
+    features = (cfg["tilings"] * float(np.prod(bins + 1)) if cfg["basis"] == "tiles"
+                else float(np.prod(bins)))
+    estimate = 8.0 * params.learners * (8 * params.cycles
+                                        + 12 * features * len(env.action_names))
+    check_memory(estimate, f"--learners {params.learners} x --cycles {params.cycles} with "
+                           f"{features:,.0f} basis features (--bins, --tilings)")
+
+
 def run(ctx: StageContext) -> dict:
     env = ctx.make_env()
+    check_learn_memory(env, ctx.params)
     reward_path, bias_path = ctx.inputs.get("reward"), ctx.inputs.get("bias")
     reward = None if reward_path in (None, "true") else load_reward(reward_path).reward
     bias = load_policy(bias_path) if bias_path else None

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
 
-from armrl.errors import ParameterError
+from armrl.errors import ArmrlWarning, ParameterError
 from armrl.io.atomic import atomic_write_text
 from armrl.io.transitions import Transitions
 from armrl.models import (
@@ -132,6 +133,10 @@ def _describe(m, e) -> str:
 def run(ctx: StageContext) -> dict:
     paths = ctx.paths("samples", "more_samples")
     batch = read_batches(paths, ctx.inputs.get("reward"))
+    if len(batch) < 2 * ctx.params.min_leaf:
+        warnings.warn(f"{paths[0]}: models fitted on {len(batch)} rows, fewer than 2 x "
+                      f"min_leaf ({2 * ctx.params.min_leaf}): each is one leaf, whose "
+                      "scores say little when matching", ArmrlWarning, stacklevel=2)
     policy = load_policy(ctx.inputs["policy"]) if ctx.inputs.get("policy") else None
     demos = (read_demonstrations([ctx.inputs["expert"]], batch.state_names)
              if ctx.inputs.get("expert") else None)

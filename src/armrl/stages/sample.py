@@ -10,7 +10,7 @@ import numpy as np
 
 from armrl.envs.core import STARTS, ArmrlEnv
 from armrl.io.transitions import Transitions, write_transitions
-from armrl.params import Choice, Interval
+from armrl.params import Choice, Interval, check_memory
 from armrl.rl.policies import load_policy
 from armrl.rl.rollout import rollout_policy, sample_random
 from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
@@ -58,7 +58,11 @@ def summarize(tr: Transitions) -> dict:
 
 
 def run(ctx: StageContext) -> dict:
-    tr = sample(ctx.make_env(), ctx.params, ctx.rng(), ctx.inputs.get("policy"))
+    env = ctx.make_env()
+    # each row: s, s2, a, r, flags and ids as float64/int64, about three copies at a time
+    row = 8 * (2 * len(env.state_names) + len(env.action_names) + 6)
+    check_memory(3.0 * row * ctx.params.n, f"--n {ctx.params.n}")
+    tr = sample(env, ctx.params, ctx.rng(), ctx.inputs.get("policy"))
     write_transitions(ctx.outputs["transitions"], tr)
     return summarize(tr)
 

@@ -8,18 +8,22 @@ A manifest binds the input to an artifact or leaves it unbound; the words are gi
 on the command line.  Recomputing is the default because demonstrations carry
 no reward (``preprocess`` stores NaN) while simulator samples store exactly the true
 reward, so ``"true"`` works on both.
+
+Every transitions input read here passes the degenerate-input rules of
+:func:`warn_degenerate` (docs/design.md §3.1, "Degenerate inputs").
 """
 
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
 
 from armrl.envs import make_env
 from armrl.envs.core import ArmrlEnv
-from armrl.errors import InputDataError
+from armrl.errors import ArmrlWarning, InputDataError
 from armrl.io.transitions import Transitions, concat_transitions, read_transitions
 from armrl.rl.reward import load_reward
 
@@ -32,7 +36,7 @@ def read_samples(paths: Sequence[str | os.PathLike]) -> Transitions:
     """Join transition files (episode ids renumbered), checking they come from one domain."""
     if not paths:
         raise InputDataError("no transitions given (--samples)")
-    tr = concat_transitions([read_transitions(p) for p in paths], [str(p) for p in paths])
+    tr = concat_transitions([checked_transitions(p) for p in paths], [str(p) for p in paths])
     if not tr.domain:
         raise InputDataError(f"{paths[0]}: metadata names no domain")
     return tr
@@ -50,6 +54,45 @@ def read_demonstrations(paths: Sequence[str | os.PathLike], states: Sequence[str
                              f"({', '.join(tr.state_names)}); this task's are "
                              f"({', '.join(states)})")
     return tr
+
+
+def checked_transitions(path: str | os.PathLike) -> Transitions:
+    """A transitions file, read and passed through :func:`warn_degenerate`."""
+    tr = read_transitions(path)
+    warn_degenerate(tr, str(path))
+    return tr
+
+
+def warn_degenerate(tr: Transitions, where: str) -> None:
+    """Warn (one line naming ``where``) of transitions that are probably not what the user
+    meant: every row duplicated (a file joined with itself), or states far outside the
+    domain's bounds (by more than the bounds' width: another domain's or unit's states)."""
+    if len(tr) >= 2:
+        _, counts = np.unique(np.column_stack([tr.s, tr.a, tr.s2]), axis=0,
+                              return_counts=True)
+        if counts.min() >= 2:
+            warnings.warn(f"{where}: every row appears at least twice ({len(counts)} "
+                          f"distinct of {len(tr)}): a file joined with itself?", ArmrlWarning,
+                          stacklevel=2)
+    if tr.domain and len(tr):
+        _warn_far_states(tr, samples_env(tr), where)
+
+
+def _warn_far_states(tr: Transitions, env: ArmrlEnv, where: str) -> None:
+    low, high = env.observation_space.low, env.observation_space.high
+    width = high - low
+    bounded = np.isfinite(width)
+    if not bounded.any():
+        return
+    s = tr.s[:, bounded]
+    far = (s < (low - width)[bounded]) | (s > (high + width)[bounded])
+    if far.any():
+        j = int(np.flatnonzero(far.any(axis=0))[0])
+        name = np.asarray(tr.state_names)[bounded][j]
+        warnings.warn(f"{where}: {int(far.any(axis=1).sum())} of {len(tr)} states lie far "
+                      f"outside the {tr.domain} domain's bounds (e.g. {name} beyond "
+                      f"[{low[bounded][j]:g}, {high[bounded][j]:g}] by more than its "
+                      "width): states of another domain or unit?", ArmrlWarning, stacklevel=3)
 
 
 def samples_env(tr: Transitions) -> ArmrlEnv:
