@@ -93,7 +93,9 @@ def test_out_of_memory_is_one_line(tmp_path, monkeypatch):
 
     monkeypatch.setattr(stage, "sample", hungry)
     out = tmp_path / "x.parquet"
-    assert_refused(invoke("sample", *ARM, "--n", 10**9, "-o", out), "out of memory", "--n")
+    # (a --n small enough for the pre-flight estimate: the failure comes later, as a real
+    # one would when the estimate is too low; test_rel_degenerate covers the estimate)
+    assert_refused(invoke("sample", *ARM, "--n", 1000, "-o", out), "out of memory", "--n")
     assert not out.exists()
 
 
