@@ -12,8 +12,9 @@ in ``armrl.stages.STAGES``.
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -21,11 +22,14 @@ import numpy as np
 
 from armrl.envs import make_env, parse_param_strings
 from armrl.envs.core import ArmrlEnv
-from armrl.errors import ParameterError
-from armrl.io.atomic import check_writable
+from armrl.errors import InputDataError, ParameterError
+from armrl.io.atomic import atomic_dir, atomic_write_text, check_replaceable, check_writable
 from armrl.params import build_params
 
 InputValue = Path | tuple[Path, ...] | str | None
+OUTPUT_MARK = ".armrl-output.json"
+"""Left in a command's folder of outputs (``learn -o DIR``): armrl wrote it and may
+replace it (:func:`armrl.io.atomic.check_replaceable`)."""
 Progress = Callable[[int, int], None]  # (done, total)
 
 
@@ -67,6 +71,9 @@ class StageContext:
     progress : called as ``progress(done, total)`` by long loops, if given.
     trusted_domain : ``domain`` was typed by the user (``--env``), so it may be a
         ``gym:<module>:<id>`` (docs/security.md); a manifest's may not.
+    timings : name -> seconds (or a rate) the stage measured: printed by its command and
+        kept in the stage folder's unhashed ``timings.json``, never in an output or the
+        summary, so that reruns give the same bytes (docs/design.md, "Rerun identity").
     """
 
     task: str | None
@@ -78,6 +85,7 @@ class StageContext:
     seed: int
     progress: Progress | None = None
     trusted_domain: bool = False
+    timings: dict[str, float] = field(default_factory=dict)
 
     def make_env(self) -> ArmrlEnv:
         """The task's environment."""
@@ -190,12 +198,15 @@ def command_context(spec: StageSpec, values: Mapping[str, Any],
         raise ParameterError(str(exc).replace(f"parameter '{name}'",
                                               f"option {cmd.option(name)[0]}")) from None
     bound = {name: _input(spec.inputs[name], value) for name, value in inputs.items()}
+    if output is not None and not cmd.in_place:
+        _refuse_input_as_output(cmd, bound, Path(output))
     outputs: dict[str, Path | None] = dict.fromkeys(spec.outputs)
     if cmd.in_place:
         folder = Path(bound[cmd.argument])
         bound[cmd.argument] = folder if folder.exists() else None
         outputs[cmd.output] = folder
     elif output is not None and cmd.output == "*":
+        check_replaceable(output, OUTPUT_MARK, f"an 'armrl {cmd.name}' output folder")
         outputs = {name: Path(output) / rel for name, rel in spec.outputs.items()}
     elif output is not None:
         outputs[cmd.output] = Path(output)
@@ -206,6 +217,45 @@ def command_context(spec: StageSpec, values: Mapping[str, Any],
     return StageContext(task=None, domain=env, env_params=env_kwargs, params=params,
                         inputs=bound, outputs=outputs, seed=seed, progress=progress,
                         trusted_domain=True)
+
+
+def run_command(spec: StageSpec, ctx: StageContext) -> dict:
+    """Run a stage for its command; returns its summary.
+
+    A folder of every output (:attr:`Command.output` ``"*"``) is written whole, as a
+    manifest's stage folder is: into a temporary sibling that replaces the folder once
+    the stage succeeded (with the marker :data:`OUTPUT_MARK` that lets a later run
+    replace it), so a failure part-way (a full disk) leaves the old folder, never one
+    mixing two runs' files.  ``ctx`` keeps the paths the user named (for the message).
+    """
+    if spec.command.output != "*" or not any(ctx.outputs.values()):
+        return spec.run(ctx)
+    folder = next(p for p in ctx.outputs.values() if p is not None).parent
+    with atomic_dir(folder) as tmp:
+        summary = spec.run(replace(ctx, outputs={name: tmp / path.name
+                                                 for name, path in ctx.outputs.items()}))
+        atomic_write_text(tmp / OUTPUT_MARK, json.dumps(
+            {"written_by": f"armrl {spec.command.name}"}) + "\n")
+    return summary
+
+
+def _refuse_input_as_output(cmd: Command, bound: Mapping[str, InputValue], output: Path
+                             ) -> None:
+    """``-o`` must not be an input of the command, nor a folder holding one (it would be
+    replaced before, or while, being read): ``irl --expert d.parquet -o d.parquet``."""
+    for name, value in bound.items():
+        for path in value if isinstance(value, tuple) else (value,):
+            if isinstance(path, Path) and _same_or_inside(path, output):
+                option = name.upper() if name == cmd.argument else cmd.option(name)[0]
+                raise InputDataError(f"{output}: is (or holds) {path}, the input {option} of "
+                                     "this command; write the output elsewhere")
+
+
+def _same_or_inside(path: Path, folder: Path) -> bool:
+    """``path`` is ``folder`` (also through a link) or lies inside it."""
+    if path.exists() and folder.exists() and os.path.samefile(path, folder):
+        return True
+    return folder.resolve() in path.resolve().parents
 
 
 def _input(spec: InputSpec, value: str | Iterable[str] | None) -> InputValue:

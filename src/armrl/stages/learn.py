@@ -11,7 +11,7 @@ from armrl.envs.core import ArmrlEnv
 from armrl.io.tables import write_table
 from armrl.io.transitions import write_transitions
 from armrl.models import open_library
-from armrl.params import params_dict
+from armrl.params import check_memory, params_dict
 from armrl.rl.policies import load_policy, save_policy
 from armrl.rl.reward import load_reward
 from armrl.rl.rollout import run_episodes, to_transitions
@@ -50,9 +50,14 @@ def write_learn_outputs(env: ArmrlEnv, result: LearnResult, outputs: dict[str, P
             "best_return": champ["mean_return"], "best_success_rate": champ["success_rate"],
             "last_window": window,
             "last_mean_return": float(np.nanmean(result.mean_return[-window:])),
-            "last_success_rate": float(np.nanmean(result.success_rate[-window:])),
-            "learn_steps_per_s": float(np.nansum(result.learn_steps) / result.learn_time_s),
-            "wall_time_s": result.learn_time_s + result.eval_time_s}
+            "last_success_rate": float(np.nanmean(result.success_rate[-window:]))}
+
+
+def learn_timings(result: LearnResult) -> dict[str, float]:
+    """The learners' wall times and learning rate (``ctx.timings``, never the summary)."""
+    return {"learn_s": result.learn_time_s, "eval_s": result.eval_time_s,
+            "learn_steps_per_s": float(np.nansum(result.learn_steps)
+                                       / max(result.learn_time_s, 1e-9))}
 
 
 def _trajectories(env: ArmrlEnv, result: LearnResult, learner: int):
@@ -78,8 +83,24 @@ def _trajectories(env: ArmrlEnv, result: LearnResult, learner: int):
     return tr
 
 
+def check_learn_memory(env: ArmrlEnv, params: LearnParams) -> None:
+    """Refuse learners whose main arrays cannot fit (:func:`armrl.params.check_memory`):
+    per learner, the curves (cycles x 8 values) and about a dozen weight vectors (actor,
+    critic, kept snapshots) over the basis (its features, counted as
+    :mod:`armrl.rl.basis` does, per action)."""
+    cfg = params.resolve(env)
+    bins = np.asarray(cfg["bins"], dtype=float)
+    features = (cfg["tilings"] * float(np.prod(bins + 1)) if cfg["basis"] == "tiles"
+                else float(np.prod(bins)))
+    estimate = 8.0 * params.learners * (8 * params.cycles
+                                        + 12 * features * len(env.action_names))
+    check_memory(estimate, f"--learners {params.learners} x --cycles {params.cycles} with "
+                           f"{features:,.0f} basis features (--bins, --tilings)")
+
+
 def run(ctx: StageContext) -> dict:
     env = ctx.make_env()
+    check_learn_memory(env, ctx.params)
     reward_path, bias_path = ctx.inputs.get("reward"), ctx.inputs.get("bias")
     reward = None if reward_path in (None, "true") else load_reward(reward_path).reward
     bias = load_policy(bias_path) if bias_path else None
@@ -88,6 +109,7 @@ def run(ctx: StageContext) -> dict:
               if ctx.inputs.get("expert") else None)
     result = learn_with_transfer(env, ctx.params, ctx.rng(), reward=reward, bias=bias,
                                  library=library, expert=expert, progress=ctx.progress)
+    ctx.timings.update(learn_timings(result))
     return write_learn_outputs(env, result, ctx.outputs,
                                {"seed": ctx.seed, **params_dict(ctx.params)})
 
@@ -96,7 +118,8 @@ def _render(summary: dict, ctx: StageContext) -> str:
     return (f"last {summary['last_window']} cycles: mean return "
             f"{summary['last_mean_return']:.1f}, success {summary['last_success_rate']:.0%}; "
             f"best {summary['best_return']:.1f} (learner {summary['best_learner']}, cycle "
-            f"{summary['best_cycle']}); {summary['learn_steps_per_s']:,.0f} learning steps/s; "
+            f"{summary['best_cycle']}); {ctx.timings['learn_steps_per_s']:,.0f} learning "
+            "steps/s; "
             f"wrote {ctx.outputs['curve'].parent}")
 
 

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
 
-from armrl.errors import ParameterError
+from armrl.errors import ArmrlWarning, ParameterError
 from armrl.io.atomic import atomic_write_text
 from armrl.io.transitions import Transitions
 from armrl.models import (
@@ -24,6 +25,7 @@ from armrl.models import (
     end_states,
     fit_demonstration_model,
     fit_model,
+    library_lock,
     match,
     matching_matrix,
     open_library,
@@ -87,18 +89,21 @@ def add_to_library(lib_dir: str | os.PathLike, batch: Transitions, params: Model
                    out: str | os.PathLike | None = None, source: dict | None = None,
                    demos: Transitions | None = None) -> tuple[Library, list[str]]:
     """Fit the models of one task and add them (Alg. 6.4); returns the library and notes.
-    With the task's ``demos``, its demonstration model too (docs/design.md §10.8)."""
-    lib = open_or_create(lib_dir, params.max_size, params.fixed_reward)
-    kinds = ["transition", "reward"] if params.kind == "both" else [params.kind]
-    if lib.fixed_reward:
-        kinds = [k for k in kinds if k == "transition"]
-    new = [NewModel(name, fit_model(batch, kind, params, rng), batch,
-                    policy=policy if kind == "transition" else None, source=source or {})
-           for kind in kinds]
-    if demos is not None:
-        model = fit_demonstration_model(demos, params.end_floor, params.end_radius)
-        new.append(NewModel(name, model, demos, source=source or {}))
-    return add_models(lib, new, out)
+    With the task's ``demos``, its demonstration model too (docs/design.md §10.8).
+    Holds the lock of the library written, so concurrent adds to one library wait for
+    each other (each adds to what the one before wrote)."""
+    with library_lock(out or lib_dir):
+        lib = open_or_create(lib_dir, params.max_size, params.fixed_reward)
+        kinds = ["transition", "reward"] if params.kind == "both" else [params.kind]
+        if lib.fixed_reward:
+            kinds = [k for k in kinds if k == "transition"]
+        new = [NewModel(name, fit_model(batch, kind, params, rng), batch,
+                        policy=policy if kind == "transition" else None, source=source or {})
+               for kind in kinds]
+        if demos is not None:
+            model = fit_demonstration_model(demos, params.end_floor, params.end_radius)
+            new.append(NewModel(name, model, demos, source=source or {}))
+        return add_models(lib, new, out)
 
 
 def describe_library(lib_dir: str) -> str:
@@ -128,6 +133,10 @@ def _describe(m, e) -> str:
 def run(ctx: StageContext) -> dict:
     paths = ctx.paths("samples", "more_samples")
     batch = read_batches(paths, ctx.inputs.get("reward"))
+    if len(batch) < 2 * ctx.params.min_leaf:
+        warnings.warn(f"{paths[0]}: models fitted on {len(batch)} rows, fewer than 2 x "
+                      f"min_leaf ({2 * ctx.params.min_leaf}): each is one leaf, whose "
+                      "scores say little when matching", ArmrlWarning, stacklevel=2)
     policy = load_policy(ctx.inputs["policy"]) if ctx.inputs.get("policy") else None
     demos = (read_demonstrations([ctx.inputs["expert"]], batch.state_names)
              if ctx.inputs.get("expert") else None)

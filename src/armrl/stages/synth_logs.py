@@ -23,10 +23,10 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from armrl import __version__
-from armrl.errors import InputDataError, ParameterError
+from armrl.errors import ParameterError
 from armrl.haptics.kinematics import PhantomGeometry
 from armrl.haptics.subject import PEN_MASS, SubjectModel, draw_person, simulate_trial
-from armrl.io.atomic import atomic_dir, atomic_write_text
+from armrl.io.atomic import atomic_dir, atomic_write_text, check_replaceable
 from armrl.io.rawlogs import TrialData, TrialEntry, write_index, write_trial
 from armrl.params import Choice, Interval, Items, validate_fields
 from armrl.stages.base import Command, StageContext, StageSpec
@@ -104,8 +104,9 @@ class SynthLogsSummary:
     peak_speed: np.ndarray
 
     def as_dict(self) -> dict:
-        """A JSON-able summary (for stage records)."""
-        return {"folder": str(self.folder), "trials": len(self.entries),
+        """A JSON-able summary (for stage records; no path: a record's bytes do not depend
+        on where the run's folder is)."""
+        return {"trials": len(self.entries),
                 "samples": int(self.samples.sum()),
                 "median_button_time_s": float(np.median(self.button_times)),
                 "corrected_trials": int((self.corrections > 0).sum()),
@@ -114,12 +115,13 @@ class SynthLogsSummary:
 
     def render(self) -> str:
         """A few lines for the terminal."""
-        return render_summary(self.as_dict())
+        return render_summary(self.as_dict(), self.folder)
 
 
-def render_summary(d: dict) -> str:
-    """:meth:`SynthLogsSummary.as_dict` as a few lines for the terminal."""
-    return (f"wrote {d['trials']} synthetic trials ({d['samples']} samples) to {d['folder']}\n"
+def render_summary(d: dict, folder: str | os.PathLike) -> str:
+    """:meth:`SynthLogsSummary.as_dict` of the log ``folder`` as a few lines for the
+    terminal."""
+    return (f"wrote {d['trials']} synthetic trials ({d['samples']} samples) to {folder}\n"
             f"button press after {d['median_button_time_s']:.2f} s (median); "
             f"{d['corrected_trials']} trials with a corrective sub-movement; "
             f"max |f| {d['max_force_n']:.2f} N, max |xdot| {d['max_speed_m_s']:.2f} m/s")
@@ -139,7 +141,7 @@ def synth_logs(out_dir: str | os.PathLike, params: SynthLogsParams = SynthLogsPa
     -------
     SynthLogsSummary
     """
-    _refuse_foreign(Path(out_dir))
+    check_replaceable(out_dir, LABEL_NAME, "a synth-logs folder")
     geometry = PhantomGeometry(params.l1, params.l2)
     entries, stats = [], []
     with atomic_dir(out_dir) as tmp:
@@ -190,14 +192,6 @@ def _write_truth(path: Path, truth: dict[str, np.ndarray]) -> None:
     pq.write_table(table, path)
 
 
-def _refuse_foreign(out: Path) -> None:
-    """synth-logs replaces its output folder whole: never one that holds other data."""
-    if out.is_file() or (out.is_dir() and any(out.iterdir())
-                         and not (out / LABEL_NAME).is_file()):
-        raise InputDataError(f"{out}: exists and is not a synth-logs folder; choose a new "
-                             "folder (synth-logs replaces its output folder whole)")
-
-
 def _micro(value: float) -> int:
     """A goal (m) or resistance (N s/m) as a whole number of micro-units, for stream keys."""
     return round(value * 1e6)
@@ -227,7 +221,7 @@ STAGE = StageSpec(
     outputs={"raw": "raw"},
     command=Command(
         "synth-logs", output="raw", output_kind="folder", fixed={"collection": "all"},
-        render=lambda summary, ctx: render_summary(summary),
+        render=lambda summary, ctx: render_summary(summary, ctx.outputs["raw"]),
         output_help="Raw log folder to write (replaced whole; refused if it holds other data).",
         examples="""\
   armrl synth-logs -o raw/                       # the thesis's 5 goals x 5 resistances x 10
