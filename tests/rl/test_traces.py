@@ -104,5 +104,7 @@ def test_trace_decay_is_a_checked_setting():
     env = make_env("arm", resistance=3.0, goal=0.0726)
     assert DPGParams(trace_decay=0.7).resolve(env)["trace_decay"] == 0.7
     assert DPGParams(basis="tabular").resolve(env)["trace_decay"] == 0.0  # the thesis's
+    assert DPGParams().resolve(env)["trace_decay"] == 0.7  # the arm's tiles (learner.md)
+    assert DPGParams().resolve(make_env("mountaincar"))["trace_decay"] == 0.0
     with pytest.raises(ParameterError, match="trace_decay"):
         build_params(DPGParams, {"trace_decay": 1.5}, "learn")
