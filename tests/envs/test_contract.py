@@ -173,3 +173,28 @@ def test_an_exception_inside_the_environment_is_named_and_chained():
                                                "RuntimeError: boom") as caught:
         check_env(Crashes())
     assert isinstance(caught.value.__cause__, RuntimeError)
+
+
+class ClaimsNoSuccess(ArmEnv):
+    """Declares no success, yet counts terminated episodes as successes."""
+
+    has_success = False
+
+
+class RefusesSampling(ArmEnv):
+    """Starts from given states but refuses the sampling starts."""
+
+    def start_box(self, start):
+        if start == "sampling":
+            raise ParameterError("no sampling starts")
+        return super().start_box(start)
+
+
+@pytest.mark.parametrize(("broken", "message"), [
+    (ClaimsNoSuccess, r"reset and step: declares no success \(has_success False\) but "
+                      r"is_success gives True"),
+    (RefusesSampling, r"start 'sampling' is refused"),
+])
+def test_check_env_catches_a_broken_success_or_start_declaration(broken, message):
+    with pytest.raises(EnvContractError, match=message):
+        check_env(broken())

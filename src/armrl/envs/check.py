@@ -158,11 +158,14 @@ def check_reset_step(env: ArmrlEnv, seed: int = 0) -> None:
     _states(np.asarray(info["action"]), (d_a,), env.action_space, "step's info['action']")
     success = env.is_success(np.array([True, False]), np.array([False, True]))
     _flags(success, 2, "is_success(terminated, truncated)")
-    state = env.sampling_space.sample(np.random.default_rng(seed))
-    try:
-        obs, _ = env.reset(options={"state": state})
-    except ParameterError:
+    _require(isinstance(env.has_success, bool), f"has_success must be a bool, got "
+                                                f"{env.has_success!r}")
+    _require(env.has_success or not success.any(),
+             "declares no success (has_success False) but is_success gives True")
+    if not _settable(env, seed):
         return  # declared: this environment cannot start from a given state
+    state = env.vector(1, rng=np.random.default_rng(seed)).reset(start=_wide(env))[0]
+    obs, _ = env.reset(options={"state": state})
     _require(np.array_equal(obs, state), f"reset(options={{'state': {state.tolist()}}}) "
                                          f"starts at {obs.tolist()}")
 
@@ -200,6 +203,26 @@ def check_batch_api(env: ArmrlEnv, seed: int = 0) -> None:
     _require(_refused(env.vector, n=0), "vector(0) must raise ParameterError")
 
 
+def _settable(env: ArmrlEnv, seed: int) -> bool:
+    """Whether ``env`` starts from given states: a reset to one of its own starts is not
+    refused (a ParameterError declares it cannot)."""
+    try:
+        state = env.vector(1, rng=np.random.default_rng(seed)).reset(start=_wide(env))[0]
+        env.reset(options={"state": state})
+    except ParameterError:
+        return False
+    return True
+
+
+def _wide(env: ArmrlEnv) -> str:
+    """``"sampling"``, or ``"eval"`` for an environment that refuses the sampling starts."""
+    try:
+        env.start_box("sampling")
+    except ParameterError:
+        return "eval"
+    return "sampling"
+
+
 def _rollout(env: ArmrlEnv, seed: int, steps: int = 50) -> list[np.ndarray]:
     rng = np.random.default_rng(seed)
     out = [env.reset(seed=seed)[0]]
@@ -213,7 +236,7 @@ def _rollout(env: ArmrlEnv, seed: int, steps: int = 50) -> list[np.ndarray]:
 
 def _batch_rollout(env: ArmrlEnv, seed: int, steps: int = 10) -> list[np.ndarray]:
     batch = env.vector(5)
-    out = [batch.reset(seed=seed, start="sampling")]
+    out = [batch.reset(seed=seed, start=_wide(env))]
     rng = np.random.default_rng(seed)
     for _ in range(steps):
         s2, reward, terminated, truncated, _ = batch.step(env.sample_actions(rng, 5))
@@ -247,15 +270,17 @@ def check_starts(env: ArmrlEnv, seed: int = 0) -> None:
     _require(_inside(env.start_space, env.sampling_space),
              f"start_space {env.start_space} is not inside sampling_space {env.sampling_space}")
     d_s = len(env.state_names)
+    settable = _settable(env, seed)  # else it may refuse the sampling starts too
     for start in STARTS:
         batch = env.vector(50, rng=np.random.default_rng(seed))
         try:
             box = env.start_box(start)
         except ParameterError:
-            _require(start == "zero", f"start {start!r} is refused")
-            _require(_refused(batch.reset, start="zero")
-                     and _refused(env.reset, options={"start": "zero"}),
-                     "start_box refuses 'zero' but a reset accepts it")
+            _require(start == "zero" or (start == "sampling" and not settable),
+                     f"start {start!r} is refused")
+            _require(_refused(batch.reset, start=start)
+                     and _refused(env.reset, options={"start": start}),
+                     f"start_box refuses {start!r} but a reset accepts it")
             continue
         _require(_inside(box, env.observation_space), f"start {start!r}: {box} is outside "
                                                       f"the bounds")
@@ -279,7 +304,7 @@ def check_bounds(env: ArmrlEnv, seed: int = 0, scale: float = 1000.0) -> None:
     size = max(1.0, float(bounds[np.isfinite(bounds)].max(initial=0.0)))
     rng = np.random.default_rng(seed)
     batch = env.vector(n, rng=rng)
-    s = batch.reset(start="sampling")
+    s = batch.reset(start=_wide(env))
     _states(s, s.shape, env.observation_space, "the sampling starts")
     for t in range(min(env.max_episode_steps, 100)):
         a = scale * size * rng.standard_normal((n, d_a))
@@ -291,7 +316,7 @@ def check_bounds(env: ArmrlEnv, seed: int = 0, scale: float = 1000.0) -> None:
         _states(applied[alive], applied[alive].shape, env.action_space,
                 f"the applied actions of step {t + 1}")
         if batch.done.any():
-            batch.reset(mask=batch.done, start="sampling")
+            batch.reset(mask=batch.done, start=_wide(env))
 
 
 @_check("batch equals singles")
@@ -301,7 +326,7 @@ def check_batch_equals_singles(env: ArmrlEnv, seed: int = 0) -> None:
     a given state, as ``gym:<id>``: its batch form is a loop over single copies)."""
     n, steps = 5, 30
     batch = env.vector(n, rng=np.random.default_rng(seed))
-    starts = batch.reset(start="sampling")
+    starts = batch.reset(start=_wide(env))
     try:
         env.reset(options={"state": starts[0]})
     except ParameterError:

@@ -40,6 +40,9 @@ class ArmrlEnv:
         by every environment; the report's time axes use it ("step" if None).
     discrete_actions : None, or the allowed action values (actions are
         mapped to the nearest one).
+    has_success : whether the task declares a success (:meth:`is_success`); False
+        for a task that has none (a pendulum that never terminates): its
+        ``is_success`` is all False, and evaluations report no success rate.
     observation_space : Box of the state bounds (states are kept inside it).
     action_space : Box of the action bounds (actions are clipped to it).
     start_space : Box the ``"eval"`` starts are drawn from (uniformly).
@@ -72,6 +75,7 @@ class ArmrlEnv:
     max_episode_steps: int
     dt: float | None
     discrete_actions: tuple[float, ...] | None = None
+    has_success: bool = True
     observation_space: Box
     action_space: Box
     start_space: Box

@@ -6,16 +6,41 @@ is called.
 
 from __future__ import annotations
 
+import math
+import re
 from typing import Any
 
 import numpy as np
 
 from armrl.envs.core import ArmrlEnv, VectorEnv
+from armrl.envs.gym_tasks import GYM_TASKS
 from armrl.envs.spaces import Box
 from armrl.errors import ParameterError
-from armrl.params import Interval, coerce
+from armrl.params import Choice, Interval, coerce
 
-_ADAPTER_KEYS = {"gamma": 0.99, "success": "terminated"}
+_ADAPTER_KEYS = {"gamma": 0.99, "success": "auto"}
+SUCCESS_WORDS = ("auto", "terminated", "truncated", "none")
+_INT = re.compile(r"[+-]?\d+")
+
+
+def typed_value(value: Any) -> Any:
+    """A ``gymnasium.make`` keyword value: a command-line string read as an int
+    (``"50"``), a finite float (``"9.81"``), a bool (``true`` / ``false``) or None
+    (``none`` / ``null``), else kept as a string; any other value as it is."""
+    if not isinstance(value, str):
+        return value
+    word = value.strip()
+    if _INT.fullmatch(word):
+        return int(word)
+    if word.lower() in ("true", "false"):
+        return word.lower() == "true"
+    if word.lower() in ("none", "null"):
+        return None
+    try:
+        number = float(word)
+    except ValueError:
+        return value
+    return number if math.isfinite(number) else value
 
 
 class GymnasiumEnv(ArmrlEnv):
@@ -23,7 +48,9 @@ class GymnasiumEnv(ArmrlEnv):
 
     Description
         The wrapped environment, stepped through armrl's API; its batch form
-        steps ``n`` copies in a Python loop.
+        steps ``n`` copies in a Python loop.  What armrl knows of some ids beyond
+        their spaces (:data:`armrl.envs.gym_tasks.GYM_TASKS`: Pendulum-v1,
+        MountainCarContinuous-v0) adds their true reward, starts and success.
 
     Action Space
         The wrapped ``Box`` action space, flattened; actions are clipped to it.
@@ -33,23 +60,28 @@ class GymnasiumEnv(ArmrlEnv):
         named ``o0, o1, ...`` (units: the wrapped environment's).
 
     Rewards
-        The wrapped environment's reward.
+        The wrapped environment's reward.  ``outcome`` (the true reward of stored
+        transitions, ``--reward true``) recomputes it from (s, a, s') for a known
+        id; for any other id it is a ParameterError saying so.
 
     Starting State
-        The wrapped environment's own ``reset`` draws every start: the reset
-        starts ``"eval"`` and ``"sampling"`` are the same (their box is the
-        state bounds); ``"zero"`` and a given start state are refused with a
-        ParameterError.
+        ``"eval"``: the wrapped environment's own ``reset``.  For a known id,
+        ``"sampling"`` draws the wrapped state uniformly over a declared wide box
+        (Pendulum-v1: any angle, |thetadot| <= 8; MountainCarContinuous-v0: the
+        state bounds) and sets it, and a given start state is set (an observation
+        of a state: for Pendulum-v1, cos^2 + sin^2 = 1).  For any other id both
+        are refused with a ParameterError, and ``"zero"`` always is.
 
     Episode End
         The wrapped environment's termination and truncation, and
         truncation at its ``max_episode_steps`` (1000 if it declares none).
 
     Arguments
-        The Gymnasium id, ``gamma`` (default 0.99), ``success``
-        (``"terminated"`` or ``"truncated"``: which episode end counts as a
-        success, default ``"terminated"``), and any keyword argument of
-        ``gymnasium.make``.  Both spaces must be ``Box``.
+        The Gymnasium id, ``gamma`` (default 0.99), ``success`` (which episode end
+        counts as a success: ``"auto"``, the default, is the known id's declared
+        success and none for any other id; ``"terminated"``, ``"truncated"`` or
+        ``"none"``), and any keyword argument of ``gymnasium.make`` (command-line
+        strings read by :func:`typed_value`).  Both spaces must be ``Box``.
 
     Transition equations
         The wrapped environment's; ``dt`` is its ``unwrapped.dt`` (seconds
@@ -64,10 +96,10 @@ class GymnasiumEnv(ArmrlEnv):
                 f"gym:{env_id}: gymnasium is not installed (pip install gymnasium)") from None
         self.env_id = env_id
         self.name = f"gym:{env_id}"
+        params = {k: typed_value(v) for k, v in params.items()}
         self._options = {k: params.pop(k, v) for k, v in _ADAPTER_KEYS.items()}
-        if self._options["success"] not in ("terminated", "truncated"):
-            raise ParameterError(f"gym:{env_id}: parameter 'success' must be terminated or "
-                                 f"truncated, got {self._options['success']!r}")
+        Choice(SUCCESS_WORDS).check(f"gym:{env_id}: parameter 'success'",
+                                    self._options["success"])
         where = f"gym:{env_id}: parameter 'gamma'"
         self.gamma = coerce(where, float, self._options["gamma"])
         Interval(0.0, 1.0).check(where, self.gamma)
@@ -79,11 +111,20 @@ class GymnasiumEnv(ArmrlEnv):
         obs, act = self.gym_env.observation_space, self.gym_env.action_space
         if not (isinstance(obs, gymnasium.spaces.Box) and isinstance(act, gymnasium.spaces.Box)):
             raise ParameterError(f"gym:{env_id}: needs Box observation and action spaces")
+        self.task = GYM_TASKS.get(env_id)
         self.state_names = tuple(f"o{i}" for i in range(int(np.prod(obs.shape))))
         self.action_names = tuple(f"u{i}" for i in range(int(np.prod(act.shape))))
         self.observation_space = Box(obs.low.ravel(), obs.high.ravel())
         self.action_space = Box(act.low.ravel(), act.high.ravel())
         self.start_space = self.sampling_space = self.observation_space
+        if self.task is not None:
+            dtype = obs.dtype  # the wrapped observations' rounding keeps them in the box
+            self.start_space = Box(np.asarray(self.task.eval_low, dtype).astype(float),
+                                   np.asarray(self.task.eval_high, dtype).astype(float))
+        success = self._options["success"]
+        self.success = (self.task.success if self.task else None) if success == "auto" \
+            else None if success == "none" else success
+        self.has_success = self.success is not None
         dt = getattr(self.gym_env.unwrapped, "dt", None)
         self.dt = None if dt is None else float(dt)
         spec = self.gym_env.spec
@@ -95,21 +136,83 @@ class GymnasiumEnv(ArmrlEnv):
     def params(self) -> dict[str, Any]:
         return {**self._options, **self._make_kwargs}
 
+    def outcome(self, s: np.ndarray, a: np.ndarray,
+                s2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The known id's reward and termination of the transitions; a ParameterError
+        for any other id (its reward is the wrapped step's only)."""
+        if self.task is None:
+            raise ParameterError(
+                f"reward 'true': {self.name}: armrl cannot recompute this environment's "
+                f"reward from (s, a, s') (known: {', '.join(GYM_TASKS)}); give 'own' (the "
+                "stored rewards) or a reward artifact")
+        return self.task.outcome(s, self.control(a), s2, self._make_kwargs)
+
+    def dpg_defaults(self) -> dict[str, Any]:
+        """The generic defaults over the observation bounds; a ParameterError if they are
+        infinite (the basis would be NaN: no probing at infinite bounds)."""
+        low, high = self.observation_space.low, self.observation_space.high
+        if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
+            raise ParameterError(f"{self.name}: its observation bounds are infinite, so the "
+                                 "learner has no box for its basis")
+        return super().dpg_defaults()
+
     def start_box(self, start: str) -> Box:
-        """The state bounds for ``"eval"`` and ``"sampling"``; ``"zero"`` is refused (the
-        wrapped environment's own reset draws every start)."""
+        """``"eval"``: a box holding the wrapped reset's starts; ``"sampling"``: the
+        observations of the declared sampling box (refused for an unknown id, as is
+        ``"zero"``: the wrapped environment's reset draws those starts)."""
         if start == "zero":
             raise ParameterError(f"{self.name}: cannot start from the zero state (the wrapped "
                                  "environment's reset draws every start)")
+        if start == "sampling" and self.task is None:
+            raise ParameterError(f"{self.name}: start 'sampling': armrl cannot set this "
+                                 f"environment's state (known: {', '.join(GYM_TASKS)}); use "
+                                 "start 'eval' (the wrapped reset)")
         return super().start_box(start)
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        if options and ("state" in options):
-            raise ParameterError(f"gym:{self.env_id}: cannot start from a given state")
-        self.start_box((options or {}).get("start", "eval"))  # validates the word
-        obs, info = self.gym_env.reset(seed=seed)
+    def draw_starts(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` observations ``(n, d_s)`` of wrapped states drawn uniformly over the
+        sampling box (rounded as the wrapped environment rounds its observations)."""
+        task = self.task
+        state = rng.uniform(task.state_low, task.state_high, size=(n, len(task.state_low)))
+        obs = task.to_obs(state.astype(task.state_dtype).astype(np.float64))
+        return obs.astype(self.gym_env.observation_space.dtype).astype(np.float64)
+
+    def given_start(self, obs: np.ndarray) -> np.ndarray:
+        """``obs`` clipped to the bounds, if it observes a state; a ParameterError for an
+        unknown id or an observation of no state."""
+        if self.task is None:
+            raise ParameterError(f"{self.name}: cannot start from a given state (known: "
+                                 f"{', '.join(GYM_TASKS)})")
+        obs = self.observation_space.clip(np.asarray(obs, dtype=np.float64).reshape(-1))
+        if not np.allclose(self.task.to_obs(self.task.from_obs(obs[None])), obs[None],
+                           rtol=0.0, atol=1e-6):
+            raise ParameterError(f"{self.name}: start state {obs.tolist()} is the "
+                                 "observation of no state")
+        return obs
+
+    def start_at(self, seed: int | None, obs: np.ndarray | None) -> np.ndarray:
+        """The wrapped ``reset(seed=seed)``, then (if ``obs`` is given: see
+        :meth:`given_start`) its state set to the one ``obs`` observes; returns the
+        observation."""
+        wrapped, _ = self.gym_env.reset(seed=seed)
         self._elapsed = 0
-        return np.asarray(obs, dtype=np.float64).ravel(), info
+        if obs is None:
+            return np.asarray(wrapped, dtype=np.float64).ravel()
+        state = self.task.from_obs(obs[None])[0]
+        self.gym_env.unwrapped.state = np.asarray(state, dtype=self.task.state_dtype)
+        return obs
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """As :meth:`ArmrlEnv.reset`; a given start state is an observation of a state."""
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        options = options or {}
+        if "state" in options:
+            return self.start_at(seed, self.given_start(options["state"])).copy(), {}
+        start = options.get("start", "eval")
+        self.start_box(start)  # validates the word
+        obs = self.draw_starts(self._rng, 1)[0] if start == "sampling" else None
+        return self.start_at(seed, obs).copy(), {}
 
     def step(self, action):
         a = self.control(np.asarray(action, dtype=np.float64).reshape(1, -1))[0]
@@ -122,7 +225,10 @@ class GymnasiumEnv(ArmrlEnv):
             truncated, info
 
     def is_success(self, terminated: np.ndarray, truncated: np.ndarray) -> np.ndarray:
-        flag = terminated if self._options["success"] == "terminated" else truncated
+        """The declared success (``success``); all False where none is declared."""
+        if self.success is None:
+            return np.zeros(np.shape(terminated), dtype=bool)
+        flag = terminated if self.success == "terminated" else truncated
         return np.asarray(flag, dtype=bool)
 
     def vector(self, n: int, rng: np.random.Generator | None = None) -> VectorEnv:
@@ -134,20 +240,24 @@ class LoopVectorEnv(VectorEnv):
 
     def __init__(self, env: GymnasiumEnv, n: int, rng: np.random.Generator | None = None) -> None:
         super().__init__(env, n, rng)
-        self.copies = [GymnasiumEnv(env.env_id, **env._options, **env._make_kwargs)
-                       for _ in range(n)]
+        self.copies = [GymnasiumEnv(env.env_id, **env.params) for _ in range(n)]
 
     def reset(self, *, seed: int | None = None, mask: np.ndarray | None = None,
               start: str = "eval", state: np.ndarray | None = None) -> np.ndarray:
         if seed is not None:
             self.rng = np.random.default_rng(seed)
-        self.env.start_box(start)  # validates the name; the wrapped env draws its own starts
-        if state is not None:
-            raise ParameterError(f"gym:{self.env.env_id}: cannot start from a given state")
         idx = np.arange(self.n) if mask is None else np.flatnonzero(mask)
-        for i in idx:
-            sub_seed = int(self.rng.integers(2**31 - 1))
-            self.state[i] = self.copies[i].reset(seed=sub_seed)[0]
+        env = self.env
+        if state is not None:
+            rows = np.broadcast_to(np.asarray(state, dtype=np.float64),
+                                   (len(idx), self.state.shape[1]))
+            starts = [env.given_start(obs) for obs in rows]
+        else:
+            env.start_box(start)  # validates the word
+            starts = list(env.draw_starts(self.rng, len(idx))) if start == "sampling" \
+                else [None] * len(idx)
+        for i, obs in zip(idx, starts, strict=True):
+            self.state[i] = self.copies[i].start_at(int(self.rng.integers(2**31 - 1)), obs)
         self.elapsed[idx] = 0
         self.done[idx] = False
         return self.state.copy()

@@ -9,6 +9,7 @@ from typing import Any
 from armrl.envs.arm import ArmEnv
 from armrl.envs.cartpole import CartPoleEnv
 from armrl.envs.core import ArmrlEnv
+from armrl.envs.gym_tasks import GYM_TASKS
 from armrl.envs.mountaincar import MountainCarEnv
 from armrl.errors import ParameterError
 from armrl.io.names import GYM_PREFIX, PLAIN_DOMAIN_RULE, is_plain_domain
@@ -113,7 +114,8 @@ def describe_envs() -> str:
         lines.append(f"{name}: {entry.help}")
         lines += [f"    {p.name} ({p.type.__name__}, default {p.default!r}): {p.help}"
                   for p in entry.params]
-    lines.append("gym:<id>: any Gymnasium environment with Box spaces (needs gymnasium)")
+    lines.append("gym:<id>: any Gymnasium environment with Box spaces (needs gymnasium); true "
+                 f"reward, sampling starts and success known for {', '.join(GYM_TASKS)}")
     return "\n".join(lines)
 
 

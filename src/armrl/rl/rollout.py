@@ -75,11 +75,23 @@ class Evaluation:
                           eb.steps))
         return cls(*(np.concatenate(x) for x in zip(*parts, strict=True)))
 
-    def summary(self) -> dict[str, float]:
-        """``mean_return``, ``success_rate``, ``mean_steps`` (the JSON of ``armrl evaluate``)."""
+    def summary(self, env: ArmrlEnv | None = None) -> dict[str, float | None]:
+        """``mean_return``, ``success_rate``, ``mean_steps`` (the JSON of ``armrl evaluate``);
+        the success rate is None for an ``env`` that declares no success."""
         return {"mean_return": float(self.returns.mean()),
-                "success_rate": float(self.success.mean()),
+                "success_rate": declared_rate(env, self.success.mean()),
                 "mean_steps": float(self.steps.mean())}
+
+
+def declared_rate(env: ArmrlEnv | None, rate: float) -> float | None:
+    """``rate`` as a float, or None where ``env`` declares no success
+    (:attr:`ArmrlEnv.has_success`)."""
+    return float(rate) if env is None or env.has_success else None
+
+
+def success_text(rate: float | None) -> str:
+    """A success rate as printed: ``"success 42%"``, or ``"no success declared"``."""
+    return "no success declared" if rate is None else f"success {rate:.0%}"
 
 
 def run_episodes(env: ArmrlEnv, act: ActFn, width: int, rng: np.random.Generator,
@@ -236,7 +248,8 @@ def _outcomes(env: ArmrlEnv, act_rows, first: int, width: int, rng: np.random.Ge
 
 def checked_act(env: ArmrlEnv, policy: Policy) -> ActFn:
     """``policy.act`` after a check that it fits the environment's shapes."""
-    probe = env.observation_space.low[None]
+    space = env.observation_space  # its finite point nearest zero: never an infinite corner
+    probe = np.clip(np.zeros(len(env.state_names)), space.low, space.high)[None]
     try:
         out = np.asarray(policy.act(probe))
     except (ValueError, IndexError) as exc:

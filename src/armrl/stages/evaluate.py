@@ -14,7 +14,7 @@ from armrl.io.atomic import atomic_write_text
 from armrl.io.transitions import write_transitions
 from armrl.params import Choice, Interval
 from armrl.rl.policies import load_policy
-from armrl.rl.rollout import EpisodeBatch, checked_act, evaluate, to_transitions
+from armrl.rl.rollout import EpisodeBatch, checked_act, evaluate, success_text, to_transitions
 from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
 
 
@@ -49,7 +49,7 @@ def evaluate_policy(env: ArmrlEnv, policy_path: str | os.PathLike, params: Evalu
             first += eb.alive.shape[0]
         write_transitions(trajectories, to_transitions(
             env, {k: np.concatenate([f[k] for f in flats]) for k in flats[0]}))
-    return {**ev.summary(), "episodes": params.episodes,
+    return {**ev.summary(env), "episodes": params.episodes,
             "min_return": float(ev.returns.min()), "max_return": float(ev.returns.max())}
 
 
@@ -64,7 +64,7 @@ def run(ctx: StageContext) -> dict:
 def _render(summary: dict, ctx: StageContext) -> str:
     return (f"{summary['episodes']} episodes: mean return {summary['mean_return']:.2f} "
             f"(min {summary['min_return']:.1f}, max {summary['max_return']:.1f}), "
-            f"success {summary['success_rate']:.0%}, mean steps {summary['mean_steps']:.1f}")
+            f"{success_text(summary['success_rate'])}, mean steps {summary['mean_steps']:.1f}")
 
 
 STAGE = StageSpec(

@@ -14,7 +14,7 @@ from armrl.io.transitions import write_transitions
 from armrl.params import Interval, params_dict
 from armrl.rl.learn import LearnParams, learn
 from armrl.rl.policies import save_policy
-from armrl.rl.rollout import rollout_policy
+from armrl.rl.rollout import declared_rate, rollout_policy
 from armrl.stages.base import StageContext, StageSpec
 from armrl.stages.sample import summarize
 
@@ -42,7 +42,8 @@ def run(ctx: StageContext) -> dict:
     demos = rollout_policy(env, policy, ctx.params.n, rng, start=ctx.params.start)
     write_transitions(ctx.outputs["transitions"], demos)
     return {"expert_return": result.champion["mean_return"],
-            "expert_success_rate": result.champion["success_rate"], **summarize(demos)}
+            "expert_success_rate": declared_rate(env, result.champion["success_rate"]),
+            **summarize(demos)}
 
 
 STAGE = StageSpec(

@@ -14,7 +14,7 @@ from armrl.models import open_library
 from armrl.params import params_dict
 from armrl.rl.policies import load_policy, save_policy
 from armrl.rl.reward import load_reward
-from armrl.rl.rollout import run_episodes, to_transitions
+from armrl.rl.rollout import declared_rate, run_episodes, success_text, to_transitions
 from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
 from armrl.stages.samples import read_demonstrations
 from armrl.transfer import BIAS_COLUMNS, LearnParams, LearnResult, learn_with_transfer
@@ -47,10 +47,11 @@ def write_learn_outputs(env: ArmrlEnv, result: LearnResult, outputs: dict[str, P
                 meta={"matchings": len(log["step"])})
     window = max(1, C // 10)
     return {"best_learner": best_learner, "best_cycle": champ["cycle"],
-            "best_return": champ["mean_return"], "best_success_rate": champ["success_rate"],
+            "best_return": champ["mean_return"],
+            "best_success_rate": declared_rate(env, champ["success_rate"]),
             "last_window": window,
             "last_mean_return": float(np.nanmean(result.mean_return[-window:])),
-            "last_success_rate": float(np.nanmean(result.success_rate[-window:])),
+            "last_success_rate": declared_rate(env, np.nanmean(result.success_rate[-window:])),
             "learn_steps_per_s": float(np.nansum(result.learn_steps) / result.learn_time_s),
             "wall_time_s": result.learn_time_s + result.eval_time_s}
 
@@ -94,7 +95,7 @@ def run(ctx: StageContext) -> dict:
 
 def _render(summary: dict, ctx: StageContext) -> str:
     return (f"last {summary['last_window']} cycles: mean return "
-            f"{summary['last_mean_return']:.1f}, success {summary['last_success_rate']:.0%}; "
+            f"{summary['last_mean_return']:.1f}, {success_text(summary['last_success_rate'])}; "
             f"best {summary['best_return']:.1f} (learner {summary['best_learner']}, cycle "
             f"{summary['best_cycle']}); {summary['learn_steps_per_s']:,.0f} learning steps/s; "
             f"wrote {ctx.outputs['curve'].parent}")
