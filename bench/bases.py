@@ -14,7 +14,7 @@ two thirds of them (wider tiles: more generalisation).
 Used to choose each domain's default basis (``--seeds 0 1 2``) and to confirm
 the choice on fresh seeds (``--seeds 3 4 5 6 7``).
 
-    python bench/bases.py [--domains arm cartpole cartpole-discrete mountaincar]
+    python bench/bases.py [--domains arm cartpole cartpole-discrete mountaincar pendulum]
                           [--seeds 0 1 2] [--only tabular tiles default]
                           [--setting KEY=VALUE,... ...]
 """
@@ -39,6 +39,7 @@ DOMAINS = {
                            {"pole_mass": 1.0, "discrete": True},
                            {"pole_mass": 2.0, "discrete": True}], 100),
     "mountaincar": ([{}], 100),
+    "pendulum": ([{}], 100),
 }
 
 

@@ -17,6 +17,8 @@ CONFIGS = [
     ("cartpole", {"pole_mass": 1.0, "discrete": False}),
     ("cartpole", {"pole_mass": 0.1, "discrete": True}),
     ("mountaincar", {}),
+    ("pendulum", {"g": 10.0}),
+    ("pendulum", {"g": 9.81}),
 ]
 IDS = [f"{n}-{'-'.join(map(str, p.values()))}" for n, p in CONFIGS]
 
@@ -37,7 +39,7 @@ def test_the_start_vocabulary_is_exported_once():
 
 
 @pytest.mark.parametrize(("name", "dt"), [("arm", 0.005), ("cartpole", 0.02),
-                                          ("mountaincar", None)])
+                                          ("mountaincar", None), ("pendulum", 0.05)])
 def test_every_environment_declares_its_time_step(name, dt):
     assert ENVS[name].cls.dt == dt and make_env(name).dt == dt
 

@@ -22,7 +22,8 @@ def test_defaults_are_filled_in():
     ("arm", {"start": "middle"}, "expected one of"),
     ("cartpole", {"discrete": "maybe"}, "expected true or false"),
     ("cartpole", {"pole_mass": True}, "expected a number"),
-    ("pendulum", {}, "unknown environment 'pendulum'"),
+    ("pendulum", {"g": -1.0}, "must be >= 0.0"),
+    ("acrobot", {}, "unknown environment 'acrobot'"),
 ])
 def test_bad_parameters_name_the_field(name, params, message):
     with pytest.raises(ParameterError, match=message):

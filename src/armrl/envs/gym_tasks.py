@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from armrl.envs.pendulum import PendulumEnv
+
 Outcome = Callable[[np.ndarray, np.ndarray, np.ndarray, dict[str, Any]],
                    tuple[np.ndarray, np.ndarray]]
 Convert = Callable[[np.ndarray], np.ndarray]
@@ -49,18 +51,18 @@ class GymTask:
     success: str | None
 
 
+_PENDULUM = PendulumEnv()
+
+
 def _identity(x: np.ndarray) -> np.ndarray:
     return np.asarray(x, dtype=np.float64)
 
 
 def _pendulum_outcome(s: np.ndarray, a: np.ndarray, s2: np.ndarray, kwargs: dict[str, Any]
                       ) -> tuple[np.ndarray, np.ndarray]:
-    """Pendulum-v1's cost on the state before the step: theta^2 + 0.1 thetadot^2 +
-    0.001 u^2 (theta in [-pi, pi)); it never terminates."""
-    theta = np.arctan2(s[:, 1], s[:, 0])
-    theta = (theta + np.pi) % (2 * np.pi) - np.pi
-    u = np.clip(a[:, 0], -2.0, 2.0)
-    return -(theta ** 2 + 0.1 * s[:, 2] ** 2 + 0.001 * u ** 2), np.zeros(len(s), dtype=bool)
+    """Pendulum-v1's reward, the built-in ``pendulum``'s (the same task on (theta,
+    thetadot)); it never terminates."""
+    return _PENDULUM.outcome(_pendulum_state(s), a, _pendulum_state(s2))
 
 
 def _pendulum_obs(state: np.ndarray) -> np.ndarray:

@@ -11,6 +11,7 @@ from armrl.envs.cartpole import CartPoleEnv
 from armrl.envs.core import ArmrlEnv
 from armrl.envs.gym_tasks import GYM_TASKS
 from armrl.envs.mountaincar import MountainCarEnv
+from armrl.envs.pendulum import PendulumEnv
 from armrl.errors import ParameterError
 from armrl.io.names import GYM_PREFIX, PLAIN_DOMAIN_RULE, is_plain_domain
 from armrl.params import Choice, Interval, coerce
@@ -58,6 +59,9 @@ ENVS: dict[str, EnvEntry] = {
     ), "pole balancing, angle and angular velocity (thesis §3.3.7)"),
     "mountaincar": EnvEntry(MountainCarEnv, (),
                             "continuous mountain car, plateau reward (thesis §4.2.1)"),
+    "pendulum": EnvEntry(PendulumEnv, (
+        EnvParam("g", float, 10.0, "gravitational acceleration (m/s^2)", Interval(0.0)),
+    ), "pendulum swing-up on (theta, thetadot), Gymnasium's Pendulum-v1 (docs/datasets.md)"),
 }
 
 
