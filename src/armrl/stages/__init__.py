@@ -1,6 +1,18 @@
 """The stage registry: name -> StageSpec.  A new stage is one module plus one line here."""
 
-from armrl.stages import evaluate, expert, fqi, irl, learn, models, preprocess, sample, synth_logs
+from armrl.stages import (
+    dataset_export,
+    dataset_import,
+    evaluate,
+    expert,
+    fqi,
+    irl,
+    learn,
+    models,
+    preprocess,
+    sample,
+    synth_logs,
+)
 from armrl.stages.base import Command, InputSpec, StageContext, StageSpec, command_context
 
 STAGES: dict[str, StageSpec] = {
@@ -14,6 +26,8 @@ STAGES: dict[str, StageSpec] = {
     "fqi": fqi.STAGE,
     "models": models.STAGE,
     "match": models.MATCH_STAGE,
+    "import": dataset_import.STAGE,
+    "export": dataset_export.STAGE,
 }
 
 __all__ = ["STAGES", "Command", "InputSpec", "StageContext", "StageSpec", "command_context"]

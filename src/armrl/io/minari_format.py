@@ -1,0 +1,388 @@
+"""Minari datasets in and out (docs/datasets.md).
+
+A Minari dataset is a folder ``<root>/<namespace>/<name>-v<N>/data/`` holding
+``metadata.json`` and either one folder per episode (``<id>/part-0.arrow`` or
+``.parquet``, ``<id>/metadata.json``: ``total_steps + 1`` rows, the last row's
+action, reward and flags padding) or ``main_data.hdf5`` (a group ``episode_<id>``
+per episode).  Reading needs pyarrow only (h5py for HDF5); writing goes through
+the optional ``minari`` package (``pip install 'armrl[minari]'``).
+
+Mapping, per episode of T steps: ``observations[t]`` -> ``s_*``,
+``observations[t + 1]`` -> ``s2_*``, ``actions[t]`` -> ``a_*``, ``rewards``,
+``terminations``, ``truncations`` -> ``r``, ``terminated``, ``truncated``; the
+episode id -> ``episode``, t -> ``step``.  The domain is the ``armrl`` metadata key
+(written by :func:`write_minari`) or else ``gym:<env_spec id>`` with the spec's
+kwargs.  A NaN reward is an unknown one (armrl's demonstrations); any other
+non-finite value is refused.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import warnings
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.dataset as pads
+import pyarrow.parquet as pq
+
+from armrl.errors import InputDataError, ParameterError
+from armrl.io.atomic import atomic_dir
+from armrl.io.names import PLAIN_DOMAIN_RULE, is_plain_domain
+from armrl.io.transitions import Transitions
+
+ARMRL_KEY = "armrl"  # the metadata key holding armrl's domain, params and names
+FORMATS = ("arrow", "parquet", "hdf5")
+DATASET_ID = re.compile(r"([A-Za-z0-9][A-Za-z0-9_.-]*/){0,2}[A-Za-z0-9][A-Za-z0-9_.-]*-v\d+")
+DATASET_ID_RULE = "NAMESPACE/NAME-vN (letters, digits, '_', '-', '.')"
+
+
+def datasets_root(root: str | os.PathLike | None = None) -> Path:
+    """``root``, else ``$MINARI_DATASETS_PATH``, else Minari's default ``~/.minari/datasets``."""
+    if root is not None:
+        return Path(root)
+    env = os.environ.get("MINARI_DATASETS_PATH")
+    return Path(env) if env else Path.home() / ".minari" / "datasets"
+
+
+def check_dataset_id(dataset_id: str) -> str:
+    """``dataset_id`` if it is a plain Minari id (no ``..``, no absolute path)."""
+    if not isinstance(dataset_id, str) or not DATASET_ID.fullmatch(dataset_id):
+        raise ParameterError(f"dataset id {dataset_id!r}: expected {DATASET_ID_RULE}")
+    return dataset_id
+
+
+def find_dataset(name: str | os.PathLike) -> Path | None:
+    """The ``data`` folder of a Minari dataset: ``name`` itself, its ``data/``, or the
+    dataset id ``name`` under :func:`datasets_root`; None if none of them is one."""
+    for folder in (Path(name), Path(name) / "data"):
+        if (folder / "metadata.json").is_file() and folder.name == "data":
+            return folder
+    if isinstance(name, str) and DATASET_ID.fullmatch(name):
+        folder = datasets_root() / name / "data"
+        if (folder / "metadata.json").is_file():
+            return folder
+    return None
+
+
+def read_minari(data: Path, where: str) -> Transitions:
+    """The transitions of the Minari dataset whose ``data`` folder is ``data``."""
+    meta = _json(data / "metadata.json", where)
+    obs_space = _box(meta, "observation_space", where)
+    act_space = _box(meta, "action_space", where)
+    fmt = meta.get("data_format", "hdf5")
+    episodes, tables = _read_hdf5(data, where) if fmt == "hdf5" else _read_arrow(data, fmt, where)
+    columns = _columns(episodes, tables, obs_space, act_space, where)
+    domain, params, names = _domain(meta, where, len(obs_space["low"]), len(act_space["low"]))
+    known = meta.get(ARMRL_KEY)
+    if known:
+        ids = json.loads(known).get("episodes")
+        if ids is not None:
+            columns["episode"] = np.asarray(ids, dtype=np.int64)[columns["episode"]]
+    return Transitions(**columns, state_names=names[0], action_names=names[1], domain=domain,
+                       params=params)
+
+
+def _json(path: Path, where: str) -> Any:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise InputDataError(f"{where}: {path.name}: not readable JSON ({exc})") from None
+
+
+def _box(meta: dict, key: str, where: str) -> dict:
+    """The Box space of ``key``; a one-line refusal for any other (Dict, Tuple,
+    Discrete) and for images."""
+    try:
+        space = json.loads(meta[key])
+    except (KeyError, TypeError, ValueError):
+        raise InputDataError(f"{where}: metadata '{key}' is missing or not JSON") from None
+    what = key.split("_")[0]
+    if space.get("type") != "Box":
+        raise InputDataError(f"{where}: {space.get('type')} {what}s are not supported (armrl "
+                             f"reads flat Box {what}s)")
+    if space.get("dtype") == "uint8" and len(space.get("shape", ())) >= 2:
+        raise InputDataError(f"{where}: image {what}s (uint8 {tuple(space['shape'])}) are not "
+                             "supported")
+    space["low"] = np.asarray(space["low"], dtype=np.float64).ravel()
+    return space
+
+
+def _read_arrow(data: Path, fmt: str, where: str) -> tuple[np.ndarray, pa.Table]:
+    """Rows (episode id, steps, rows stored) and one table of every episode's rows (in
+    file order, each episode's rows together), from the per-episode folders."""
+    if fmt not in ("arrow", "parquet"):
+        raise InputDataError(f"{where}: data_format {fmt!r} is not one of {FORMATS}")
+    folders = sorted((p for p in data.iterdir() if p.is_dir() and p.name.isdigit()),
+                     key=lambda p: int(p.name))
+    if not folders:
+        raise InputDataError(f"{where}: no episodes")
+    try:
+        parts = [_read_episode(p, fmt) for p in folders]
+        table = pa.concat_tables(parts, promote_options="default")
+    except (pa.ArrowException, OSError) as exc:
+        raise InputDataError(f"{where}: not readable as {fmt} ({exc})") from None
+    counts = [part.num_rows for part in parts]
+    ids = np.array([int(p.name) for p in folders], dtype=np.int64)
+    steps = [_json(p / "metadata.json", where).get("total_steps", -1) for p in folders]
+    return np.column_stack([ids, steps, counts]), table
+
+
+def _read_episode(folder: Path, fmt: str) -> pa.Table:
+    """One episode folder's rows (its files in name order; Minari writes one)."""
+    files = sorted(folder.glob(f"*.{fmt}"))
+    if fmt == "arrow":
+        tables = [pa.ipc.open_file(pa.memory_map(str(f))).read_all() for f in files]
+    else:
+        tables = [pq.read_table(f) for f in files]
+    return pa.concat_tables(tables) if len(tables) != 1 else tables[0]
+
+
+def _read_hdf5(data: Path, where: str) -> tuple[np.ndarray, dict]:
+    try:
+        import h5py
+    except ImportError:
+        raise InputDataError(f"{where}: an HDF5 dataset needs h5py (pip install "
+                             "'armrl[minari]')") from None
+    out: dict[str, list] = {k: [] for k in ("observations", "actions", "rewards",
+                                             "terminations", "truncations")}
+    rows = []
+    with h5py.File(data / "main_data.hdf5", "r") as f:
+        for name in sorted(f, key=lambda n: int(n.split("_")[-1])):
+            group = f[name]
+            for key in out:
+                if key not in group or not isinstance(group[key], h5py.Dataset):
+                    raise InputDataError(f"{where}: {name}/{key}: missing, or a group "
+                                         "(Dict observations are not supported)")
+                values = np.asarray(group[key])
+                pad = 1 if key != "observations" else 0  # as the Arrow layout stores them
+                out[key].append(np.concatenate([values, np.zeros((pad, *values.shape[1:]),
+                                                                 values.dtype)]))
+            rows.append((int(group.attrs.get("id", name.split("_")[-1])),
+                         int(group.attrs.get("total_steps", len(out["rewards"][-1]) - 1)),
+                         len(out["observations"][-1])))
+    if not rows:
+        raise InputDataError(f"{where}: no episodes")
+    return np.array(rows, dtype=np.int64), \
+        {k: np.concatenate(v) for k, v in out.items()}
+
+
+def _array(tables: pa.Table | dict, key: str, width: int | None, where: str) -> np.ndarray:
+    if isinstance(tables, dict):
+        values = tables[key]
+    else:
+        column = tables.column(key).combine_chunks()
+        if width is not None:
+            if not pa.types.is_fixed_size_list(column.type):
+                raise InputDataError(f"{where}: column '{key}' is {column.type}, not a flat Box")
+            column = column.flatten()
+        values = column.to_numpy(zero_copy_only=False)
+    values = np.asarray(values, dtype=np.float64 if width is not None or key == "rewards"
+                        else bool)
+    return values.reshape(-1, width) if width is not None else values.reshape(-1)
+
+
+def _columns(episodes: np.ndarray, tables: pa.Table | dict, obs_space: dict,
+             act_space: dict, where: str) -> dict[str, np.ndarray]:
+    """Transition columns from every episode's rows (observations T + 1 per episode)."""
+    obs = _array(tables, "observations", len(obs_space["low"]), where)
+    act = _array(tables, "actions", len(act_space["low"]), where)
+    lengths = episodes[:, 1] + 1
+    wrong = (episodes[:, 2] != lengths) | (episodes[:, 1] < 1)
+    if wrong.any():
+        bad = int(np.flatnonzero(wrong)[0])
+        raise InputDataError(f"{where}: episode {episodes[bad, 0]}: {episodes[bad, 2]} "
+                             f"observations for {episodes[bad, 1]} steps (expected steps + 1, "
+                             "steps >= 1)")
+    last = np.cumsum(lengths) - 1
+    step_rows = np.ones(len(obs), dtype=bool)
+    step_rows[last] = False
+    first = np.r_[0, last[:-1] + 1]
+    next_rows = np.ones(len(obs), dtype=bool)
+    next_rows[first] = False
+    columns = {"s": obs[step_rows], "s2": obs[next_rows], "a": act[step_rows],
+               "r": _array(tables, "rewards", None, where)[step_rows],
+               "terminated": _array(tables, "terminations", None, where)[step_rows],
+               "truncated": _array(tables, "truncations", None, where)[step_rows]}
+    episode = np.repeat(np.arange(len(episodes)), episodes[:, 1])
+    for key in ("s", "a", "r"):
+        values = columns[key].reshape(len(episode), -1)
+        bad = ~np.isfinite(values) & ~(np.isnan(values) if key == "r" else False)
+        if bad.any():
+            row = int(np.flatnonzero(bad.any(axis=1))[0])
+            name = {"s": "observations", "a": "actions", "r": "rewards"}[key]
+            raise InputDataError(f"{where}: episode {episodes[episode[row], 0]}, step "
+                                 f"{row - np.searchsorted(episode, episode[row])}, '{name}': "
+                                 "non-finite value")
+    if not np.isfinite(columns["s2"]).all():
+        e = int(np.flatnonzero(~np.isfinite(obs[last]).all(axis=1))[0])
+        raise InputDataError(f"{where}: episode {episodes[e, 0]}, the last observation: "
+                             "non-finite value")
+    columns["episode"] = episode
+    columns["step"] = np.arange(len(episode)) - np.repeat(np.r_[0, np.cumsum(
+        episodes[:-1, 1])], episodes[:, 1])
+    return columns
+
+
+def _domain(meta: dict, where: str, d_s: int, d_a: int
+            ) -> tuple[str, dict, tuple[tuple[str, ...], tuple[str, ...]]]:
+    """Domain, params and (state, action) names: the ``armrl`` key, else the env spec."""
+    gym_names = (tuple(f"o{i}" for i in range(d_s)), tuple(f"u{i}" for i in range(d_a)))
+    if meta.get(ARMRL_KEY):
+        known = json.loads(meta[ARMRL_KEY])
+        domain, params = known.get("domain", ""), known.get("params", {})
+        names = (tuple(known.get("state_names", ())), tuple(known.get("action_names", ())))
+        if (len(names[0]), len(names[1])) != (d_s, d_a) or not isinstance(params, dict):
+            raise InputDataError(f"{where}: metadata '{ARMRL_KEY}' does not fit the spaces")
+    elif meta.get("env_spec"):
+        spec = json.loads(meta["env_spec"])
+        domain, params, names = f"gym:{spec.get('id')}", dict(spec.get("kwargs") or {}), \
+            gym_names
+    else:
+        domain, params, names = "", {}, gym_names
+    if domain and not is_plain_domain(domain):
+        raise InputDataError(f"{where}: environment {domain!r}: expected {PLAIN_DOMAIN_RULE}")
+    return domain, params, names
+
+
+# -- writing ---------------------------------------------------------------------------
+
+def episode_rows(tr: Transitions, where: str) -> list[np.ndarray]:
+    """The rows of each episode, in file order: each episode's rows together, one step
+    after another, each row's ``s2`` the next row's ``s`` (Minari stores each
+    observation once); a one-line refusal otherwise."""
+    if not len(tr):
+        raise InputDataError(f"{where}: no transitions to export")
+    cuts = np.flatnonzero(np.diff(tr.episode)) + 1
+    groups = np.split(np.arange(len(tr)), cuts)
+    if len(groups) != len(np.unique(tr.episode)):
+        seen = tr.episode[np.r_[0, cuts]]
+        values, counts = np.unique(seen, return_counts=True)
+        raise InputDataError(f"{where}: the rows of episode {values[counts > 1][0]} are not "
+                             "together")
+    same = np.all(tr.s2[:-1] == tr.s[1:], axis=1)
+    same[cuts - 1] = True  # across episodes nothing is required
+    if not same.all():
+        row = int(np.flatnonzero(~same)[0])
+        raise InputDataError(f"{where}: row {row}: s2 is not the next row's s (Minari stores "
+                             "each observation once)")
+    return groups
+
+
+def write_minari(tr: Transitions, dataset_id: str, root: Path, data_format: str,
+                 spaces: tuple[Any, Any], env_spec: Any, where: str) -> Path:
+    """Write ``tr`` as the Minari dataset ``root/dataset_id`` (atomically: it appears
+    whole or not at all); ``spaces`` are Gymnasium Boxes, ``env_spec`` a Gymnasium
+    EnvSpec or None.  Returns the dataset folder."""
+    minari = _minari()
+    from minari.data_collector import EpisodeBuffer
+
+    groups = episode_rows(tr, where)
+    if tr.extra:
+        raise InputDataError(f"{where}: column '{next(iter(tr.extra))}': extra columns cannot "
+                             "be exported to Minari")
+    target = root / check_dataset_id(dataset_id)
+    if target.exists():
+        raise InputDataError(f"{target}: exists; give another --dataset-id or remove it")
+    ids = [int(tr.episode[rows[0]]) for rows in groups]
+    known = {"domain": tr.domain, "params": tr.params, "state_names": list(tr.state_names),
+             "action_names": list(tr.action_names),
+             "episodes": None if ids == list(range(len(ids))) else ids}
+    # minari writes the first episode (and every one for HDF5) and the metadata; the
+    # other episodes are written here in its Arrow / Parquet layout, in one pass (minari
+    # re-measures the whole folder after each episode: hours for 5000 episodes)
+    through_minari = groups if data_format == "hdf5" else groups[:1]
+    buffers = [EpisodeBuffer(id=i, observations=np.vstack([tr.s[rows], tr.s2[rows[-1:]]]),
+                             actions=tr.a[rows], rewards=tr.r[rows],
+                             terminations=tr.terminated[rows], truncations=tr.truncated[rows])
+               for i, rows in enumerate(through_minari)]
+    with atomic_dir(target) as tmp, _datasets_path(tmp.resolve() / ".minari"), \
+            warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # minari's advice on authors and permalinks
+        try:
+            dataset = minari.create_dataset_from_buffers(
+                dataset_id, buffers, env=env_spec, observation_space=spaces[0],
+                action_space=spaces[1], data_format=data_format, algorithm_name="armrl",
+                description=f"armrl transitions of {tr.domain or 'no domain'}")
+        except ImportError as exc:  # hdf5 without h5py
+            raise ParameterError(f"--format {data_format}: {exc}") from None
+        if len(through_minari) < len(groups):
+            _write_episodes(tr, groups, 1, dataset.storage.data_path, data_format)
+        dataset.storage.update_metadata({
+            ARMRL_KEY: json.dumps(known, sort_keys=True), "total_episodes": len(groups),
+            "total_steps": len(tr), "dataset_size": _size_mb(dataset.storage.data_path)})
+        made = tmp / ".minari" / dataset_id
+        for item in made.iterdir():
+            os.replace(item, tmp / item.name)
+        namespace = tmp / ".minari" / dataset_id.rsplit("/", 1)[0] / "namespace_metadata.json"
+        if "/" in dataset_id and namespace.is_file() and not (target.parent / namespace.name
+                                                              ).exists():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(namespace, target.parent / namespace.name)
+        shutil.rmtree(tmp / ".minari")
+    return target
+
+
+def _write_episodes(tr: Transitions, groups: list[np.ndarray], first: int, data: Path,
+                    data_format: str) -> None:
+    """Episodes ``first..`` of ``groups`` in Minari's per-episode layout (the
+    module docstring): each T steps as T + 1 rows, the last padded with zeros."""
+    rows = np.concatenate(groups[first:])
+    ends = np.cumsum([len(g) for g in groups[first:]])  # where each episode's pad row goes
+    obs = np.insert(tr.s[rows], ends, tr.s2[rows[ends - 1]], axis=0)
+
+    def padded(x: np.ndarray) -> np.ndarray:
+        return np.insert(x[rows], ends, np.zeros_like(x[:1]), axis=0)
+
+    def vectors(x: np.ndarray) -> pa.Array:
+        return pa.FixedSizeListArray.from_arrays(pa.array(x.ravel()), x.shape[1])
+
+    episode = np.repeat(np.arange(first, len(groups), dtype=np.int32),
+                        [len(g) + 1 for g in groups[first:]])
+    table = pa.table({"episode_id": episode, "observations": vectors(obs),
+                      "actions": vectors(padded(tr.a)), "rewards": padded(tr.r),
+                      "terminations": padded(tr.terminated),
+                      "truncations": padded(tr.truncated)})
+    pads.write_dataset(table, data, format=data_format, partitioning=["episode_id"],
+                       existing_data_behavior="overwrite_or_ignore", preserve_order=True,
+                       max_partitions=len(groups) + 1, max_open_files=len(groups) + 1)
+    for i in range(first, len(groups)):
+        (data / str(i) / "metadata.json").write_text(
+            json.dumps({"id": i, "total_steps": len(groups[i])}))
+
+
+def _size_mb(folder: Path) -> float:
+    """The size of what is under ``folder`` in MB, as minari's ``get_size`` gives it
+    (files and folders)."""
+    size = sum(os.path.getsize(os.path.join(top, f)) for top, dirs, files in os.walk(folder)
+               for f in files + dirs)
+    return float(np.round(size / 1e6, 1))
+
+
+def _minari() -> Any:
+    try:
+        import minari
+    except ImportError as exc:  # minari 0.5 also imports Pillow, which it does not declare
+        raise ParameterError(f"armrl export needs the minari package ({exc}); pip install "
+                             "'armrl[minari]'") from None
+    return minari
+
+
+@contextmanager
+def _datasets_path(path: Path):
+    """``MINARI_DATASETS_PATH`` set to ``path`` for the block (minari writes there)."""
+    old = os.environ.get("MINARI_DATASETS_PATH")
+    os.environ["MINARI_DATASETS_PATH"] = str(path)
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop("MINARI_DATASETS_PATH")
+        else:
+            os.environ["MINARI_DATASETS_PATH"] = old

@@ -1,0 +1,99 @@
+"""imitation's saved trajectory folders (a HuggingFace ``datasets`` folder of Arrow stream
+files, one row per trajectory) as demonstrations (issue 14 item 1)."""
+
+import json
+
+import numpy as np
+import pyarrow as pa
+from click.testing import CliRunner
+
+from armrl.cli import cli
+from armrl.io.transitions import read_transitions
+
+
+def invoke(*args):
+    return CliRunner().invoke(cli, list(map(str, args)), prog_name="armrl")
+
+
+def save_trajectories(folder, trajs, files=2):
+    """What ``imitation.data.serialize.save`` writes (via ``datasets.save_to_disk``): the
+    rows split over ``files`` Arrow stream files listed in state.json."""
+    folder.mkdir()
+    names = [f"data-{i:05d}-of-{files:05d}.arrow" for i in range(files)]
+    for i, name in enumerate(names):
+        part = trajs[i::files]
+        table = pa.table({
+            "obs": [t["obs"].tolist() for t in part],
+            "acts": [t["acts"].tolist() for t in part],
+            "infos": [[json.dumps({})] * len(t["acts"]) for t in part],
+            "terminal": [t["terminal"] for t in part],
+            **({"rews": [t["rews"].tolist() for t in part]} if "rews" in part[0] else {})})
+        with pa.ipc.new_stream(folder / name, table.schema) as writer:
+            writer.write_table(table)
+    (folder / "state.json").write_text(json.dumps(
+        {"_data_files": [{"filename": n} for n in names], "_fingerprint": "x"}))
+    (folder / "dataset_info.json").write_text("{}")
+
+
+def trajectories(rews=True):
+    rng = np.random.default_rng(0)
+    out = []
+    for i, n in enumerate((3, 5, 2)):
+        t = {"obs": rng.normal(size=(n + 1, 3)).astype(np.float32),
+             "acts": rng.normal(size=(n, 1)).astype(np.float32), "terminal": i == 1}
+        if rews:
+            t["rews"] = rng.normal(size=n)
+        out.append(t)
+    return out
+
+
+def test_imitation_trajectories_import_to_the_exact_arrays(tmp_path):
+    trajs = trajectories()
+    save_trajectories(tmp_path / "rollouts", trajs, files=1)
+    out = tmp_path / "demos.parquet"
+    result = invoke("import", tmp_path / "rollouts", "--domain", "gym:Pendulum-v1", "-o", out)
+    assert result.exit_code == 0, result.output
+    tr = read_transitions(out)
+    assert tr.domain == "gym:Pendulum-v1" and tr.state_names == ("o0", "o1", "o2")
+    np.testing.assert_array_equal(tr.s, np.vstack([t["obs"][:-1] for t in trajs]))
+    np.testing.assert_array_equal(tr.s2, np.vstack([t["obs"][1:] for t in trajs]))
+    np.testing.assert_array_equal(tr.a, np.vstack([t["acts"] for t in trajs]))
+    np.testing.assert_array_equal(tr.r, np.concatenate([t["rews"] for t in trajs]))
+    assert tr.episode.tolist() == [0] * 3 + [1] * 5 + [2] * 2
+    assert tr.step.tolist() == [0, 1, 2, 0, 1, 2, 3, 4, 0, 1]
+    assert np.flatnonzero(tr.terminated).tolist() == [7]  # the terminal trajectory's end
+    assert np.flatnonzero(tr.truncated).tolist() == [2, 9]
+
+
+def test_trajectories_without_rewards_are_demonstrations_with_unknown_rewards(tmp_path):
+    save_trajectories(tmp_path / "rollouts", trajectories(rews=False))
+    out = tmp_path / "demos.parquet"
+    assert invoke("import", tmp_path / "rollouts", "--format", "imitation", "--domain",
+                  "gym:Pendulum-v1", "-o", out).exit_code == 0
+    tr = read_transitions(out)
+    assert len(tr) == 10 and np.isnan(tr.r).all()
+
+
+def _refused(result, message):
+    lines = result.stderr.strip().splitlines()
+    assert result.exit_code == 2 and len(lines) == 1 and message in lines[0], result.output
+
+
+def test_what_does_not_fit_is_refused_in_one_line(tmp_path):
+    trajs = trajectories()
+    save_trajectories(tmp_path / "ok", trajs)
+    out = tmp_path / "demos.parquet"
+    _refused(invoke("import", tmp_path / "ok", "-o", out),
+             "names no environment; give --domain NAME")
+    trajs[1]["obs"] = trajs[1]["obs"][:-1]
+    save_trajectories(tmp_path / "short", trajs, files=1)
+    _refused(invoke("import", tmp_path / "short", "--domain", "gym:Pendulum-v1", "-o", out),
+             "trajectory 1: 5 observations for 5 actions (expected actions + 1")
+    trajs = trajectories()
+    trajs[2]["acts"][0, 0] = np.inf
+    save_trajectories(tmp_path / "inf", trajs, files=1)
+    _refused(invoke("import", tmp_path / "inf", "--domain", "gym:Pendulum-v1", "-o", out),
+             "column 'acts', value 8: non-finite")
+    _refused(invoke("import", tmp_path / "ok", "--format", "minari", "-o", out),
+             "not a Minari dataset folder")
+    assert not out.exists()
