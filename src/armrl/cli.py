@@ -144,7 +144,8 @@ def stage_command(spec: StageSpec) -> click.Command:
                                    type=path, help=cmd.output_help))
     if cmd.env:
         params += [click.Option(["--env", "env"], required=True,
-                                help="Environment: arm, cartpole, mountaincar or gym:<id>."),
+                                help="Environment: arm, cartpole, mountaincar, pendulum or "
+                                     "gym:<id>."),
                    click.Option(["--param", "param"], multiple=True, metavar="KEY=VALUE",
                                 help="Environment parameter (repeatable), e.g. resistance=3.0.")]
     if cmd.seeded:

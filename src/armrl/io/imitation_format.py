@@ -21,6 +21,7 @@ import numpy as np
 import pyarrow as pa
 
 from armrl.errors import InputDataError
+from armrl.io.minari_format import observation_rows
 from armrl.io.transitions import Transitions
 
 
@@ -49,13 +50,7 @@ def read_imitation(path: Path, where: str) -> Transitions:
         raise InputDataError(f"{where}: trajectory {bad}: {n_obs[bad]} observations for "
                              f"{n_acts[bad]} actions (expected actions + 1, actions >= 1)")
     steps = len(acts)
-    traj = np.repeat(np.arange(len(n_acts)), n_acts)
-    last_obs = np.cumsum(n_obs) - 1
-    keep = np.ones(len(obs), dtype=bool)
-    keep[last_obs] = False
-    first = np.r_[0, last_obs[:-1] + 1]
-    nxt = np.ones(len(obs), dtype=bool)
-    nxt[first] = False
+    keep, nxt, traj, step = observation_rows(n_acts)
     r = np.full(steps, np.nan)
     if "rews" in table.column_names:
         r = _flat(table.column("rews").combine_chunks(), where, "rews")
@@ -68,7 +63,6 @@ def read_imitation(path: Path, where: str) -> Transitions:
     ends = np.cumsum(n_acts) - 1
     terminated, truncated = np.zeros(steps, bool), np.zeros(steps, bool)
     terminated[ends], truncated[ends] = terminal, ~terminal
-    step = np.arange(steps) - np.repeat(np.r_[0, ends[:-1] + 1], n_acts)
     return Transitions(episode=traj, step=step, s=obs[keep], a=acts, s2=obs[nxt], r=r,
                        terminated=terminated, truncated=truncated,
                        state_names=tuple(f"o{i}" for i in range(obs.shape[1])),

@@ -200,17 +200,12 @@ def _columns(episodes: np.ndarray, tables: pa.Table | dict, obs_space: dict,
         raise InputDataError(f"{where}: episode {episodes[bad, 0]}: {episodes[bad, 2]} "
                              f"observations for {episodes[bad, 1]} steps (expected steps + 1, "
                              "steps >= 1)")
-    last = np.cumsum(lengths) - 1
-    step_rows = np.ones(len(obs), dtype=bool)
-    step_rows[last] = False
-    first = np.r_[0, last[:-1] + 1]
-    next_rows = np.ones(len(obs), dtype=bool)
-    next_rows[first] = False
+    step_rows, next_rows, episode, step = observation_rows(episodes[:, 1])
+    last = np.flatnonzero(~step_rows)
     columns = {"s": obs[step_rows], "s2": obs[next_rows], "a": act[step_rows],
                "r": _array(tables, "rewards", None, where)[step_rows],
                "terminated": _array(tables, "terminations", None, where)[step_rows],
                "truncated": _array(tables, "truncations", None, where)[step_rows]}
-    episode = np.repeat(np.arange(len(episodes)), episodes[:, 1])
     for key in ("s", "a", "r"):
         values = columns[key].reshape(len(episode), -1)
         bad = ~np.isfinite(values) & ~(np.isnan(values) if key == "r" else False)
@@ -224,10 +219,23 @@ def _columns(episodes: np.ndarray, tables: pa.Table | dict, obs_space: dict,
         e = int(np.flatnonzero(~np.isfinite(obs[last]).all(axis=1))[0])
         raise InputDataError(f"{where}: episode {episodes[e, 0]}, the last observation: "
                              "non-finite value")
-    columns["episode"] = episode
-    columns["step"] = np.arange(len(episode)) - np.repeat(np.r_[0, np.cumsum(
-        episodes[:-1, 1])], episodes[:, 1])
+    columns["episode"], columns["step"] = episode, step
     return columns
+
+
+def observation_rows(steps: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                 np.ndarray]:
+    """For episodes of ``steps`` steps stored as ``steps + 1`` observations each, one
+    after the other: the masks of the observations that are a step's ``s`` and its
+    ``s2``, and each step's episode (0, 1, ...) and index within it."""
+    steps = np.asarray(steps, dtype=np.int64)
+    last = np.cumsum(steps + 1) - 1
+    s_rows, s2_rows = np.ones(last[-1] + 1, dtype=bool), np.ones(last[-1] + 1, dtype=bool)
+    s_rows[last] = False
+    s2_rows[np.r_[0, last[:-1] + 1]] = False
+    episode = np.repeat(np.arange(len(steps)), steps)
+    return s_rows, s2_rows, episode, np.arange(len(episode)) - np.repeat(
+        np.r_[0, np.cumsum(steps[:-1])], steps)
 
 
 def _domain(meta: dict, where: str, d_s: int, d_a: int
