@@ -20,7 +20,7 @@ from armrl.rl.policies import LinearPolicy, save_policy
 
 REPO = Path(__file__).resolve().parents[1]
 COMMANDS = ["sample", "run", "status", "show", "envs", "learn", "evaluate", "irl", "fqi",
-            "report", "synth-logs", "preprocess"]
+            "report", "synth-logs", "preprocess", "import", "export"]
 
 
 def invoke(*args):

@@ -61,3 +61,14 @@ def test_the_pendulum_declares_no_success():
     env = make_env("pendulum")
     assert env.has_success is False
     assert not env.is_success(np.array([True, False]), np.array([False, True])).any()
+
+
+def test_the_learners_defaults_are_the_measured_ones_and_its_discount_overridable():
+    from armrl.rl.dpg import DPGParams
+
+    cfg = DPGParams().resolve(make_env("pendulum"))
+    assert (cfg["basis"], cfg["bins"], cfg["tilings"]) == ("tiles", (8, 8), 8)
+    assert (cfg["alpha_theta"], cfg["gamma"]) == (0.03, 0.95)
+    assert make_env("pendulum").gamma == 0.99  # the task's discount (FQI's) is not the learner's
+    assert DPGParams(gamma=0.99).resolve(make_env("pendulum"))["gamma"] == 0.99
+    assert DPGParams().resolve(make_env("arm"))["gamma"] == make_env("arm").gamma

@@ -81,6 +81,15 @@ class PendulumEnv(ArmrlEnv):
         self.start_space = Box([-np.pi, -1.0], [np.pi, 1.0])
         self.sampling_space = self.observation_space
 
+    def dpg_defaults(self) -> dict[str, Any]:
+        """Measured (bench/bases.py, 20 learners x 100 cycles, mean of the last 20 cycles
+        over seeds 0-2): 8 tilings of 8 x 8 tiles, alpha_theta 0.03 and the learner's
+        discount 0.95 reach -442 +- 3, where the generic 12 x 12 one-hot grid at 0.003
+        reaches -998 +- 10, the grid at 0.03 -986 +- 18, the tiles at gamma 0.99 -645 +- 28
+        (a random policy: about -1200).  The task's own gamma (FQI's) stays 0.99."""
+        return {**super().dpg_defaults(), "alpha_theta": 0.03, "gamma": 0.95,
+                "basis": "tiles", "bases": {"tiles": {"bins": (8, 8), "tilings": 8}}}
+
     @property
     def params(self) -> dict[str, Any]:
         return {"g": self.g}

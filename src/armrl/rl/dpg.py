@@ -94,7 +94,7 @@ class DPGParams:
         per_basis = defaults.pop("bases", {})
         basis = self.basis or defaults.get("basis", BASIS_DEFAULTS["basis"])
         out = {**BASIS_DEFAULTS, **defaults, **per_basis.get(basis, {}), "basis": basis,
-               "gamma": env.gamma}
+               "gamma": defaults.get("gamma", env.gamma)}  # a domain may name its learner's
         for key in ("gamma", "alpha_theta", "alpha_w", "alpha_v", "sigma", "bins", "tilings"):
             if getattr(self, key) is not None:
                 out[key] = getattr(self, key)
