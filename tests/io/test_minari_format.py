@@ -249,3 +249,19 @@ def test_a_dataset_naming_no_environment_needs_a_domain(datasets, tmp_path):
     tr = read_transitions(out)
     assert tr.domain == "mountaincar" and tr.state_names == ("p", "v")
     assert isinstance(tr, Transitions) and tr.params == {}
+
+
+@pytest.mark.parametrize(("key", "value", "message"), [
+    ("armrl", "{not json", "metadata 'armrl' is not a JSON object"),
+    ("armrl", json.dumps({"domain": "pendulum", "state_names": ["a"], "action_names": ["u"]}),
+     "metadata 'armrl' does not fit the spaces"),
+    ("armrl", json.dumps({"domain": "pendulum", "state_names": ["a", "b", "c"],
+                          "action_names": ["u"], "episodes": [0]}),
+     "'episodes' must list 2 episode ids"),
+    ("env_spec", "[1, 2]", "metadata 'env_spec' is not a JSON object"),
+    ("observation_space", json.dumps({"type": "Box"}), "no numeric 'low' bounds"),
+])
+def test_malformed_metadata_is_refused_in_one_line(datasets, tmp_path, key, value, message):
+    make_dataset("test/meta-v0", episodes())
+    _edit(datasets / "test" / "meta-v0" / "data" / "metadata.json", **{key: value})
+    one_line_error(invoke("import", "test/meta-v0", "-o", tmp_path / "t.parquet"), message)

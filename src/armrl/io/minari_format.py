@@ -80,11 +80,13 @@ def read_minari(data: Path, where: str) -> Transitions:
     episodes, tables = _read_hdf5(data, where) if fmt == "hdf5" else _read_arrow(data, fmt, where)
     columns = _columns(episodes, tables, obs_space, act_space, where)
     domain, params, names = _domain(meta, where, len(obs_space["low"]), len(act_space["low"]))
-    known = meta.get(ARMRL_KEY)
-    if known:
-        ids = json.loads(known).get("episodes")
-        if ids is not None:
-            columns["episode"] = np.asarray(ids, dtype=np.int64)[columns["episode"]]
+    ids = (_meta_json(meta, ARMRL_KEY, where) or {}).get("episodes")
+    if ids is not None:
+        if not (isinstance(ids, list) and len(ids) == len(episodes)
+                and all(isinstance(i, int) and i >= 0 for i in ids)):
+            raise InputDataError(f"{where}: metadata '{ARMRL_KEY}': 'episodes' must list "
+                                 f"{len(episodes)} episode ids >= 0")
+        columns["episode"] = np.asarray(ids, dtype=np.int64)[columns["episode"]]
     return Transitions(**columns, state_names=names[0], action_names=names[1], domain=domain,
                        params=params)
 
@@ -96,13 +98,25 @@ def _json(path: Path, where: str) -> Any:
         raise InputDataError(f"{where}: {path.name}: not readable JSON ({exc})") from None
 
 
+def _meta_json(meta: dict, key: str, where: str) -> dict | None:
+    """The JSON object metadata ``key`` holds (a string, as Minari stores it), or None."""
+    if not meta.get(key):
+        return None
+    try:
+        value = json.loads(meta[key]) if isinstance(meta[key], str) else meta[key]
+    except ValueError:
+        value = None
+    if not isinstance(value, dict):
+        raise InputDataError(f"{where}: metadata '{key}' is not a JSON object")
+    return value
+
+
 def _box(meta: dict, key: str, where: str) -> dict:
     """The Box space of ``key``; a one-line refusal for any other (Dict, Tuple,
     Discrete) and for images."""
-    try:
-        space = json.loads(meta[key])
-    except (KeyError, TypeError, ValueError):
-        raise InputDataError(f"{where}: metadata '{key}' is missing or not JSON") from None
+    space = _meta_json(meta, key, where)
+    if space is None:
+        raise InputDataError(f"{where}: metadata '{key}' is missing")
     what = key.split("_")[0]
     if space.get("type") != "Box":
         raise InputDataError(f"{where}: {space.get('type')} {what}s are not supported (armrl "
@@ -110,7 +124,10 @@ def _box(meta: dict, key: str, where: str) -> dict:
     if space.get("dtype") == "uint8" and len(space.get("shape", ())) >= 2:
         raise InputDataError(f"{where}: image {what}s (uint8 {tuple(space['shape'])}) are not "
                              "supported")
-    space["low"] = np.asarray(space["low"], dtype=np.float64).ravel()
+    try:
+        space["low"] = np.asarray(space["low"], dtype=np.float64).ravel()
+    except (KeyError, TypeError, ValueError):
+        raise InputDataError(f"{where}: metadata '{key}': no numeric 'low' bounds") from None
     return space
 
 
@@ -242,16 +259,19 @@ def _domain(meta: dict, where: str, d_s: int, d_a: int
             ) -> tuple[str, dict, tuple[tuple[str, ...], tuple[str, ...]]]:
     """Domain, params and (state, action) names: the ``armrl`` key, else the env spec."""
     gym_names = (tuple(f"o{i}" for i in range(d_s)), tuple(f"u{i}" for i in range(d_a)))
-    if meta.get(ARMRL_KEY):
-        known = json.loads(meta[ARMRL_KEY])
+    known, spec = _meta_json(meta, ARMRL_KEY, where), _meta_json(meta, "env_spec", where)
+    if known is not None:
         domain, params = known.get("domain", ""), known.get("params", {})
         names = (tuple(known.get("state_names", ())), tuple(known.get("action_names", ())))
-        if (len(names[0]), len(names[1])) != (d_s, d_a) or not isinstance(params, dict):
+        if (len(names[0]), len(names[1])) != (d_s, d_a) or not isinstance(params, dict) \
+                or not isinstance(domain, str) \
+                or not all(isinstance(n, str) for n in names[0] + names[1]):
             raise InputDataError(f"{where}: metadata '{ARMRL_KEY}' does not fit the spaces")
-    elif meta.get("env_spec"):
-        spec = json.loads(meta["env_spec"])
-        domain, params, names = f"gym:{spec.get('id')}", dict(spec.get("kwargs") or {}), \
-            gym_names
+    elif spec is not None:
+        kwargs = spec.get("kwargs") or {}
+        if not isinstance(kwargs, dict):
+            raise InputDataError(f"{where}: metadata 'env_spec': 'kwargs' is not an object")
+        domain, params, names = f"gym:{spec.get('id')}", dict(kwargs), gym_names
     else:
         domain, params, names = "", {}, gym_names
     if domain and not is_plain_domain(domain):
