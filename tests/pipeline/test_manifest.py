@@ -29,7 +29,7 @@ CASES = [
     ("wrong type", _set(["seed"], "zero"), "seed: expected int, got str"),
     ("wrong type bool for int", _set(["seed"], True), "seed: expected int, got bool"),
     ("missing key", lambda d: d.pop("domain"), "domain: missing required key"),
-    ("unknown domain", _set(["domain"], "pendulum"), "domain: unknown environment"),
+    ("unknown domain", _set(["domain"], "acrobot"), "domain: unknown environment"),
     ("bad task param", _set(["tasks", 0, "params", "goal"], "far"),
      "tasks[0].params: arm: parameter 'goal': expected a number"),
     ("unknown stage kind", _set(["stages", 0, "uses"], "smaple"),
