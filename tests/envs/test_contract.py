@@ -17,6 +17,8 @@ CONFIGS = [
     ("cartpole", {"pole_mass": 1.0, "discrete": False}),
     ("cartpole", {"pole_mass": 0.1, "discrete": True}),
     ("mountaincar", {}),
+    ("pendulum", {"g": 10.0}),
+    ("pendulum", {"g": 9.81}),
 ]
 IDS = [f"{n}-{'-'.join(map(str, p.values()))}" for n, p in CONFIGS]
 
@@ -37,7 +39,7 @@ def test_the_start_vocabulary_is_exported_once():
 
 
 @pytest.mark.parametrize(("name", "dt"), [("arm", 0.005), ("cartpole", 0.02),
-                                          ("mountaincar", None)])
+                                          ("mountaincar", None), ("pendulum", 0.05)])
 def test_every_environment_declares_its_time_step(name, dt):
     assert ENVS[name].cls.dt == dt and make_env(name).dt == dt
 
@@ -173,3 +175,28 @@ def test_an_exception_inside_the_environment_is_named_and_chained():
                                                "RuntimeError: boom") as caught:
         check_env(Crashes())
     assert isinstance(caught.value.__cause__, RuntimeError)
+
+
+class ClaimsNoSuccess(ArmEnv):
+    """Declares no success, yet counts terminated episodes as successes."""
+
+    has_success = False
+
+
+class RefusesSampling(ArmEnv):
+    """Starts from given states but refuses the sampling starts."""
+
+    def start_box(self, start):
+        if start == "sampling":
+            raise ParameterError("no sampling starts")
+        return super().start_box(start)
+
+
+@pytest.mark.parametrize(("broken", "message"), [
+    (ClaimsNoSuccess, r"reset and step: declares no success \(has_success False\) but "
+                      r"is_success gives True"),
+    (RefusesSampling, r"start 'sampling' is refused"),
+])
+def test_check_env_catches_a_broken_success_or_start_declaration(broken, message):
+    with pytest.raises(EnvContractError, match=message):
+        check_env(broken())

@@ -9,7 +9,9 @@ from typing import Any
 from armrl.envs.arm import ArmEnv
 from armrl.envs.cartpole import CartPoleEnv
 from armrl.envs.core import ArmrlEnv
+from armrl.envs.gym_tasks import GYM_TASKS
 from armrl.envs.mountaincar import MountainCarEnv
+from armrl.envs.pendulum import PendulumEnv
 from armrl.errors import ParameterError
 from armrl.io.names import GYM_PREFIX, PLAIN_DOMAIN_RULE, is_plain_domain
 from armrl.params import Choice, Interval, coerce
@@ -57,6 +59,9 @@ ENVS: dict[str, EnvEntry] = {
     ), "pole balancing, angle and angular velocity (thesis §3.3.7)"),
     "mountaincar": EnvEntry(MountainCarEnv, (),
                             "continuous mountain car, plateau reward (thesis §4.2.1)"),
+    "pendulum": EnvEntry(PendulumEnv, (
+        EnvParam("g", float, 10.0, "gravitational acceleration (m/s^2)", Interval(0.0)),
+    ), "pendulum swing-up on (theta, thetadot), Gymnasium's Pendulum-v1 (docs/datasets.md)"),
 }
 
 
@@ -113,7 +118,8 @@ def describe_envs() -> str:
         lines.append(f"{name}: {entry.help}")
         lines += [f"    {p.name} ({p.type.__name__}, default {p.default!r}): {p.help}"
                   for p in entry.params]
-    lines.append("gym:<id>: any Gymnasium environment with Box spaces (needs gymnasium)")
+    lines.append("gym:<id>: any Gymnasium environment with Box spaces (needs gymnasium); true "
+                 f"reward, sampling starts and success known for {', '.join(GYM_TASKS)}")
     return "\n".join(lines)
 
 
