@@ -29,6 +29,8 @@ from armrl import __version__
 from armrl.errors import ArtifactError
 from armrl.io.atomic import atomic_write_bytes, atomic_write_text
 from armrl.io.hashing import file_sha256
+from armrl.io.provenance import KEY as PROVENANCE_KEY
+from armrl.io.provenance import check_domain, recorded
 
 ARTIFACT_SCHEMA_VERSION = 1
 SIDECAR_SUFFIX = ".json"
@@ -44,6 +46,7 @@ class Artifact:
     sha256: str
     armrl_version: str
     path: Path
+    provenance: dict | None = None
 
 
 def sidecar_path(path: str | os.PathLike) -> Path:
@@ -52,7 +55,8 @@ def sidecar_path(path: str | os.PathLike) -> Path:
     return path.with_name(path.name + SIDECAR_SUFFIX)
 
 
-def save_artifact(path: str | os.PathLike, data: Any, kind: str, params: dict | None = None) -> str:
+def save_artifact(path: str | os.PathLike, data: Any, kind: str, params: dict | None = None,
+                  provenance: dict | None = None) -> str:
     """Write ``data`` to ``path`` with joblib, atomically, plus its sidecar; return its sha256.
 
     Parameters
@@ -62,6 +66,8 @@ def save_artifact(path: str | os.PathLike, data: Any, kind: str, params: dict | 
     kind : what the artifact is (``"policy"``, ``"tree"``, ``"reward"``, ...),
         checked by :func:`load_artifact`.
     params : JSON-able parameters that made it, recorded in the sidecar.
+    provenance : the domain it was made on (:mod:`armrl.io.provenance`), recorded in
+        the sidecar under ``"provenance"``.
     """
     buffer = io.BytesIO()
     joblib.dump({"kind": kind, "data": data}, buffer, compress=3)
@@ -75,12 +81,17 @@ def save_artifact(path: str | os.PathLike, data: Any, kind: str, params: dict | 
         "armrl_version": __version__,
         "params": params or {},
     }
+    if provenance is not None:
+        sidecar[PROVENANCE_KEY] = provenance
     atomic_write_text(sidecar_path(path), json.dumps(sidecar, indent=2, sort_keys=True) + "\n")
     return sha
 
 
-def load_artifact(path: str | os.PathLike, kind: str | tuple[str, ...] | None = None) -> Artifact:
-    """Load an artifact after checking its sidecar's sha256 (and its kind, if given).
+def load_artifact(path: str | os.PathLike, kind: str | tuple[str, ...] | None = None,
+                  domain: dict | None = None) -> Artifact:
+    """Load an artifact after checking its sidecar's sha256 (and its kind, if given,
+    and, given the ``domain`` it is for, its provenance: before unpickling it,
+    :func:`armrl.io.provenance.check_domain`).
 
     Raises
     ------
@@ -90,6 +101,8 @@ def load_artifact(path: str | os.PathLike, kind: str | tuple[str, ...] | None = 
         than this armrl understands, or the kind is not the expected one.
     """
     info = check_artifact(path, kind)
+    if domain is not None:
+        check_domain(str(info.path), f"the {info.kind}", domain, info.provenance)
     try:
         blob = joblib.load(info.path)
     except Exception as exc:  # a pickle can fail in many ways; all mean a bad file
@@ -97,7 +110,8 @@ def load_artifact(path: str | os.PathLike, kind: str | tuple[str, ...] | None = 
     if not isinstance(blob, dict) or "data" not in blob:
         raise ArtifactError(f"{info.path}: not an armrl artifact payload")
     return Artifact(data=blob["data"], kind=info.kind, params=info.params, sha256=info.sha256,
-                    armrl_version=info.armrl_version, path=info.path)
+                    armrl_version=info.armrl_version, path=info.path,
+                    provenance=info.provenance)
 
 
 def check_artifact(path: str | os.PathLike,
@@ -134,6 +148,7 @@ def check_artifact(path: str | os.PathLike,
         sha256=sha,
         armrl_version=meta.get("armrl_version", "?"),
         path=path,
+        provenance=recorded(meta, str(sidecar_path(path))),
     )
 
 
@@ -152,10 +167,12 @@ def _read_sidecar(path: Path) -> dict:
     return meta
 
 
-def load_typed(path: str | os.PathLike, kind: str, types: dict[str, Any]) -> Any:
+def load_typed(path: str | os.PathLike, kind: str, types: dict[str, Any],
+               domain: dict | None = None) -> Any:
     """Load a ``kind`` artifact whose data is ``{"type": NAME, ...}`` into
-    ``types[NAME].from_data(data)`` (policies, rewards: a registry per kind)."""
-    data = load_artifact(path, kind=kind).data
+    ``types[NAME].from_data(data)`` (policies, rewards: a registry per kind), checked
+    against the ``domain`` it is for if given."""
+    data = load_artifact(path, kind=kind, domain=domain).data
     name = data.get("type") if isinstance(data, dict) else None
     if name not in types:
         raise ArtifactError(f"{path}: unknown {kind} type {name!r} "

@@ -40,6 +40,8 @@ from armrl.io.artifacts import load_artifact, save_artifact
 from armrl.io.atomic import atomic_dir, atomic_write_text, remove_leftovers, swap_interrupted
 from armrl.io.lockfile import hold_lock, lock_beside
 from armrl.io.names import SAFE_NAME_RULE, is_safe_name
+from armrl.io.provenance import KEY as PROVENANCE_KEY
+from armrl.io.provenance import check_domain, of_transitions, recorded
 from armrl.io.transitions import Transitions, read_transitions, write_transitions
 from armrl.models.demonstration import DemonstrationModel
 from armrl.models.model import TaskModel
@@ -89,7 +91,19 @@ class Library:
     max_size: dict[str, int]
     fixed_reward: bool
     entries: dict[str, list[Entry]]
+    domain: dict | None = None
     _cache: dict = field(default_factory=dict, repr=False)
+
+    def check_domain(self, found: dict, where: str | None = None,
+                     what: str = "samples") -> None:
+        """Refuse what is not of the library's domain (:mod:`armrl.io.provenance`):
+        ``found``, named ``where``; without ``where``, the library is what is checked
+        against the command's domain ``found``.  A library that records none (written
+        before armrl recorded provenance, with no stored samples) is used unchecked."""
+        if where is not None and self.domain is not None:
+            check_domain(where, what, self.domain, found, against="the library's domain")
+        elif where is None:
+            check_domain(str(self.folder), "the model library", found, self.domain)
 
     def model(self, entry: Entry) -> AnyModel:
         """The model of an entry (loaded once, hash-checked)."""
@@ -147,7 +161,7 @@ def open_library(folder: str | os.PathLike) -> Library:
         entries = {k: [Entry(**e) for e in doc["lists"].get(k, [])] for k in KINDS}
         size = int(doc["max_size"]["transition"])
         lib = Library(folder, {k: int(doc["max_size"].get(k, size)) for k in KINDS},
-                      bool(doc["fixed_reward"]), entries)
+                      bool(doc["fixed_reward"]), entries, recorded(doc, str(path)))
     except (KeyError, TypeError) as exc:
         raise InputDataError(f"{path}: corrupt library index (field {exc})") from None
     except ValueError as exc:  # e.g. max_size "ten"
@@ -164,6 +178,8 @@ def open_library(folder: str | os.PathLike) -> Library:
             if not (folder / entry.model_file()).is_file():
                 raise InputDataError(f"{path}: lists.{kind}: model file {entry.model_file()} "
                                      "is missing")
+    if lib.domain is None and lib.entries["transition"]:  # an index from before provenance
+        lib.domain = of_transitions(lib.samples(lib.entries["transition"][0]))
     return lib
 
 
@@ -198,6 +214,10 @@ def add_models(lib: Library, new: list[NewModel], out: str | os.PathLike | None 
     one line per change.
     """
     out = Path(out or lib.folder)
+    for item in new:
+        lib.check_domain(of_transitions(item.batch), f"model {item.name!r}")
+    if lib.domain is None and new:
+        lib.domain = of_transitions(new[0].batch)
     entries = {k: list(v) for k, v in lib.entries.items()}
     notes = []
     for item in new:
@@ -234,16 +254,19 @@ def _write(lib: Library, entries: dict[str, list[Entry]], new: list[NewModel],
                         _link_entry(lib.folder, tmp, e)
         for item in new:
             entry = Entry(item.name, item.model.kind, 0)
+            made_on = of_transitions(item.batch)
             save_artifact(tmp / entry.model_file(), item.model.to_data(),
-                          kind=f"{item.model.kind}_model", params=item.source)
+                          kind=f"{item.model.kind}_model", params=item.source,
+                          provenance=made_on)
             if item.model.kind == "transition":
                 write_transitions(tmp / entry.samples_file(), item.batch)
             if item.policy is not None:
                 save_artifact(tmp / entry.policy_file(), item.policy.to_data(), kind="policy",
-                              params=item.source)
+                              params=item.source, provenance=made_on)
         doc = {"schema": INDEX_SCHEMA, "armrl_version": __version__,
                "fixed_reward": lib.fixed_reward, "max_size": lib.max_size,
-               "lists": {k: [e.__dict__ for e in v] for k, v in entries.items()}}
+               "lists": {k: [e.__dict__ for e in v] for k, v in entries.items()},
+               PROVENANCE_KEY: lib.domain}
         atomic_write_text(tmp / INDEX, json.dumps(doc, indent=2, sort_keys=True) + "\n")
 
 

@@ -142,11 +142,15 @@ POLICY_TYPES: dict[str, type] = {**{f"linear_{kind}": LinearPolicy for kind in B
                                   "q_tree": TreePolicy}
 
 
-def save_policy(path: str | os.PathLike, policy: Policy, params: dict | None = None) -> str:
-    """Save ``policy`` as a ``"policy"`` artifact; returns its sha256."""
-    return save_artifact(path, policy.to_data(), kind="policy", params=params)
+def save_policy(path: str | os.PathLike, policy: Policy, params: dict | None = None,
+                provenance: dict | None = None) -> str:
+    """Save ``policy`` as a ``"policy"`` artifact, with the ``provenance`` of the domain
+    it acts on (:mod:`armrl.io.provenance`); returns its sha256."""
+    return save_artifact(path, policy.to_data(), kind="policy", params=params,
+                         provenance=provenance)
 
 
-def load_policy(path: str | os.PathLike) -> Policy:
-    """Load a ``"policy"`` artifact (hash-checked) into its policy class."""
-    return load_typed(path, "policy", POLICY_TYPES)
+def load_policy(path: str | os.PathLike, domain: dict | None = None) -> Policy:
+    """Load a ``"policy"`` artifact (hash-checked) into its policy class; given the
+    provenance of the ``domain`` it will act on, refuse one of another domain."""
+    return load_typed(path, "policy", POLICY_TYPES, domain)

@@ -31,14 +31,18 @@ class Reward(Protocol):
 REWARD_TYPES: dict[str, type] = {}
 
 
-def save_reward(path: str | os.PathLike, reward: Reward, params: dict | None = None) -> str:
-    """Save ``reward`` as a ``"reward"`` artifact; returns its sha256."""
-    return save_artifact(path, reward.to_data(), kind="reward", params=params)
+def save_reward(path: str | os.PathLike, reward: Reward, params: dict | None = None,
+                provenance: dict | None = None) -> str:
+    """Save ``reward`` as a ``"reward"`` artifact, with the ``provenance`` of the domain
+    it was learned on (:mod:`armrl.io.provenance`); returns its sha256."""
+    return save_artifact(path, reward.to_data(), kind="reward", params=params,
+                         provenance=provenance)
 
 
-def load_reward(path: str | os.PathLike) -> Reward:
-    """Load a ``"reward"`` artifact (hash-checked) into its reward class."""
-    return load_typed(path, "reward", REWARD_TYPES)
+def load_reward(path: str | os.PathLike, domain: dict | None = None) -> Reward:
+    """Load a ``"reward"`` artifact (hash-checked) into its reward class; given the
+    provenance of the ``domain`` it will label, refuse one of another domain."""
+    return load_typed(path, "reward", REWARD_TYPES, domain)
 
 
 class LinearReward:

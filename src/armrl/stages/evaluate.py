@@ -11,6 +11,7 @@ import numpy as np
 
 from armrl.envs.core import STARTS, ArmrlEnv
 from armrl.io.atomic import atomic_write_text
+from armrl.io.provenance import of_env
 from armrl.io.transitions import write_transitions
 from armrl.params import Choice, Interval
 from armrl.rl.policies import load_policy
@@ -39,7 +40,7 @@ def evaluate_policy(env: ArmrlEnv, policy_path: str | os.PathLike, params: Evalu
                     rng: np.random.Generator, trajectories: str | os.PathLike | None = None
                     ) -> dict:
     """Evaluate a policy artifact; optionally write its episodes; returns the summary dict."""
-    act = checked_act(env, load_policy(policy_path))
+    act = checked_act(env, load_policy(policy_path, of_env(env)))
     keep: list[EpisodeBatch] = []
     ev = evaluate(env, act, params.episodes, rng, start=params.start, keep=keep)
     if trajectories is not None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
+from armrl.io.provenance import of_env
 from armrl.io.transitions import write_transitions
 from armrl.params import Interval, params_dict
 from armrl.rl.learn import LearnParams, learn
@@ -38,7 +39,8 @@ def run(ctx: StageContext) -> dict:
     rng = ctx.rng()
     result = learn(env, ctx.params, rng)
     policy = result.best_policy()
-    save_policy(ctx.outputs["policy"], policy, {**params_dict(ctx.params), **result.champion})
+    save_policy(ctx.outputs["policy"], policy, {**params_dict(ctx.params), **result.champion},
+                of_env(env))
     demos = rollout_policy(env, policy, ctx.params.n, rng, start=ctx.params.start)
     write_transitions(ctx.outputs["transitions"], demos)
     return {"expert_return": result.champion["mean_return"],

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from armrl.io.atomic import atomic_write_text
 from armrl.io.hashing import file_ref
+from armrl.io.provenance import of_env
 from armrl.io.tables import write_table
 from armrl.params import params_dict
 from armrl.rl.fqi import FQIParams, fitted_q_iteration
@@ -28,8 +29,8 @@ def run(ctx: StageContext) -> dict:
     ctx.timings["fqi_s"] = result.time_s
     meta = {**params_dict(ctx.params), "samples": [file_ref(p) for p in paths],
             "reward": file_ref(reward) if isinstance(reward, Path) else reward or "true"}
-    save_policy(ctx.outputs["pi_tree"], result.pi_tree, meta)
-    save_policy(ctx.outputs["pi_linear"], result.pi_linear, meta)
+    save_policy(ctx.outputs["pi_tree"], result.pi_tree, meta, of_env(env))
+    save_policy(ctx.outputs["pi_linear"], result.pi_linear, meta, of_env(env))
     write_table(ctx.outputs["iterations"], result.log, meta=meta)
     summary = {"transitions": len(samples), "domain": env.name, "env_params": env.params,
                **result.settings,

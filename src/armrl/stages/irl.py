@@ -10,6 +10,7 @@ from armrl.envs import make_env
 from armrl.errors import InputDataError
 from armrl.io.atomic import atomic_write_text
 from armrl.io.hashing import file_ref
+from armrl.io.provenance import of_env
 from armrl.io.transitions import Transitions
 from armrl.irl import IRLParams, fit_irl
 from armrl.params import params_dict
@@ -30,7 +31,7 @@ def run(ctx: StageContext) -> dict:
     save_reward(ctx.outputs["reward"], result.reward,
                 {**params_dict(ctx.params), "report": result.report, "domain": env.name,
                  "env_params": env.params, "expert": file_ref(expert_path),
-                 "random": file_ref(random_path)})
+                 "random": file_ref(random_path)}, of_env(env))
     if ctx.outputs.get("report"):
         atomic_write_text(ctx.outputs["report"], json.dumps(result.report, indent=2) + "\n")
     return result.report

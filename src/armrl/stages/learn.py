@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from armrl.envs.core import ArmrlEnv
+from armrl.io.provenance import of_env
 from armrl.io.tables import write_table
 from armrl.io.transitions import write_transitions
 from armrl.models import open_library
@@ -38,9 +39,9 @@ def write_learn_outputs(env: ArmrlEnv, result: LearnResult, outputs: dict[str, P
     champ = result.champion
     best_learner = champ["learner"]
     final_learner = int(np.nanargmax(result.mean_return[-1]))
-    save_policy(outputs["policy_best"], result.best_policy(), {**params, **champ})
+    save_policy(outputs["policy_best"], result.best_policy(), {**params, **champ}, of_env(env))
     save_policy(outputs["policy_final"], result.policy(result.theta_final[final_learner]),
-                {**params, "learner": final_learner, "cycle": C - 1})
+                {**params, "learner": final_learner, "cycle": C - 1}, of_env(env))
     write_transitions(outputs["trajectories"], _trajectories(env, result, best_learner))
     log = result.bias_log or {k: [] for k in BIAS_COLUMNS}
     write_table(outputs["bias"], {k: np.asarray(log[k], dtype=BIAS_COLUMNS[k]) for k in log},
@@ -102,9 +103,12 @@ def run(ctx: StageContext) -> dict:
     env = ctx.make_env()
     check_learn_memory(env, ctx.params)
     reward_path, bias_path = ctx.inputs.get("reward"), ctx.inputs.get("bias")
-    reward = None if reward_path in (None, "true") else load_reward(reward_path).reward
-    bias = load_policy(bias_path) if bias_path else None
+    domain = of_env(env)
+    reward = None if reward_path in (None, "true") else load_reward(reward_path, domain).reward
+    bias = load_policy(bias_path, domain) if bias_path else None
     library = open_library(ctx.inputs["library"]) if ctx.inputs.get("library") else None
+    if library is not None:
+        library.check_domain(domain)
     expert = (read_demonstrations([ctx.inputs["expert"]], env.state_names)
               if ctx.inputs.get("expert") else None)
     result = learn_with_transfer(env, ctx.params, ctx.rng(), reward=reward, bias=bias,

@@ -13,6 +13,7 @@ import numpy as np
 
 from armrl.errors import ArmrlWarning, ParameterError
 from armrl.io.atomic import atomic_write_text
+from armrl.io.provenance import of_transitions
 from armrl.io.transitions import Transitions
 from armrl.models import (
     Library,
@@ -87,13 +88,16 @@ def read_batches(paths: list, reward: str | os.PathLike | None = None) -> Transi
 def add_to_library(lib_dir: str | os.PathLike, batch: Transitions, params: ModelsAddParams,
                    name: str, rng: np.random.Generator, policy=None,
                    out: str | os.PathLike | None = None, source: dict | None = None,
-                   demos: Transitions | None = None) -> tuple[Library, list[str]]:
+                   demos: Transitions | None = None, where: str = "samples"
+                   ) -> tuple[Library, list[str]]:
     """Fit the models of one task and add them (Alg. 6.4); returns the library and notes.
     With the task's ``demos``, its demonstration model too (docs/design.md §10.8).
     Holds the lock of the library written, so concurrent adds to one library wait for
-    each other (each adds to what the one before wrote)."""
+    each other (each adds to what the one before wrote).  Samples of another domain than
+    the library's are refused (named ``where``) before anything is fitted."""
     with library_lock(out or lib_dir):
         lib = open_or_create(lib_dir, params.max_size, params.fixed_reward)
+        lib.check_domain(of_transitions(batch), where)
         kinds = ["transition", "reward"] if params.kind == "both" else [params.kind]
         if lib.fixed_reward:
             kinds = [k for k in kinds if k == "transition"]
@@ -137,7 +141,8 @@ def run(ctx: StageContext) -> dict:
         warnings.warn(f"{paths[0]}: models fitted on {len(batch)} rows, fewer than 2 x "
                       f"min_leaf ({2 * ctx.params.min_leaf}): each is one leaf, whose "
                       "scores say little when matching", ArmrlWarning, stacklevel=2)
-    policy = load_policy(ctx.inputs["policy"]) if ctx.inputs.get("policy") else None
+    policy = (load_policy(ctx.inputs["policy"], of_transitions(batch))
+              if ctx.inputs.get("policy") else None)
     demos = (read_demonstrations([ctx.inputs["expert"]], batch.state_names)
              if ctx.inputs.get("expert") else None)
     previous = ctx.inputs.get("library")
@@ -152,7 +157,8 @@ def run(ctx: StageContext) -> dict:
         "policy": _text(ctx.inputs.get("policy"))}
     _, notes = add_to_library(previous or ctx.outputs["library"], batch, ctx.params,
                               ctx.params.name or ctx.task or Path(paths[0]).stem, ctx.rng(),
-                              policy, out=ctx.outputs["library"], source=source, demos=demos)
+                              policy, out=ctx.outputs["library"], source=source, demos=demos,
+                              where=str(paths[0]))
     return {"notes": notes, "best_match": {k: m["best"][0] for k, m in matrices.items()}}
 
 
@@ -231,7 +237,7 @@ def _matrix(ctx: StageContext, lib: Library, kind: str) -> dict:
         batches = [read_demonstrations([p], _demonstration_states(lib)) for p in paths]
     else:
         paths = ctx.paths("samples")
-        batches = [_match_batch(p, _reward_of(ctx, kind), kind) for p in paths]
+        batches = [_match_batch(lib, p, _reward_of(ctx, kind), kind) for p in paths]
     names = [ctx.task] if ctx.task else [Path(p).stem for p in paths]
     return matching_matrix(lib, kind, batches, names).as_dict()
 
@@ -245,7 +251,8 @@ def _decisions(ctx: StageContext, lib: Library) -> list[dict]:
     admissible = admissible_sources(lib, *evidence)
     out = []
     for path in ctx.paths("samples"):
-        found = match(lib, read_batches([path], _reward_of(ctx, "reward")), admissible)
+        found = match(lib, _match_batch(lib, path, _reward_of(ctx, "reward"), "reward"),
+                      admissible)
         out.append({"batch": ctx.task or Path(path).stem, "admissible": sorted(admissible),
                     "transition": found.key[0], "reward": found.key[1],
                     "biases": found.transition is not None})
@@ -264,9 +271,14 @@ def _reward_of(ctx: StageContext, kind: str):
     return ctx.inputs.get("reward") or ("true" if kind == "reward" else "own")
 
 
-def _match_batch(path, reward, kind: str) -> Transitions:
-    """A batch to match; transition matching reads no rewards (they may be unknown)."""
-    return read_batches([path], reward) if kind == "reward" else read_samples([path])
+def _match_batch(lib: Library, path, reward, kind: str) -> Transitions:
+    """A batch to match, of the library's domain; transition matching reads no rewards
+    (they may be unknown)."""
+    batch = read_samples([path])
+    lib.check_domain(of_transitions(batch), str(path))
+    if kind == "reward":
+        batch.r = rewards_for(batch, samples_env(batch), reward, str(path))
+    return batch
 
 
 def _render_matrix(matrix: dict, ctx: StageContext) -> str:

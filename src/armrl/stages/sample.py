@@ -9,6 +9,7 @@ from typing import ClassVar
 import numpy as np
 
 from armrl.envs.core import STARTS, ArmrlEnv
+from armrl.io.provenance import of_env
 from armrl.io.transitions import Transitions, write_transitions
 from armrl.params import Choice, Interval, check_memory
 from armrl.rl.policies import load_policy
@@ -46,7 +47,7 @@ def sample(env: ArmrlEnv, params: SampleParams, rng: np.random.Generator,
         return sample_random(env, params.n, rng, episode_steps=params.episode_steps,
                              start=start)
     start = "eval" if params.start == "auto" else params.start
-    return rollout_policy(env, load_policy(policy_path), params.n, rng,
+    return rollout_policy(env, load_policy(policy_path, of_env(env)), params.n, rng,
                           episode_steps=params.episode_steps, start=start)
 
 

@@ -24,6 +24,7 @@ import numpy as np
 from armrl.envs import make_env
 from armrl.envs.core import ArmrlEnv
 from armrl.errors import ArmrlWarning, InputDataError
+from armrl.io.provenance import of_env
 from armrl.io.transitions import Transitions, concat_transitions, read_transitions
 from armrl.rl.reward import load_reward
 
@@ -111,4 +112,4 @@ def rewards_for(samples: Transitions, env: ArmrlEnv, reward: str | os.PathLike |
             raise InputDataError(f"{where}: row {missing[0]}, column 'r': unknown reward; give "
                                  "a reward artifact or 'true' to relabel")
         return samples.r
-    return load_reward(reward).reward(samples.s, samples.a)
+    return load_reward(reward, of_env(env)).reward(samples.s, samples.a)
