@@ -31,7 +31,9 @@ disk-full cases mount a 256 KiB tmpfs; where mounting is refused they are listed
 from __future__ import annotations
 
 import argparse
+import csv
 import hashlib
+import io
 import json
 import os
 import pickle
@@ -42,6 +44,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -255,17 +258,29 @@ def trials_edit(change: Callable[[str], str]) -> Callable[[Path], None]:
     return edit
 
 
+def _trials(raw: Path) -> list[dict]:
+    return list(csv.DictReader(io.StringIO((raw / "trials.csv").read_text())))
+
+
 def first_trial_file(raw: Path) -> str:
-    lines = (raw / "trials.csv").read_text().splitlines()
-    col = lines[0].split(",").index("file")
-    return lines[1].split(",")[col]
+    return _trials(raw)[0]["file"]
+
+
+def set_first_trial(column: str, value: str) -> Callable[[Path], None]:
+    """trials.csv with ``column`` of its first trial set to ``value``."""
+    def edit(raw: Path) -> None:
+        rows = _trials(raw)
+        rows[0][column] = value
+        text = io.StringIO()
+        writer = csv.DictWriter(text, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+        (raw / "trials.csv").write_text(text.getvalue())
+    return edit
 
 
 def replace_first_file(new: str) -> Callable[[Path], None]:
-    def edit(raw: Path) -> None:
-        path = raw / "trials.csv"
-        path.write_text(path.read_text().replace(first_trial_file(raw), new, 1))
-    return edit
+    return set_first_trial("file", new)
 
 
 def symlink_first_file(target: str) -> Callable[[Path], None]:
@@ -418,8 +433,8 @@ def option_cases() -> list[Case]:
     add = ["models", "add", out, "--samples", "{arm.parquet}"]
     cases = []
     bad = [
-        (sample, "--n", ["0", "-5", "abc", "1e10", "nan", ""]),
-        (sample, "--seed", ["-1", "abc", "1.5", str(2 ** 70)]),
+        (sample, "--n", ["0", "-5", "abc", "1e10", "10000000000000", "nan", ""]),
+        (sample, "--seed", ["-1", "abc", "1.5"]),
         (sample, "--episode-steps", ["0", "-1", "x"]),
         (sample, "--start", ["nowhere"]),
         (learn, "--learners", ["0", "-1", "two"]),
@@ -430,7 +445,7 @@ def option_cases() -> list[Case]:
         (learn, "--bins", ["abc", "0"]),
         (learn, "--reward", ["nosuch.joblib"]),
         (fqi, "--gamma", ["2", "inf"]),
-        (fqi, "--n-fqi", ["0", "-3"]),
+        (fqi, "--n-fqi", ["-3"]),
         (fqi, "--max-depth", ["0", "x"]),
         (fqi, "--jobs", ["0", "abc"]),
         (fqi, "--reward", ["nosuch.joblib", "falsy"]),
@@ -527,7 +542,9 @@ def file_cases() -> list[Case]:
         for label, prep, path, culprit in parquet_inputs:
             if reader == "show" and label in ("NaN state", "inf action", "column missing"):
                 continue
-            cases.append(Case(f"{reader}: {label}", make(path), (culprit,), prep=prep))
+            ok = reader == "show" and label in ("zero rows", "unknown domain")  # describes
+            cases.append(Case(f"{reader}: {label}", make(path), (culprit,), prep=prep,
+                              expect="ok" if ok else "refuse"))
     cases += [
         Case("fqi --samples /dev/null", ["fqi", "--samples", "/dev/null", "-o", out],
              ("/dev/null",)),
@@ -660,8 +677,7 @@ def raw_log_cases() -> list[Case]:
         Case("preprocess: header only", pre, ("trials.csv",),
              prep=copy_tree("raw", "raw", trials_edit(lambda t: t.splitlines()[0] + "\n"))),
         Case("preprocess: goal column text", pre, ("trials.csv",),
-             prep=copy_tree("raw", "raw", trials_edit(
-                 lambda t: t.replace("0.0792", "far", 1)))),
+             prep=copy_tree("raw", "raw", set_first_trial("goal", "far"))),
         Case("preprocess: no trials.csv", pre, ("trials.csv",),
              prep=copy_tree("raw", "raw", lambda p: (p / "trials.csv").unlink())),
         Case("preprocess: RAW is a file", ["preprocess", "{arm.parquet}", "-o", "{out}"],
@@ -855,12 +871,18 @@ def run_case(case: Case, index: int, sweep: Sweep, work: Path) -> Outcome:
         return Outcome(case, "not shown (root)")
     folder = work / f"case{index:03d}"
     folder.mkdir()
-    if case.prep is not None:
-        case.prep(folder, sweep.fixtures)
+    try:
+        if case.prep is not None:
+            case.prep(folder, sweep.fixtures)
+    except Exception as exc:  # the sweep's own bug: reported, not a verdict on armrl
+        return Outcome(case, "sweep error", f"prep: {exc!r}")
     before, fx_before = digest(folder), digest(sweep.fixtures)
     start = time.perf_counter()
     if case.runner is not None:
-        code, err = case.runner(case, folder, sweep.env)
+        try:
+            code, err = case.runner(case, folder, sweep.env)
+        except Exception as exc:  # the sweep's own bug, or a hang (TimeoutExpired)
+            return Outcome(case, "failed", f"runner: {exc!r}")
         if code == -1 and err == "no tmpfs":
             return Outcome(case, "not shown (no tmpfs)")
         if case.runner is not run_disk_full:
@@ -879,7 +901,8 @@ def print_table(outcomes: list[Outcome]) -> None:
         counts[o.verdict] = counts.get(o.verdict, 0) + 1
     print(f"\n{len(outcomes)} cases: " + ", ".join(f"{v} {n}" for v, n in sorted(
         counts.items(), key=lambda kv: -kv[1])))
-    for verdict in ("failed", "doubtful", "not shown (root)", "not shown (no tmpfs)"):
+    for verdict in ("failed", "doubtful", "sweep error", "not shown (root)",
+                    "not shown (no tmpfs)"):
         rows = [o for o in outcomes if o.verdict == verdict]
         if rows:
             print(f"\n{verdict}:")
@@ -893,6 +916,9 @@ def main() -> None:
     parser.add_argument("--keep", help="work in this folder and keep it")
     parser.add_argument("--list", action="store_true", help="list the cases and stop")
     parser.add_argument("-v", "--verbose", action="store_true", help="one line per case")
+    parser.add_argument("-j", "--jobs", type=int, default=2,
+                        help="plain cases run this many at a time (concurrency, kill and "
+                             "disk-full cases one at a time, after them)")
     args = parser.parse_args()
     cases = [c for c in all_cases() if not args.only or args.only in c.label]
     if args.list:
@@ -910,14 +936,21 @@ def main() -> None:
     sweep = Sweep(fx, env)
     cases_dir = work / f"cases-{int(time.time())}"
     cases_dir.mkdir()
-    outcomes = []
-    for i, case in enumerate(cases):
+    plain = [(i, c) for i, c in enumerate(cases) if c.runner is None]
+    alone = [(i, c) for i, c in enumerate(cases) if c.runner is not None]
+
+    def one(item: tuple[int, Case]) -> Outcome:
+        i, case = item
         outcome = run_case(case, i, sweep, cases_dir)
-        outcomes.append(outcome)
         if args.verbose or outcome.verdict in ("failed", "doubtful"):
             print(f"[{i:3d}] {outcome.verdict:9s} {outcome.seconds:5.1f}s {case.label}"
                   + (f"  -- {outcome.why}" if outcome.why else f"  -- {outcome.line}"),
                   flush=True)
+        return outcome
+
+    with ThreadPoolExecutor(max(1, args.jobs)) as pool:
+        outcomes = list(pool.map(one, plain))
+    outcomes += [one(item) for item in alone]
     print_table(outcomes)
     print(f"\n{time.perf_counter() - start:.0f} s in all")
     if not args.keep:

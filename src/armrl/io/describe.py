@@ -40,6 +40,9 @@ def describe_file(path: str | os.PathLike, load: bool = False) -> str:
 def describe_transitions(path: str | os.PathLike) -> str:
     """Domain, parameters, sizes and ranges of a transitions file."""
     tr = read_transitions(path)
+    if not len(tr):
+        return (f"{path}: 0 transitions\n  domain: {tr.domain or '?'} "
+                f"{_short(json.dumps(tr.params, sort_keys=True))}")
     lengths = np.bincount(np.unique(tr.episode, return_inverse=True)[1])
     known = np.isfinite(tr.r)
     lines = [

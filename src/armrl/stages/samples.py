@@ -23,7 +23,7 @@ import numpy as np
 
 from armrl.envs import make_env
 from armrl.envs.core import ArmrlEnv
-from armrl.errors import ArmrlWarning, InputDataError
+from armrl.errors import ArmrlWarning, InputDataError, ParameterError
 from armrl.io.provenance import of_env
 from armrl.io.transitions import Transitions, concat_transitions, read_transitions
 from armrl.rl.reward import load_reward
@@ -34,12 +34,15 @@ REWARD_HELP = ("rewards: a reward artifact, 'true' (the domain's true reward; th
 
 
 def read_samples(paths: Sequence[str | os.PathLike]) -> Transitions:
-    """Join transition files (episode ids renumbered), checking they come from one domain."""
+    """Join transition files (episode ids renumbered), checking they come from one domain
+    and hold at least one row between them."""
     if not paths:
         raise InputDataError("no transitions given (--samples)")
     tr = concat_transitions([checked_transitions(p) for p in paths], [str(p) for p in paths])
     if not tr.domain:
         raise InputDataError(f"{paths[0]}: metadata names no domain")
+    if not len(tr):
+        raise InputDataError(f"{paths[0]}: no transitions (0 rows)")
     return tr
 
 
@@ -48,8 +51,6 @@ def read_demonstrations(paths: Sequence[str | os.PathLike], states: Sequence[str
     """A task's demonstrations (the ``expert`` input of ``learn`` and ``models``): at
     least one row, over the state variables ``states`` of the task they are for."""
     tr = read_samples(paths)
-    if not len(tr):
-        raise InputDataError(f"{paths[0]}: no demonstrations (0 rows)")
     if tuple(tr.state_names) != tuple(states):
         raise InputDataError(f"{paths[0]}: demonstrations of domain {tr.domain!r} over states "
                              f"({', '.join(tr.state_names)}); this task's are "
@@ -58,9 +59,13 @@ def read_demonstrations(paths: Sequence[str | os.PathLike], states: Sequence[str
 
 
 def checked_transitions(path: str | os.PathLike) -> Transitions:
-    """A transitions file, read and passed through :func:`warn_degenerate`."""
+    """A transitions file, read and passed through :func:`warn_degenerate` (its domain
+    made, so an unknown one is named with the file)."""
     tr = read_transitions(path)
-    warn_degenerate(tr, str(path))
+    try:
+        warn_degenerate(tr, str(path))
+    except ParameterError as exc:  # the metadata's domain or parameters
+        raise InputDataError(f"{path}: metadata: {exc}") from None
     return tr
 
 
