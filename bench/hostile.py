@@ -702,7 +702,8 @@ def output_cases() -> list[Case]:
                                                      "-o", "{case}/d"], ("a.parquet",),
              prep=lambda c, fx: ((c / "d").mkdir(), shutil.copy(fx / "arm.parquet",
                                                                   c / "d" / "a.parquet"))),
-        Case("sample -o /dev/full", [*sample, "-o", "/dev/full"], ("/dev/full",)),
+        Case("sample -o /dev/full", [*sample, "-o", "/dev/full"], ("/dev/full",),
+             needs="/dev/full"),
         Case("sample -o /dev/null", [*sample, "-o", "/dev/null"], ("/dev/null",)),
         Case("sample -o a FIFO", [*sample, "-o", "{case}/p.parquet"], ("p.parquet",),
              prep=fifo("p.parquet")),
@@ -869,6 +870,9 @@ def classify(case: Case, code: int, err: str, before: dict, after: dict, fx_same
 def run_case(case: Case, index: int, sweep: Sweep, work: Path) -> Outcome:
     if case.needs == "non-root" and os.geteuid() == 0:
         return Outcome(case, "not shown (root)")
+    if case.needs == "/dev/full" and not Path("/dev/full").is_char_device():
+        # (without the device, -o /dev/full is an ordinary new file in /dev)
+        return Outcome(case, "not shown (no /dev/full)")
     folder = work / f"case{index:03d}"
     folder.mkdir()
     try:
@@ -902,7 +906,7 @@ def print_table(outcomes: list[Outcome]) -> None:
     print(f"\n{len(outcomes)} cases: " + ", ".join(f"{v} {n}" for v, n in sorted(
         counts.items(), key=lambda kv: -kv[1])))
     for verdict in ("failed", "doubtful", "sweep error", "not shown (root)",
-                    "not shown (no tmpfs)"):
+                    "not shown (no tmpfs)", "not shown (no /dev/full)"):
         rows = [o for o in outcomes if o.verdict == verdict]
         if rows:
             print(f"\n{verdict}:")

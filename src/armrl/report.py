@@ -78,9 +78,10 @@ def make_report(run_dir: str | os.PathLike, out_dir: str | os.PathLike | None = 
     matplotlib.use("Agg")
     run_dir = Path(run_dir)
     out = Path(out_dir) if out_dir else run_dir / "report"
+    tasks = list(scan_run(run_dir))  # a folder that is no run is refused before any write
     out.mkdir(parents=True, exist_ok=True)
     written, sections = [], []
-    for runs in scan_run(run_dir):
+    for runs in tasks:
         pictures = []
         if runs.curves:
             pictures.append(_save(plot_curves(runs), out / f"{runs.task}_curves.png"))

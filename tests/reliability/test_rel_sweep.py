@@ -1,11 +1,14 @@
 """What bench/hostile.py found: a zero-row or unknown-domain transitions file given to
 ``fqi``, ``models add``, ``models match`` or ``irl`` is one line naming the file (it
-named none, or was a traceback); ``show`` describes a zero-row file instead of failing."""
+named none, or was a traceback); ``show`` describes a zero-row file instead of failing;
+``report`` writes nothing where it finds no run; a manifest whose ``artifacts`` is a
+file is one line."""
 
 from __future__ import annotations
 
 import pyarrow.parquet as pq
 import pytest
+import yaml
 
 from .conftest import assert_refused, invoke, tree_digest
 
@@ -48,3 +51,28 @@ def test_show_describes_a_zero_row_file(files):
     result = invoke("show", files["zero"])
     assert result.exit_code == 0, result.output
     assert "0 transitions" in result.output and "arm" in result.output
+
+
+def test_report_on_a_folder_that_is_no_run_writes_nothing(tmp_path):
+    """It made RUN_DIR/report (and a missing RUN_DIR) before finding nothing to draw."""
+    user = tmp_path / "user"
+    user.mkdir()
+    (user / "notes.txt").write_text("mine\n")
+    before = tree_digest(tmp_path)
+    assert_refused(invoke("report", user), "user", "no learning stage outputs")
+    assert_refused(invoke("report", tmp_path / "none"), "none", "not found")
+    assert tree_digest(tmp_path) == before and sorted(p.name for p in tmp_path.iterdir()) == [
+        "user"] and [p.name for p in user.iterdir()] == ["notes.txt"]
+
+
+def test_a_manifest_whose_artifacts_is_a_file_is_one_line(tmp_path):
+    """It was a traceback (FileExistsError) creating the run's lock folder."""
+    (tmp_path / "f.txt").write_text("x\n")
+    m = tmp_path / "m.yaml"
+    m.write_text(yaml.safe_dump({
+        "run": "demo", "seed": 0, "domain": "arm", "artifacts": "f.txt",
+        "tasks": [{"name": "t0", "params": {"resistance": 3.0, "goal": 0.0792}}],
+        "stages": [{"name": "random", "uses": "sample", "params": {"n": 50}}]}))
+    before = tree_digest(tmp_path)
+    assert_refused(invoke("run", m), "f.txt", "needs a folder")
+    assert tree_digest(tmp_path) == before

@@ -19,7 +19,7 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
-from armrl.errors import BusyError
+from armrl.errors import BusyError, InputDataError
 
 LOCK_MARK = ".armrl-lock-"
 
@@ -49,7 +49,11 @@ def hold_lock(path: str | os.PathLike, what: str, *, wait: bool = False,
         Another process holds the lock and ``wait`` is false; the message names it.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):  # e.g. a manifest's artifacts: a file
+        raise InputDataError(f"{path.parent}: a file (or under one) where {what} needs a "
+                             "folder") from None
     fd = _lock(path, what, wait, hint)
     try:
         holder = {"pid": os.getpid(), "host": socket.gethostname(),
