@@ -392,10 +392,11 @@ def run_disk_full(case: Case, folder: Path, env: dict) -> tuple[int, str]:
                           capture_output=True)
     if done.returncode != 0:
         return -1, "no tmpfs"
-    try:
+    try:  # the disk filled but for 16 KiB, so that every case's output cannot fit
+        (mnt / "filler").write_bytes(b"\0" * (240 * 1024))
         args = [a.replace("{out}", str(mnt / "out")) for a in case.argv]
         code, err = run_armrl(expand(args, Path(env["HOSTILE_FIXTURES"]), folder), env, folder)
-        left = sorted(p.name for p in mnt.iterdir())
+        left = sorted(p.name for p in mnt.iterdir() if p.name != "filler")
         if left and code != 0:
             err += f"\n(left on the full disk: {left})"
         return code, err
@@ -412,9 +413,10 @@ def no_file(name: str) -> Callable[[Path], str | None]:
     return check
 
 
-def output_exists(name: str) -> Callable[[Path], str | None]:
+def regular_file(name: str) -> Callable[[Path], str | None]:
     def check(case: Path) -> str | None:
-        return None if (case / name).exists() else f"{name} not written"
+        path = case / name
+        return None if path.is_file() and not path.is_symlink() else f"{name} not replaced"
     return check
 
 
@@ -470,7 +472,7 @@ def option_cases() -> list[Case]:
     ]
     for base, option, values in bad:
         for value in values:
-            culprit = (option,) if option != "--reward" or "." not in value else (value,)
+            culprit = (value,) if option == "--reward" else (option,)  # a file: named
             cases.append(Case(f"{base[0] if base[0] != 'models' else 'models add'} {option} "
                               f"{value!r}", [*base, option, value], culprit))
     params = [("resistance=inf", "resistance"), ("resistance=nan", "resistance"),
@@ -715,8 +717,9 @@ def output_cases() -> list[Case]:
              prep=lambda c, fx: (c / "adir").mkdir()),
         Case("sample -o under a file", [*sample, "-o", "{case}/f.txt/x.parquet"], ("f.txt",),
              prep=write("f.txt", "x")),
-        Case("sample -o a dangling symlink into /proc", [*sample, "-o", "{case}/l.parquet"],
-             ("l.parquet",), prep=symlink("l.parquet", "/proc/nosuch/x")),
+        Case("sample -o a dangling symlink into /proc (the link is replaced)",
+             [*sample, "-o", "{case}/l.parquet"], expect="ok",
+             prep=symlink("l.parquet", "/proc/nosuch/x"), check=regular_file("l.parquet")),
         Case("sample -o read-only folder", [*sample, "-o", "{case}/ro/x.parquet"],
              ("ro",), prep=chmod("ro", 0o500), needs="non-root"),
         Case("evaluate --policy mode 000", ["evaluate", *ARM, "--policy", "{case}/p.joblib"],
@@ -794,19 +797,20 @@ def manifest_cases() -> list[Case]:
         Case("run: --jobs 0", ["run", "{case}/m.yaml", "--jobs", "0"], ("--jobs",),
              prep=manifest(base)),
         Case("run: user folder at a stage path", run, ("random",),
-             prep=chain(manifest(base), lambda c, fx: (
-                 c / "artifacts" / "tiny" / "t0" / "random").mkdir(parents=True))),
-        Case("status: malformed stage.json", ["status", "{case}/m.yaml"], ("stage.json",),
-             prep=stage_record_edit("{not json")),
-        Case("run: malformed stage.json", ["run", "{case}/m.yaml"], ("stage.json",),
-             prep=stage_record_edit("[1, 2]")),
+             prep=chain(manifest(base), write("artifacts/tiny/t0/random/notes.txt", "mine"))),
+        # docs/design.md: an unreadable record makes its stage stale (re-run), by design
+        Case("status: malformed stage.json (stale)", ["status", "{case}/m.yaml"],
+             expect="ok", prep=stage_record_edit("{not json")),
+        Case("run: malformed stage.json (re-run)", ["run", "-q", "{case}/m.yaml"],
+             expect="ok", prep=stage_record_edit("[1, 2]")),
         Case("status: missing manifest", ["status", "{case}/none.yaml"], ("none.yaml",)),
         Case("report: not a run folder", ["report", "{userdir}"], ("userdir",)),
         Case("report: missing", ["report", "{case}/nothing"], ("nothing",)),
         Case("report -o a user's folder", ["report", "{artifacts/tiny}", "-o",
                                            "{case}/userdir"], ("userdir",),
              prep=copy_tree("userdir", "userdir")),
-        Case("two armrl run at once", [], ("holder",), code=3, runner=run_concurrent_runs),
+        Case("two armrl run at once", [], ("in use by pid",), code=3,
+             runner=run_concurrent_runs),
         Case("two models add at once", [], expect="ok", runner=run_concurrent_adds),
         Case("kill -9 of a run at 3 s, rerun", ["3"], expect="ok", runner=run_kill_then_rerun),
         Case("kill -9 of a run at 6 s, rerun", ["6"], expect="ok", runner=run_kill_then_rerun),
@@ -916,7 +920,8 @@ def print_table(outcomes: list[Outcome]) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--only", help="run the cases whose label contains this")
+    parser.add_argument("--only", action="append",
+                        help="run the cases whose label contains this (repeatable)")
     parser.add_argument("--keep", help="work in this folder and keep it")
     parser.add_argument("--list", action="store_true", help="list the cases and stop")
     parser.add_argument("-v", "--verbose", action="store_true", help="one line per case")
@@ -924,7 +929,7 @@ def main() -> None:
                         help="plain cases run this many at a time (concurrency, kill and "
                              "disk-full cases one at a time, after them)")
     args = parser.parse_args()
-    cases = [c for c in all_cases() if not args.only or args.only in c.label]
+    cases = [c for c in all_cases() if not args.only or any(o in c.label for o in args.only)]
     if args.list:
         print("\n".join(c.label for c in cases), f"\n{len(cases)} cases")
         return
