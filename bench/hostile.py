@@ -24,8 +24,11 @@ stderr is more than one line).  Cases expected to succeed (``expect="ok"``: a po
 another arm task, ``show`` of a planted pickle without ``--load``) hold when they exit 0
 and their own check passes.  Permission cases cannot be shown as root (root reads and
 writes a mode-000 file): run as root they are listed as ``not shown (root)``.  The
-disk-full cases mount a 256 KiB tmpfs; where mounting is refused they are listed as
-``not shown (no tmpfs)``.
+disk-full cases mount a 256 KiB tmpfs (filled but for 16 KiB); where mounting is
+refused they are listed as ``not shown (no tmpfs)``.  ``-o /dev/full`` needs the device:
+where it is absent, ``-o /dev/full`` is an ordinary new file, so the case is listed as
+``not shown (no /dev/full)``.  Plain cases run two at a time (``-j``); they share the
+fixtures read-only, so a case that changed them would be seen by its neighbour too.
 """
 
 from __future__ import annotations
