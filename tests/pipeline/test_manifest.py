@@ -62,6 +62,7 @@ CASES = [
     ("not a mapping", _set(["tasks", 0], "near"), "tasks[0]: expected a mapping"),
     ("seed of no stage", _set(["stages", 0, "seed_from"], "plain"),
      "stages[0].seed_from: no stage named 'plain'"),
+    ("negative seed", _set(["seed"], -1), "seed: must be >= 0, got -1"),
 ]
 
 

@@ -128,6 +128,8 @@ def parse_manifest(raw: Any, path: Path) -> Manifest:
     _check_keys(path, "", raw, _TOP, _REQUIRED_TOP)
     for key in ("run",):
         _check_name(path, key, raw[key])
+    if raw["seed"] < 0:  # as --seed: numpy's seed sequences take non-negative integers
+        raise ManifestError(f"{path}: seed: must be >= 0, got {raw['seed']}")
     try:
         resolve_params(raw["domain"], {})
     except ArmrlError as exc:
