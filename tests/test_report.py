@@ -3,6 +3,7 @@ import pytest
 import yaml
 
 from armrl.envs import make_env
+from armrl.errors import InputDataError
 from armrl.io.transitions import write_transitions
 from armrl.pipeline import run
 from armrl.report import curve_stats, make_report, plot_trajectories
@@ -32,6 +33,14 @@ def test_report_draws_curves_and_trajectories_of_a_run(tmp_path):
     cycles, median, q25, q75, mean = curve_stats(
         tmp_path / "artifacts/r/k0/learn/curve.parquet")
     assert cycles.tolist() == [0, 1, 2] and (q25 <= median).all() and (median <= q75).all()
+    assert len(make_report(tmp_path / "artifacts" / "r")) == 3  # its own folder again: fine
+    user = tmp_path / "notes"
+    user.mkdir()
+    (user / "k0_curves.png").write_text("mine")
+    with pytest.raises(InputDataError, match="is not an armrl report folder"):
+        make_report(tmp_path / "artifacts" / "r", user)
+    assert [p.name for p in user.iterdir()] == ["k0_curves.png"]
+    assert (user / "k0_curves.png").read_text() == "mine"
 
 
 @pytest.mark.parametrize(("domain", "params", "dt"), [

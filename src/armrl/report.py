@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from armrl.errors import ArmrlError, InputDataError
-from armrl.io.atomic import atomic_path, atomic_write_text
+from armrl.io.atomic import atomic_path, atomic_write_text, check_replaceable
 from armrl.io.tables import read_table
 from armrl.io.transitions import read_transitions
 from armrl.models.model import REJECT_SLACK
@@ -79,6 +79,9 @@ def make_report(run_dir: str | os.PathLike, out_dir: str | os.PathLike | None = 
     run_dir = Path(run_dir)
     out = Path(out_dir) if out_dir else run_dir / "report"
     tasks = list(scan_run(run_dir))  # a folder that is no run is refused before any write
+    # a report folder is one holding index.html (every armrl report writes it): a user's
+    # folder of other files is refused, not written into (docs/security.md)
+    check_replaceable(out, "index.html", "an armrl report folder")
     out.mkdir(parents=True, exist_ok=True)
     written, sections = [], []
     for runs in tasks:
