@@ -247,3 +247,10 @@ def test_a_tile_coded_learner_improves_on_the_arm():
     first, last = res.mean_return[:10].mean(), res.mean_return[-10:].mean()
     assert last > first + 100, (first, last)
     assert res.success_rate[-10:].mean() > res.success_rate[:10].mean()
+
+
+def test_tilings_on_a_basis_without_tilings_is_refused_not_ignored():
+    env = make_env("arm", resistance=3.0, goal=0.0726)
+    with pytest.raises(ParameterError, match="only the tiles basis has tilings"):
+        DPGParams(basis="tabular", tilings=4).resolve(env)
+    assert "tilings" not in DPGParams(basis="tabular").resolve(env)

@@ -114,6 +114,9 @@ class DPGParams:
         out["clamp_theta"] = self.clamp_theta
         if out["basis"] == "tiles":
             out["tilings"] = int(out["tilings"])
+        elif self.tilings is not None:  # asked for, it would be silently dropped
+            raise ParameterError(f"tilings: only the tiles basis has tilings (basis "
+                                 f"{out['basis']!r}); leave tilings out or use basis tiles")
         else:
             out.pop("tilings")
         make_basis(out)  # a bad basis fails here, before any learning
