@@ -54,7 +54,7 @@ def one_seed(mass: float, seed: int, bases: list[str]) -> dict[str, float | np.n
     out = {"expert": expert_run.champion["mean_return"],
            "expert |s|": np.abs(expert.s).mean(axis=0)}
     rewards = {name: fit_irl(expert, random, env, IRLParams(max_depth=20, **kw),
-                             rngs[3 + i]).reward.reward
+                             rngs[3 + i]).reward
                for i, (name, kw) in enumerate(VARIANTS.items())}
     rewards["true reward"] = None
     for basis in bases:

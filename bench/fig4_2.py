@@ -69,7 +69,7 @@ def combination(k: float, goal: float, cycles: int, seed: int, bases: list[str])
     for basis in bases:
         params = LearnParams(learners=20, cycles=cycles, eval_episodes=10,
                              **basis_params(basis))
-        for label, fn, ss in (("ct", reward.reward, seeds[2]), ("true", None, seeds[3])):
+        for label, fn, ss in (("ct", reward, seeds[2]), ("true", None, seeds[3])):
             res = learn(env, params, np.random.default_rng(ss), reward=fn)
             key = f"{basis} {label}"
             out[f"{key} return"] = float(res.mean_return[-window:].mean())
@@ -88,7 +88,7 @@ def zero_start(cycles: int, seed: int, basis: str) -> dict:
     reward = fit_irl(demos, random, env, IRLParams(algorithm="ct-csirl", max_depth=20),
                      rngs[1]).reward
     res = learn(env, LearnParams(learners=2, cycles=cycles, eval_episodes=3, start="zero",
-                                 **basis_params(basis)), rngs[2], reward=reward.reward)
+                                 **basis_params(basis)), rngs[2], reward=reward)
     return {"first_success": res.first_success_cycle.tolist(), "demo_steps": demo_steps,
             "last_return": float(res.mean_return[-50:].mean()),
             "best_steps": float(np.min(res.mean_steps))}

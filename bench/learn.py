@@ -3,7 +3,8 @@
 Figures (same run, same machine, medians of alternating repeats): learning steps/s and
 evaluation steps/s in total over the learners, on the CT-CSIRL reward tree, for the
 tile-coded basis (the arm's default: bins (8, 8), 8 tilings) and the tabular basis (the
-reference), and for tiles on the true reward (reference: no reward model to query); the
+reference), for tiles on the true reward (reference: no reward model to query), and for
+tiles on the numpy loops (reference: the episodes not compiled whole, armrl.rl.fused); the
 cost of one reward query of 20 rows; and each compiled loop of the learner against the
 numpy version it replaced (tests/rl/rl_reference.py) and the best numpy version found,
 where that is another. Targets for tiles on the CT-CSIRL reward: >= 150,000 learning
@@ -23,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from armrl.envs import make_env
+from armrl.envs.arm import ArmEnv
 from armrl.haptics.demonstrations import PreprocessParams, preprocess
 from armrl.irl import IRLParams, fit_irl
 from armrl.rl.basis import TileBasis, linear_values
@@ -40,6 +42,13 @@ TILES = {"basis": "tiles", "bins": (8, 8), "tilings": 8}  # the arm's default (d
 TABULAR = {"basis": "tabular"}
 LEARNERS, EVAL_EPISODES = 20, 10
 TARGET_LEARN, TARGET_EVAL = 150_000, 1_500_000
+
+
+class NumpyLoopArm(ArmEnv):
+    """The arm without its compiled step: its learners run the numpy loops."""
+
+    def step_kernel(self) -> None:
+        return None
 
 
 def ct_csirl_reward(tmp: str, k: float, goal: float):
@@ -86,7 +95,7 @@ def alternating(cases: dict[str, dict[str, Callable[[], object]]], repeats: int,
 def kernel_cases(env, reward) -> dict[str, dict[str, Callable[[], object]]]:
     """Each compiled loop on the shapes of the run (20 learners, evaluation batches of 200
     states), against the numpy version it replaced and the best numpy version found."""
-    from armrl.envs.core import _advance
+    from armrl.envs.core import advance
 
     rng = np.random.default_rng(0)
     basis = TileBasis(env.observation_space.low, env.observation_space.high, TILES["bins"],
@@ -121,7 +130,7 @@ def kernel_cases(env, reward) -> dict[str, dict[str, Callable[[], object]]]:
     terminated = rng.random(LEARNERS) < 0.1
     cases[f"step bookkeeping, {LEARNERS} rows"] = {
         "numpy": lambda: ref.step_bookkeeping(elapsed, terminated, env.max_episode_steps, done),
-        "compiled": lambda: _advance(elapsed, terminated, env.max_episode_steps, done,
+        "compiled": lambda: advance(elapsed, terminated, env.max_episode_steps, done,
                                      np.empty(LEARNERS, dtype=bool))}
     s, s2 = (env.observation_space.sample(rng, LEARNERS) for _ in range(2))
     cells, cells2 = basis.active(s), basis.active(s2)
@@ -161,33 +170,41 @@ def main() -> None:
         print(f"  {case:36s} {numpy:34s} compiled {t['compiled']:6.1f}  "
               f"x{best / t['compiled']:4.1f}")
 
-    runs = {("tiles", "CT-CSIRL"): (TILES, reward.reward),
-            ("tabular", "CT-CSIRL"): (TABULAR, reward.reward),
-            ("tiles", "true"): (TILES, None)}
-    for basis, fn in runs.values():  # compile / load every compiled loop first
-        learn(env, LearnParams(learners=LEARNERS, cycles=1, eval_episodes=1, final_episodes=1,
-                               **basis), np.random.default_rng(0), reward=fn)
+    # the reference: the numpy loops (an arm without its compiled step keeps the learners
+    # and their evaluation out of armrl.rl.fused), what every step cost before
+    numpy_arm = NumpyLoopArm(**env.params)
+    runs = {("tiles", "CT-CSIRL"): (env, TILES, reward),
+            ("tabular", "CT-CSIRL"): (env, TABULAR, reward),
+            ("tiles", "true"): (env, TILES, None),
+            ("tiles", "CT, numpy loop"): (numpy_arm, TILES, reward)}
+    for task, basis, fn in runs.values():  # compile / load every compiled loop first
+        learn(task, LearnParams(learners=LEARNERS, cycles=1, eval_episodes=1, final_episodes=1,
+                                **basis), np.random.default_rng(0), reward=fn)
     got: dict[tuple[str, str], list[tuple[float, ...]]] = {k: [] for k in runs}
     for _ in range(args.repeats):
-        for key, (basis, fn) in runs.items():
+        for key, (task, basis, fn) in runs.items():
             params = LearnParams(learners=LEARNERS, cycles=args.cycles,
                                  eval_episodes=EVAL_EPISODES, **basis)
             t0 = time.perf_counter()
-            res = learn(env, params, np.random.default_rng(0), reward=fn)
+            res = learn(task, params, np.random.default_rng(0), reward=fn)
             wall = time.perf_counter() - t0
             got[key].append((*rates(res, EVAL_EPISODES), res.learn_time_s, res.eval_time_s,
                              wall))
     med = {k: np.median(np.array(v), axis=0) for k, v in got.items()}
     print(f"\n{LEARNERS} learners x {args.cycles} cycles x {EVAL_EPISODES} evaluation episodes, "
           f"arm k=3.0 g=0.1017; medians of {args.repeats} alternating runs")
-    print(f"{'basis':8s} {'reward':9s} {'learn steps/s':>14s} {'learn':>7s} "
+    print(f"{'basis':8s} {'reward':15s} {'learn steps/s':>14s} {'learn':>7s} "
           f"{'eval steps/s':>14s} {'eval':>7s} {'wall':>7s}")
     for (basis, rew), (lrate, erate, lt, et, wall) in med.items():
-        print(f"{basis:8s} {rew:9s} {lrate:14,.0f} {lt:6.2f}s {erate:14,.0f} {et:6.2f}s "
+        print(f"{basis:8s} {rew:15s} {lrate:14,.0f} {lt:6.2f}s {erate:14,.0f} {et:6.2f}s "
               f"{wall:6.1f}s")
     tiles, tabular = med[("tiles", "CT-CSIRL")], med[("tabular", "CT-CSIRL")]
+    loop = med[("tiles", "CT, numpy loop")]
     print(f"tiles / tabular on the CT-CSIRL reward: learning x{tiles[0] / tabular[0]:.2f}, "
           f"evaluation x{tiles[1] / tabular[1]:.2f}")
+    print(f"compiled episodes / numpy loop, tiles on the CT-CSIRL reward: learning "
+          f"x{tiles[0] / loop[0]:.2f}, evaluation x{tiles[1] / loop[1]:.2f}, "
+          f"wall x{loop[4] / tiles[4]:.2f}")
     print(f"tiles, CT-CSIRL reward: >= {TARGET_LEARN:,} learning steps/s "
           f"{'met' if tiles[0] >= TARGET_LEARN else 'NOT met'}; >= {TARGET_EVAL:,} evaluation "
           f"steps/s {'met' if tiles[1] >= TARGET_EVAL else 'NOT met'}")

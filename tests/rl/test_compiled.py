@@ -177,7 +177,7 @@ def test_tile_coded_learning_is_deterministic():
 
 
 def test_the_step_bookkeeping_is_the_numpy_one():
-    from armrl.envs.core import _advance
+    from armrl.envs.core import advance
 
     rng = np.random.default_rng(0)
     for n in (1, 20, 200):
@@ -186,7 +186,7 @@ def test_the_step_bookkeeping_is_the_numpy_one():
         want_elapsed, want_done = elapsed.copy(), done.copy()
         want_truncated = ref.step_bookkeeping(want_elapsed, terminated, 10, want_done)
         truncated = np.empty(n, dtype=bool)
-        _advance(elapsed, terminated, 10, done, truncated)
+        advance(elapsed, terminated, 10, done, truncated)
         np.testing.assert_array_equal(elapsed, want_elapsed)
         np.testing.assert_array_equal(truncated, want_truncated)
         np.testing.assert_array_equal(done, want_done)

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numba
 import numpy as np
 
-from armrl.envs.core import ArmrlEnv
+from armrl.envs.core import STEP_SIGNATURE, ArmrlEnv, StepKernel
 from armrl.envs.spaces import Box
 
 
@@ -126,6 +127,12 @@ class ArmEnv(ArmrlEnv):
         """Success = the goal was reached."""
         return np.asarray(terminated, dtype=bool)
 
+    def step_kernel(self) -> StepKernel:
+        """The compiled one-row step (:func:`_step`) and its constants."""
+        return StepKernel(_compiled_step(), np.array([
+            self.resistance, self.mass, self.dt, self.dt * self.dt / 2, self.x_min, self.x_max,
+            self.xdot_max, self.goal, self.goal_tolerance, self.velocity_tolerance]))
+
 
 # The arm's step, compiled: numpy paid its per-call overhead on every one of about 15
 # operations on a batch of 20 to 200 rows.  The numpy arithmetic in its order, so the
@@ -134,19 +141,32 @@ class ArmEnv(ArmrlEnv):
 # outcome 4x / 4x (5.0 us against 20.5).
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _dynamics_row(s, a, k, mass, dt, half_dt2, x_min, x_max, xdot_max, out
+                  ):  # pragma: no cover - compiled
+    """Eq. 3.1-3.4 on one row into ``out``, then the bounds (NaN stays NaN, as
+    np.maximum / np.minimum keep it); the velocity is zeroed where x hits a bound."""
+    xddot = (a[0] - k * s[1]) / mass
+    xdot2 = s[1] + xddot * dt
+    x2 = xddot * half_dt2 + xdot2 * dt + s[0]
+    hit = x2 <= x_min or x2 >= x_max
+    x2 = x_min if x2 < x_min else (x_max if x2 > x_max else x2)
+    xdot2 = -xdot_max if xdot2 < -xdot_max else (xdot_max if xdot2 > xdot_max else xdot2)
+    out[0] = x2
+    out[1] = 0.0 if hit else xdot2
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _reached(s2, goal, goal_tolerance, velocity_tolerance):  # pragma: no cover - compiled
+    """In the goal region and stopped: the episode's end."""
+    return abs(s2[0] - goal) <= goal_tolerance and abs(s2[1]) <= velocity_tolerance
+
+
 @numba.njit(cache=True, nogil=True)
 def _dynamics(s, a, k, mass, dt, half_dt2, x_min, x_max, xdot_max, out):  # pragma: no cover
-    """ArmEnv.dynamics into ``out``: eq. 3.1-3.4, then the bounds (NaN stays NaN, as
-    np.maximum / np.minimum keep it); the velocity is zeroed where x hits a bound."""
+    """ArmEnv.dynamics into ``out``, row by row (:func:`_dynamics_row`)."""
     for i in range(s.shape[0]):
-        xddot = (a[i, 0] - k * s[i, 1]) / mass
-        xdot2 = s[i, 1] + xddot * dt
-        x2 = xddot * half_dt2 + xdot2 * dt + s[i, 0]
-        hit = x2 <= x_min or x2 >= x_max
-        x2 = x_min if x2 < x_min else (x_max if x2 > x_max else x2)
-        xdot2 = -xdot_max if xdot2 < -xdot_max else (xdot_max if xdot2 > xdot_max else xdot2)
-        out[i, 0] = x2
-        out[i, 1] = 0.0 if hit else xdot2
+        _dynamics_row(s[i], a[i], k, mass, dt, half_dt2, x_min, x_max, xdot_max, out[i])
 
 
 @numba.njit(cache=True, nogil=True)
@@ -154,6 +174,22 @@ def _outcome(s2, goal, goal_tolerance, velocity_tolerance, reward, terminated
              ):  # pragma: no cover
     """ArmEnv.outcome into ``reward``, ``terminated``."""
     for i in range(s2.shape[0]):
-        terminated[i] = (abs(s2[i, 0] - goal) <= goal_tolerance
-                         and abs(s2[i, 1]) <= velocity_tolerance)
+        terminated[i] = _reached(s2[i], goal, goal_tolerance, velocity_tolerance)
         reward[i] = terminated[i] - 1.0
+
+
+def _step(s, a, c, s2, reward):  # pragma: no cover - compiled
+    """One row of :meth:`ArmEnv.dynamics` and :meth:`ArmEnv.outcome` (the constants ``c``
+    of :meth:`ArmEnv.step_kernel`, in :func:`_dynamics`'s then :func:`_outcome`'s order):
+    the same bits, for the learners' compiled episodes (:mod:`armrl.rl.fused`)."""
+    _dynamics_row(s, a, c[0], c[1], c[2], c[3], c[4], c[5], c[6], s2)
+    terminated = _reached(s2, c[7], c[8], c[9])
+    reward[0] = terminated - 1.0
+    return terminated
+
+
+@functools.cache
+def _compiled_step():
+    """:func:`_step` as a cfunc, made on first use (making one costs every command that
+    imports the arm about 0.6 s, even from numba's cache)."""
+    return numba.cfunc(STEP_SIGNATURE, cache=True)(_step)

@@ -10,7 +10,7 @@ construction (and a contract test checks it).
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import numba
 import numpy as np
@@ -19,6 +19,19 @@ from armrl.envs.spaces import Box
 from armrl.errors import ParameterError
 
 STARTS = ("eval", "sampling", "zero")  # where a reset draws its start: see ArmrlEnv
+
+_ROW = numba.types.float64[::1]
+STEP_SIGNATURE = numba.types.boolean(_ROW, _ROW, _ROW, _ROW, _ROW)
+"""``terminated = step(s, a, constants, s2, reward)`` on one row (a compiled ``cfunc``):
+:meth:`ArmrlEnv.dynamics` of state ``s`` under the applied action ``a`` into ``s2`` and
+:meth:`ArmrlEnv.outcome`'s reward into ``reward[0]``, with the same bits."""
+
+
+class StepKernel(NamedTuple):
+    """A built-in environment's compiled one-row step (:meth:`ArmrlEnv.step_kernel`)."""
+
+    step: Any  # a numba cfunc of STEP_SIGNATURE
+    constants: np.ndarray  # (k,) float64: its task's constants, in the order it reads them
 
 
 class ArmrlEnv:
@@ -121,6 +134,12 @@ class ArmrlEnv:
         return {"alpha_theta": 0.003, "alpha_w": 0.1, "alpha_v": 0.5, "sigma": 1.0,
                 "bins": (12,) * len(self.state_names),
                 "basis_low": tuple(map(float, low)), "basis_high": tuple(map(float, high))}
+
+    def step_kernel(self) -> StepKernel | None:
+        """The compiled one-row step of :meth:`dynamics` and :meth:`outcome`
+        (:data:`STEP_SIGNATURE`), with which the learners run whole episodes in one
+        compiled call (:mod:`armrl.rl.fused`); None (the default): the numpy path only."""
+        return None
 
     # -- provided -------------------------------------------------------------------------
     def control(self, a: np.ndarray) -> np.ndarray:
@@ -257,7 +276,7 @@ class VectorEnv:
                 and terminated.shape == done.shape == elapsed.shape
                 and elapsed.dtype is _INT64 and done.dtype is _BOOL):  # else numpy's casts
             truncated = np.empty(self.n, dtype=bool)
-            _advance(elapsed, terminated, env.max_episode_steps, done, truncated)
+            advance(elapsed, terminated, env.max_episode_steps, done, truncated)
         else:
             self.elapsed += 1
             truncated = (self.elapsed >= env.max_episode_steps) & ~terminated
@@ -274,10 +293,31 @@ _BOOL, _INT64 = np.dtype(np.bool_), np.dtype(np.int64)  # (a dtype that is not t
 # bench/learn.py ("step bookkeeping"), 20 rows: 1.6 us against 5.7 (x3.5), 3.2 against
 # 12.3 on a busier machine (x3.8).
 @numba.njit(cache=True, nogil=True)
-def _advance(elapsed, terminated, max_steps, done, truncated):  # pragma: no cover - compiled
+def advance(elapsed, terminated, max_steps, done, truncated):  # pragma: no cover - compiled
     """One step of every episode: ``elapsed += 1``, ``truncated`` where the time limit
     is reached without termination, ``done |= terminated | truncated``."""
     for i in range(elapsed.shape[0]):
         elapsed[i] += 1
         truncated[i] = elapsed[i] >= max_steps and not terminated[i]
         done[i] = done[i] or terminated[i] or truncated[i]
+
+
+@numba.njit(cache=True, nogil=True)
+def control_row(a, low, high, values, out):  # pragma: no cover - compiled
+    """:meth:`ArmrlEnv.control` of one action row into ``out``, the same values: clipped
+    to ``[low, high]`` (NaN stays NaN), then, if ``values`` (the discrete actions in
+    their order; empty: continuous) has any, the nearest of them: the first nearest
+    from the last value back, as :meth:`ArmrlEnv.control` takes it."""
+    for k in range(len(a)):
+        x = a[k]
+        if x < low[k]:
+            x = low[k]
+        elif x > high[k]:
+            x = high[k]
+        if len(values):  # the first minimum over the values from the largest down
+            best, gap = values[-1], abs(x - values[-1])
+            for j in range(len(values) - 2, -1, -1):
+                if abs(x - values[j]) < gap:
+                    best, gap = values[j], abs(x - values[j])
+            x = best
+        out[k] = x

@@ -95,6 +95,11 @@ class TabularBasis:
         object.__setattr__(self, "_top", np.asarray(bins, dtype=np.float64) - 1.0)
         strides = np.cumprod((1, *bins[:0:-1]))[::-1].astype(np.int64)
         object.__setattr__(self, "_strides", strides)
+        # the tile kernels' tables (one tiling, not displaced): the compiled episodes' index
+        d = len(bins)
+        object.__setattr__(self, "_grid", (self._low, self._scale, np.zeros((d, 1)),
+                                           self._top[:, None].copy(), strides,
+                                           np.zeros(1, np.int64)))
 
     @property
     def n_features(self) -> int:
@@ -375,6 +380,13 @@ def _tile_values(s, low, scale, shift, top, strides, first_tile, table, first, o
             for t in range(1, tile.shape[1]):
                 total += table[base + tile[0, t], k]
             out[i, k] = total
+
+
+def grid_tables(basis: Basis) -> tuple | None:
+    """The tables the compiled tile kernels take (:func:`_tile_index`) for a grid basis:
+    tiles, or the one-hot grid as one tiling without offset (the same cells as
+    :meth:`TabularBasis.index`); None for any other basis."""
+    return basis._grid if isinstance(basis, (TabularBasis, TileBasis)) else None
 
 
 # every basis kind, by the name saved with it (DPGParams.basis chooses one)

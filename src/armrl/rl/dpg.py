@@ -207,7 +207,9 @@ class CopdacQ:
         if self._one_hot:
             return self._theta.take(rows + cells, axis=0)
         idx, weight = cells
-        return np.einsum("ij,ijk->ik", weight, self._theta.take(rows[:, None] + idx, axis=0))
+        out = np.empty((len(idx), self._theta.shape[1]))
+        mu_rows(self._theta, self.basis.n_features, rows, idx, weight, out)
+        return out
 
     def act(self, s: np.ndarray) -> np.ndarray:
         """mu(s) of each learner at its own state (row l: learner l)."""
@@ -247,31 +249,37 @@ class CopdacQ:
         """:meth:`update` on ``n_active`` weighted features: the same step, with phi(s)
         the weighted active features and the step sizes divided by ``n_active``.
 
-        Compiled (:func:`_sparse_step`): 20 arm learners on 8 tilings update 11x faster
+        Compiled (:func:`sparse_step`): 20 arm learners on 8 tilings update 11x faster
         than with numpy's take / einsum / np.add.at, 21 us against 240 (``bench/learn.py``;
         fancy-index ``+=`` instead of np.add.at is no faster)."""
         (idx, weight), (idx2, weight2) = cells, cells2
-        m = idx.shape[1]
         delta = np.empty(len(idx))
-        _sparse_step(self._theta, self._w, self._v, self._traces, self._offset,
-                     self.updates, idx, weight, idx2, weight2, np.asarray(a, dtype=np.float64),
-                     np.asarray(r, dtype=np.float64), terminated, active, delta, self._bounds,
-                     self.gamma, self.trace_decay, self.alpha_theta / m, self.alpha_w / m,
-                     self.alpha_v / m, self.actor_warmup, self.clamp_theta)
+        sparse_step(self.kernel_args(idx.shape[1]), idx, weight, idx2, weight2,
+                    np.asarray(a, dtype=np.float64), np.asarray(r, dtype=np.float64),
+                    terminated, active, delta)
         return delta
+
+    def kernel_args(self, m: int) -> tuple:
+        """The learners' weights, traces and settings as :func:`sparse_step` takes them,
+        the step sizes divided by the ``m`` features a state activates (the arrays
+        themselves: the kernel updates them in place)."""
+        return (self._theta, self._w, self._v, self._traces, self._offset, self.updates,
+                self._bounds, self.gamma, self.trace_decay, self.alpha_theta / m,
+                self.alpha_w / m, self.alpha_v / m, self.actor_warmup, self.clamp_theta)
 
 
 @numba.njit(cache=True, nogil=True)
-def _sparse_step(theta, w, v, traces, offset, updates, idx, weight, idx2, weight2, a, r,
-                 terminated, active, delta, bounds, gamma, trace_decay, alpha_theta, alpha_w,
-                 alpha_v, warmup, clamp):  # pragma: no cover
-    """:meth:`CopdacQ._update_sparse`'s loop, learner by learner (their rows are disjoint,
-    so this is numpy's order: every read before any write, then theta (clamped), w, v;
-    np.add.at's too where a state activates a feature twice).  Sums run in feature order:
-    numpy's einsum and pairwise np.sum orders differ in the last ulp, and so may this mu(s)
-    from :meth:`CopdacQ.mu`'s (numpy still: a compiled gather of 20 rows was 2.5x faster
-    than take + sum, short of 3x).  With ``trace_decay`` > 0 the critic's step runs along
-    its eligibility ``traces`` (:func:`_empty_traces`) instead of phi(s) alone."""
+def sparse_step(learners, idx, weight, idx2, weight2, a, r, terminated, active, delta
+                ):  # pragma: no cover
+    """:meth:`CopdacQ.update`'s loop on a sparse basis, learner by learner (their rows are
+    disjoint, so this is numpy's order: every read before any write, then theta (clamped),
+    w, v; np.add.at's too where a state activates a feature twice).  Sums run in feature
+    order (:func:`mu_rows`'s; numpy's einsum and pairwise np.sum orders differ in the last
+    ulp).  With ``trace_decay`` > 0 the critic's step runs along
+    its eligibility ``traces`` (:func:`_empty_traces`) instead of phi(s) alone.
+    ``learners``: :meth:`CopdacQ.kernel_args`."""
+    (theta, w, v, traces, offset, updates, bounds, gamma, trace_decay, alpha_theta, alpha_w,
+     alpha_v, warmup, clamp) = learners
     n_features = len(theta) // len(offset)
     d_a = theta.shape[1]
     mu, w_phi = np.empty(d_a), np.empty(d_a)
@@ -291,6 +299,21 @@ def _sparse_step(theta, w, v, traces, offset, updates, idx, weight, idx2, weight
         else:
             _critic_step(w, v, o, idx[i], weight[i], a[i], mu, alpha_w * delta[i],
                          alpha_v * delta[i])
+
+
+@numba.njit(cache=True, nogil=True)
+def mu_rows(theta, n_features, rows, idx, weight, out):  # pragma: no cover - compiled
+    """``out[i] = sum_j weight[i, j] theta[rows[i] + idx[i, j]]``: mu(s) of each row's
+    learner (its weights from row ``rows[i]``), summed in feature order as
+    :func:`_td_error` sums it (the learners' compiled episodes, :mod:`armrl.rl.fused`,
+    and :meth:`CopdacQ.mu` give the same bits)."""
+    for i in range(len(idx)):
+        _check_features(idx[i], idx[i], n_features)
+        for k in range(out.shape[1]):
+            total = weight[i, 0] * theta[rows[i] + idx[i, 0], k]
+            for j in range(1, idx.shape[1]):
+                total += weight[i, j] * theta[rows[i] + idx[i, j], k]
+            out[i, k] = total
 
 
 @numba.njit(cache=True, nogil=True)

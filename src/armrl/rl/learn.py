@@ -34,7 +34,8 @@ import numpy as np
 from armrl.envs.core import STARTS, ArmrlEnv
 from armrl.errors import ArmrlWarning, ParameterError
 from armrl.params import Choice, Interval, Pattern
-from armrl.rl.basis import Basis, linear_values
+from armrl.rl import fused
+from armrl.rl.basis import Basis
 from armrl.rl.dpg import CopdacQ, DPGParams, make_basis
 from armrl.rl.hooks import Hook, LearnStep
 from armrl.rl.policies import LinearPolicy
@@ -272,6 +273,7 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
     zero_success = np.zeros((C, L), dtype=bool)
     kept = Snapshots.empty(agent)
     batch = env.vector(L, rng=rng)
+    fast = _compiled(env, basis, reward, hooks)
     for hook in hooks:
         hook.on_start(agent)
     learn_time = eval_time = 0.0
@@ -281,8 +283,12 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
         for hook in hooks:
             hook.on_cycle(c)
         alive = diverged < 0
-        curves["learn_steps"][c] = _learning_episode(env, batch, agent, cfg["sigma"], rng,
-                                                     reward, start, hooks, alive)
+        if fast is None:
+            curves["learn_steps"][c] = _learning_episode(env, batch, agent, cfg["sigma"], rng,
+                                                         reward, start, hooks, alive)
+        else:
+            curves["learn_steps"][c] = fused.learning_episode(*fast, batch, agent,
+                                                              cfg["sigma"], rng, start, alive)
         alive = _stop_diverged(env, params, cfg, agent, diverged, c)
         if c == 0:
             kept.first_episode(agent)
@@ -371,6 +377,16 @@ def _agent(env: ArmrlEnv, params: LearnParams, cfg: dict[str, Any]) -> CopdacQ:
                    alpha_v=cfg["alpha_v"], clamp_theta=cfg["clamp_theta"],
                    actor_warmup=params.actor_warmup, trace_decay=cfg["trace_decay"])
 
+def _compiled(env: ArmrlEnv, basis: Basis, reward: RewardFn | None, hooks: Sequence[Hook]
+              ) -> tuple[fused.Kernels, tuple] | None:
+    """The compiled forms a learning episode runs on (:mod:`armrl.rl.fused`), or None:
+    the numpy loop (a hook watches the steps, or a piece has no compiled form)."""
+    found, rewards = fused.kernels(env, basis), fused.reward_tables(reward)
+    if hooks or found is None or rewards is None:
+        return None
+    return found, rewards
+
+
 def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
                       rng: np.random.Generator, reward: RewardFn | None, start: str,
                       hooks: Sequence[Hook], alive: np.ndarray) -> np.ndarray:
@@ -418,15 +434,8 @@ def _evaluate_policies(env: ArmrlEnv, basis: Basis, theta: np.ndarray, episodes:
     groups = [(len(slot), start)]
     if zero:
         slot, groups = np.concatenate([slot, np.arange(P)]), [*groups, (P, "zero")]
-    offset = slot * basis.n_features
     flat = theta.reshape(-1, theta.shape[-1])  # one index per (policy, feature)
-    seen: list = [None, None]  # the batch's rows and their offsets, until the batch shrinks
-
-    def act_rows(s: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        if seen[0] is not rows:
-            seen[:] = rows, offset[rows]
-        return linear_values(basis, flat, s, seen[1])
-
+    act_rows = fused.LinearRows(env, basis, flat, slot * basis.n_features)
     evs = evaluate_starts(env, act_rows, groups, rng)
     out = [Evaluation(ev.returns.reshape(P, -1), ev.success.reshape(P, -1),
                       ev.steps.reshape(P, -1)) for ev in evs]

@@ -1,7 +1,9 @@
 """Reward functions as artifacts: what ``learn --reward`` and ``fqi --reward`` accept.
 
 A reward is anything with ``reward(S, A) -> r`` (rows of states and actions to
-rewards).  It is saved as a ``"reward"`` artifact whose data is
+rewards); calling a reward model is the same (``model(S, A)``: what
+:func:`armrl.rl.learn.learn` takes, and a tree reward's learners then run compiled,
+:mod:`armrl.rl.fused`).  It is saved as a ``"reward"`` artifact whose data is
 ``{"type": <name in REWARD_TYPES>, ...}``; ``"true"`` on the command line
 means the environment's own reward.
 """
@@ -23,6 +25,9 @@ class Reward(Protocol):
 
     def reward(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
         """Rewards ``(n,)`` for states ``(n, d_s)`` and actions ``(n, d_a)``."""
+
+    def __call__(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """The same as :meth:`reward`."""
 
     def to_data(self) -> dict:
         """Plain data for an artifact, with key ``"type"``."""
@@ -89,6 +94,8 @@ class LinearReward:
             model.weights = np.linalg.lstsq(model.design(s, a), r, rcond=None)[0]
         return model
 
+    __call__ = reward
+
     def to_data(self) -> dict:
         data = {"type": "linear", "features": self.features, "weights": self.weights}
         if self.features == "tabular":
@@ -121,6 +128,13 @@ class TreeReward:
             if out is not None:
                 return out
         return tree.predict(np.column_stack([s, a]))
+
+    __call__ = reward
+
+    def kernel(self) -> tuple[np.ndarray, ...] | None:
+        """The tree's tables as the learners' compiled episodes query it
+        (:meth:`armrl.trees.Tree.linear_tables`), or None: queried in numpy."""
+        return self.tree.linear_tables() if self.tree.output_1d else None
 
     def to_data(self) -> dict:
         return {"type": "tree", "tree": self.tree.to_dict()}

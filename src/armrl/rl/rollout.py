@@ -17,6 +17,7 @@ import numpy as np
 from armrl.envs.core import ArmrlEnv
 from armrl.errors import ParameterError
 from armrl.io.transitions import Transitions
+from armrl.rl.fused import LinearRows
 from armrl.rl.policies import Policy
 
 ActFn = Callable[[np.ndarray], np.ndarray]
@@ -228,6 +229,10 @@ def _outcomes(env: ArmrlEnv, act_rows, first: int, width: int, rng: np.random.Ge
             mask[at:at + n] = True
             s = batch.reset(mask=mask, start=group_start)
             at += n
+    if isinstance(act_rows, LinearRows):  # whole episodes compiled, where they can be
+        out = act_rows.outcomes(s, first)
+        if out is not None:
+            return out
     rows = first + np.arange(width)  # the episodes of the batch, in act_rows' numbering
     running = np.zeros(width)  # their returns so far
     returns, steps = np.zeros(width), np.zeros(width, dtype=np.int64)

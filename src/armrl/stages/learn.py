@@ -105,7 +105,7 @@ def run(ctx: StageContext) -> dict:
     check_learn_memory(env, ctx.params)
     reward_path, bias_path = ctx.inputs.get("reward"), ctx.inputs.get("bias")
     domain = of_env(env)
-    reward = None if reward_path in (None, "true") else load_reward(reward_path, domain).reward
+    reward = None if reward_path in (None, "true") else load_reward(reward_path, domain)
     bias = load_policy(bias_path, domain) if bias_path else None
     library = open_library(ctx.inputs["library"]) if ctx.inputs.get("library") else None
     if library is not None:

@@ -128,14 +128,9 @@ class Tree:
         ``MAX_EINSUM_INPUTS`` inputs is one compiled call (:func:`predict_split`)."""
         if A is None:
             A = S[:, :0]
-        values = self.node_values
-        if (self.leaf_kind in ("linear", "linear_gaussian") and self.n_outputs == 1
-                and self.n_features <= MAX_EINSUM_INPUTS
-                and values["coef"].dtype == values["intercept"].dtype == np.float64
-                and einsum_order_holds(self.n_features)):
-            out = predict_split(self.feature, self.threshold, self.children_lt,
-                                self.children_eq, self.children_gt, values["coef"],
-                                values["intercept"], S, A)
+        tables = self.linear_tables()
+        if tables is not None:
+            out = predict_split(*tables, S, A)
             if out is None or self.output_1d:
                 return out
             return out[:, None]
@@ -146,6 +141,20 @@ class Tree:
         X = S if A.shape[1] == 0 else np.ascontiguousarray(np.column_stack([S, A]))
         leaf = LEAVES[self.leaf_kind]
         return self._output(leaf.predict(self.node_values, self.leaf_info, nodes, X))
+
+    def linear_tables(self) -> tuple[np.ndarray, ...] | None:
+        """``(feature, threshold, children_lt, children_eq, children_gt, coef, intercept)``
+        as :func:`predict_split` takes them, where it gives :meth:`predict`'s values (one
+        output of linear leaves on at most ``MAX_EINSUM_INPUTS`` inputs, float64, in an
+        einsum order that holds); None where it does not."""
+        values = self.node_values
+        if (self.leaf_kind in ("linear", "linear_gaussian") and self.n_outputs == 1
+                and self.n_features <= MAX_EINSUM_INPUTS
+                and values["coef"].dtype == values["intercept"].dtype == np.float64
+                and einsum_order_holds(self.n_features)):
+            return (self.feature, self.threshold, self.children_lt, self.children_eq,
+                    self.children_gt, values["coef"], values["intercept"])
+        return None
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Class probabilities (n, n_classes), columns in the order of ``leaf_info['classes']``."""

@@ -1,0 +1,205 @@
+"""Whole learning and evaluation episodes in one compiled call (docs/learner.md, Speed).
+
+The numpy loops of :mod:`armrl.rl.learn` and :mod:`armrl.rl.rollout` call about ten
+compiled kernels per environment step (the basis, mu(s), the action's clip, the dynamics,
+the outcome, the reward tree, the update, the bookkeeping), and pay Python's and numba's
+per-call overhead on each: most of a step's time for 20 arm learners.  Where every piece
+has a compiled form, an episode runs here in one call instead:
+
+* the environment's one-row step (:meth:`armrl.envs.ArmrlEnv.step_kernel`; the arm has
+  one, the other domains run the numpy loop);
+* a grid basis (:func:`armrl.rl.basis.grid_tables`: tiles and the one-hot grid);
+* the learning reward: the environment's own, or a reward tree of one-output linear
+  leaves (:meth:`armrl.rl.reward.TreeReward.kernel`);
+* no hook watching the steps (gradient biasing and the model-augmented learner watch
+  them: those learners run the numpy loop).
+
+The arithmetic is the numpy loop's, in its order, on the same rows (finished episodes'
+rows step on, unused, as the batch steps them), and the generator draws the same numbers
+in the same order: either loop gives the same bytes (tests/rl/test_fused.py runs both).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numba
+import numpy as np
+
+from armrl.envs.core import ArmrlEnv, VectorEnv, advance, control_row
+from armrl.errors import InputDataError
+from armrl.rl.basis import Basis, _tile_index, _tiles_of, grid_tables, linear_values
+from armrl.rl.dpg import CopdacQ, mu_rows, sparse_step
+from armrl.trees.route import _predict_linear
+
+_NO_TREE = (False, np.zeros(1, np.int64), np.zeros(1), np.zeros(1, np.int64),
+            np.zeros(1, np.int64), np.zeros(1, np.int64), np.zeros((1, 1, 1)), np.zeros((1, 1)))
+"""The reward tables of the environment's own reward (no tree to query)."""
+
+
+@dataclass(frozen=True)
+class Kernels:
+    """What a compiled episode of one environment on one basis takes.
+
+    Attributes
+    ----------
+    step : the environment's compiled one-row step (:data:`armrl.envs.STEP_SIGNATURE`).
+    env : ``(constants, action low, action high, discrete action values, time limit)``.
+    grid : the basis's tile tables (:func:`armrl.rl.basis.grid_tables`).
+    """
+
+    step: Any
+    env: tuple
+    grid: tuple
+
+
+def kernels(env: ArmrlEnv, basis: Basis) -> Kernels | None:
+    """The compiled forms of ``env``'s step and of ``basis``, or None where either has none."""
+    kernel, grid = env.step_kernel(), grid_tables(basis)
+    if kernel is None or grid is None:
+        return None
+    values = np.asarray(env.discrete_actions or (), dtype=np.float64)
+    return Kernels(kernel.step, (kernel.constants, env.action_space.low, env.action_space.high,
+                                 values, int(env.max_episode_steps)), grid)
+
+
+def reward_tables(reward: Any) -> tuple | None:
+    """The learning reward as :func:`_learning_episode` queries it: the environment's own
+    (``reward`` None), a compiled tree's tables (a reward model with ``kernel()``), or None:
+    no compiled form (any other callable)."""
+    if reward is None:
+        return _NO_TREE
+    tables = reward.kernel() if hasattr(reward, "kernel") else None
+    return None if tables is None else (True, *tables)
+
+
+def learning_episode(found: Kernels, rewards: tuple, batch: VectorEnv, agent: CopdacQ,
+                     sigma: float, rng: np.random.Generator, start: str, alive: np.ndarray
+                     ) -> np.ndarray:
+    """:func:`armrl.rl.learn._learning_episode` (without hooks) in one compiled call, on
+    :func:`kernels` and :func:`reward_tables`; returns the steps each learner took."""
+    s = batch.reset(start=start)
+    agent.start_episode()
+    steps = np.zeros(batch.n)
+    bad = _learning_episode(rng, found.step, found.env, rewards, found.grid,
+                            agent.kernel_args(agent.basis.n_active), s, batch.elapsed,
+                            batch.done, alive, float(sigma), steps, batch.state)
+    if bad >= 0:  # what the numpy path's reward query says of a non-finite row
+        raise InputDataError(f"row {bad}: non-finite")
+    return steps
+
+
+class LinearRows:
+    """``act_rows(s, rows)`` of many linear policies in one table: episode ``i`` acts
+    with theta^T phi(s) of the map whose rows start at ``offset[i]`` of ``table``; where
+    the environment and the basis have compiled forms (:func:`kernels`), whole episodes
+    run compiled (:meth:`outcomes`)."""
+
+    def __init__(self, env: ArmrlEnv, basis: Basis, table: np.ndarray,
+                 offset: np.ndarray) -> None:
+        self.env, self.basis, self.table, self.offset = env, basis, table, offset
+        self.kernels = kernels(env, basis)
+        self._seen: tuple = (None, None)  # the batch's rows and their offsets, until it shrinks
+
+    def __call__(self, s: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        if self._seen[0] is not rows:
+            self._seen = rows, self.offset[rows]
+        return linear_values(self.basis, self.table, s, self._seen[1])
+
+    def outcomes(self, s: np.ndarray, first: int
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """Return, success and length of the episodes ``first, first + 1, ...`` from
+        the start states ``s`` (what :func:`armrl.rl.rollout._outcomes`'s loop gives), or
+        None without compiled forms."""
+        if self.kernels is None:
+            return None
+        n = len(s)
+        returns, steps = np.zeros(n), np.zeros(n, dtype=np.int64)
+        terminated, truncated = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+        _outcomes(self.kernels.step, self.kernels.env, self.kernels.grid, self.table,
+                  np.ascontiguousarray(self.offset[first:first + n]), s, returns, steps,
+                  terminated, truncated)
+        return returns, self.env.is_success(terminated, truncated), steps
+
+
+@numba.njit(cache=True, nogil=True)
+def _learning_episode(rng, step, env, rewards, grid, learners, s, elapsed, done, alive, sigma,
+                      steps, state):  # pragma: no cover - compiled
+    """The exploratory episode of every learner, from states ``s`` (reset), with COPDAC-Q
+    updates (:func:`armrl.rl.dpg.sparse_step`) of the ``alive`` ones; ``steps`` += the
+    steps each took, ``state`` = the last states.  Returns -1, or the row of a
+    non-finite reward query (the episode stops there)."""
+    constants, low, high, values, max_steps = env
+    use_tree, feature, threshold, lt, eq, gt, coef, intercept = rewards
+    g_low, g_scale, g_shift, g_top, g_strides, g_first = grid
+    theta, offset = learners[0], learners[4]
+    n, d_s, d_a, m = s.shape[0], s.shape[1], len(low), len(g_first)
+    n_features = len(theta) // len(offset)
+    idx, weight = np.empty((n, m), np.int64), np.empty((n, m))
+    idx2, weight2 = np.empty((n, m), np.int64), np.empty((n, m))
+    a, applied, mu = np.empty((n, d_a)), np.empty((n, d_a)), np.empty((n, d_a))
+    s2, r, r_env, delta = np.empty((n, d_s)), np.empty(n), np.empty(1), np.empty(n)
+    terminated, truncated = np.empty(n, np.bool_), np.empty(n, np.bool_)
+    end, active = np.empty(n, np.bool_), alive.copy()
+    _tile_index(s, g_low, g_scale, g_shift, g_top, g_strides, g_first, idx, weight)
+    while active.any():
+        for i in range(n):  # numpy's standard_normal((n, d_a)) order, every row
+            for k in range(d_a):
+                a[i, k] = rng.standard_normal() * sigma
+        mu_rows(theta, n_features, offset, idx, weight, mu)
+        for i in range(n):
+            for k in range(d_a):
+                a[i, k] += mu[i, k]
+            control_row(a[i], low, high, values, applied[i])
+            terminated[i] = step(s[i], applied[i], constants, s2[i], r_env)
+            r[i] = r_env[0]
+        advance(elapsed, terminated, max_steps, done, truncated)
+        if use_tree:  # the learning reward sees the action actually applied
+            bad = _predict_linear(feature, threshold, lt, eq, gt, coef, intercept, s, applied, r)
+            if bad >= 0:
+                state[:] = s
+                return bad
+        _tile_index(s2, g_low, g_scale, g_shift, g_top, g_strides, g_first, idx2, weight2)
+        for i in range(n):  # a non-finite next state ends the bootstrap like a terminal
+            end[i] = terminated[i] or not np.isfinite(s2[i]).all()
+        sparse_step(learners, idx, weight, idx2, weight2, a, r, end, active, delta)
+        for i in range(n):
+            steps[i] += active[i]
+            active[i] = alive[i] and not done[i]
+        s, s2, idx, idx2, weight, weight2 = s2, s, idx2, idx, weight2, weight
+    state[:] = s
+    return -1
+
+
+@numba.njit(cache=True, nogil=True)
+def _outcomes(step, env, grid, table, offset, s, returns, steps, terminated, truncated
+              ):  # pragma: no cover - compiled
+    """Each episode ``i`` from ``s[i]`` to its end under the linear map at
+    ``table[offset[i]:]`` (:func:`armrl.rl.basis._tile_values`'s sum): its undiscounted
+    return of the environment's reward, its length and how it ended."""
+    constants, low, high, values, max_steps = env
+    g_low, g_scale, g_shift, g_top, g_strides, g_first = grid
+    d_a = table.shape[1]
+    tile = np.empty((1, len(g_first)), np.int64)
+    act, applied, r_env = np.empty(d_a), np.empty(d_a), np.empty(1)
+    for i in range(len(s)):
+        x, x2 = s[i:i + 1].copy(), np.empty((1, s.shape[1]))
+        running, t, ended, cut = 0.0, 0, False, False
+        while not (ended or cut):
+            _tiles_of(x, 0, g_low, g_scale, g_shift, g_top, g_strides, g_first, tile, 0)
+            for j in range(tile.shape[1]):
+                if not 0 <= offset[i] + tile[0, j] < len(table):
+                    raise IndexError("linear_values: a tile's row outside the table")
+            for k in range(d_a):
+                total = table[offset[i] + tile[0, 0], k]
+                for j in range(1, tile.shape[1]):
+                    total += table[offset[i] + tile[0, j], k]
+                act[k] = total
+            control_row(act, low, high, values, applied)
+            ended = step(x[0], applied, constants, x2[0], r_env)
+            running += r_env[0]
+            t += 1
+            cut = t >= max_steps and not ended
+            x, x2 = x2, x
+        returns[i], steps[i], terminated[i], truncated[i] = running, t, ended, cut
