@@ -90,6 +90,19 @@ def test_the_batch_draws_from_the_generator_passed_in(name, params):
         env.vector(2, rng=4)
 
 
+@pytest.mark.parametrize(("name", "params"), CONFIGS[:3], ids=IDS[:3])
+def test_a_reset_leaves_the_states_the_last_step_returned_alone(name, params):
+    """Restarting some episodes writes new states, not into the array a step gave out
+    (a hook or a caller may still hold it)."""
+    batch = make_env(name, **params).vector(4, rng=np.random.default_rng(0))
+    batch.reset()
+    s2 = batch.step(np.zeros((4, 1)))[0]
+    kept = s2.copy()
+    new = batch.reset(mask=np.array([True, False, True, False]))
+    np.testing.assert_array_equal(s2, kept)
+    np.testing.assert_array_equal(new[[1, 3]], kept[[1, 3]])
+
+
 # -- broken environments check_env must catch -------------------------------------------
 class WrongObsShape(ArmEnv):
     """reset returns one entry too many."""

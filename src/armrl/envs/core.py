@@ -248,6 +248,7 @@ class VectorEnv:
         if seed is not None:
             self.rng = np.random.default_rng(seed)
         idx = np.arange(self.n) if mask is None else np.flatnonzero(mask)
+        self.state = self.state.copy()  # not in place: the last step returned this array
         if state is not None:
             new = np.asarray(state, dtype=np.float64)
             self.state[idx] = self.env.observation_space.clip(new)
