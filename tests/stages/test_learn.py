@@ -47,6 +47,8 @@ def test_learn_overrides_domain_defaults_and_rejects_bad_values(tmp_path):
     assert bad.exit_code == 2 and "bins" in bad.stderr and "expected an integer" in bad.stderr
     bad = invoke("learn", "--env", "cartpole", "--gamma", 1.5, "-o", tmp_path / "p")
     assert bad.exit_code == 2 and "must be <= 1.0" in bad.stderr
+    bad = invoke("learn", "--env", "cartpole", "--bins", "4,0", "-o", tmp_path / "p")
+    assert bad.exit_code == 2 and "option --bins: must be >= 1, got 0" in bad.stderr
     assert not (tmp_path / "p").exists()
 
 

@@ -40,7 +40,7 @@ import numpy as np
 
 from armrl.envs.core import ArmrlEnv
 from armrl.errors import ParameterError
-from armrl.params import Choice, Interval
+from armrl.params import Choice, Interval, Items
 from armrl.rl.basis import BASES, Basis, TabularBasis, linear_values
 
 TRACE_FLOOR = 1e-4
@@ -93,7 +93,8 @@ class DPGParams:
 
     constraints: ClassVar = {"gamma": Interval(0.0, 1.0), "alpha_theta": Interval(0.0),
                              "alpha_w": Interval(0.0), "alpha_v": Interval(0.0),
-                             "sigma": Interval(0.0), "basis": Choice(tuple(BASES)),
+                             "sigma": Interval(0.0), "bins": Items(Interval(1), kind=int),
+                             "basis": Choice(tuple(BASES)),
                              "tilings": Interval(1), "trace_decay": Interval(0.0, 1.0)}
 
     def resolve(self, env: ArmrlEnv) -> dict[str, Any]:
