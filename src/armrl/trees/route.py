@@ -27,15 +27,11 @@ MAX_EINSUM_INPUTS = 4
 :func:`_einsum_dot`); wider ones go through numpy's einsum."""
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
-def _child(node, x, threshold, lt, eq, gt):  # pragma: no cover - compiled
-    """The child of ``node`` that value ``x`` goes to (NaN: the ``gt`` child)."""
-    t = threshold[node]
-    if x < t:
-        return lt[node]
-    if x == t:
-        return eq[node]
-    return gt[node]
+# The walks branch once per level on one assignment of ``node`` (x < t: children_lt,
+# x == t: children_eq, else, NaN included: children_gt).  Written with a helper that
+# returned the child from three branches, the same walks were 3x (``_walk_split``, 12.97
+# us against 4.23) and 15x (``_walk``, 23.76 us against 1.55) slower: 20 rows of the
+# depth-16 CT-CSIRL tree of bench/learn.py, timed in a compiled loop, the same nodes.
 
 
 @numba.njit(cache=True, nogil=True)
@@ -43,7 +39,13 @@ def _walk(feature, threshold, lt, eq, gt, X, start, out):  # pragma: no cover - 
     for i in range(X.shape[0]):
         node = start[i]
         while feature[node] >= 0:
-            node = _child(node, X[i, feature[node]], threshold, lt, eq, gt)
+            x, t = X[i, feature[node]], threshold[node]
+            if x < t:
+                node = lt[node]
+            elif x == t:
+                node = eq[node]
+            else:
+                node = gt[node]
         out[i] = node
     return out
 
@@ -83,8 +85,14 @@ def _walk_split(feature, threshold, lt, eq, gt, S, A, nodes):  # pragma: no cove
     for i in range(S.shape[0]):
         node = 0
         while feature[node] >= 0:
-            f = feature[node]
-            node = _child(node, S[i, f] if f < ds else A[i, f - ds], threshold, lt, eq, gt)
+            f, t = feature[node], threshold[node]
+            x = S[i, f] if f < ds else A[i, f - ds]
+            if x < t:
+                node = lt[node]
+            elif x == t:
+                node = eq[node]
+            else:
+                node = gt[node]
         nodes[i] = node
     return -1
 
