@@ -49,6 +49,12 @@ class _Push:
         return np.where(s[:, :1] < TASK["goal"] - 0.01, 1.0, -5.0 * s[:, 1:2])
 
 
+def good_basis(env):
+    from armrl.rl.dpg import DPGParams, make_basis
+
+    return make_basis(DPGParams().resolve(env))
+
+
 def results(res) -> dict:
     out = {k: getattr(res, k) for k in ("theta_final", "theta_best", "mean_return",
                                           "success_rate", "mean_steps", "zero_return",
@@ -69,6 +75,38 @@ def test_compiled_learning_gives_the_numpy_loops_bytes(basis, use_tree, tree_rew
     slow = learn(NumpyLoopArm(**TASK), params, np.random.default_rng(11), reward=reward)
     assert results(fast) == results(slow)
     assert np.nansum(fast.learn_steps) > 4 * 4 * 10  # the episodes ran
+
+
+@pytest.mark.parametrize(("name", "params"), [("cartpole", {"pole_mass": 0.1}),
+                                              ("cartpole", {"discrete": True}),
+                                              ("mountaincar", {})])
+def test_compiled_learning_on_the_other_domains_gives_the_numpy_loops_bytes(name, params):
+    """Cart-pole (continuous and discrete actions: the nearest allowed value) and
+    mountain car, each on its default basis."""
+    fast_env, slow_env = make_env(name, **params), make_env(name, **params)
+    slow_env.step_kernel = lambda: None
+    assert fast_env.step_kernel() is not None
+    shape = LearnParams(learners=3, cycles=3, eval_episodes=2, final_episodes=2)
+    fast = learn(fast_env, shape, np.random.default_rng(5))
+    slow = learn(slow_env, shape, np.random.default_rng(5))
+    assert results(fast) == results(slow)
+
+
+def test_a_kernel_that_is_not_numpys_is_not_used(monkeypatch):
+    """A compiled step whose bits differ from the numpy dynamics (here: another mass)
+    is refused, once per task, and the learners run the numpy loop."""
+    from armrl.envs.core import StepKernel, verified
+
+    monkeypatch.setattr("armrl.envs.core._VERIFIED", {})
+    env = make_env("arm", resistance=1.5, goal=0.0528)
+    good = env.step_kernel()
+    constants = good.constants.copy()
+    constants[1] *= 1.01
+    monkeypatch.setattr(ArmEnv, "step_kernel",
+                        lambda self: verified(self, StepKernel(good.step, constants)))
+    odd = make_env("arm", resistance=1.25, goal=0.0528)
+    assert odd.step_kernel() is None and fused.kernels(odd, good_basis(odd)) is None
+    assert verified(env, good) is good  # checked before: kept
 
 
 def test_compiled_learning_from_the_zero_start_and_with_a_time_limit_cut(tree_reward):
@@ -131,7 +169,7 @@ def test_what_runs_compiled_and_what_runs_the_numpy_loop(tree_reward):
     assert _compiled(env, basis, lambda s, a: tree_reward(s, a), ()) is None  # any callable
     linear = LinearReward("raw", np.zeros(4))
     assert _compiled(env, basis, linear, ()) is None  # no compiled form
-    assert _compiled(make_env("cartpole"), basis, None, ()) is None  # no compiled step
+    assert _compiled(make_env("pendulum"), basis, None, ()) is None  # no compiled step
 
 
 def test_compiled_evaluation_is_the_numpy_evaluation():

@@ -17,17 +17,19 @@ class Recorder(Hook):
     """Writes down every call, in order."""
 
     def __init__(self, name, calls):
-        self.name, self.calls, self.steps = name, calls, []
+        self.name, self.calls, self.steps, self.cycle_of_step = name, calls, [], []
 
     def on_start(self, agent):
         self.calls.append((self.name, "start", agent))
 
     def on_cycle(self, cycle):
         self.calls.append((self.name, "cycle", cycle))
+        self.cycle = cycle
 
     def on_step(self, step, agent):
         self.calls.append((self.name, "step", None))
         self.steps.append((step, agent.theta.copy()))
+        self.cycle_of_step.append(self.cycle)
 
 
 def test_hooks_are_called_once_at_start_then_per_cycle_and_per_step_in_order():
@@ -56,11 +58,15 @@ def test_a_hook_sees_each_transition_after_the_update_it_made():
     res = learn(env, LearnParams(**SHAPE), np.random.default_rng(1), reward=reward,
                 hooks=(rec,))
     changed = 0
-    for (before, theta0), (step, theta1) in zip(rec.steps, rec.steps[1:], strict=False):
+    cycles = rec.cycle_of_step
+    for (before, theta0), (step, theta1), c0, c1 in zip(rec.steps, rec.steps[1:], cycles,
+                                                        cycles[1:], strict=False):
         np.testing.assert_array_equal(step.r, reward(step.s, step.a))  # the learning reward
         assert np.abs(step.a).max() <= 1.0  # the applied action: clipped to the bounds
-        keep = before.active & step.active  # still running: it goes on where it ended
-        np.testing.assert_array_equal(step.s[keep], before.s2[keep])
+        keep = before.active & step.active & (c0 == c1)  # within an episode, still running:
+        np.testing.assert_array_equal(step.s[keep], before.s2[keep])  # where it ended
+        if c0 != c1:  # a new episode starts anew; the last one's states are left alone
+            assert not np.array_equal(step.s, before.s2)
         # what the hook sees already holds this step's update: only the features of s moved
         learner, cell = np.nonzero((theta1 != theta0).any(axis=2))
         idx, _ = res.basis.active(step.s)

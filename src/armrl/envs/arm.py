@@ -8,7 +8,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from armrl.envs.core import STEP_SIGNATURE, ArmrlEnv, StepKernel
+from armrl.envs.core import STEP_SIGNATURE, ArmrlEnv, StepKernel, verified
 from armrl.envs.spaces import Box
 
 
@@ -127,11 +127,11 @@ class ArmEnv(ArmrlEnv):
         """Success = the goal was reached."""
         return np.asarray(terminated, dtype=bool)
 
-    def step_kernel(self) -> StepKernel:
+    def step_kernel(self) -> StepKernel | None:
         """The compiled one-row step (:func:`_step`) and its constants."""
-        return StepKernel(_compiled_step(), np.array([
+        return verified(self, StepKernel(_compiled_step(), np.array([
             self.resistance, self.mass, self.dt, self.dt * self.dt / 2, self.x_min, self.x_max,
-            self.xdot_max, self.goal, self.goal_tolerance, self.velocity_tolerance]))
+            self.xdot_max, self.goal, self.goal_tolerance, self.velocity_tolerance])))
 
 
 # The arm's step, compiled: numpy paid its per-call overhead on every one of about 15

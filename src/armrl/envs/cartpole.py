@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
+import numba
 import numpy as np
 
-from armrl.envs.core import ArmrlEnv
+from armrl.envs.core import STEP_SIGNATURE, ArmrlEnv, StepKernel, clamp, verified
 from armrl.envs.spaces import Box
 
 
@@ -123,3 +125,32 @@ class CartPoleEnv(ArmrlEnv):
     def is_success(self, terminated: np.ndarray, truncated: np.ndarray) -> np.ndarray:
         """Success = balanced until the time limit."""
         return np.asarray(truncated, dtype=bool) & ~np.asarray(terminated, dtype=bool)
+
+    def step_kernel(self) -> StepKernel | None:
+        """The compiled one-row step (:func:`_step`) and its constants."""
+        box = self.observation_space
+        return verified(self, StepKernel(_compiled_step(), np.array([
+            self.force_scale, self.pole_mass, self.half_length, self.cart_mass + self.pole_mass,
+            self.gravity, self.dt, box.low[0], box.low[1], box.high[0], box.high[1],
+            self.theta_limit])))
+
+
+def _step(s, a, c, s2, reward):  # pragma: no cover - compiled
+    """One row of :meth:`CartPoleEnv.dynamics` and :meth:`CartPoleEnv.outcome`, in their
+    order (the constants ``c`` of :meth:`CartPoleEnv.step_kernel`)."""
+    theta, thetadot = s[0], s[1]
+    force = c[0] * a[0]
+    sin, cos = np.sin(theta), np.cos(theta)
+    temp = (force + c[1] * c[2] * thetadot**2 * sin) / c[3]
+    thetaacc = (c[4] * sin - cos * temp) / (c[2] * (4.0 / 3.0 - c[1] * cos**2 / c[3]))
+    s2[0] = clamp(theta + c[5] * thetadot, c[6], c[8])
+    s2[1] = clamp(thetadot + c[5] * thetaacc, c[7], c[9])
+    terminated = not abs(s2[0]) <= c[10]  # NaN counts as fallen
+    reward[0] = 1.0 - terminated
+    return terminated
+
+
+@functools.cache
+def _compiled_step():
+    """:func:`_step` as a cfunc, made on first use."""
+    return numba.cfunc(STEP_SIGNATURE, cache=True)(_step)

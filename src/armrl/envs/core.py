@@ -138,7 +138,9 @@ class ArmrlEnv:
     def step_kernel(self) -> StepKernel | None:
         """The compiled one-row step of :meth:`dynamics` and :meth:`outcome`
         (:data:`STEP_SIGNATURE`), with which the learners run whole episodes in one
-        compiled call (:mod:`armrl.rl.fused`); None (the default): the numpy path only."""
+        compiled call (:mod:`armrl.rl.fused`); None (the default): the numpy path only.
+        A subclass returns ``verified(self, kernel)``: None where the kernel's bits are
+        not numpy's on this machine."""
         return None
 
     # -- provided -------------------------------------------------------------------------
@@ -322,3 +324,57 @@ def control_row(a, low, high, values, out):  # pragma: no cover - compiled
                     best, gap = values[j], abs(x - values[j])
             x = best
         out[k] = x
+
+
+@numba.njit(cache=True, nogil=True)
+def clamp(x, low, high):  # pragma: no cover - compiled
+    """np.clip of one value (NaN stays NaN)."""
+    if x < low:
+        return low
+    if x > high:
+        return high
+    return x
+
+
+_VERIFIED: dict[tuple, bool] = {}  # (class, params) -> the kernel gave numpy's bits
+
+
+def verified(env: ArmrlEnv, kernel: StepKernel) -> StepKernel | None:
+    """``kernel`` if it gives :meth:`ArmrlEnv.dynamics`' and :meth:`ArmrlEnv.outcome`'s
+    bits on probe rows (checked once per task: 4096 states and actions over and beyond
+    the bounds, NaN ones among them), else None.  A compiled sin or cos may round
+    otherwise than numpy's on another machine; then the learners keep the numpy loop,
+    whose bytes are the reference."""
+    key = (type(env), tuple(sorted(env.params.items())))
+    if key not in _VERIFIED:
+        _VERIFIED[key] = _same_bits(env, kernel)
+    return kernel if _VERIFIED[key] else None
+
+
+def _same_bits(env: ArmrlEnv, kernel: StepKernel) -> bool:
+    rng = np.random.default_rng(20261216)
+    n, box, act = 4096, env.observation_space, env.action_space
+    width, a_width = box.high - box.low, act.high - act.low
+    s = rng.uniform(box.low - width / 4, box.high + width / 4, (n, len(box.low)))
+    s[:8] = np.stack([box.low, box.high] * 4)
+    s[8, 0] = np.nan
+    a = rng.uniform(act.low - a_width / 4, act.high + a_width / 4, (n, len(act.low)))
+    a[9] = np.nan
+    with np.errstate(invalid="ignore", over="ignore"):
+        a = env.control(a)
+        s2 = env.dynamics(s, a)
+        reward, terminated = env.outcome(s, a, s2)
+    got_s2, got_reward = np.empty_like(s2), np.empty(n)
+    got_terminated = np.empty(n, dtype=bool)
+    step_rows(kernel.step, s, a, kernel.constants, got_s2, got_reward, got_terminated)
+    return (got_s2.tobytes() == s2.tobytes() and got_reward.tobytes() == reward.tobytes()
+            and np.array_equal(got_terminated, terminated))
+
+
+@numba.njit(cache=True, nogil=True)
+def step_rows(step, s, a, constants, s2, reward, terminated):  # pragma: no cover - compiled
+    """A compiled one-row ``step`` (:data:`STEP_SIGNATURE`) over every row."""
+    r = np.empty(1)
+    for i in range(s.shape[0]):
+        terminated[i] = step(s[i], a[i], constants, s2[i], r)
+        reward[i] = r[0]

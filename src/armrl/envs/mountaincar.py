@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
+import numba
 import numpy as np
 
-from armrl.envs.core import ArmrlEnv
+from armrl.envs.core import STEP_SIGNATURE, ArmrlEnv, StepKernel, clamp, verified
 from armrl.envs.spaces import Box
 
 
@@ -104,3 +106,28 @@ class MountainCarEnv(ArmrlEnv):
     def is_success(self, terminated: np.ndarray, truncated: np.ndarray) -> np.ndarray:
         """Success = the plateau was reached."""
         return np.asarray(terminated, dtype=bool)
+
+    def step_kernel(self) -> StepKernel | None:
+        """The compiled one-row step (:func:`_step`) and its constants."""
+        return verified(self, StepKernel(_compiled_step(), np.array([
+            self.power, self.hill, self.v_max, self.p_min, self.p_max, self.goal_position])))
+
+
+def _step(s, a, c, s2, reward):  # pragma: no cover - compiled
+    """One row of :meth:`MountainCarEnv.dynamics` and :meth:`MountainCarEnv.outcome`, in
+    their order (the constants ``c`` of :meth:`MountainCarEnv.step_kernel`)."""
+    p, v = s[0], s[1]
+    v2 = clamp(v + a[0] * c[0] - c[1] * np.cos(3 * p), -c[2], c[2])
+    p2 = clamp(p + v2, c[3], c[4])
+    if p2 <= c[3] and v2 < 0:
+        v2 = 0.0
+    s2[0], s2[1] = p2, v2
+    terminated = p2 >= c[5]
+    reward[0] = (terminated and p2 <= c[4]) - 1.0
+    return terminated
+
+
+@functools.cache
+def _compiled_step():
+    """:func:`_step` as a cfunc, made on first use."""
+    return numba.cfunc(STEP_SIGNATURE, cache=True)(_step)

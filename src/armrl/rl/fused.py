@@ -6,8 +6,9 @@ the outcome, the reward tree, the update, the bookkeeping), and pay Python's and
 per-call overhead on each: most of a step's time for 20 arm learners.  Where every piece
 has a compiled form, an episode runs here in one call instead:
 
-* the environment's one-row step (:meth:`armrl.envs.ArmrlEnv.step_kernel`; the arm has
-  one, the other domains run the numpy loop);
+* the environment's one-row step (:meth:`armrl.envs.ArmrlEnv.step_kernel`: the arm,
+  cart-pole and mountain car have one, verified against their numpy dynamics once per
+  task; the pendulum and ``gym:<id>`` run the numpy loop);
 * a grid basis (:func:`armrl.rl.basis.grid_tables`: tiles and the one-hot grid);
 * the learning reward: the environment's own, or a reward tree of one-output linear
   leaves (:meth:`armrl.rl.reward.TreeReward.kernel`);
