@@ -256,9 +256,11 @@ def print_tables(rows: dict[str, list[dict]], experts: dict, ensemble: bool,
             if ens_sets and domain == "arm":
                 tree = np.mean([s["ensemble_tree"] for s in ens_sets])
                 ens = np.mean([s["ensemble_linear"] for s in ens_sets])
-                gap = abs(ens - tree) / abs(tree)
-                verdicts[f"{name}: ensemble pi_linear within 25% of its pi_tree"] = (
-                    gap, gap <= 0.25)
+                # what Alg. 6.5 loses (a pi_linear better than its pi_tree loses nothing):
+                # the shortfall relative to pi_tree's return, negative where it gains
+                loss = (tree - ens) / abs(tree)
+                verdicts[f"{name}: ensemble pi_linear loses <= 25% of its pi_tree"] = (
+                    loss, loss <= 0.25)
             if ens_sets and "ernst" in sets[0]:
                 ern = np.mean([s["ernst"] for s in ens_sets])
                 for which in ("tree", "linear"):
