@@ -5,6 +5,7 @@ import json
 
 import numpy as np
 import pyarrow as pa
+import pytest
 from click.testing import CliRunner
 
 from armrl.cli import cli
@@ -97,3 +98,42 @@ def test_what_does_not_fit_is_refused_in_one_line(tmp_path):
     _refused(invoke("import", tmp_path / "ok", "--format", "minari", "-o", out),
              "not a Minari dataset folder")
     assert not out.exists()
+
+
+def imitation_dict(trajs):
+    """The dict ``imitation.data.huggingface_utils.trajectories_to_dict`` builds (imitation's
+    source, src/imitation/data/huggingface_utils.py): per trajectory ``obs`` (T + 1, d) and
+    ``acts`` (T, d_a) numpy arrays, ``infos`` T encoded strings (jsonpickle's encoding of an
+    empty info dict is ``"{}"``), ``terminal`` a bool and, with rewards, ``rews`` (T,)."""
+    out = {"obs": [t["obs"] for t in trajs], "acts": [t["acts"] for t in trajs],
+           "infos": [["{}"] * len(t["acts"]) for t in trajs],
+           "terminal": [t["terminal"] for t in trajs]}
+    if "rews" in trajs[0]:
+        out["rews"] = [t["rews"] for t in trajs]
+    return out
+
+
+@pytest.mark.parametrize("shards,rews", [(1, True), (2, True), (3, False)])
+def test_a_real_datasets_folder_saved_as_imitation_saves_it_imports(tmp_path, shards, rews):
+    """imitation.data.serialize.save is ``trajectories_to_dataset(trajs).save_to_disk(p)``
+    with ``trajectories_to_dataset`` = ``datasets.Dataset.from_dict(trajectories_to_dict(
+    trajs))``; the same two calls here, with HuggingFace ``datasets`` itself (imitation is
+    not installed: it needs torch)."""
+    datasets = pytest.importorskip("datasets")
+    trajs = trajectories(rews=rews)
+    datasets.Dataset.from_dict(imitation_dict(trajs)).save_to_disk(
+        str(tmp_path / "rollouts"), num_shards=shards)
+    out = tmp_path / "demos.parquet"
+    result = invoke("import", tmp_path / "rollouts", "--domain", "gym:Pendulum-v1", "-o", out)
+    assert result.exit_code == 0, result.output
+    tr = read_transitions(out)
+    np.testing.assert_array_equal(tr.s, np.vstack([t["obs"][:-1] for t in trajs]))
+    np.testing.assert_array_equal(tr.s2, np.vstack([t["obs"][1:] for t in trajs]))
+    np.testing.assert_array_equal(tr.a, np.vstack([t["acts"] for t in trajs]))
+    if rews:
+        np.testing.assert_array_equal(tr.r, np.concatenate([t["rews"] for t in trajs]))
+    else:
+        assert np.isnan(tr.r).all()
+    assert tr.episode.tolist() == [0] * 3 + [1] * 5 + [2] * 2
+    assert np.flatnonzero(tr.terminated).tolist() == [7]
+    assert np.flatnonzero(tr.truncated).tolist() == [2, 9]
