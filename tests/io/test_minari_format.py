@@ -185,6 +185,19 @@ def test_a_folder_that_is_no_dataset_is_refused(tmp_path):
                           tmp_path / "t.parquet"), "not a Minari dataset folder")
 
 
+def test_a_datasets_root_holding_one_dataset_imports_it_and_one_holding_two_is_refused(
+        datasets, tmp_path):
+    make_dataset("test/one-v0", episodes())
+    out = tmp_path / "t.parquet"
+    assert invoke("import", datasets, "-o", out).exit_code == 0
+    np.testing.assert_array_equal(read_transitions(out).s[:4], episodes()[0]["observations"][:4])
+    out.unlink()
+    make_dataset("test/two-v0", episodes())
+    one_line_error(invoke("import", datasets, "-o", out),
+                   "a datasets folder holding 2 datasets (test/one-v0, test/two-v0): name one")
+    assert not out.exists()
+
+
 def _sampled(tmp_path, n=40):
     path = tmp_path / "t.parquet"
     invoke("sample", "--env", "pendulum", "--n", n, "--episode-steps", 10, "-o", path)

@@ -59,8 +59,10 @@ def check_dataset_id(dataset_id: str) -> str:
 
 
 def find_dataset(name: str | os.PathLike) -> Path | None:
-    """The ``data`` folder of a Minari dataset: ``name`` itself, its ``data/``, or the
-    dataset id ``name`` under :func:`datasets_root`; None if none of them is one."""
+    """The ``data`` folder of a Minari dataset: ``name`` itself, its ``data/``, the
+    dataset id ``name`` under :func:`datasets_root`, or the one dataset of the datasets
+    root ``name`` (what the manifest's ``export`` stage writes); None if none of them is
+    one.  A datasets root holding several datasets is refused (name one of them)."""
     for folder in (Path(name), Path(name) / "data"):
         if (folder / "metadata.json").is_file() and folder.name == "data":
             return folder
@@ -68,7 +70,19 @@ def find_dataset(name: str | os.PathLike) -> Path | None:
         folder = datasets_root() / name / "data"
         if (folder / "metadata.json").is_file():
             return folder
-    return None
+    found = datasets_under(Path(name)) if Path(name).is_dir() else []
+    if len(found) > 1:
+        ids = ", ".join(str(f.parent.relative_to(name)) for f in found[:3])
+        raise InputDataError(f"{name}: a datasets folder holding {len(found)} datasets "
+                             f"({ids}{', ...' if len(found) > 3 else ''}): name one")
+    return found[0] if found else None
+
+
+def datasets_under(root: Path) -> list[Path]:
+    """The ``data`` folders of the datasets in the datasets root ``root`` (ids with up to
+    two namespaces, :data:`DATASET_ID`), sorted."""
+    return sorted(f.parent for depth in range(1, 4)
+                  for f in root.glob("/".join(["*"] * depth + ["data", "metadata.json"])))
 
 
 def read_minari(data: Path, where: str) -> Transitions:
