@@ -3,8 +3,9 @@
 Run by hand, not in CI:
 
     python bench/gym_tasks.py [--tasks pendulum gym:Pendulum-v1 gym:MountainCarContinuous-v0]
-                              [--sets 3] [--n 20000] [--ensemble 10] [--ernst-iterations 50]
-                              [--learn-cycles 100] [--irl] [--io-steps 1000000]
+                              [--sets 3] [--first-set 0] [--n 20000] [--ensemble 10]
+                              [--ernst-iterations 50] [--learn-cycles 100] [--irl]
+                              [--io-steps 1000000]
 
 Per task and sample set k (``--n`` uniform-random transitions from the task's sampling
 starts, episodes of 10 steps, seed k): FQI with one tree and with ``--ensemble``
@@ -114,7 +115,7 @@ def run_task(name: str, args) -> None:
     env = make_env(name)
     rows: dict[str, list[float]] = {}
     times: dict[str, list[float]] = {}
-    for k in range(args.sets):
+    for k in range(args.first_set, args.first_set + args.sets):
         samples = sample_random(env, args.n, np.random.default_rng(k))
         r = env.outcome(samples.s, samples.a, samples.s2)[0]
         for label, (policy, wall) in fqi_policies(env, samples, r, args.ensemble,
@@ -131,7 +132,9 @@ def run_task(name: str, args) -> None:
         if args.irl:
             rows.setdefault("expert -> CT-CSIRL -> DPG", []).append(
                 irl_path(env, args.learn_cycles or 100, k))
-        print(f"  {name} set {k} done", file=sys.stderr, flush=True)
+        print(f"  {name} set {k}: " + ", ".join(f"{label} {v[-1]:.1f}"
+                                                for label, v in rows.items()),
+              file=sys.stderr, flush=True)
     print(f"\n{name}: {args.sets} sets of {args.n} random transitions; mean return over "
           f"{EPISODES} episodes, mean +- std over sets")
     for label, values in rows.items():
@@ -177,6 +180,8 @@ def main() -> None:
     parser.add_argument("--tasks", nargs="*", default=["pendulum", "gym:Pendulum-v1",
                                                        "gym:MountainCarContinuous-v0"])
     parser.add_argument("--sets", type=int, default=3)
+    parser.add_argument("--first-set", type=int, default=0,
+                        help="seed of the first sample set (a long run split into shorter ones)")
     parser.add_argument("--n", type=int, default=20000)
     parser.add_argument("--ensemble", type=int, default=10)
     parser.add_argument("--ernst-iterations", type=int, default=50)
