@@ -3,15 +3,18 @@
 Run by hand, not in CI:
 
     python bench/gym_tasks.py [--tasks pendulum gym:Pendulum-v1 gym:MountainCarContinuous-v0]
-                              [--sets 3] [--first-set 0] [--n 20000] [--ensemble 10]
-                              [--ernst-iterations 50] [--learn-cycles 100] [--irl]
-                              [--io-steps 1000000]
+                              [--sets 3] [--first-set 0] [--n 20000] [--ensemble 50]
+                              [--ernst-iterations 50] [--ernst-trees 50] [--no-fqi]
+                              [--learn-cycles 100] [--irl] [--io-steps 1000000]
 
 Per task and sample set k (``--n`` uniform-random transitions from the task's sampling
 starts, episodes of 10 steps, seed k): FQI with one tree and with ``--ensemble``
 averaged extra-trees (pi_tree, armrl's defaults otherwise), and Ernst et al. (2005)'s
-FQI (scikit-learn ExtraTreesRegressor, 50 trees, 11 actions; bench/table5.py) on the
-same samples and true reward; each policy's mean return over 100 evaluation episodes.
+FQI (scikit-learn ExtraTreesRegressor, ``--ernst-trees`` trees, 11 actions; bench/table5.py)
+on the same samples and true reward; each policy's mean return over 100 evaluation
+episodes.  The two forests have the same size by default (50, Ernst's): on Pendulum the
+tree count, not the backups or the action search, is what separated them when the
+ensemble had 10 trees (bench/fqi_pendulum.py, docs/fqi.md).
 Printed beside them: a random policy, the scripted expert (Pendulum: energy pumping,
 then a PD hold near upright, on (theta, thetadot)), the DPG learner on the true reward
 (20 learners, the domain's defaults, its champion), and with ``--irl`` the whole Alg. 3.1
@@ -78,7 +81,8 @@ def expert_of(env):
     return Accelerate() if "MountainCar" in env.name else SwingUp(env)
 
 
-def fqi_policies(env, samples, r, ensemble: int, ernst_iterations: int, seed: int) -> dict:
+def fqi_policies(env, samples, r, ensemble: int, ernst_iterations: int, ernst_trees: int,
+                 seed: int) -> dict:
     out = {}
     for label, params in (("FQI one tree", FQIParams()),
                           (f"FQI ensemble {ensemble}", FQIParams(ensemble=ensemble))):
@@ -88,8 +92,8 @@ def fqi_policies(env, samples, r, ensemble: int, ernst_iterations: int, seed: in
     if ernst_iterations:
         t0 = time.perf_counter()
         pol = ernst_fqi(samples, r, env.gamma, ernst_iterations, float(env.action_space.low[0]),
-                        float(env.action_space.high[0]), seed)
-        out["Ernst FQI, 11 actions"] = (pol, time.perf_counter() - t0)
+                        float(env.action_space.high[0]), seed, n_trees=ernst_trees)
+        out[f"Ernst FQI, {ernst_trees} trees, 11 actions"] = (pol, time.perf_counter() - t0)
     return out
 
 
@@ -118,8 +122,9 @@ def run_task(name: str, args) -> None:
     for k in range(args.first_set, args.first_set + args.sets):
         samples = sample_random(env, args.n, np.random.default_rng(k))
         r = env.outcome(samples.s, samples.a, samples.s2)[0]
-        for label, (policy, wall) in fqi_policies(env, samples, r, args.ensemble,
-                                                  args.ernst_iterations, k).items():
+        fqi = fqi_policies(env, samples, r, args.ensemble, args.ernst_iterations,
+                           args.ernst_trees, k) if args.fqi else {}
+        for label, (policy, wall) in fqi.items():
             rows.setdefault(label, []).append(score(env, policy, EPISODES, 100 + k))
             times.setdefault(label, []).append(wall)
         rows.setdefault("random", []).append(
@@ -183,8 +188,11 @@ def main() -> None:
     parser.add_argument("--first-set", type=int, default=0,
                         help="seed of the first sample set (a long run split into shorter ones)")
     parser.add_argument("--n", type=int, default=20000)
-    parser.add_argument("--ensemble", type=int, default=10)
+    parser.add_argument("--ensemble", type=int, default=50)
     parser.add_argument("--ernst-iterations", type=int, default=50)
+    parser.add_argument("--ernst-trees", type=int, default=50)
+    parser.add_argument("--no-fqi", dest="fqi", action="store_false",
+                        help="skip the FQI rows (the learner and IRL rows only)")
     parser.add_argument("--learn-cycles", type=int, default=100)
     parser.add_argument("--irl", action="store_true")
     parser.add_argument("--io-steps", type=int, default=0)
