@@ -27,19 +27,24 @@ MAX_EINSUM_INPUTS = 4
 :func:`_einsum_dot`); wider ones go through numpy's einsum."""
 
 
-# The walks branch once per level on one assignment of ``node`` (x < t: children_lt,
+# The walk branches once per level on one assignment of ``node`` (x < t: children_lt,
 # x == t: children_eq, else, NaN included: children_gt).  Written with a helper that
-# returned the child from three branches, the same walks were 3x (``_walk_split``, 12.97
-# us against 4.23) and 15x (``_walk``, 23.76 us against 1.55) slower: 20 rows of the
-# depth-16 CT-CSIRL tree of bench/learn.py, timed in a compiled loop, the same nodes.
+# returns the child (from three branches, or as one conditional expression), the same
+# walk was 5x slower: 8.3 us against 1.65 for 20 rows of a random depth-7 tree, timed
+# side by side in a compiled loop; on bench/learn.py's depth-16 CT-CSIRL tree a reward
+# query of 20 rows went from 15.1 us to 2.5 us.
 
 
 @numba.njit(cache=True, nogil=True)
-def _walk(feature, threshold, lt, eq, gt, X, start, out):  # pragma: no cover - compiled
-    for i in range(X.shape[0]):
-        node = start[i]
+def _walk_rows(feature, threshold, lt, eq, gt, S, A, start, out):  # pragma: no cover
+    """``out`` = the leaf of each row of ``[S | A]``, from the nodes ``start`` (empty:
+    the root)."""
+    ds = S.shape[1]
+    for i in range(S.shape[0]):
+        node = start[i] if len(start) else 0
         while feature[node] >= 0:
-            x, t = X[i, feature[node]], threshold[node]
+            f, t = feature[node], threshold[node]
+            x = S[i, f] if f < ds else A[i, f - ds]
             if x < t:
                 node = lt[node]
             elif x == t:
@@ -47,6 +52,11 @@ def _walk(feature, threshold, lt, eq, gt, X, start, out):  # pragma: no cover - 
             else:
                 node = gt[node]
         out[i] = node
+
+
+@numba.njit(cache=True, nogil=True)
+def _walk(feature, threshold, lt, eq, gt, X, start, out):  # pragma: no cover - compiled
+    _walk_rows(feature, threshold, lt, eq, gt, X, X[:, :0], start, out)
     return out
 
 
@@ -81,19 +91,7 @@ def _walk_split(feature, threshold, lt, eq, gt, S, A, nodes):  # pragma: no cove
     bad = _first_nonfinite(S, A)
     if bad >= 0:
         return bad
-    ds = S.shape[1]
-    for i in range(S.shape[0]):
-        node = 0
-        while feature[node] >= 0:
-            f, t = feature[node], threshold[node]
-            x = S[i, f] if f < ds else A[i, f - ds]
-            if x < t:
-                node = lt[node]
-            elif x == t:
-                node = eq[node]
-            else:
-                node = gt[node]
-        nodes[i] = node
+    _walk_rows(feature, threshold, lt, eq, gt, S, A, np.empty(0, np.int64), nodes)
     return -1
 
 
