@@ -370,16 +370,24 @@ def _tile_values(s, low, scale, shift, top, strides, first_tile, table, first, o
         raise ValueError("linear_values: need one offset, or one per state")
     tile = np.empty((1, len(first_tile)), np.int64)
     for i in range(len(s)):
-        _tiles_of(s, i, low, scale, shift, top, strides, first_tile, tile, 0)
-        base = first[0] if len(first) == 1 else first[i]
-        for t in range(tile.shape[1]):
-            if not 0 <= base + tile[0, t] < len(table):
-                raise IndexError("linear_values: a tile's row outside the table")
-        for k in range(table.shape[1]):
-            total = table[base + tile[0, 0], k]
-            for t in range(1, tile.shape[1]):
-                total += table[base + tile[0, t], k]
-            out[i, k] = total
+        _tile_value(s, i, low, scale, shift, top, strides, first_tile, table,
+                    first[0] if len(first) == 1 else first[i], tile, out[i])
+
+
+@numba.njit(cache=True, nogil=True)
+def _tile_value(s, i, low, scale, shift, top, strides, first_tile, table, base, tile, out
+                ):  # pragma: no cover - compiled
+    """``out = sum_t table[base + tile_t(s[i])]`` in tiling order (``tile``: (1, T) room
+    for the indices), one state's theta^T phi(s)."""
+    _tiles_of(s, i, low, scale, shift, top, strides, first_tile, tile, 0)
+    for t in range(tile.shape[1]):
+        if not 0 <= base + tile[0, t] < len(table):
+            raise IndexError("linear_values: a tile's row outside the table")
+    for k in range(table.shape[1]):
+        total = table[base + tile[0, 0], k]
+        for t in range(1, tile.shape[1]):
+            total += table[base + tile[0, t], k]
+        out[k] = total
 
 
 def grid_tables(basis: Basis) -> tuple | None:

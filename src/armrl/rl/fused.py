@@ -30,7 +30,7 @@ import numpy as np
 
 from armrl.envs.core import ArmrlEnv, VectorEnv, advance, control_row
 from armrl.errors import InputDataError
-from armrl.rl.basis import Basis, _tile_index, _tiles_of, grid_tables, linear_values
+from armrl.rl.basis import Basis, _tile_index, _tile_value, grid_tables, linear_values
 from armrl.rl.dpg import CopdacQ, mu_rows, sparse_step
 from armrl.trees.route import _predict_linear
 
@@ -177,7 +177,7 @@ def _learning_episode(rng, step, env, rewards, grid, learners, s, elapsed, done,
 def _outcomes(step, env, grid, table, offset, s, returns, steps, terminated, truncated
               ):  # pragma: no cover - compiled
     """Each episode ``i`` from ``s[i]`` to its end under the linear map at
-    ``table[offset[i]:]`` (:func:`armrl.rl.basis._tile_values`'s sum): its undiscounted
+    ``table[offset[i]:]`` (:func:`armrl.rl.basis._tile_value`): its undiscounted
     return of the environment's reward, its length and how it ended."""
     constants, low, high, values, max_steps = env
     g_low, g_scale, g_shift, g_top, g_strides, g_first = grid
@@ -188,15 +188,8 @@ def _outcomes(step, env, grid, table, offset, s, returns, steps, terminated, tru
         x, x2 = s[i:i + 1].copy(), np.empty((1, s.shape[1]))
         running, t, ended, cut = 0.0, 0, False, False
         while not (ended or cut):
-            _tiles_of(x, 0, g_low, g_scale, g_shift, g_top, g_strides, g_first, tile, 0)
-            for j in range(tile.shape[1]):
-                if not 0 <= offset[i] + tile[0, j] < len(table):
-                    raise IndexError("linear_values: a tile's row outside the table")
-            for k in range(d_a):
-                total = table[offset[i] + tile[0, 0], k]
-                for j in range(1, tile.shape[1]):
-                    total += table[offset[i] + tile[0, j], k]
-                act[k] = total
+            _tile_value(x, 0, g_low, g_scale, g_shift, g_top, g_strides, g_first, table,
+                        offset[i], tile, act)
             control_row(act, low, high, values, applied)
             ended = step(x[0], applied, constants, x2[0], r_env)
             running += r_env[0]
