@@ -27,8 +27,8 @@ import time
 import numpy as np
 
 from armrl.envs import make_env
-from armrl.rl.dpg import DPGParams
-from armrl.rl.learn import LearnParams, learn
+from armrl.rl.learn import learn
+from armrl.rl.params import DPGParams, LearnParams
 
 # domain -> (tasks as env params, cycles); the arm's two hardest goals at k = 3.0
 DOMAINS = {

@@ -34,7 +34,8 @@ import numpy as np
 
 from armrl.envs import make_env
 from armrl.irl import IRLParams, fit_irl
-from armrl.rl.learn import LearnParams, learn
+from armrl.rl.learn import learn
+from armrl.rl.params import LearnParams
 from armrl.rl.rollout import rollout_policy, sample_random
 
 VARIANTS = {"T-CSIRL": {"algorithm": "t-csirl"},

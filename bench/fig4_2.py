@@ -38,7 +38,8 @@ from joblib import Parallel, delayed
 from armrl.envs import make_env
 from armrl.haptics.demonstrations import PreprocessParams, preprocess
 from armrl.irl import IRLParams, fit_irl
-from armrl.rl.learn import LearnParams, learn
+from armrl.rl.learn import learn
+from armrl.rl.params import LearnParams
 from armrl.rl.rollout import sample_random
 from armrl.stages.synth_logs import GOALS, RESISTANCES, SynthLogsParams, synth_logs
 

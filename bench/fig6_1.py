@@ -37,8 +37,9 @@ import numpy as np
 
 from armrl.envs import make_env
 from armrl.rl.learn import learn
+from armrl.rl.params import LearnParams
 from armrl.rl.rollout import evaluate
-from armrl.transfer import LearnParams, learn_with_transfer
+from armrl.transfer import learn_with_transfer
 
 SOURCES = {"near 0.0726": 0.0726, "medium 0.0528": 0.0528, "far 0.1017": 0.1017}
 

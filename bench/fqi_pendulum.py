@@ -32,7 +32,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from armrl.envs import make_env
-from armrl.rl.fqi import FQIParams, fitted_q_iteration
+from armrl.rl.fqi import fitted_q_iteration
+from armrl.rl.params import FQIParams
 from armrl.rl.rollout import sample_random
 from armrl.trees import fit_forest
 from armrl.trees.params import ForestParams, TreeParams

@@ -37,8 +37,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from armrl.envs import make_env
-from armrl.rl.fqi import FQIParams, fitted_q_iteration
-from armrl.rl.learn import LearnParams, learn
+from armrl.rl.fqi import fitted_q_iteration
+from armrl.rl.learn import learn
+from armrl.rl.params import FQIParams, LearnParams
 from armrl.rl.rollout import rollout_policy, sample_random
 from table5 import RandomPolicy, ernst_fqi, score
 

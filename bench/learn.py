@@ -29,7 +29,8 @@ from armrl.haptics.demonstrations import PreprocessParams, preprocess
 from armrl.irl import IRLParams, fit_irl
 from armrl.rl.basis import TileBasis, linear_values
 from armrl.rl.dpg import CopdacQ
-from armrl.rl.learn import LearnParams, learn
+from armrl.rl.learn import learn
+from armrl.rl.params import LearnParams
 from armrl.rl.rollout import sample_random
 from armrl.stages.synth_logs import SynthLogsParams, synth_logs
 

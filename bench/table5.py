@@ -46,8 +46,9 @@ from sklearn.ensemble import ExtraTreesRegressor
 
 from armrl.envs import make_env
 from armrl.io.transitions import concat_transitions
-from armrl.rl.fqi import FQIParams, fitted_q_iteration
-from armrl.rl.learn import LearnParams, learn
+from armrl.rl.fqi import fitted_q_iteration
+from armrl.rl.learn import learn
+from armrl.rl.params import FQIParams, LearnParams
 from armrl.rl.policies import LinearPolicy, linearize_policy
 from armrl.rl.rollout import checked_act, evaluate, rollout_policy, sample_random
 

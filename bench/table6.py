@@ -35,7 +35,7 @@ from armrl.envs import make_env
 from armrl.haptics.demonstrations import PreprocessParams, preprocess
 from armrl.irl import IRLParams, fit_irl
 from armrl.models import ModelParams, fit_model
-from armrl.models.model import SCORES
+from armrl.models.params import SCORES
 from armrl.rl.rollout import sample_random
 from armrl.stages.synth_logs import SynthLogsParams, synth_logs
 

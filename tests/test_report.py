@@ -95,3 +95,48 @@ def test_a_library_learner_is_compared_with_the_plain_one_over_both_windows(tmp_
     runs = TaskRuns("t", curves=curves, bias={"learn": tmp_path / "bias.parquet"})
     assert _comparisons(runs) == ["learn (library) vs learn_plain: cycles 1-100 -100.0 vs "
                                   "-200.0 (+50.0%), last 20 cycles -50.0 vs -100.0 (+50.0%)"]
+
+
+def test_the_page_lists_tasks_in_the_manifest_s_order_under_an_overview_table(tmp_path):
+    """Tasks named against their order ('zeta' first): the page follows the manifest, and
+    its overview table has one row per learning stage in that order, with its numbers."""
+    import html.parser
+
+    learners = {"learners": 2, "cycles": 3, "eval_episodes": 1, "final_episodes": 1}
+    doc = {"run": "r", "seed": 0, "domain": "arm", "artifacts": "artifacts",
+           "tasks": [{"name": "zeta", "params": {"goal": 0.0528}},
+                     {"name": "alpha", "params": {"goal": 0.1081}}],
+           "stages": [{"name": "learn_b", "uses": "learn", "params": learners},
+                      {"name": "learn_a", "uses": "learn", "params": learners}]}
+    (tmp_path / "m.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
+    assert run(tmp_path / "m.yaml").exit_code == 0
+    make_report(tmp_path / "artifacts" / "r")
+
+    class Page(html.parser.HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.headings, self.rows, self.tag = [], [], None
+
+        def handle_starttag(self, tag, attrs):
+            self.tag = tag
+            if tag == "tr":
+                self.rows.append([])
+
+        def handle_data(self, data):
+            if self.tag == "h2":
+                self.headings.append(data)
+            elif self.tag in ("td", "th"):
+                self.rows[-1].append(data)
+
+        def handle_endtag(self, tag):
+            self.tag = None
+
+    page = Page()
+    page.feed((tmp_path / "artifacts/r/report/index.html").read_text())
+    assert page.headings == ["Overview", "zeta", "alpha"]
+    header, *rows = page.rows
+    assert header[:3] == ["task", "learners", "library"]
+    assert [row[:3] for row in rows] == [["zeta", "learn_b", "no"], ["zeta", "learn_a", "no"],
+                                        ["alpha", "learn_b", "no"], ["alpha", "learn_a", "no"]]
+    cols = curve_stats(tmp_path / "artifacts/r/zeta/learn_b/curve.parquet")
+    assert rows[0][4] == f"{np.mean(cols[-1]):.1f}"  # all cycles: the mean over learners

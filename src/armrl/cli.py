@@ -14,49 +14,18 @@ traceback).
 
 from __future__ import annotations
 
-import contextlib
 import json
 import sys
-import traceback
 import typing
-import warnings
 
 import click
 
 from armrl import __version__
-from armrl.errors import ArmrlError, ArmrlWarning, os_error_message
+from armrl.console import Output, fail, warnings_as_lines
+from armrl.envs.registry import ENVS
+from armrl.errors import ArmrlError, os_error_message
 from armrl.params import FieldSpec, field_specs
 from armrl.stages import STAGES, StageSpec, command_context, run_command
-
-
-class Output:
-    """Where a command prints: results on stdout, progress and notes on stderr."""
-
-    def __init__(self, verbose: int = 0, quiet: bool = False) -> None:
-        root = click.get_current_context().find_root().obj or {}
-        self.verbose = verbose + root.get("verbose", 0)
-        self.quiet = quiet or root.get("quiet", False)
-        self.bar = not self.quiet and sys.stderr.isatty()
-
-    def result(self, text: str) -> None:
-        if not self.quiet:
-            click.echo(text)
-
-    def detail(self, text: str) -> None:
-        if self.verbose and not self.quiet:
-            click.echo(text)
-
-    def error(self, text: str) -> None:
-        click.echo(f"armrl: error: {text}", err=True)
-
-    def progress(self, label: str, done: int, total: int) -> None:
-        """A one-line progress bar, on a terminal only."""
-        if not self.bar:
-            return
-        width = 30
-        filled = int(width * done / max(total, 1))
-        line = f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} {label}"
-        click.echo(line[: 100].ljust(100), nl=done >= total, err=True)
 
 
 class ArmrlGroup(click.Group):
@@ -68,22 +37,22 @@ class ArmrlGroup(click.Group):
         kwargs.pop("standalone_mode", None)
         quiet = "-q" in args or "--quiet" in args
         try:
-            with _warnings_as_lines(quiet):
+            with warnings_as_lines(quiet):
                 code = super().main(args=args, prog_name=prog_name or "armrl",
                                     standalone_mode=False, **kwargs)
         except click.UsageError as exc:
             hint = f" (see 'armrl {exc.ctx.info_name} --help')" if exc.ctx and exc.ctx.parent \
                 else ""
-            _fail(exc.format_message() + hint, 2, debug)
+            fail(exc.format_message() + hint, 2, debug)
         except (click.Abort, KeyboardInterrupt):
-            _fail("interrupted", 130, debug)
+            fail("interrupted", 130, debug)
         except ArmrlError as exc:
-            _fail(str(exc), exc.exit_code, debug)
+            fail(str(exc), exc.exit_code, debug)
         except (OSError, MemoryError) as exc:  # the machine's errors: one line, or a bug
             message = os_error_message(exc)
             if message is None:
                 raise
-            _fail(message, 2, debug)
+            fail(message, 2, debug)
         sys.exit(code if isinstance(code, int) else 0)
 
 
@@ -144,8 +113,7 @@ def stage_command(spec: StageSpec) -> click.Command:
                                    type=path, help=cmd.output_help))
     if cmd.env:
         params += [click.Option(["--env", "env"], required=True,
-                                help="Environment: arm, cartpole, mountaincar, pendulum or "
-                                     "gym:<id>."),
+                                help=f"Environment: {', '.join(ENVS)} or gym:<id>."),
                    click.Option(["--param", "param"], multiple=True, metavar="KEY=VALUE",
                                 help="Environment parameter (repeatable), e.g. resistance=3.0.")]
     if cmd.seeded:
@@ -294,26 +262,3 @@ def main() -> None:
     cli.main()
 
 
-@contextlib.contextmanager
-def _warnings_as_lines(quiet: bool):
-    """Print the library's ArmrlWarnings as one line ``armrl: warning: ...`` (none with
-    ``-q``); other warnings as Python prints them."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("always", ArmrlWarning)
-        previous = warnings.showwarning
-
-        def show(message, category, filename, lineno, file=None, line=None):
-            if not issubclass(category, ArmrlWarning):
-                previous(message, category, filename, lineno, file, line)
-            elif not quiet:
-                click.echo(f"armrl: warning: {' '.join(str(message).split())}", err=True)
-
-        warnings.showwarning = show
-        yield
-
-
-def _fail(message: str, code: int, debug: bool) -> None:
-    if debug:
-        traceback.print_exc()
-    click.echo(f"armrl: error: {' '.join(message.split())}", err=True)
-    sys.exit(code)

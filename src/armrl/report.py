@@ -23,6 +23,7 @@ from armrl.io.atomic import atomic_path, atomic_write_text, check_replaceable
 from armrl.io.tables import read_table
 from armrl.io.transitions import read_transitions
 from armrl.models.model import REJECT_SLACK
+from armrl.pipeline.store import RUN_INDEX
 
 DEMO_KINDS = ("preprocess", "expert")
 
@@ -37,16 +38,19 @@ class TaskRuns:
     bias: dict[str, Path] = field(default_factory=dict)  # stage -> bias.parquet
     matching: Path | None = None  # matching.json of a models stage
     demos: Path | None = None
+    library: set[str] = field(default_factory=set)  # learn stages given a model library
 
 
 def scan_run(run_dir: Path) -> list[TaskRuns]:
-    """The drawable outputs of every task of a run folder, tasks and stages in name order."""
+    """The drawable outputs of every task of a run folder, tasks and stages in the
+    manifest's order (its ``run.json``; name order for a folder without one)."""
     if not run_dir.is_dir():
         raise InputDataError(f"{run_dir}: run folder not found")
+    order = _run_order(run_dir)
     tasks = []
-    for task_dir in sorted(p for p in run_dir.iterdir() if p.is_dir() and p.name != "report"):
+    for task_dir in _ordered(run_dir, order.get("tasks", []), exclude="report"):
         runs = TaskRuns(task_dir.name)
-        for stage_dir in sorted(p for p in task_dir.iterdir() if p.is_dir()):
+        for stage_dir in _ordered(task_dir, order.get("stages", [])):
             try:
                 record = json.loads((stage_dir / "stage.json").read_text())
             except (OSError, ValueError):
@@ -54,6 +58,8 @@ def scan_run(run_dir: Path) -> list[TaskRuns]:
             outputs = {k: stage_dir / v["path"] for k, v in record.get("outputs", {}).items()}
             if "curve" in outputs:
                 runs.curves[stage_dir.name] = outputs["curve"]
+                if (record.get("inputs", {}).get("library") or {}).get("path"):
+                    runs.library.add(stage_dir.name)
             if "trajectories" in outputs and "curve" in outputs:
                 runs.trajectories[stage_dir.name] = outputs["trajectories"]
             if "bias" in outputs and _has_rows(outputs["bias"]):
@@ -67,6 +73,23 @@ def scan_run(run_dir: Path) -> list[TaskRuns]:
     if not tasks:
         raise InputDataError(f"{run_dir}: no learning stage outputs to report")
     return tasks
+
+
+def _run_order(run_dir: Path) -> dict[str, list[str]]:
+    """The run folder's ``run.json`` (what the manifest runner records of its order)."""
+    try:
+        order = json.loads((run_dir / RUN_INDEX).read_text())
+    except (OSError, ValueError):
+        return {}
+    return order if isinstance(order, dict) else {}
+
+
+def _ordered(folder: Path, names: list, exclude: str = "") -> list[Path]:
+    """The sub-folders of ``folder``: those in ``names`` in that order, then the others in
+    name order."""
+    rank = {name: i for i, name in enumerate(names) if isinstance(name, str)}
+    found = [p for p in folder.iterdir() if p.is_dir() and p.name != exclude]
+    return sorted(found, key=lambda p: (rank.get(p.name, len(rank)), p.name))
 
 
 def make_report(run_dir: str | os.PathLike, out_dir: str | os.PathLike | None = None
@@ -101,7 +124,7 @@ def make_report(run_dir: str | os.PathLike, out_dir: str | os.PathLike | None = 
                          _summaries(runs) + _comparisons(runs) + evidence
                          + _matching_lines(runs.matching)))
     page = out / "index.html"
-    atomic_write_text(page, _html(run_dir.name, sections))
+    atomic_write_text(page, _html(run_dir.name, overview(tasks), sections))
     return [*written, page]
 
 
@@ -217,7 +240,7 @@ def _step_seconds(domain: str, params: dict) -> float | None:
     from armrl.envs import ENVS, make_env
 
     if domain in ENVS:
-        return ENVS[domain].cls.dt
+        return ENVS[domain].load().dt
     try:
         return make_env(domain, **params).dt
     except ArmrlError:
@@ -300,8 +323,48 @@ def _verdict(name: str, margins: np.ndarray) -> str:
             f"(median margin {np.median(judged):+.2f})")
 
 
-def _html(run: str, sections: list[tuple[str, list[str], list[str]]]) -> str:
-    body = [f"<h1>armrl run {html.escape(run)}</h1>"]
+WINDOW = 20
+"""The overview's first and last cycles."""
+OVERVIEW = ("task", "learners", "library", f"first {WINDOW} cycles", "all cycles",
+            f"last {WINDOW} cycles", f"success, last {WINDOW}", "biased")
+
+
+def overview(tasks: list[TaskRuns]) -> list[tuple[str, ...]]:
+    """One row per task's learning stage, in the run's order (:data:`OVERVIEW`): mean return
+    over the first, all and the last cycles (all learners), success over the last, and how
+    often and toward which sources the library learners biased."""
+    rows = []
+    for runs in tasks:
+        for stage, path in runs.curves.items():
+            cols, _ = read_table(path, required=("cycle", "mean_return", "success_rate"))
+            cycle, ret = cols["cycle"], cols["mean_return"]
+            first, last = cycle < WINDOW, cycle > cycle.max() - WINDOW
+            rows.append((runs.task, stage, "yes" if stage in runs.library else "no",
+                         f"{np.mean(ret[first]):.1f}", f"{np.mean(ret):.1f}",
+                         f"{np.mean(ret[last]):.1f}",
+                         f"{np.nanmean(cols['success_rate'][last]):.0%}",
+                         _biased(runs.bias.get(stage), stage in runs.library)))
+    return rows
+
+
+def _biased(path: Path | None, library: bool) -> str:
+    """'78% of 60 decisions, toward A, B' from a bias log; 'never' or '' without one."""
+    if path is None:
+        return "never" if library else ""
+    cols, _ = read_table(path, required=("biasing", "source"))
+    toward = sorted(set(cols["source"][cols["biasing"]].tolist()) - {""})
+    return (f"{cols['biasing'].mean():.0%} of {len(cols['biasing'])} decisions"
+            + (f", toward {', '.join(toward)}" if toward else ""))
+
+
+def _html(run: str, table: list[tuple[str, ...]],
+          sections: list[tuple[str, list[str], list[str]]]) -> str:
+    cells = ["<tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in OVERVIEW) + "</tr>"]
+    cells += ["<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>"
+              for row in table]
+    body = [f"<h1>armrl run {html.escape(run)}</h1>",
+            "<h2>Overview</h2><p>Mean return on the true reward over every learner.</p>"
+            "<table id='overview' border='1' cellpadding='4'>", *cells, "</table>"]
     for task, pictures, lines in sections:
         body.append(f"<h2>{html.escape(task)}</h2><ul>")
         body += [f"<li>{html.escape(line)}</li>" for line in lines]

@@ -41,7 +41,7 @@ def test_the_start_vocabulary_is_exported_once():
 @pytest.mark.parametrize(("name", "dt"), [("arm", 0.005), ("cartpole", 0.02),
                                           ("mountaincar", None), ("pendulum", 0.05)])
 def test_every_environment_declares_its_time_step(name, dt):
-    assert ENVS[name].cls.dt == dt and make_env(name).dt == dt
+    assert ENVS[name].load().dt == dt and make_env(name).dt == dt
 
 
 @pytest.mark.parametrize(("name", "params"), CONFIGS, ids=IDS)

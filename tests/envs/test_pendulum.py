@@ -64,7 +64,7 @@ def test_the_pendulum_declares_no_success():
 
 
 def test_the_learners_defaults_are_the_measured_ones_and_its_discount_overridable():
-    from armrl.rl.dpg import DPGParams
+    from armrl.rl.params import DPGParams
 
     cfg = DPGParams().resolve(make_env("pendulum"))
     assert (cfg["basis"], cfg["bins"], cfg["tilings"]) == ("tiles", (8, 8), 8)

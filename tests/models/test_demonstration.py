@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-from tests.straight_demos import episodes
 
 from armrl.errors import InputDataError
 from armrl.io.transitions import Transitions
@@ -18,6 +17,7 @@ from armrl.models import (
     open_library,
 )
 from armrl.models.demonstration import DemonstrationModel
+from tests.straight_demos import episodes
 
 
 def test_end_states_are_the_terminations_or_else_each_episodes_last_state():

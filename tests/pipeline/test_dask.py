@@ -3,10 +3,10 @@
 import time
 
 import pytest
-from conftest import QUICK, output_hashes, write_manifest
 
 from armrl.errors import ParameterError
 from armrl.pipeline import run
+from tests.pipeline.helpers import QUICK, output_hashes, write_manifest
 
 distributed = pytest.importorskip("distributed")
 

@@ -3,9 +3,9 @@ transitions exported as a Minari dataset and imported back are the same bytes, a
 second run executes nothing."""
 
 import pytest
-from conftest import write_manifest
 
 from armrl.pipeline import run, status
+from tests.pipeline.helpers import write_manifest
 
 pytest.importorskip("minari")
 

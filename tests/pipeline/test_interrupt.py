@@ -9,9 +9,9 @@ import sys
 import time
 
 import pytest
-from conftest import QUICK, output_hashes, write_manifest
 
 from armrl.io.hashing import path_sha256
+from tests.pipeline.helpers import QUICK, output_hashes, write_manifest
 
 
 def _big(artifacts):

@@ -2,9 +2,10 @@ import copy
 
 import pytest
 from click.testing import CliRunner
-from conftest import QUICK, write_manifest
 
 from armrl.cli import cli
+from tests.pipeline.helpers import QUICK, write_manifest
+from tests.reliability.helpers import assert_refused, invoke
 
 
 def broken(mutate):
@@ -139,3 +140,28 @@ def test_seed_from_gives_a_stage_the_seed_of_another_stage_of_the_same_task(tmp_
         return (folder / stage / "transitions.parquet").read_bytes()
 
     assert data("twin") == data("random") != data("other")
+
+
+@pytest.mark.parametrize("kind", ["synth_logs", "preprocess"])
+def test_a_raw_log_stage_in_a_manifest_of_another_domain_is_one_line_before_anything_runs(
+        tmp_path, kind):
+    doc = {"run": "r", "seed": 0, "domain": "cartpole",
+           "tasks": [{"name": "t", "params": {"pole_mass": 1.0}}],
+           "stages": [{"name": "random", "uses": "sample", "params": {"n": 50}},
+                      {"name": "logs", "uses": kind}]}
+    if kind == "preprocess":
+        doc["stages"][1]["inputs"] = {"raw": "file:raw"}
+        (tmp_path / "raw").mkdir()
+    path = write_manifest(tmp_path, doc)
+    for command in ("run", "status"):
+        assert_refused(invoke(command, path), "stages[1] ('logs')", repr(kind), "'cartpole'")
+    assert not (tmp_path / "artifacts").exists()
+
+
+def test_status_with_no_task_selected_says_so_in_one_line(tmp_path):
+    doc = copy.deepcopy(QUICK)
+    doc["stages"][0]["tasks"] = []
+    result = invoke("status", write_manifest(tmp_path, doc))
+    assert result.exit_code == 0, result.output
+    assert result.output.strip().splitlines() == [
+        "no stage runs on any task: every stage's 'tasks:' selects none"]

@@ -1,7 +1,6 @@
 """The plan is pure, and the loop that executes it keeps make's semantics."""
 
 import yaml
-from conftest import QUICK, chain, run_then_change_near_random, write_manifest
 
 from armrl.io.atomic import TMP_MARK
 from armrl.pipeline import run, status
@@ -9,6 +8,7 @@ from armrl.pipeline.graph import build_graph
 from armrl.pipeline.manifest import load_manifest
 from armrl.pipeline.plan import BLOCKED, READY, UP_TO_DATE, WOULD_RUN, Step, plan, select
 from armrl.pipeline.store import read_record
+from tests.pipeline.helpers import QUICK, chain, run_then_change_near_random, write_manifest
 
 
 def plan_of(m, **kwargs):

@@ -2,10 +2,16 @@ import copy
 import json
 
 import pytest
-from conftest import QUICK, chain, output_hashes, run_then_change_near_random, write_manifest
 
 from armrl.errors import ManifestError, ParameterError
 from armrl.pipeline import run, status
+from tests.pipeline.helpers import (
+    QUICK,
+    chain,
+    output_hashes,
+    run_then_change_near_random,
+    write_manifest,
+)
 
 
 def test_second_run_executes_nothing_and_status_says_so(tmp_path):

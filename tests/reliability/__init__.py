@@ -1,1 +1,0 @@
-"""Reliability and security: bad or hostile input refused in one line (issue 16)."""

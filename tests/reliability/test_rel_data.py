@@ -17,8 +17,7 @@ import pytest
 from armrl.envs import make_env
 from armrl.errors import ParameterError
 from armrl.io.rawlogs import TrialData, TrialEntry, write_index, write_trial
-
-from .conftest import assert_refused, invoke, tree_digest
+from tests.reliability.helpers import assert_refused, invoke, tree_digest
 
 EVIL = "gym:armrl_planted_module:Evil-v0"
 

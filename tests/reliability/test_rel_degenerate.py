@@ -12,8 +12,7 @@ import pytest
 import armrl.params
 from armrl.haptics.demonstrations import take_rows
 from armrl.io.transitions import concat_transitions, read_transitions, write_transitions
-
-from .conftest import assert_refused, invoke
+from tests.reliability.helpers import assert_refused, invoke
 
 ARM = ("--env", "arm", "--param", "resistance=3.0", "--param", "goal=0.0792")
 
@@ -56,6 +55,20 @@ def test_every_row_duplicated_is_warned_naming_the_file(tmp_path, random_parquet
     assert result.exit_code == 0, result.output
     assert warnings_of(result) == [f"armrl: warning: {doubled}: every row appears at least "
                                    "twice (200 distinct of 400): a file joined with itself?"]
+
+
+def test_repeated_episodes_from_one_start_are_not_warned(tmp_path, random_parquet):
+    """A deterministic policy's episodes from one start (Fig. 7.4's zero-start rollouts)
+    repeat every row legitimately: no warning (a file joined with itself still is, above)."""
+    def one_episode_three_times(tr):
+        first = take_rows(tr, np.flatnonzero(tr.episode == tr.episode[0]))
+        return concat_transitions([first] * 3, ["a", "b", "c"])
+
+    repeated = variant(random_parquet, "repeated.parquet", one_episode_three_times)
+    result = invoke("fqi", "--samples", repeated, "--n-init", 1, "--n-fqi", 1,
+                    "-o", tmp_path / "fqi")
+    assert result.exit_code == 0, result.output
+    assert warnings_of(result) == []
 
 
 def test_states_far_outside_the_domain_are_warned_naming_the_file(tmp_path, random_parquet):

@@ -7,7 +7,7 @@ from __future__ import annotations
 import pyarrow.parquet as pq
 import pytest
 
-from .conftest import assert_refused, invoke, tree_digest
+from tests.reliability.helpers import assert_refused, invoke, tree_digest
 
 
 @pytest.fixture

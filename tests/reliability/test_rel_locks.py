@@ -21,8 +21,7 @@ import yaml
 from armrl.io.atomic import OLD_MARK, TMP_MARK
 from armrl.io.lockfile import hold_lock, lock_beside
 from armrl.models import library_lock, open_library
-
-from .conftest import assert_refused, invoke, tree_digest
+from tests.reliability.helpers import assert_refused, invoke, tree_digest
 
 KILLER = Path(__file__).with_name("killer.py")
 ARM = ("--env", "arm", "--param", "resistance=3.0", "--param", "goal=0.0792")

@@ -13,9 +13,9 @@ import pytest
 from armrl.envs import make_env
 from armrl.errors import ArmrlWarning, ParameterError
 from armrl.rl.hooks import Hook
-from armrl.rl.learn import LearnParams, learn
-
-from .conftest import assert_refused, invoke
+from armrl.rl.learn import learn
+from armrl.rl.params import LearnParams
+from tests.reliability.helpers import assert_refused, invoke
 
 ARM = ("--env", "arm", "--param", "resistance=3.0", "--param", "goal=0.0792")
 TINY = ("--learners", 2, "--cycles", 2, "--eval-episodes", 1, "--final-episodes", 2)

@@ -13,8 +13,7 @@ from pathlib import Path
 import pytest
 
 from armrl.io.atomic import TMP_MARK
-
-from .conftest import assert_refused, invoke
+from tests.reliability.helpers import assert_refused, invoke
 
 ARM = ("--env", "arm", "--param", "resistance=3.0", "--param", "goal=0.0792")
 TINY = ("--learners", 2, "--cycles", 2, "--eval-episodes", 1, "--final-episodes", 2)

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from .conftest import assert_refused, invoke, tree_digest
+from tests.reliability.helpers import assert_refused, invoke, tree_digest
 
 ARM = ("--env", "arm", "--param", "resistance=3.0", "--param", "goal=0.0792")
 TINY = ("--learners", 2, "--cycles", 2, "--eval-episodes", 1, "--final-episodes", 2)

@@ -10,8 +10,7 @@ import json
 import pytest
 
 from armrl.io.provenance import mismatch, provenance, same_domain
-
-from .conftest import assert_refused, invoke, tree_digest
+from tests.reliability.helpers import assert_refused, invoke, tree_digest
 
 TINY_LEARN = ["--learners", 1, "--cycles", 1, "--eval-episodes", 1, "--final-episodes", 1]
 

@@ -10,7 +10,7 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
-from .conftest import assert_refused, invoke, tree_digest
+from tests.reliability.helpers import assert_refused, invoke, tree_digest
 
 
 @pytest.fixture

@@ -7,8 +7,7 @@ import pytest
 
 from armrl.errors import InputDataError
 from armrl.io.yamlfile import MAX_EXPANDED_NODES, load_yaml
-
-from .conftest import assert_refused, invoke
+from tests.reliability.helpers import assert_refused, invoke
 
 GOOD = """\
 run: demo

@@ -2,12 +2,13 @@
 
 import numpy as np
 import pytest
-import rl_reference as ref
 
 from armrl.envs import make_env
 from armrl.rl.basis import TileBasis, linear_values
 from armrl.rl.dpg import CopdacQ
-from armrl.rl.learn import LearnParams, learn
+from armrl.rl.learn import learn
+from armrl.rl.params import LearnParams
+from tests.rl import rl_reference as ref
 
 BASES = [TileBasis((0.0,), (1.0,), (2,), tilings=2),
          TileBasis((-0.02, -0.5), (0.15, 0.5), (12, 12), tilings=8),  # the arm's

@@ -7,8 +7,9 @@ from armrl.envs import make_env
 from armrl.envs.arm import ArmEnv
 from armrl.errors import ParameterError
 from armrl.rl.basis import TabularBasis, TileBasis
-from armrl.rl.dpg import CopdacQ, DPGParams, make_basis
-from armrl.rl.learn import LearnParams, learn
+from armrl.rl.dpg import CopdacQ, make_basis
+from armrl.rl.learn import learn
+from armrl.rl.params import DPGParams, LearnParams
 
 
 def agent(n_learners=2, **kw):

@@ -5,7 +5,8 @@ from armrl.envs.core import ArmrlEnv
 from armrl.envs.spaces import Box
 from armrl.io.transitions import Transitions
 from armrl.rl.basis import TabularBasis
-from armrl.rl.fqi import FQIParams, changed_share, fitted_q_iteration, leaf_actions
+from armrl.rl.fqi import changed_share, fitted_q_iteration, leaf_actions
+from armrl.rl.params import FQIParams
 from armrl.rl.policies import (
     TreePolicy,
     greedy_action,

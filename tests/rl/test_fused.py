@@ -15,7 +15,8 @@ from armrl.errors import InputDataError, ParameterError
 from armrl.irl import IRLParams, fit_irl
 from armrl.rl import fused
 from armrl.rl.hooks import Hook
-from armrl.rl.learn import LearnParams, _compiled, learn
+from armrl.rl.learn import _compiled, learn
+from armrl.rl.params import LearnParams
 from armrl.rl.reward import LinearReward
 from armrl.rl.rollout import rollout_policy, sample_random
 
@@ -50,7 +51,8 @@ class _Push:
 
 
 def good_basis(env):
-    from armrl.rl.dpg import DPGParams, make_basis
+    from armrl.rl.dpg import make_basis
+    from armrl.rl.params import DPGParams
 
     return make_basis(DPGParams().resolve(env))
 

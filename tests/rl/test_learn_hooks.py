@@ -8,7 +8,8 @@ from armrl.envs import make_env
 from armrl.rl.basis import TabularBasis
 from armrl.rl.dpg import CopdacQ
 from armrl.rl.hooks import Hook
-from armrl.rl.learn import LearnParams, Snapshots, learn
+from armrl.rl.learn import Snapshots, learn
+from armrl.rl.params import LearnParams
 
 SHAPE = {"learners": 3, "cycles": 3, "eval_episodes": 2, "final_episodes": 2}
 

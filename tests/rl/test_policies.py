@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from armrl.envs import make_env
-from armrl.rl.fqi import FQIParams, fitted_q_iteration
+from armrl.rl.fqi import fitted_q_iteration
+from armrl.rl.params import FQIParams
 from armrl.rl.policies import TreePolicy, load_policy, save_policy
 from armrl.rl.rollout import sample_random
 

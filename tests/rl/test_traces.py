@@ -9,7 +9,8 @@ from armrl.envs import make_env
 from armrl.errors import ParameterError
 from armrl.params import build_params
 from armrl.rl.basis import TabularBasis, TileBasis
-from armrl.rl.dpg import TRACE_FLOOR, CopdacQ, DPGParams
+from armrl.rl.dpg import TRACE_FLOOR, CopdacQ
+from armrl.rl.params import DPGParams
 
 GAMMA, LAM, A_W, A_V = 0.9, 0.5, 0.1, 0.2
 

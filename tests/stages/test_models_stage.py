@@ -43,9 +43,8 @@ def test_models_match_all_shows_every_list_and_the_decision(tmp_path):
     """Two sources of the same resistance whose demonstrations end at 0.02 and 0.10 m:
     for a new task whose demonstrations end at 0.10, the demonstration list admits only
     the second, so the decision is that one whatever the transition list prefers."""
-    from tests.straight_demos import episodes
-
     from armrl.io.transitions import write_transitions
+    from tests.straight_demos import episodes
 
     for name, end in (("a", 0.02), ("b", 0.10)):
         invoke("sample", "--env", "arm", "--param", "resistance=3.0", "--n", 400,

@@ -9,8 +9,8 @@ from armrl.models.library import Entry
 from armrl.models.matching import Match
 from armrl.rl.basis import TabularBasis
 from armrl.rl.dpg import CopdacQ
-from armrl.rl.fqi import FQIParams
 from armrl.rl.hooks import LearnStep
+from armrl.rl.params import FQIParams
 from armrl.transfer import BIAS_COLUMNS
 from armrl.transfer.biasing import Biasing, lambda_schedule
 
@@ -127,12 +127,15 @@ def test_own_reward_labels_the_matched_samples_and_solves_once_per_transition(mo
 
 def test_the_log_has_the_bias_columns_and_stage_learn_writes_those(monkeypatch):
     """The columns of bias.parquet are defined once (armrl.transfer.BIAS_COLUMNS)."""
+    import inspect
+
     import armrl.stages.learn as stage
 
     aug = scripted(monkeypatch, ["A"])
     run_steps(aug, 10)
     assert list(aug.log) == list(BIAS_COLUMNS) and len(aug.log["step"]) == 1
-    assert stage.BIAS_COLUMNS is BIAS_COLUMNS
+    source = inspect.getsource(stage.write_learn_outputs)
+    assert "from armrl.transfer import BIAS_COLUMNS" in source and "BIAS_COLUMNS[k]" in source
 
 
 def test_only_the_learners_that_took_a_step_record_it_and_the_record_grows():

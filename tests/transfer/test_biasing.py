@@ -4,8 +4,9 @@ import pytest
 from armrl.envs import make_env
 from armrl.rl.basis import TabularBasis
 from armrl.rl.learn import learn
+from armrl.rl.params import LearnParams
 from armrl.rl.policies import LinearPolicy
-from armrl.transfer import LearnParams, learn_with_transfer
+from armrl.transfer import learn_with_transfer
 from armrl.transfer.biasing import Biasing, gradient_biasing, lambda_schedule, policy_weights
 
 

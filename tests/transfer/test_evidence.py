@@ -3,7 +3,6 @@
 
 import numpy as np
 import pytest
-from tests.straight_demos import episodes
 
 from armrl.envs import make_env
 from armrl.models import (
@@ -15,8 +14,10 @@ from armrl.models import (
     fit_model,
 )
 from armrl.rl.learn import learn
+from armrl.rl.params import LearnParams
 from armrl.rl.rollout import sample_random
-from armrl.transfer import LearnParams, learn_with_transfer
+from armrl.transfer import learn_with_transfer
+from tests.straight_demos import episodes
 
 SHAPE = {"learners": 2, "cycles": 2, "eval_episodes": 2, "final_episodes": 2,
          "fqi_n_init": 2, "fqi_n_fqi": 1}

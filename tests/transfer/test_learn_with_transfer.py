@@ -8,9 +8,10 @@ from armrl.errors import ParameterError
 from armrl.models import ModelParams, NewModel, add_models, create_library, fit_model
 from armrl.rl.dpg import make_basis
 from armrl.rl.learn import learn
+from armrl.rl.params import LearnParams
 from armrl.rl.policies import LinearPolicy
 from armrl.rl.rollout import sample_random
-from armrl.transfer import BIAS_COLUMNS, LearnParams, LearnResult, learn_with_transfer
+from armrl.transfer import BIAS_COLUMNS, LearnResult, learn_with_transfer
 
 SHAPE = {"learners": 3, "cycles": 3, "eval_episodes": 2, "final_episodes": 2}
 ARRAYS = ("mean_return", "success_rate", "learn_steps", "zero_return", "theta_first",

@@ -13,8 +13,9 @@ import pytest
 
 from armrl.envs import make_env
 from armrl.models import ModelParams, NewModel, add_models, create_library, fit_model, match
+from armrl.rl.params import LearnParams
 from armrl.rl.rollout import sample_random
-from armrl.transfer import LearnParams, learn_with_transfer
+from armrl.transfer import learn_with_transfer
 
 BEFORE = json.loads((Path(__file__).parent / "data" / "thesis_decisions.json").read_text())
 THESIS = ModelParams(max_depth=2, score="f_cdf")

@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
-import tree_reference as ref
 
 from armrl.errors import InputDataError, ParameterError
 from armrl.trees import TreeParams, fit_tree
+from tests.trees import tree_reference as ref
 
 
 def data(seed, n=60, discrete=False, classes=0):

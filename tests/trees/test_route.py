@@ -3,10 +3,10 @@
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from tree_reference import numpy_predict, numpy_walk
 
 from armrl.trees import TreeParams, fit_tree
 from armrl.trees.route import walk
+from tests.trees.tree_reference import numpy_predict, numpy_walk
 
 
 @settings(max_examples=20, deadline=None)

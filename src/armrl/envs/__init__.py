@@ -2,21 +2,23 @@
 Gymnasium adapter; :func:`check_env` checks any of them, or your own, against the contract
 documented in :class:`ArmrlEnv`."""
 
-from armrl.envs.arm import ArmEnv
-from armrl.envs.cartpole import CartPoleEnv
-from armrl.envs.check import EnvContractError, check_env
-from armrl.envs.core import STARTS, ArmrlEnv, VectorEnv
-from armrl.envs.mountaincar import MountainCarEnv
-from armrl.envs.pendulum import PendulumEnv
-from armrl.envs.registry import (
-    ENVS,
-    describe_envs,
-    make_env,
-    parse_param_strings,
-    resolve_params,
-)
-from armrl.envs.spaces import Box
+from armrl.lazy import lazy_exports
 
-__all__ = ["ENVS", "STARTS", "ArmEnv", "ArmrlEnv", "Box", "CartPoleEnv", "EnvContractError",
-           "MountainCarEnv", "PendulumEnv", "VectorEnv", "check_env", "describe_envs", "make_env",
-           "parse_param_strings", "resolve_params"]
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "ArmEnv": "arm",
+    "CartPoleEnv": "cartpole",
+    "EnvContractError": "check",
+    "check_env": "check",
+    "ArmrlEnv": "core",
+    "STARTS": "spaces",
+    "VectorEnv": "core",
+    "MountainCarEnv": "mountaincar",
+    "PendulumEnv": "pendulum",
+    "ENVS": "registry",
+    "describe_envs": "registry",
+    "make_env": "registry",
+    "parse_param_strings": "registry",
+    "resolve_params": "registry",
+    "Box": "spaces",
+})
+__all__ = sorted(__dir__())

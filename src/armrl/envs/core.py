@@ -15,10 +15,8 @@ from typing import Any, ClassVar, NamedTuple
 import numba
 import numpy as np
 
-from armrl.envs.spaces import Box
+from armrl.envs.spaces import STARTS, Box
 from armrl.errors import ParameterError
-
-STARTS = ("eval", "sampling", "zero")  # where a reset draws its start: see ArmrlEnv
 
 _ROW = numba.types.float64[::1]
 STEP_SIGNATURE = numba.types.boolean(_ROW, _ROW, _ROW, _ROW, _ROW)

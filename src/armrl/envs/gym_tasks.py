@@ -9,13 +9,12 @@ declares no success unless the ``success`` parameter names one.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-
-from armrl.envs.pendulum import PendulumEnv
 
 Outcome = Callable[[np.ndarray, np.ndarray, np.ndarray, dict[str, Any]],
                    tuple[np.ndarray, np.ndarray]]
@@ -51,7 +50,12 @@ class GymTask:
     success: str | None
 
 
-_PENDULUM = PendulumEnv()
+@functools.cache
+def _pendulum():
+    """The built-in pendulum (imported on first use: listing the tasks needs no simulator)."""
+    from armrl.envs.pendulum import PendulumEnv
+
+    return PendulumEnv()
 
 
 def _identity(x: np.ndarray) -> np.ndarray:
@@ -62,7 +66,7 @@ def _pendulum_outcome(s: np.ndarray, a: np.ndarray, s2: np.ndarray, kwargs: dict
                       ) -> tuple[np.ndarray, np.ndarray]:
     """Pendulum-v1's reward, the built-in ``pendulum``'s (the same task on (theta,
     thetadot)); it never terminates."""
-    return _PENDULUM.outcome(_pendulum_state(s), a, _pendulum_state(s2))
+    return _pendulum().outcome(_pendulum_state(s), a, _pendulum_state(s2))
 
 
 def _pendulum_obs(state: np.ndarray) -> np.ndarray:

@@ -1,20 +1,23 @@
-"""The environment registry: names, declared parameters, ``make_env``."""
+"""The environment registry: names, declared parameters, ``make_env``.
+
+Declared apart from the environments' code: an entry names its class as
+``"module:Class"``, imported when an environment is made, so that listing the
+environments, checking a manifest's task parameters or printing ``--help`` imports
+none of them (nor numba; docs/design.md §14, "Start-up")."""
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from armrl.envs.arm import ArmEnv
-from armrl.envs.cartpole import CartPoleEnv
-from armrl.envs.core import ArmrlEnv
-from armrl.envs.gym_tasks import GYM_TASKS
-from armrl.envs.mountaincar import MountainCarEnv
-from armrl.envs.pendulum import PendulumEnv
 from armrl.errors import ParameterError
 from armrl.io.names import GYM_PREFIX, PLAIN_DOMAIN_RULE, is_plain_domain
 from armrl.params import Choice, Interval, coerce
+
+if TYPE_CHECKING:
+    from armrl.envs.core import ArmrlEnv
 
 
 @dataclass(frozen=True)
@@ -38,28 +41,38 @@ class EnvParam:
 
 @dataclass(frozen=True)
 class EnvEntry:
-    """A registered environment: its class and declared parameters."""
+    """A registered environment: its class (``"module:Class"``, imported by :meth:`load`)
+    and declared parameters."""
 
-    cls: type[ArmrlEnv]
+    cls: str
     params: tuple[EnvParam, ...]
     help: str
 
+    def load(self) -> type[ArmrlEnv]:
+        """The environment class."""
+        module, _, name = self.cls.partition(":")
+        return getattr(importlib.import_module(module), name)
+
+
+ARM_WORKSPACE = (-0.02, 0.15)
+"""The arm's position bounds (m), where its goal may lie: ``ArmEnv.x_min, ArmEnv.x_max``
+(a test checks they agree)."""
 
 ENVS: dict[str, EnvEntry] = {
-    "arm": EnvEntry(ArmEnv, (
+    "arm": EnvEntry("armrl.envs.arm:ArmEnv", (
         EnvParam("resistance", float, 0.0, "resistance constant k (N s/m)", Interval(0.0)),
         EnvParam("goal", float, 0.0792, "goal position (m from home)",
-                 Interval(ArmEnv.x_min, ArmEnv.x_max)),
+                 Interval(*ARM_WORKSPACE)),
         EnvParam("start", str, "random", "evaluation starts (what the reset start 'eval' draws): "
                  "uniform over the bounds or (0, 0)", Choice(("random", "zero"))),
     ), "pen moved to a goal against a resistance (thesis §3.3.5)"),
-    "cartpole": EnvEntry(CartPoleEnv, (
+    "cartpole": EnvEntry("armrl.envs.cartpole:CartPoleEnv", (
         EnvParam("pole_mass", float, 1.0, "pole mass (kg)", Interval(1e-6)),
         EnvParam("discrete", bool, False, "actions in {-1, 1} instead of [-1, 1]"),
     ), "pole balancing, angle and angular velocity (thesis §3.3.7)"),
-    "mountaincar": EnvEntry(MountainCarEnv, (),
+    "mountaincar": EnvEntry("armrl.envs.mountaincar:MountainCarEnv", (),
                             "continuous mountain car, plateau reward (thesis §4.2.1)"),
-    "pendulum": EnvEntry(PendulumEnv, (
+    "pendulum": EnvEntry("armrl.envs.pendulum:PendulumEnv", (
         EnvParam("g", float, 10.0, "gravitational acceleration (m/s^2)", Interval(0.0)),
     ), "pendulum swing-up on (theta, thetadot), Gymnasium's Pendulum-v1 (docs/datasets.md)"),
 }
@@ -84,7 +97,7 @@ def make_env(name: str, /, *, trusted: bool = False, **params: Any) -> ArmrlEnv:
         from armrl.envs.gym_adapter import GymnasiumEnv
 
         return GymnasiumEnv(name[len(GYM_PREFIX):], **params)
-    return ENVS[_known(name)].cls(**resolve_params(name, params))
+    return ENVS[_known(name)].load()(**resolve_params(name, params))
 
 
 def resolve_params(name: str, params: dict[str, Any], *, trusted: bool = False
@@ -113,6 +126,8 @@ def check_domain(name: str, trusted: bool = False) -> str:
 
 def describe_envs() -> str:
     """What ``armrl envs`` prints: each registered environment and its parameters."""
+    from armrl.envs.gym_tasks import GYM_TASKS
+
     lines = []
     for name, entry in ENVS.items():
         lines.append(f"{name}: {entry.help}")

@@ -1,10 +1,15 @@
-"""A minimal Gymnasium-compatible ``Box`` space (gymnasium itself stays optional)."""
+"""A minimal Gymnasium-compatible ``Box`` space (gymnasium itself stays optional), and the
+words for where a reset draws its start."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from armrl.errors import ParameterError
+
+STARTS = ("eval", "sampling", "zero")
+"""Where a reset draws its start state: the vocabulary of :class:`armrl.envs.ArmrlEnv`'s
+notes."""
 
 
 class Box:

@@ -26,7 +26,6 @@ from typing import ClassVar
 
 import numpy as np
 
-from armrl.envs.arm import ArmEnv
 from armrl.errors import InputDataError, ParameterError
 from armrl.haptics.kinematics import PhantomGeometry, cartesian_velocity
 from armrl.haptics.subject import PEN_MASS
@@ -304,6 +303,8 @@ def task_params(resistance: np.ndarray, goal: np.ndarray) -> dict:
 
 def _summarize(trial: RawTrial, part: dict[str, np.ndarray],
                params: PreprocessParams) -> TrialSummary:
+    from armrl.envs.arm import ArmEnv  # here: the simulator's import costs preprocess --help
+
     s = np.vstack([part["s"], part["s2"][-1:]])
     goal = trial.entry.goal
     inside = ((np.abs(s[:, 0] - goal) <= ArmEnv.goal_tolerance)

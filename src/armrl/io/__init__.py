@@ -1,7 +1,13 @@
 """File formats: transitions (Parquet), artifacts (joblib + JSON sidecar), atomic writes."""
 
-from armrl.io.artifacts import Artifact, load_artifact, save_artifact
-from armrl.io.transitions import Transitions, read_transitions, write_transitions
+from armrl.lazy import lazy_exports
 
-__all__ = ["Artifact", "Transitions", "load_artifact", "read_transitions", "save_artifact",
-           "write_transitions"]
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "Artifact": "artifacts",
+    "load_artifact": "artifacts",
+    "save_artifact": "artifacts",
+    "Transitions": "transitions",
+    "read_transitions": "transitions",
+    "write_transitions": "transitions",
+})
+__all__ = sorted(__dir__())

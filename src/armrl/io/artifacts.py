@@ -23,8 +23,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import joblib
-
 from armrl import __version__
 from armrl.errors import ArtifactError
 from armrl.io.atomic import atomic_write_bytes, atomic_write_text
@@ -69,6 +67,8 @@ def save_artifact(path: str | os.PathLike, data: Any, kind: str, params: dict | 
     provenance : the domain it was made on (:mod:`armrl.io.provenance`), recorded in
         the sidecar under ``"provenance"``.
     """
+    import joblib  # here: its import costs every command 0.14 s (docs/design.md §14)
+
     buffer = io.BytesIO()
     joblib.dump({"kind": kind, "data": data}, buffer, compress=3)
     payload = buffer.getvalue()
@@ -103,6 +103,8 @@ def load_artifact(path: str | os.PathLike, kind: str | tuple[str, ...] | None = 
     info = check_artifact(path, kind)
     if domain is not None:
         check_domain(str(info.path), f"the {info.kind}", domain, info.provenance)
+    import joblib
+
     try:
         blob = joblib.load(info.path)
     except Exception as exc:  # a pickle can fail in many ways; all mean a bad file

@@ -29,7 +29,6 @@ from typing import Any
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.dataset as pads
 import pyarrow.parquet as pq
 
 from armrl.errors import InputDataError, ParameterError
@@ -387,6 +386,8 @@ def _write_episodes(tr: Transitions, groups: list[np.ndarray], first: int, data:
 
     episode = np.repeat(np.arange(first, len(groups), dtype=np.int32),
                         [len(g) + 1 for g in groups[first:]])
+    import pyarrow.dataset as pads  # here: its import costs every command 0.1 s
+
     table = pa.table({"episode_id": episode, "observations": vectors(obs),
                       "actions": vectors(padded(tr.a)), "rewards": padded(tr.r),
                       "terminations": padded(tr.terminated),

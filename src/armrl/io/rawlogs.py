@@ -30,8 +30,6 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.compute as pc
-import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
 from armrl.errors import InputDataError
@@ -158,6 +156,8 @@ def write_index(folder: str | os.PathLike, entries: Sequence[TrialEntry]) -> Pat
 def _write_table(path: Path, table: pa.Table) -> None:
     if path.suffix not in SUFFIXES:
         raise InputDataError(f"{path}: a trial file must end in .csv or .parquet")
+    import pyarrow.csv as pacsv  # here, as in _read_csv: its import costs every command
+
     with atomic_path(path) as tmp:
         if path.suffix == ".csv":
             pacsv.write_csv(table, tmp)
@@ -351,7 +351,7 @@ def _numbers(path: Path, table: pa.Table, col: str) -> np.ndarray:
                 raise InputDataError(f"{_where(path, r, col)}: {v!r} is not a number") from None
         column = pa.array([float(v) for v in column.to_pylist()], pa.float64())
     if column.null_count:
-        r = int(np.flatnonzero(pc.is_null(column).to_numpy(zero_copy_only=False))[0])
+        r = int(np.flatnonzero(column.is_null().to_numpy(zero_copy_only=False))[0])
         raise InputDataError(f"{_where(path, r, col)}: missing or NaN value")
     values = column.to_numpy().astype(np.float64)
     bad = np.flatnonzero(~np.isfinite(values))
@@ -363,6 +363,8 @@ def _numbers(path: Path, table: pa.Table, col: str) -> np.ndarray:
 def _read_csv(path: Path, types: dict) -> pa.Table:
     if not path.is_file():
         raise InputDataError(f"{path}: file not found")
+    import pyarrow.csv as pacsv
+
     try:
         return pacsv.read_csv(path, convert_options=pacsv.ConvertOptions(
             column_types=types, strings_can_be_null=False))

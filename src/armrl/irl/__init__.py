@@ -4,8 +4,14 @@
 variants and ``IRLParams`` are in :mod:`armrl.irl.algorithms`.
 """
 
-from armrl.irl.algorithms import IRL, IRLParams
-from armrl.irl.csirl import IRLResult, fit_irl, heuristic_expert_preference, inverse_bellman
+from armrl.lazy import lazy_exports
 
-__all__ = ["IRL", "IRLParams", "IRLResult", "fit_irl", "heuristic_expert_preference",
-           "inverse_bellman"]
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "IRL": "algorithms",
+    "IRLParams": "params",
+    "IRLResult": "csirl",
+    "fit_irl": "csirl",
+    "heuristic_expert_preference": "csirl",
+    "inverse_bellman": "csirl",
+})
+__all__ = sorted(__dir__())

@@ -22,7 +22,8 @@ import numpy as np
 from armrl.envs.core import ArmrlEnv
 from armrl.errors import InputDataError, ParameterError
 from armrl.io.transitions import Transitions
-from armrl.irl.algorithms import IRL, Context, IRLParams
+from armrl.irl.algorithms import IRL, Context
+from armrl.irl.params import IRLParams
 
 
 @dataclass

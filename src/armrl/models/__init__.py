@@ -1,27 +1,27 @@
 """Models of past tasks and matching against a new one (thesis Ch. 6, docs/design.md §10)."""
 
-from armrl.models.demonstration import DemonstrationModel, end_states, fit_demonstration_model
-from armrl.models.library import (
-                                  Entry,
-                                  Library,
-                                  NewModel,
-                                  add_models,
-                                  create_library,
-                                  library_lock,
-                                  open_library,
-                                  open_or_create,
-)
-from armrl.models.matching import (
-                                  Match,
-                                  MatchingMatrix,
-                                  admissible_sources,
-                                  demonstration_evidence,
-                                  match,
-                                  matching_matrix,
-)
-from armrl.models.model import ModelParams, TaskModel, fit_model
+from armrl.lazy import lazy_exports
 
-__all__ = ["DemonstrationModel", "Entry", "Library", "Match", "MatchingMatrix", "ModelParams",
-           "NewModel", "TaskModel", "add_models", "admissible_sources", "create_library",
-           "demonstration_evidence", "end_states", "fit_demonstration_model", "fit_model",
-           "library_lock", "match", "matching_matrix", "open_library", "open_or_create"]
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "DemonstrationModel": "demonstration",
+    "end_states": "demonstration",
+    "fit_demonstration_model": "demonstration",
+    "Entry": "library",
+    "Library": "library",
+    "NewModel": "library",
+    "add_models": "library",
+    "create_library": "library",
+    "library_lock": "library",
+    "open_library": "library",
+    "open_or_create": "library",
+    "Match": "matching",
+    "MatchingMatrix": "matching",
+    "admissible_sources": "matching",
+    "demonstration_evidence": "matching",
+    "match": "matching",
+    "matching_matrix": "matching",
+    "ModelParams": "params",
+    "TaskModel": "model",
+    "fit_model": "model",
+})
+__all__ = sorted(__dir__())

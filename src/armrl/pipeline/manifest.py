@@ -230,6 +230,12 @@ def _check_references(m: Manifest) -> None:
             _validate_stage_params(m.path, f"{task.where}.stages.{name}",
                                    STAGES[stages[name].uses], merged)
     for stage in m.stages:
+        domains = STAGES[stage.uses].domains
+        if domains and m.domain not in domains:
+            raise ManifestError(f"{m.path}: {stage.where} ({stage.name!r}): stage kind "
+                                f"{stage.uses!r} works on the {' and '.join(domains)} domain "
+                                f"only (raw haptic logs), not on the manifest's domain "
+                                f"{m.domain!r}")
         for t in stage.tasks or ():
             if t not in tasks:
                 raise ManifestError(f"{m.path}: {stage.where}.tasks: no task named {t!r}")

@@ -35,7 +35,7 @@ from armrl.pipeline.plan import (
     plan,
     select,
 )
-from armrl.pipeline.store import read_record
+from armrl.pipeline.store import read_record, write_run_index
 from armrl.pipeline.workers import BACKENDS, DEFAULT_DASK_TIMEOUT, Workers
 
 Progress = Callable[[str, int, int], None]  # (node id, finished, total)
@@ -76,6 +76,8 @@ class RunReport:
 
 def status_lines(rows: list[NodeStatus]) -> list[str]:
     """What ``armrl status`` prints: one line per node, then a count."""
+    if not rows:
+        return ["no stage runs on any task: every stage's 'tasks:' selects none"]
     width = max(len(r.node_id) for r in rows)
     out = [f"{r.node_id.ljust(width)}  {r.state}"
            + (f"  ({'; '.join(r.reasons)})" if r.reasons and r.reasons != [r.state] else "")
@@ -142,6 +144,8 @@ def run(manifest_path: str | os.PathLike, *, force: bool = False,
     with hold_lock(lock_beside(graph.manifest.run_dir), f"{graph.manifest.path}: run "
                    f"{graph.manifest.run!r}", wait=wait, hint=", or pass --wait"):
         _clean_leftovers(graph)  # (another run's temporary folders are not leftovers)
+        m = graph.manifest
+        write_run_index(m.run_dir, [t.name for t in m.tasks], [s.name for s in m.stages])
         workers = Workers(jobs, backend, scheduler,
                           os.environ.get("ARMRL_DASK_TIMEOUT", DEFAULT_DASK_TIMEOUT))
         return _execute(graph, selected, force, workers, progress)

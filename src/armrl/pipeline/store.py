@@ -23,13 +23,25 @@ from pathlib import Path
 from typing import Any
 
 from armrl import __version__
-from armrl.io.atomic import atomic_dir, check_replaceable
+from armrl.io.atomic import atomic_dir, atomic_write_text, check_replaceable
 from armrl.io.hashing import path_sha256, value_sha256
 from armrl.params import build_params, params_dict
 from armrl.stages import STAGES, StageContext
 
 RECORD = "stage.json"
 TIMINGS = "timings.json"
+RUN_INDEX = "run.json"
+"""In a run folder: the manifest's tasks and stages in its order (``armrl report`` reads it;
+:func:`write_run_index`)."""
+
+
+def write_run_index(run_dir: Path, tasks: list[str], stages: list[str]) -> None:
+    """Write :data:`RUN_INDEX` (only when its text changes, so a rerun writes nothing)."""
+    text = json.dumps({"tasks": tasks, "stages": stages}, indent=2) + "\n"
+    path = run_dir / RUN_INDEX
+    if not path.is_file() or path.read_text() != text:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(path, text)
 
 
 def derive_seed(seed: int, task: str, stage: str) -> int:

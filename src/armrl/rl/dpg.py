@@ -32,97 +32,16 @@ is not termination: a truncated step still bootstraps.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any
 
 import numba
 import numpy as np
 
-from armrl.envs.core import ArmrlEnv
-from armrl.errors import ParameterError
-from armrl.params import Choice, Interval, Items
 from armrl.rl.basis import BASES, Basis, TabularBasis, linear_values
 
 TRACE_FLOOR = 1e-4
 """An eligibility trace below this is cut to zero (a visit adds the feature's weight, 1 on
 the one-hot grid and tiles; at gamma lambda = 0.7 a trace falls below it 26 steps on)."""
-
-BASIS_DEFAULTS = {"basis": "tabular", "tilings": 8, "trace_decay": 0.0}
-"""What a domain gets when its ``dpg_defaults`` names none: the thesis's one-hot grid and
-TD(0) critic.
-
-A domain's ``dpg_defaults`` may name its default ``basis`` and, under ``"bases"``,
-settings per basis kind that override the rest when that kind is used (e.g. wider tiles
-than the one-hot grid's cells: ``{"bases": {"tiles": {"bins": (8, 8)}}}``), so that
-``basis: tabular`` always gives the thesis's grid."""
-
-
-@dataclass(frozen=True)
-class DPGParams:
-    """COPDAC-Q settings; ``None`` takes the domain's registered default (docs/design.md §8.3).
-
-    Attributes
-    ----------
-    gamma : discount (default: the domain's).
-    alpha_theta : actor step size (default: the domain's).
-    alpha_w : critic step size (default: the domain's).
-    alpha_v : baseline step size (default: the domain's).
-    sigma : standard deviation of the Gaussian exploration noise (default: the domain's).
-    bins : bins per state dimension of the basis (default: the domain's); with tiles,
-        the tile width is one bin.
-    clamp_theta : keep theta inside the action bounds (divided by the number of active
-        features, so that mu(s) stays inside them).
-    basis : the state basis: ``tabular`` (the thesis's one-hot grid) or ``tiles`` (tile
-        coding, beyond the thesis; step sizes are divided by the number of tilings)
-        (default: the domain's).
-    tilings : the number of offset tilings of the tiles basis (default: the domain's).
-    trace_decay : lambda of the critic's eligibility traces (TD(lambda) for w and v,
-        beyond the thesis's TD(0); docs/learner.md) (default: the domain's; 0: none).
-    """
-
-    gamma: float | None = None
-    alpha_theta: float | None = None
-    alpha_w: float | None = None
-    alpha_v: float | None = None
-    sigma: float | None = None
-    bins: tuple[int, ...] | None = None
-    clamp_theta: bool = True
-    basis: str | None = None
-    tilings: int | None = None
-    trace_decay: float | None = None
-
-    constraints: ClassVar = {"gamma": Interval(0.0, 1.0), "alpha_theta": Interval(0.0),
-                             "alpha_w": Interval(0.0), "alpha_v": Interval(0.0),
-                             "sigma": Interval(0.0), "bins": Items(Interval(1), kind=int),
-                             "basis": Choice(tuple(BASES)),
-                             "tilings": Interval(1), "trace_decay": Interval(0.0, 1.0)}
-
-    def resolve(self, env: ArmrlEnv) -> dict[str, Any]:
-        """Every setting, with the domain's defaults filled in."""
-        defaults = dict(env.dpg_defaults())
-        per_basis = defaults.pop("bases", {})
-        basis = self.basis or defaults.get("basis", BASIS_DEFAULTS["basis"])
-        out = {**BASIS_DEFAULTS, **defaults, **per_basis.get(basis, {}), "basis": basis,
-               "gamma": defaults.get("gamma", env.gamma)}  # a domain may name its learner's
-        for key in ("gamma", "alpha_theta", "alpha_w", "alpha_v", "sigma", "bins", "tilings",
-                    "trace_decay"):
-            if getattr(self, key) is not None:
-                out[key] = getattr(self, key)
-        if len(out["bins"]) != len(env.state_names):
-            raise ParameterError(f"bins: need one entry per state dimension "
-                                 f"{env.state_names}, got {list(out['bins'])}")
-        out["bins"] = tuple(int(b) for b in out["bins"])
-        out["clamp_theta"] = self.clamp_theta
-        if out["basis"] == "tiles":
-            out["tilings"] = int(out["tilings"])
-        elif self.tilings is not None:  # asked for, it would be silently dropped
-            raise ParameterError(f"tilings: only the tiles basis has tilings (basis "
-                                 f"{out['basis']!r}); leave tilings out or use basis tiles")
-        else:
-            out.pop("tilings")
-        make_basis(out)  # a bad basis fails here, before any learning
-        return out
-
 
 def make_basis(cfg: dict[str, Any]) -> Basis:
     """The basis of resolved settings (:meth:`DPGParams.resolve`)."""

@@ -22,15 +22,14 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 
 from armrl.envs.core import ArmrlEnv
 from armrl.io.transitions import Transitions
-from armrl.params import Choice, Interval
-from armrl.rl.basis import BASES, Basis, cell_means
-from armrl.rl.dpg import DPGParams, make_basis
+from armrl.rl.basis import Basis, cell_means
+from armrl.rl.params import FQIParams
 from armrl.rl.policies import LinearPolicy, TreePolicy, greedy_action, linearize_policy
 from armrl.trees import (
     Forest,
@@ -45,81 +44,6 @@ from armrl.trees.params import ForestParams
 CHANGED = 0.01
 """A greedy action "changed" when it moved by more than this share of the action range (a
 refitted forest's best cell moves a little at every iteration)."""
-
-
-@dataclass(frozen=True)
-class FQIParams:
-    """Parameters of continuous FQI.
-
-    Attributes
-    ----------
-    gamma : discount (default: the domain's).
-    n_init : iterations of Alg. 5.3 (state-only trees: the sampling policy's Q).
-    n_fqi : Q-MAX backups of Alg. 5.4.
-    max_depth : depth limit of every Q-tree (the thesis's 30, effectively unlimited).
-    min_leaf : smallest leaf of the Q-trees (default: 5 for one tree, 1 for an ensemble).
-        One tree: 1 overfits, and 3 or 10 were no better than 5 over 5 sample sets of
-        Tables 5.1 row 0 and 5.2.  An ensemble grows fully (Geurts et al. 2006's n_min = 2
-        for regression: averaging removes the variance; Table 5.1 row 0, pi_tree /
-        pi_tabular -33 / -38 with leaf 1 vs -64 / -108 with leaf 5 on the same samples).
-        docs/fqi.md, docs/design.md §9.4.
-    ensemble : 1 = one best-split tree (the thesis); N > 1 = N averaged extra-trees
-        (binary random splits).
-    split : the single tree's splits.  Default ``"binary"``, not the thesis's
-        ``"ternary"``: an expert's tabular policy repeats exact action values, a ternary
-        "=" split on the action isolates one of them as a point box, and Q-MAX then offers
-        that single action to every state below the node (Table 5.1 row 0, 5 sample sets:
-        pi_tabular -405 ternary vs -120 binary, random -413; docs/fqi.md).
-    rule : pi_tree's action in its best interval.  Default ``"data"``: the mean action of
-        the training samples in the best leaf (inside the interval, which the tree values
-        alike; an action the data support).  ``"midpoint"`` / ``"uniform"`` are the
-        thesis's: where no action split is reachable the midpoint is the action space's
-        centre (0), which Alg. 6.5's per-cell means then dilute (Table 5.2 over 5 sets:
-        pi_tabular 200 / 170 / 184 with ``"data"`` vs 178 / 132 / 91 with ``"midpoint"``
-        for masses 0.1 / 1.0 / 2.0).  An ensemble uses the midpoint of its best cell.
-    tol_changed : stop early when at most this share of the samples' next states changed
-        their greedy action (moved by more than 1% of the action range, ``CHANGED``) ...
-    tol_residual : ... and the RMS Bellman residual is at most this.
-    basis : the state basis of pi_linear, ``tabular`` or ``tiles`` (default: the domain's
-        learner basis, so that a learner reads pi_linear on its own basis).
-    tilings : the number of offset tilings of a tiles basis (default: the domain's).
-    bins : bins per state dimension of pi_linear's basis (default: the domain's).
-    n_jobs : workers fitting an ensemble's trees (same result for any value).
-    """
-
-    gamma: float | None = None
-    n_init: int = 100
-    n_fqi: int = 5
-    max_depth: int = 30
-    min_leaf: int | None = None
-    ensemble: int = 1
-    split: str = "binary"
-    rule: str = "data"
-    tol_changed: float = 0.0
-    tol_residual: float = 0.0
-    basis: str | None = None
-    tilings: int | None = None
-    bins: tuple[int, ...] | None = None
-    n_jobs: int = 1
-
-    @property
-    def leaf_size(self) -> int:
-        """The Q-trees' smallest leaf (``min_leaf`` or its default for the model kind)."""
-        if self.min_leaf is not None:
-            return self.min_leaf
-        return 5 if self.ensemble == 1 else 1
-
-    constraints: ClassVar = {
-        "gamma": Interval(0.0, 1.0), "n_init": Interval(0), "n_fqi": Interval(0),
-        "max_depth": Interval(1), "min_leaf": Interval(1), "ensemble": Interval(1),
-        "split": Choice(("binary", "ternary")), "rule": Choice(("data", "midpoint", "uniform")),
-        "tol_changed": Interval(0.0, 1.0), "tol_residual": Interval(0.0), "n_jobs": Interval(1),
-        "basis": Choice(tuple(BASES)), "tilings": Interval(1)}
-
-    def linear_basis(self, env: ArmrlEnv) -> Basis:
-        """pi_linear's basis: the domain's learner basis with this run's overrides."""
-        return make_basis(DPGParams(basis=self.basis, tilings=self.tilings,
-                                    bins=self.bins).resolve(env))
 
 
 def leaf_actions(tree: Tree, X: np.ndarray, actions: np.ndarray) -> np.ndarray:

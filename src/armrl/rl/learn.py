@@ -27,115 +27,21 @@ import time
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 
-from armrl.envs.core import STARTS, ArmrlEnv
+from armrl.envs.core import ArmrlEnv
 from armrl.errors import ArmrlWarning, ParameterError
-from armrl.params import Choice, Interval, Pattern
 from armrl.rl import fused
 from armrl.rl.basis import Basis
-from armrl.rl.dpg import CopdacQ, DPGParams, make_basis
+from armrl.rl.dpg import CopdacQ, make_basis
 from armrl.rl.hooks import Hook, LearnStep
+from armrl.rl.params import DPGParams, LearnParams
 from armrl.rl.policies import LinearPolicy
 from armrl.rl.rollout import Evaluation, evaluate_starts
 
 RewardFn = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (S, A) -> r
-
-
-@dataclass(frozen=True)
-class LearnParams(DPGParams):
-    """``learn``: COPDAC-Q settings plus the experiment's shape.
-
-    The ``learn`` stage's one parameter set: the transfer settings (``w_input`` to
-    ``world_reward``) are read by :func:`armrl.transfer.learn_with_transfer` only; the
-    plain learner ignores them.
-
-    Attributes
-    ----------
-    learners : independent learners run in lockstep.
-    cycles : learning episodes per learner.
-    eval_episodes : evaluation episodes per learner after each learning episode.
-    start : where the learning and evaluation episodes start, a word of
-        :data:`armrl.envs.STARTS`: ``"eval"`` (the domain's evaluation starts),
-        ``"zero"`` (the all-zero state, the arm's real-data start) or ``"sampling"``.
-    w_input, w_decay : the biasing rate of eq. 6.3, when learning is biased toward a
-        policy (docs/design.md §11.2's defaults: 0.003 / 0.001 with the critic biased
-        too; configs/thesis use 0.01 / 0.001; the thesis's 0.001 / 0.001 is too weak).
-    final_episodes : each learner's best and final policies are evaluated again on
-        this many episodes to choose the one kept as "best": the best of a few
-        evaluation episodes per cycle is mostly luck.
-    schedule : with a model library: when each learner runs match / FQI / bias
-        (``"pow2"``: at learning steps 1, 2, 4, 8, ... as §7.2; ``"every:N"``).
-    fqi_n_init, fqi_n_fqi : the FQI run on a matched model world (Alg. 5.3 / 5.4; 20 init
-        iterations solved a matched arm world to -298, 100 to -164: docs/design.md §11.3).
-    bias_critic : also bias the critic (w, v) toward the critic kept with the biasing
-        policy, when it is on the learners' basis (beyond the thesis; on by default: a
-        learner pulled toward a good theta forgets it while its own critic is still
-        zero).
-    world_reward : with a model library, what labels the matched world's samples for
-        FQI: ``"model"`` (the matched reward model, Alg. 6.3) or ``"own"`` (the reward
-        this learner learns on; beyond the thesis, docs/design.md §11.4).
-    theta_m : with a model library, what a match is biased toward: ``"fqi"`` (Alg. 6.1
-        steps 9-10: continuous FQI on the matched model world, linearised) or
-        ``"stored"`` (beyond the thesis: the matched source's kept policy on the
-        learners' basis, as §6.4's fixed-reward shortcut does; FQI where none was kept).
-    evidence : with a model library, which evidence decides the candidate sources
-        (docs/design.md §10.8): ``"demonstrations"`` (beyond the thesis: where the new
-        task's demonstrations end, given as the ``expert`` input, and where the
-        learner's episodes terminate, on each source's demonstration model, judge the
-        goal, and the transition list the dynamics; the reward list only chooses the
-        reward model), ``"all"`` (the same, and the reward list's rejection vetoes
-        too) or ``"models"`` (the transition and reward lists alone, Alg. 6.3).
-    actor_warmup : each learner's first that many learning steps update only its critic
-        (beyond the thesis; meant for learners biased toward a policy, whose cold
-        critic's first gradients pull them off it; docs/design.md §11.4).  0: none.
-
-    Fig. 6.1 (``bench/fig6_1.py --seed 1``: fresh seeds, 120 learners per condition, two
-    source sets; gain over no biasing in mean return over cycles 1-100), near source
-    set 0 / set 1: defaults -4.2% / +31.5%, ``bias_critic`` +12.7% / +41.3%,
-    ``actor_warmup=3000`` +7.4% / +39.0%, both +22.1% / +43.4%; both were also the best
-    for the medium and far sources over cycles 1-100, and far sources' last 20 cycles
-    stay within 10% of no biasing with each (pooled -0.6% / +1.3% / -0.3% / +2.3%).  The
-    head start still fades: a warmed critic does not stop the drift off a good policy
-    once lambda has decayed.
-
-    Ch. 7 on the default basis (3 manifest seeds, 20 library learners against 20 paired
-    plain ones, mean over seeds of cycles 1-100 / last 20; docs/design.md §11.4):
-    Fig. 7.1 plain -176.1 / -108.8; ``theta_m="fqi"`` -172.0 / -99.7; ``"stored"``
-    -112.4 / -70.8; ``"stored"`` with ``bias_critic`` -132.9 / -63.3.  Fig. 7.4 plain
-    -279.9 / -84.8; ``"fqi"`` -235.8 / -84.3; ``"stored"`` -445.4 / -82.0 (the cold
-    critic drags the learners off the stored policy); ``"stored"`` with ``bias_critic``
-    -110.6 / -78.7.  Hence the defaults ``theta_m="stored"``, ``bias_critic=True``.
-    """
-
-    learners: int = 20
-    cycles: int = 500
-    eval_episodes: int = 10
-    start: str = "eval"
-    w_input: float = 0.003
-    w_decay: float = 0.001
-    final_episodes: int = 100
-    schedule: str = "pow2"
-    fqi_n_init: int = 100
-    fqi_n_fqi: int = 5
-    bias_critic: bool = True
-    world_reward: str = "model"
-    theta_m: str = "stored"
-    evidence: str = "demonstrations"
-    actor_warmup: int = 0
-
-    constraints: ClassVar = {**DPGParams.constraints, "learners": Interval(1),
-                             "cycles": Interval(1), "eval_episodes": Interval(1),
-                             "start": Choice(STARTS),
-                             "w_input": Interval(0.0, 1.0), "w_decay": Interval(0.0),
-                             "final_episodes": Interval(1), "fqi_n_init": Interval(0),
-                             "schedule": Pattern(r"pow2|every:[1-9][0-9]*", "pow2 or every:N"),
-                             "fqi_n_fqi": Interval(0), "actor_warmup": Interval(0),
-                             "world_reward": Choice(("model", "own")),
-                             "theta_m": Choice(("fqi", "stored")),
-                             "evidence": Choice(("demonstrations", "all", "models"))}
 
 
 @dataclass

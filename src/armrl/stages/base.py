@@ -16,15 +16,17 @@ import os
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from armrl.envs import make_env, parse_param_strings
-from armrl.envs.core import ArmrlEnv
+from armrl.envs.registry import make_env, parse_param_strings
 from armrl.errors import InputDataError, ParameterError
 from armrl.io.atomic import atomic_dir, atomic_write_text, check_replaceable, check_writable
 from armrl.params import build_params
+
+if TYPE_CHECKING:
+    from armrl.envs.core import ArmrlEnv
 
 InputValue = Path | tuple[Path, ...] | str | None
 OUTPUT_MARK = ".armrl-output.json"
@@ -163,6 +165,8 @@ class StageSpec:
     outputs : output name -> file or folder name inside the stage folder.
     inputs : input name -> InputSpec.
     command : how it is offered on the command line (None: manifests only).
+    domains : the only domains the stage works on (``synth_logs`` and ``preprocess``: the
+        arm's raw haptic logs); empty: any.  A manifest of another domain is refused.
     """
 
     name: str
@@ -172,6 +176,7 @@ class StageSpec:
     outputs: dict[str, str]
     inputs: dict[str, InputSpec] = field(default_factory=dict)
     command: Command | None = None
+    domains: tuple[str, ...] = ()
 
 
 def command_context(spec: StageSpec, values: Mapping[str, Any],

@@ -5,18 +5,19 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
-from armrl.envs.core import STARTS, ArmrlEnv
+from armrl.envs.spaces import STARTS
 from armrl.io.atomic import atomic_write_text
 from armrl.io.provenance import of_env
 from armrl.io.transitions import write_transitions
 from armrl.params import Choice, Interval
-from armrl.rl.policies import load_policy
-from armrl.rl.rollout import EpisodeBatch, checked_act, evaluate, success_text, to_transitions
 from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
+
+if TYPE_CHECKING:
+    from armrl.envs.core import ArmrlEnv
 
 
 @dataclass(frozen=True)
@@ -40,6 +41,9 @@ def evaluate_policy(env: ArmrlEnv, policy_path: str | os.PathLike, params: Evalu
                     rng: np.random.Generator, trajectories: str | os.PathLike | None = None
                     ) -> dict:
     """Evaluate a policy artifact; optionally write its episodes; returns the summary dict."""
+    from armrl.rl.policies import load_policy
+    from armrl.rl.rollout import EpisodeBatch, checked_act, evaluate, to_transitions
+
     act = checked_act(env, load_policy(policy_path, of_env(env)))
     keep: list[EpisodeBatch] = []
     ev = evaluate(env, act, params.episodes, rng, start=params.start, keep=keep)
@@ -63,6 +67,8 @@ def run(ctx: StageContext) -> dict:
 
 
 def _render(summary: dict, ctx: StageContext) -> str:
+    from armrl.rl.rollout import success_text
+
     return (f"{summary['episodes']} episodes: mean return {summary['mean_return']:.2f} "
             f"(min {summary['min_return']:.1f}, max {summary['max_return']:.1f}), "
             f"{success_text(summary['success_rate'])}, mean steps {summary['mean_steps']:.1f}")

@@ -13,9 +13,7 @@ from typing import ClassVar
 from armrl.io.provenance import of_env
 from armrl.io.transitions import write_transitions
 from armrl.params import Interval, params_dict
-from armrl.rl.learn import LearnParams, learn
-from armrl.rl.policies import save_policy
-from armrl.rl.rollout import declared_rate, rollout_policy
+from armrl.rl.params import LearnParams
 from armrl.stages.base import StageContext, StageSpec
 from armrl.stages.sample import summarize
 
@@ -35,6 +33,10 @@ class ExpertParams(LearnParams):
 
 
 def run(ctx: StageContext) -> dict:
+    from armrl.rl.learn import learn
+    from armrl.rl.policies import save_policy
+    from armrl.rl.rollout import declared_rate, rollout_policy
+
     env = ctx.make_env()
     rng = ctx.rng()
     result = learn(env, ctx.params, rng)

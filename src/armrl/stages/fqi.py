@@ -10,8 +10,7 @@ from armrl.io.hashing import file_ref
 from armrl.io.provenance import of_env
 from armrl.io.tables import write_table
 from armrl.params import params_dict
-from armrl.rl.fqi import FQIParams, fitted_q_iteration
-from armrl.rl.policies import save_policy
+from armrl.rl.params import FQIParams
 from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
 from armrl.stages.samples import REWARD_HELP, REWARD_WORDS, read_samples, rewards_for, samples_env
 
@@ -19,6 +18,9 @@ from armrl.stages.samples import REWARD_HELP, REWARD_WORDS, read_samples, reward
 def run(ctx: StageContext) -> dict:
     """Read and join the samples, relabel them, run FQI, write the outputs; returns the
     summary."""
+    from armrl.rl.fqi import fitted_q_iteration
+    from armrl.rl.policies import save_policy
+
     paths = ctx.paths("samples", "more_samples")
     samples = read_samples(paths)
     env = samples_env(samples)

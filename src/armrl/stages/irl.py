@@ -6,22 +6,23 @@ import json
 
 import numpy as np
 
-from armrl.envs import make_env
 from armrl.errors import InputDataError
 from armrl.io.atomic import atomic_write_text
 from armrl.io.hashing import file_ref
 from armrl.io.provenance import of_env
 from armrl.io.transitions import Transitions
-from armrl.irl import IRLParams, fit_irl
+from armrl.irl.params import IRLParams
 from armrl.params import params_dict
-from armrl.rl.reward import save_reward
 from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
-from armrl.stages.samples import checked_transitions
+from armrl.stages.samples import checked_transitions, samples_env
 
 
 def run(ctx: StageContext) -> dict:
     """Read both transition files, fit the reward, save it (with the fit report in its
     sidecar params); returns the report."""
+    from armrl.irl import fit_irl
+    from armrl.rl.reward import save_reward
+
     expert_path, random_path = ctx.inputs["expert"], ctx.inputs["random"]
     expert, random = checked_transitions(expert_path), checked_transitions(random_path)
     _refuse_degenerate(expert, random, expert_path, random_path)
@@ -56,15 +57,16 @@ def _sorted_rows(tr: Transitions) -> np.ndarray:
 
 
 def _env_of(expert: Transitions, random: Transitions, expert_path, random_path):
-    """The domain both files come from (their metadata), the random file's parameters."""
+    """The domain both files come from (their metadata), the random file's parameters (or,
+    without them, the expert file's: of several tasks, those they share, the others at
+    their defaults; :func:`~armrl.stages.samples.samples_env`); the reward records them."""
     if expert.domain and random.domain and expert.domain != random.domain:
         raise InputDataError(f"{expert_path}: domain {expert.domain!r} differs from "
                              f"{random_path}'s {random.domain!r}")
     domain = random.domain or expert.domain
     if not domain:
         raise InputDataError(f"{random_path}: metadata names no domain")
-    params = random.params if random.domain else expert.params
-    return make_env(domain, **params)
+    return samples_env(random if random.domain else expert)
 
 
 def _render(report: dict, ctx: StageContext) -> str:

@@ -4,21 +4,21 @@ docs/design.md §8)."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from armrl.envs.core import ArmrlEnv
 from armrl.io.provenance import of_env
 from armrl.io.tables import write_table
 from armrl.io.transitions import write_transitions
-from armrl.models import open_library
 from armrl.params import check_memory, params_dict
-from armrl.rl.policies import load_policy, save_policy
-from armrl.rl.reward import load_reward
-from armrl.rl.rollout import declared_rate, run_episodes, success_text, to_transitions
+from armrl.rl.params import LearnParams
 from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
 from armrl.stages.samples import read_demonstrations
-from armrl.transfer import BIAS_COLUMNS, LearnParams, LearnResult, learn_with_transfer
+
+if TYPE_CHECKING:
+    from armrl.envs.core import ArmrlEnv
+    from armrl.transfer import LearnResult
 
 OUTPUTS = {"curve": "curve.parquet", "policy_best": "policy_best.joblib",
            "policy_final": "policy_final.joblib", "trajectories": "trajectories.parquet",
@@ -28,6 +28,10 @@ OUTPUTS = {"curve": "curve.parquet", "policy_best": "policy_best.joblib",
 def write_learn_outputs(env: ArmrlEnv, result: LearnResult, outputs: dict[str, Path],
                         params: dict) -> dict:
     """Write the curve, best and final policies and Fig. 4.3's trajectories; returns a summary."""
+    from armrl.rl.policies import save_policy
+    from armrl.rl.rollout import declared_rate
+    from armrl.transfer import BIAS_COLUMNS
+
     C, L = result.mean_return.shape
     cycle, learner = np.meshgrid(np.arange(C), np.arange(L), indexing="ij")
     write_table(outputs["curve"], {
@@ -66,6 +70,8 @@ def _trajectories(env: ArmrlEnv, result: LearnResult, learner: int):
     """Episodes from the zero state (or the evaluation start) of the champion learner's
     policy after the first episode, at its first zero-state success, and the champion
     policy itself (Fig. 4.3)."""
+    from armrl.rl.rollout import run_episodes, to_transitions
+
     start = "zero" if np.isfinite(result.zero_return).any() else "eval"
     snapshots = [("after_first_episode", result.theta_first[learner], 0)]
     if result.first_success_cycle[learner] >= 0:
@@ -101,6 +107,11 @@ def check_learn_memory(env: ArmrlEnv, params: LearnParams) -> None:
 
 
 def run(ctx: StageContext) -> dict:
+    from armrl.models import open_library
+    from armrl.rl.policies import load_policy
+    from armrl.rl.reward import load_reward
+    from armrl.transfer import learn_with_transfer
+
     env = ctx.make_env()
     check_learn_memory(env, ctx.params)
     reward_path, bias_path = ctx.inputs.get("reward"), ctx.inputs.get("bias")
@@ -120,6 +131,8 @@ def run(ctx: StageContext) -> dict:
 
 
 def _render(summary: dict, ctx: StageContext) -> str:
+    from armrl.rl.rollout import success_text
+
     return (f"last {summary['last_window']} cycles: mean return "
             f"{summary['last_mean_return']:.1f}, {success_text(summary['last_success_rate'])}; "
             f"best {summary['best_return']:.1f} (learner {summary['best_learner']}, cycle "

@@ -7,34 +7,22 @@ import os
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
+from armrl import models
 from armrl.errors import ArmrlWarning, ParameterError
 from armrl.io.atomic import atomic_write_text
 from armrl.io.provenance import of_transitions
 from armrl.io.transitions import Transitions
-from armrl.models import (
-    Library,
-    MatchingMatrix,
-    ModelParams,
-    NewModel,
-    add_models,
-    admissible_sources,
-    demonstration_evidence,
-    end_states,
-    fit_demonstration_model,
-    fit_model,
-    library_lock,
-    match,
-    matching_matrix,
-    open_library,
-    open_or_create,
-)
+from armrl.models.params import ModelParams
 from armrl.params import Choice, Interval
-from armrl.rl.policies import load_policy
 from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
+
+if TYPE_CHECKING:
+    from armrl.models import Library
+
 from armrl.stages.samples import (
     REWARD_HELP,
     REWARD_WORDS,
@@ -95,24 +83,24 @@ def add_to_library(lib_dir: str | os.PathLike, batch: Transitions, params: Model
     Holds the lock of the library written, so concurrent adds to one library wait for
     each other (each adds to what the one before wrote).  Samples of another domain than
     the library's are refused (named ``where``) before anything is fitted."""
-    with library_lock(out or lib_dir):
-        lib = open_or_create(lib_dir, params.max_size, params.fixed_reward)
+    with models.library_lock(out or lib_dir):
+        lib = models.open_or_create(lib_dir, params.max_size, params.fixed_reward)
         lib.check_domain(of_transitions(batch), where)
         kinds = ["transition", "reward"] if params.kind == "both" else [params.kind]
         if lib.fixed_reward:
             kinds = [k for k in kinds if k == "transition"]
-        new = [NewModel(name, fit_model(batch, kind, params, rng), batch,
+        new = [models.NewModel(name, models.fit_model(batch, kind, params, rng), batch,
                         policy=policy if kind == "transition" else None, source=source or {})
                for kind in kinds]
         if demos is not None:
-            model = fit_demonstration_model(demos, params.end_floor, params.end_radius)
-            new.append(NewModel(name, model, demos, source=source or {}))
-        return add_models(lib, new, out)
+            model = models.fit_demonstration_model(demos, params.end_floor, params.end_radius)
+            new.append(models.NewModel(name, model, demos, source=source or {}))
+        return models.add_models(lib, new, out)
 
 
 def describe_library(lib_dir: str) -> str:
     """``armrl models show``."""
-    lib = open_library(lib_dir)
+    lib = models.open_library(lib_dir)
     lines = [f"{lib.folder}: model library ({'fixed reward, ' if lib.fixed_reward else ''}"
              f"max {lib.max_size['transition']} per list)"]
     for kind, entries in lib.entries.items():
@@ -135,6 +123,8 @@ def _describe(m, e) -> str:
 
 
 def run(ctx: StageContext) -> dict:
+    from armrl.rl.policies import load_policy
+
     paths = ctx.paths("samples", "more_samples")
     batch = read_batches(paths, ctx.inputs.get("reward"))
     if len(batch) < 2 * ctx.params.min_leaf:
@@ -148,8 +138,9 @@ def run(ctx: StageContext) -> dict:
     previous = ctx.inputs.get("library")
     matrices = {}
     if ctx.outputs.get("matching"):  # how this task matches the library its learners used
-        lib = open_library(previous) if previous else None  # (Tables 6.1-6.4)
-        matrices = {kind: matching_matrix(lib, kind, [batch], [ctx.task or "batch"]).as_dict()
+        lib = models.open_library(previous) if previous else None  # (Tables 6.1-6.4)
+        matrices = {kind: models.matching_matrix(lib, kind, [batch],
+                                                 [ctx.task or "batch"]).as_dict()
                     for kind in ("transition", "reward") if lib and lib.entries[kind]}
         atomic_write_text(ctx.outputs["matching"], json.dumps(matrices, indent=2) + "\n")
     source = {"task": ctx.task} if ctx.task else {
@@ -207,7 +198,7 @@ class MatchParams:
 def run_match(ctx: StageContext) -> dict:
     """One row of the matching matrix per sample (or expert) file; ``all``: every list's
     matrix and the decisions."""
-    lib = open_library(ctx.inputs["library"])
+    lib = models.open_library(ctx.inputs["library"])
     kinds = _match_kinds(ctx, lib) if ctx.params.kind == "all" else [ctx.params.kind]
     matrices = {kind: _matrix(ctx, lib, kind) for kind in kinds}
     if ctx.params.kind == "all":
@@ -239,19 +230,19 @@ def _matrix(ctx: StageContext, lib: Library, kind: str) -> dict:
         paths = ctx.paths("samples")
         batches = [_match_batch(lib, p, _reward_of(ctx, kind), kind) for p in paths]
     names = [ctx.task] if ctx.task else [Path(p).stem for p in paths]
-    return matching_matrix(lib, kind, batches, names).as_dict()
+    return models.matching_matrix(lib, kind, batches, names).as_dict()
 
 
 def _decisions(ctx: StageContext, lib: Library) -> list[dict]:
     """Per samples batch: the sources the demonstrations admit, and what Alg. 6.3 matches
     among them (with every expert file's end states as evidence)."""
-    ends = [end_states(read_demonstrations([p], _demonstration_states(lib)))
+    ends = [models.end_states(read_demonstrations([p], _demonstration_states(lib)))
             for p in ctx.paths("expert")] if lib.entries["demonstration"] else []
-    evidence = [demonstration_evidence(lib, e) for e in ends]
-    admissible = admissible_sources(lib, *evidence)
+    evidence = [models.demonstration_evidence(lib, e) for e in ends]
+    admissible = models.admissible_sources(lib, *evidence)
     out = []
     for path in ctx.paths("samples"):
-        found = match(lib, _match_batch(lib, path, _reward_of(ctx, "reward"), "reward"),
+        found = models.match(lib, _match_batch(lib, path, _reward_of(ctx, "reward"), "reward"),
                       admissible)
         out.append({"batch": ctx.task or Path(path).stem, "admissible": sorted(admissible),
                     "transition": found.key[0], "reward": found.key[1],
@@ -295,7 +286,7 @@ def _render_matrix(matrix: dict, ctx: StageContext) -> str:
 
 def _render_one(matrix: dict) -> str:
     arrays = {k: np.array(matrix[k]) for k in ("scores", "margins") if matrix.get(k) is not None}
-    return MatchingMatrix(**{**matrix, **arrays}).render()
+    return models.MatchingMatrix(**{**matrix, **arrays}).render()
 
 
 MATCH_STAGE = StageSpec(

@@ -144,6 +144,7 @@ def _render(summary: dict, ctx: StageContext) -> str:
 
 STAGE = StageSpec(
     name="preprocess",
+    domains=("arm",),
     help="Turn raw haptic logs (joint velocities at 1 kHz) into demonstration transitions.",
     params=PreprocessParams,
     run=run,

@@ -4,17 +4,18 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
-from armrl.envs.core import STARTS, ArmrlEnv
+from armrl.envs.spaces import STARTS
 from armrl.io.provenance import of_env
 from armrl.io.transitions import Transitions, write_transitions
 from armrl.params import Choice, Interval, check_memory
-from armrl.rl.policies import load_policy
-from armrl.rl.rollout import rollout_policy, sample_random
 from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
+
+if TYPE_CHECKING:
+    from armrl.envs.core import ArmrlEnv
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,9 @@ class SampleParams:
 def sample(env: ArmrlEnv, params: SampleParams, rng: np.random.Generator,
            policy_path: str | os.PathLike | None = None) -> Transitions:
     """Random transitions (no policy) or whole-episode rollouts of a saved policy."""
+    from armrl.rl.policies import load_policy
+    from armrl.rl.rollout import rollout_policy, sample_random
+
     if policy_path is None:
         start = "sampling" if params.start == "auto" else params.start
         return sample_random(env, params.n, rng, episode_steps=params.episode_steps,

@@ -18,15 +18,17 @@ from __future__ import annotations
 import os
 import warnings
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from armrl.envs import make_env
-from armrl.envs.core import ArmrlEnv
+from armrl.envs.registry import make_env
 from armrl.errors import ArmrlWarning, InputDataError, ParameterError
 from armrl.io.provenance import of_env
 from armrl.io.transitions import Transitions, concat_transitions, read_transitions
-from armrl.rl.reward import load_reward
+
+if TYPE_CHECKING:
+    from armrl.envs.core import ArmrlEnv
 
 REWARD_WORDS = ("true", "own")
 REWARD_HELP = ("rewards: a reward artifact, 'true' (the domain's true reward; the default) "
@@ -72,16 +74,26 @@ def checked_transitions(path: str | os.PathLike) -> Transitions:
 def warn_degenerate(tr: Transitions, where: str) -> None:
     """Warn (one line naming ``where``) of transitions that are probably not what the user
     meant: every row duplicated (a file joined with itself), or states far outside the
-    domain's bounds (by more than the bounds' width: another domain's or unit's states)."""
+    domain's bounds (by more than the bounds' width: another domain's or unit's states).
+
+    Rows repeat legitimately when every episode starts from one state: a deterministic
+    policy's episodes from one start are all the same episode (Fig. 7.4's zero-start
+    rollouts); such a file is not warned of."""
     if len(tr) >= 2:
         _, counts = np.unique(np.column_stack([tr.s, tr.a, tr.s2]), axis=0,
                               return_counts=True)
-        if counts.min() >= 2:
+        if counts.min() >= 2 and not _one_start(tr):
             warnings.warn(f"{where}: every row appears at least twice ({len(counts)} "
                           f"distinct of {len(tr)}): a file joined with itself?", ArmrlWarning,
                           stacklevel=2)
     if tr.domain and len(tr):
         _warn_far_states(tr, samples_env(tr), where)
+
+
+def _one_start(tr: Transitions) -> bool:
+    """Every episode's first row starts from the same state."""
+    first = np.unique(tr.episode, return_index=True)[1]
+    return len(np.unique(tr.s[first], axis=0)) == 1
 
 
 def _warn_far_states(tr: Transitions, env: ArmrlEnv, where: str) -> None:
@@ -102,19 +114,53 @@ def _warn_far_states(tr: Transitions, env: ArmrlEnv, where: str) -> None:
 
 
 def samples_env(tr: Transitions) -> ArmrlEnv:
-    """The environment the samples come from (their metadata)."""
+    """The environment the samples come from (their metadata; of a file of several tasks,
+    the parameters they share, the others at their defaults)."""
     return make_env(tr.domain, **{k: v for k, v in tr.params.items() if k != "tasks"})
+
+
+def true_rewards(tr: Transitions, where: str) -> np.ndarray:
+    """The domain's true reward of every row, from the row's own task: a file of one task
+    from its metadata; a file of several (metadata ``tasks``, as ``preprocess`` writes
+    demonstrations it did not split) from each row's task columns (``goal``,
+    ``resistance``).  A row of no listed task, or a file without those columns, is
+    refused naming ``where``."""
+    tasks = tr.params.get("tasks")
+    if not tasks:
+        return samples_env(tr).outcome(tr.s, tr.a, tr.s2)[0]
+    keys = sorted({key for task in tasks for key in task})
+    missing = [key for key in keys if key not in tr.extra]
+    if missing:
+        raise InputDataError(f"{where}: transitions of {len(tasks)} tasks (metadata 'tasks') "
+                             f"without the per-row column '{missing[0]}': each row's true "
+                             "reward cannot be recomputed; split the file (preprocess "
+                             f"--split-by {','.join(keys)}) or give a reward artifact")
+    shared = {k: v for k, v in tr.params.items() if k != "tasks"}
+    r, done = np.empty(len(tr)), np.zeros(len(tr), dtype=bool)
+    for task in tasks:
+        rows = np.logical_and.reduce([tr.extra[key] == value for key, value in task.items()])
+        env = make_env(tr.domain, **{**shared, **task})
+        r[rows] = env.outcome(tr.s[rows], tr.a[rows], tr.s2[rows])[0]
+        done |= rows
+    stray = np.flatnonzero(~done)
+    if stray.size:
+        raise InputDataError(f"{where}: row {stray[0]}: its task columns "
+                             f"({', '.join(f'{k}={tr.extra[k][stray[0]]}' for k in keys)}) "
+                             "name none of the metadata's 'tasks'")
+    return r
 
 
 def rewards_for(samples: Transitions, env: ArmrlEnv, reward: str | os.PathLike | None,
                 where: str) -> np.ndarray:
     """The rewards of ``samples`` chosen by a ``reward`` input (module docstring)."""
     if reward is None or str(reward) == "true":
-        return env.outcome(samples.s, samples.a, samples.s2)[0]
+        return true_rewards(samples, where)
     if str(reward) == "own":
         missing = np.flatnonzero(~np.isfinite(samples.r))
         if missing.size:
             raise InputDataError(f"{where}: row {missing[0]}, column 'r': unknown reward; give "
                                  "a reward artifact or 'true' to relabel")
         return samples.r
+    from armrl.rl.reward import load_reward
+
     return load_reward(reward, of_env(env)).reward(samples.s, samples.a)

@@ -215,6 +215,7 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = StageSpec(
     name="synth_logs",
+    domains=("arm",),
     help="Write raw haptic logs of simulated people reaching for goals (synthetic).",
     params=SynthLogsParams,
     run=run,

@@ -25,11 +25,16 @@ Steps 11 and 13 are not exclusive here: every learning step makes COPDAC-Q's
 update, and then the pull toward theta_M while a target is set (docs/design.md §11.1).
 """
 
-from armrl.rl.learn import LearnParams
-from armrl.transfer.augmented import BIAS_COLUMNS, Augmentation
-from armrl.transfer.biasing import Biasing, FixedTarget
-from armrl.transfer.learn import LearnResult, learn_with_transfer
-from armrl.transfer.world import stored_policy, world_samples
+from armrl.lazy import lazy_exports
 
-__all__ = ["BIAS_COLUMNS", "Augmentation", "Biasing", "FixedTarget", "LearnParams",
-           "LearnResult", "learn_with_transfer", "stored_policy", "world_samples"]
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "Augmentation": "augmented",
+    "BIAS_COLUMNS": "augmented",
+    "Biasing": "biasing",
+    "FixedTarget": "biasing",
+    "LearnResult": "learn",
+    "learn_with_transfer": "learn",
+    "stored_policy": "world",
+    "world_samples": "world",
+})
+__all__ = sorted(__dir__())

@@ -57,8 +57,9 @@ from armrl.models import (
     match,
 )
 from armrl.rl.dpg import CopdacQ
-from armrl.rl.fqi import FQIParams, fitted_q_iteration
+from armrl.rl.fqi import fitted_q_iteration
 from armrl.rl.hooks import Hook, LearnStep
+from armrl.rl.params import FQIParams
 from armrl.transfer.biasing import Biasing, lambda_schedule, policy_critic, policy_weights
 from armrl.transfer.world import stored_policy, world_samples
 

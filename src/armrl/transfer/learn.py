@@ -18,9 +18,9 @@ from armrl.errors import ParameterError
 from armrl.io.transitions import Transitions
 from armrl.models import Library
 from armrl.rl import learn as plain
-from armrl.rl.fqi import FQIParams
 from armrl.rl.hooks import Hook
-from armrl.rl.learn import LearnParams, RewardFn
+from armrl.rl.learn import RewardFn
+from armrl.rl.params import FQIParams, LearnParams
 from armrl.rl.policies import Policy
 from armrl.transfer.augmented import Augmentation, schedule_steps
 from armrl.transfer.biasing import Biasing, FixedTarget

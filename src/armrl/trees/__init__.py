@@ -74,30 +74,24 @@ the tree at once, keeping the reachable action box per path; for a
 feature.  See :mod:`~armrl.trees.qmax`.
 """
 
-from armrl.trees.builder import fit_tree
-from armrl.trees.criteria import CRITERIA
-from armrl.trees.forest import Forest, fit_forest
-from armrl.trees.leaves import LEAVES
-from armrl.trees.params import ForestParams, TreeParams
-from armrl.trees.persist import load_tree, save_tree
-from armrl.trees.qmax import argmax_action, max_and_argmax, q_max, reachable_leaves
-from armrl.trees.tree import LEAF, UNDEFINED, Tree
+from armrl.lazy import lazy_exports
 
-__all__ = [
-    "CRITERIA",
-    "LEAF",
-    "LEAVES",
-    "UNDEFINED",
-    "Forest",
-    "ForestParams",
-    "Tree",
-    "TreeParams",
-    "argmax_action",
-    "fit_forest",
-    "fit_tree",
-    "load_tree",
-    "max_and_argmax",
-    "q_max",
-    "reachable_leaves",
-    "save_tree",
-]
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "fit_tree": "builder",
+    "CRITERIA": "criteria",
+    "Forest": "forest",
+    "fit_forest": "forest",
+    "LEAVES": "leaves",
+    "ForestParams": "params",
+    "TreeParams": "params",
+    "load_tree": "persist",
+    "save_tree": "persist",
+    "argmax_action": "qmax",
+    "max_and_argmax": "qmax",
+    "q_max": "qmax",
+    "reachable_leaves": "qmax",
+    "LEAF": "tree",
+    "Tree": "tree",
+    "UNDEFINED": "tree",
+})
+__all__ = sorted(__dir__())

@@ -1,0 +1,64 @@
+"""The ``irl`` stage's parameters, declared apart from the code that runs them (the command
+builds its options without importing the tree engine; docs/design.md §14, "Start-up")."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+from armrl.params import Choice, Interval
+
+IRL_ALGORITHMS = ("d-csirl", "t-csirl", "ct-csirl")
+"""The CSIRL variants, the keys of :data:`armrl.irl.algorithms.IRL` (a test checks they
+agree)."""
+
+
+@dataclass(frozen=True)
+class IRLParams:
+    """Parameters of ``irl``.
+
+    Attributes
+    ----------
+    algorithm : the CSIRL variant, ``"d-csirl"``, ``"t-csirl"`` or ``"ct-csirl"``.
+    gamma : discount of the inverse Bellman step (default: the domain's).
+    max_depth : depth limit of the score and reward trees (the thesis's 20).
+    min_samples_leaf : smallest leaf of the score and reward trees (both, when set;
+        unset, 50 except 5 for T-CSIRL's score tree).  Evidence, CT-CSIRL
+        (three arm tasks): with 5 its linear-Gaussian score tree overfits (held-out
+        log-likelihood -22.3 / -12.8 / -18.0 vs -3.6 / -3.2 / -5.1 with 50) and learners
+        on the rewards scored -166 / -270 / -354 vs -97 / -180 / -156 over the last 50
+        of 200 cycles.  T-CSIRL (discrete cart-pole, masses 0.1 / 1.0 / 2.0 x 5 seeds,
+        Fig. 4.1 data): a reward tree with leaves of 5 samples fits four linear
+        coefficients to five points and extrapolates wildly (held-out RMSE on r_hat 1.62,
+        up to 6.2; |reward| up to 89 beside an r_hat range of [-1.9, 1]) where 50 gives
+        0.18 (at most 0.23; |reward| at most 2.5), and learners on the rewards scored
+        155 / 175 / 187 vs 178 / 182 / 186 (last 5 of 20 cycles, seeds 0-4; fresh seeds
+        5-9: 173 / 140 / 148 vs 183 / 147 / 174); the classification score tree is best
+        held out with 5 (log-likelihood -0.009 vs -0.025 with 50, probabilities floored
+        at 1e-3).
+    features : D-CSIRL only: ``"raw"`` states (the thesis's baseline) or the
+        one-hot ``"tabular"`` basis of the domain's learners.
+    preference : the heuristic expert preference of Alg. 4.2 (discrete
+        actions only); default on for D- and T-CSIRL, off for CT-CSIRL.
+    held_out : fraction of expert episodes held out to report the score's
+        log-likelihood (the final score is then fitted on all of them).
+    """
+
+    algorithm: str = "ct-csirl"
+    gamma: float | None = None
+    max_depth: int = 20
+    min_samples_leaf: int | None = None
+    features: str = "raw"
+    preference: bool | None = None
+    held_out: float = 0.2
+
+    constraints: ClassVar = {
+        "algorithm": Choice(IRL_ALGORITHMS), "gamma": Interval(0.0, 1.0),
+        "max_depth": Interval(1), "min_samples_leaf": Interval(1),
+        "features": Choice(("raw", "tabular")), "held_out": Interval(0.0, 0.5)}
+
+    def leaf(self, tree: str) -> int:
+        """The smallest leaf size in force for the ``"score"`` or ``"reward"`` tree."""
+        if self.min_samples_leaf is not None:
+            return self.min_samples_leaf
+        return 5 if (tree, self.algorithm) == ("score", "t-csirl") else 50

@@ -1,0 +1,269 @@
+"""The learners' and FQI's parameters (docs/design.md §8.3, §9), declared apart from the
+code that runs them: the ``learn``, ``expert`` and ``fqi`` commands build their options from
+these dataclasses without importing the learner (docs/design.md §14, "Start-up")."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar
+
+from armrl.envs.spaces import STARTS
+from armrl.errors import ParameterError
+from armrl.params import Choice, Interval, Items, Pattern
+
+if TYPE_CHECKING:
+    from armrl.envs.core import ArmrlEnv
+    from armrl.rl.basis import Basis
+
+BASIS_KINDS = ("tabular", "tiles")
+"""The learner bases, the keys of :data:`armrl.rl.basis.BASES` (a test checks they agree)."""
+
+BASIS_DEFAULTS = {"basis": "tabular", "tilings": 8, "trace_decay": 0.0}
+"""What a domain gets when its ``dpg_defaults`` names none: the thesis's one-hot grid and
+TD(0) critic.
+
+A domain's ``dpg_defaults`` may name its default ``basis`` and, under ``"bases"``,
+settings per basis kind that override the rest when that kind is used (e.g. wider tiles
+than the one-hot grid's cells: ``{"bases": {"tiles": {"bins": (8, 8)}}}``), so that
+``basis: tabular`` always gives the thesis's grid."""
+
+
+@dataclass(frozen=True)
+class DPGParams:
+    """COPDAC-Q settings; ``None`` takes the domain's registered default (docs/design.md §8.3).
+
+    Attributes
+    ----------
+    gamma : discount (default: the domain's).
+    alpha_theta : actor step size (default: the domain's).
+    alpha_w : critic step size (default: the domain's).
+    alpha_v : baseline step size (default: the domain's).
+    sigma : standard deviation of the Gaussian exploration noise (default: the domain's).
+    bins : bins per state dimension of the basis (default: the domain's); with tiles,
+        the tile width is one bin.
+    clamp_theta : keep theta inside the action bounds (divided by the number of active
+        features, so that mu(s) stays inside them).
+    basis : the state basis: ``tabular`` (the thesis's one-hot grid) or ``tiles`` (tile
+        coding, beyond the thesis; step sizes are divided by the number of tilings)
+        (default: the domain's).
+    tilings : the number of offset tilings of the tiles basis (default: the domain's).
+    trace_decay : lambda of the critic's eligibility traces (TD(lambda) for w and v,
+        beyond the thesis's TD(0); docs/learner.md) (default: the domain's; 0: none).
+    """
+
+    gamma: float | None = None
+    alpha_theta: float | None = None
+    alpha_w: float | None = None
+    alpha_v: float | None = None
+    sigma: float | None = None
+    bins: tuple[int, ...] | None = None
+    clamp_theta: bool = True
+    basis: str | None = None
+    tilings: int | None = None
+    trace_decay: float | None = None
+
+    constraints: ClassVar = {"gamma": Interval(0.0, 1.0), "alpha_theta": Interval(0.0),
+                             "alpha_w": Interval(0.0), "alpha_v": Interval(0.0),
+                             "sigma": Interval(0.0), "bins": Items(Interval(1), kind=int),
+                             "basis": Choice(BASIS_KINDS),
+                             "tilings": Interval(1), "trace_decay": Interval(0.0, 1.0)}
+
+    def resolve(self, env: ArmrlEnv) -> dict[str, Any]:
+        """Every setting, with the domain's defaults filled in."""
+        defaults = dict(env.dpg_defaults())
+        per_basis = defaults.pop("bases", {})
+        basis = self.basis or defaults.get("basis", BASIS_DEFAULTS["basis"])
+        out = {**BASIS_DEFAULTS, **defaults, **per_basis.get(basis, {}), "basis": basis,
+               "gamma": defaults.get("gamma", env.gamma)}  # a domain may name its learner's
+        for key in ("gamma", "alpha_theta", "alpha_w", "alpha_v", "sigma", "bins", "tilings",
+                    "trace_decay"):
+            if getattr(self, key) is not None:
+                out[key] = getattr(self, key)
+        if len(out["bins"]) != len(env.state_names):
+            raise ParameterError(f"bins: need one entry per state dimension "
+                                 f"{env.state_names}, got {list(out['bins'])}")
+        out["bins"] = tuple(int(b) for b in out["bins"])
+        out["clamp_theta"] = self.clamp_theta
+        if out["basis"] == "tiles":
+            out["tilings"] = int(out["tilings"])
+        elif self.tilings is not None:  # asked for, it would be silently dropped
+            raise ParameterError(f"tilings: only the tiles basis has tilings (basis "
+                                 f"{out['basis']!r}); leave tilings out or use basis tiles")
+        else:
+            out.pop("tilings")
+        from armrl.rl.dpg import make_basis
+
+        make_basis(out)  # a bad basis fails here, before any learning
+        return out
+
+
+@dataclass(frozen=True)
+class LearnParams(DPGParams):
+    """``learn``: COPDAC-Q settings plus the experiment's shape.
+
+    The ``learn`` stage's one parameter set: the transfer settings (``w_input`` to
+    ``world_reward``) are read by :func:`armrl.transfer.learn_with_transfer` only; the
+    plain learner ignores them.
+
+    Attributes
+    ----------
+    learners : independent learners run in lockstep.
+    cycles : learning episodes per learner.
+    eval_episodes : evaluation episodes per learner after each learning episode.
+    start : where the learning and evaluation episodes start, a word of
+        :data:`armrl.envs.STARTS`: ``"eval"`` (the domain's evaluation starts),
+        ``"zero"`` (the all-zero state, the arm's real-data start) or ``"sampling"``.
+    w_input, w_decay : the biasing rate of eq. 6.3, when learning is biased toward a
+        policy (docs/design.md §11.2's defaults: 0.003 / 0.001 with the critic biased
+        too; configs/thesis use 0.01 / 0.001; the thesis's 0.001 / 0.001 is too weak).
+    final_episodes : each learner's best and final policies are evaluated again on
+        this many episodes to choose the one kept as "best": the best of a few
+        evaluation episodes per cycle is mostly luck.
+    schedule : with a model library: when each learner runs match / FQI / bias
+        (``"pow2"``: at learning steps 1, 2, 4, 8, ... as §7.2; ``"every:N"``).
+    fqi_n_init, fqi_n_fqi : the FQI run on a matched model world (Alg. 5.3 / 5.4; 20 init
+        iterations solved a matched arm world to -298, 100 to -164: docs/design.md §11.3).
+    bias_critic : also bias the critic (w, v) toward the critic kept with the biasing
+        policy, when it is on the learners' basis (beyond the thesis; on by default: a
+        learner pulled toward a good theta forgets it while its own critic is still
+        zero).
+    world_reward : with a model library, what labels the matched world's samples for
+        FQI: ``"model"`` (the matched reward model, Alg. 6.3) or ``"own"`` (the reward
+        this learner learns on; beyond the thesis, docs/design.md §11.4).
+    theta_m : with a model library, what a match is biased toward: ``"fqi"`` (Alg. 6.1
+        steps 9-10: continuous FQI on the matched model world, linearised) or
+        ``"stored"`` (beyond the thesis: the matched source's kept policy on the
+        learners' basis, as §6.4's fixed-reward shortcut does; FQI where none was kept).
+    evidence : with a model library, which evidence decides the candidate sources
+        (docs/design.md §10.8): ``"demonstrations"`` (beyond the thesis: where the new
+        task's demonstrations end, given as the ``expert`` input, and where the
+        learner's episodes terminate, on each source's demonstration model, judge the
+        goal, and the transition list the dynamics; the reward list only chooses the
+        reward model), ``"all"`` (the same, and the reward list's rejection vetoes
+        too) or ``"models"`` (the transition and reward lists alone, Alg. 6.3).
+    actor_warmup : each learner's first that many learning steps update only its critic
+        (beyond the thesis; meant for learners biased toward a policy, whose cold
+        critic's first gradients pull them off it; docs/design.md §11.4).  0: none.
+
+    Fig. 6.1 (``bench/fig6_1.py --seed 1``: fresh seeds, 120 learners per condition, two
+    source sets; gain over no biasing in mean return over cycles 1-100), near source
+    set 0 / set 1: defaults -4.2% / +31.5%, ``bias_critic`` +12.7% / +41.3%,
+    ``actor_warmup=3000`` +7.4% / +39.0%, both +22.1% / +43.4%; both were also the best
+    for the medium and far sources over cycles 1-100, and far sources' last 20 cycles
+    stay within 10% of no biasing with each (pooled -0.6% / +1.3% / -0.3% / +2.3%).  The
+    head start still fades: a warmed critic does not stop the drift off a good policy
+    once lambda has decayed.
+
+    Ch. 7 on the default basis (3 manifest seeds, 20 library learners against 20 paired
+    plain ones, mean over seeds of cycles 1-100 / last 20; docs/design.md §11.4):
+    Fig. 7.1 plain -176.1 / -108.8; ``theta_m="fqi"`` -172.0 / -99.7; ``"stored"``
+    -112.4 / -70.8; ``"stored"`` with ``bias_critic`` -132.9 / -63.3.  Fig. 7.4 plain
+    -279.9 / -84.8; ``"fqi"`` -235.8 / -84.3; ``"stored"`` -445.4 / -82.0 (the cold
+    critic drags the learners off the stored policy); ``"stored"`` with ``bias_critic``
+    -110.6 / -78.7.  Hence the defaults ``theta_m="stored"``, ``bias_critic=True``.
+    """
+
+    learners: int = 20
+    cycles: int = 500
+    eval_episodes: int = 10
+    start: str = "eval"
+    w_input: float = 0.003
+    w_decay: float = 0.001
+    final_episodes: int = 100
+    schedule: str = "pow2"
+    fqi_n_init: int = 100
+    fqi_n_fqi: int = 5
+    bias_critic: bool = True
+    world_reward: str = "model"
+    theta_m: str = "stored"
+    evidence: str = "demonstrations"
+    actor_warmup: int = 0
+
+    constraints: ClassVar = {**DPGParams.constraints, "learners": Interval(1),
+                             "cycles": Interval(1), "eval_episodes": Interval(1),
+                             "start": Choice(STARTS),
+                             "w_input": Interval(0.0, 1.0), "w_decay": Interval(0.0),
+                             "final_episodes": Interval(1), "fqi_n_init": Interval(0),
+                             "schedule": Pattern(r"pow2|every:[1-9][0-9]*", "pow2 or every:N"),
+                             "fqi_n_fqi": Interval(0), "actor_warmup": Interval(0),
+                             "world_reward": Choice(("model", "own")),
+                             "theta_m": Choice(("fqi", "stored")),
+                             "evidence": Choice(("demonstrations", "all", "models"))}
+
+
+@dataclass(frozen=True)
+class FQIParams:
+    """Parameters of continuous FQI.
+
+    Attributes
+    ----------
+    gamma : discount (default: the domain's).
+    n_init : iterations of Alg. 5.3 (state-only trees: the sampling policy's Q).
+    n_fqi : Q-MAX backups of Alg. 5.4.
+    max_depth : depth limit of every Q-tree (the thesis's 30, effectively unlimited).
+    min_leaf : smallest leaf of the Q-trees (default: 5 for one tree, 1 for an ensemble).
+        One tree: 1 overfits, and 3 or 10 were no better than 5 over 5 sample sets of
+        Tables 5.1 row 0 and 5.2.  An ensemble grows fully (Geurts et al. 2006's n_min = 2
+        for regression: averaging removes the variance; Table 5.1 row 0, pi_tree /
+        pi_tabular -33 / -38 with leaf 1 vs -64 / -108 with leaf 5 on the same samples).
+        docs/fqi.md, docs/design.md §9.4.
+    ensemble : 1 = one best-split tree (the thesis); N > 1 = N averaged extra-trees
+        (binary random splits).
+    split : the single tree's splits.  Default ``"binary"``, not the thesis's
+        ``"ternary"``: an expert's tabular policy repeats exact action values, a ternary
+        "=" split on the action isolates one of them as a point box, and Q-MAX then offers
+        that single action to every state below the node (Table 5.1 row 0, 5 sample sets:
+        pi_tabular -405 ternary vs -120 binary, random -413; docs/fqi.md).
+    rule : pi_tree's action in its best interval.  Default ``"data"``: the mean action of
+        the training samples in the best leaf (inside the interval, which the tree values
+        alike; an action the data support).  ``"midpoint"`` / ``"uniform"`` are the
+        thesis's: where no action split is reachable the midpoint is the action space's
+        centre (0), which Alg. 6.5's per-cell means then dilute (Table 5.2 over 5 sets:
+        pi_tabular 200 / 170 / 184 with ``"data"`` vs 178 / 132 / 91 with ``"midpoint"``
+        for masses 0.1 / 1.0 / 2.0).  An ensemble uses the midpoint of its best cell.
+    tol_changed : stop early when at most this share of the samples' next states changed
+        their greedy action (moved by more than 1% of the action range,
+        :data:`armrl.rl.fqi.CHANGED`) ...
+    tol_residual : ... and the RMS Bellman residual is at most this.
+    basis : the state basis of pi_linear, ``tabular`` or ``tiles`` (default: the domain's
+        learner basis, so that a learner reads pi_linear on its own basis).
+    tilings : the number of offset tilings of a tiles basis (default: the domain's).
+    bins : bins per state dimension of pi_linear's basis (default: the domain's).
+    n_jobs : workers fitting an ensemble's trees (same result for any value).
+    """
+
+    gamma: float | None = None
+    n_init: int = 100
+    n_fqi: int = 5
+    max_depth: int = 30
+    min_leaf: int | None = None
+    ensemble: int = 1
+    split: str = "binary"
+    rule: str = "data"
+    tol_changed: float = 0.0
+    tol_residual: float = 0.0
+    basis: str | None = None
+    tilings: int | None = None
+    bins: tuple[int, ...] | None = None
+    n_jobs: int = 1
+
+    @property
+    def leaf_size(self) -> int:
+        """The Q-trees' smallest leaf (``min_leaf`` or its default for the model kind)."""
+        if self.min_leaf is not None:
+            return self.min_leaf
+        return 5 if self.ensemble == 1 else 1
+
+    constraints: ClassVar = {
+        "gamma": Interval(0.0, 1.0), "n_init": Interval(0), "n_fqi": Interval(0),
+        "max_depth": Interval(1), "min_leaf": Interval(1), "ensemble": Interval(1),
+        "split": Choice(("binary", "ternary")), "rule": Choice(("data", "midpoint", "uniform")),
+        "tol_changed": Interval(0.0, 1.0), "tol_residual": Interval(0.0), "n_jobs": Interval(1),
+        "basis": Choice(BASIS_KINDS), "tilings": Interval(1)}
+
+    def linear_basis(self, env: ArmrlEnv) -> Basis:
+        """pi_linear's basis: the domain's learner basis with this run's overrides."""
+        from armrl.rl.dpg import make_basis
+
+        return make_basis(DPGParams(basis=self.basis, tilings=self.tilings,
+                                    bins=self.bins).resolve(env))
