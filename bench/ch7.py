@@ -43,6 +43,7 @@ import yaml
 from armrl.envs import make_env
 from armrl.io.tables import read_table
 from armrl.pipeline import run
+from armrl.pipeline.workers import stop_workers_on_signals
 from armrl.rl.policies import load_policy
 from armrl.rl.rollout import evaluate
 
@@ -156,6 +157,7 @@ def _met(ok: bool) -> str:
 
 
 def main() -> None:
+    stop_workers_on_signals()  # a killed run leaves no worker processes
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--keep", default=None, help="artifacts folder to keep (default tmp)")
@@ -188,7 +190,7 @@ def main() -> None:
     lines = []
     for label, r in pooled.items():
         aug, plain = np.array(r["aug"]), np.array(r["plain"])
-        sd = (lambda x: x.std(axis=0, ddof=1)) if len(aug) > 1 else np.zeros_like
+        sd = (lambda x: x.std(axis=0, ddof=1)) if len(aug) > 1 else (lambda x: np.zeros(x.shape[1]))
         print(f"{label:22s} cycles 1-100 {aug[:, 0].mean():7.1f} +- {sd(aug)[0]:4.1f} / "
               f"{plain[:, 0].mean():7.1f} +- {sd(plain)[0]:4.1f}   last 20 "
               f"{aug[:, 1].mean():7.1f} +- {sd(aug)[1]:4.1f} / {plain[:, 1].mean():7.1f} +- "

@@ -38,6 +38,7 @@ from joblib import Parallel, delayed
 from armrl.envs import make_env
 from armrl.haptics.demonstrations import PreprocessParams, preprocess
 from armrl.irl import IRLParams, fit_irl
+from armrl.pipeline.workers import stop_workers_on_signals
 from armrl.rl.learn import learn
 from armrl.rl.params import LearnParams
 from armrl.rl.rollout import sample_random
@@ -141,6 +142,7 @@ def report(rows: list[dict], bases: list[str], cycles: int) -> None:
 
 
 def main() -> None:
+    stop_workers_on_signals()  # a killed run leaves no worker processes
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cycles", type=int, default=500)
     parser.add_argument("--jobs", type=int, default=2)

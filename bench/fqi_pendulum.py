@@ -32,6 +32,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from armrl.envs import make_env
+from armrl.pipeline.workers import stop_workers_on_signals
 from armrl.rl.fqi import fitted_q_iteration
 from armrl.rl.params import FQIParams
 from armrl.rl.rollout import sample_random
@@ -92,6 +93,7 @@ def run_variant(spec: str, env, samples, r, seed: int):
 
 
 def main() -> None:
+    stop_workers_on_signals()  # a killed run leaves no worker processes
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", default="pendulum")
     parser.add_argument("--n", type=int, default=20000)

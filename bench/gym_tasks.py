@@ -37,6 +37,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from armrl.envs import make_env
+from armrl.pipeline.workers import stop_workers_on_signals
 from armrl.rl.fqi import fitted_q_iteration
 from armrl.rl.learn import learn
 from armrl.rl.params import FQIParams, LearnParams
@@ -182,6 +183,7 @@ def io_times(steps: int) -> None:
 
 
 def main() -> None:
+    stop_workers_on_signals()  # a killed run leaves no worker processes
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tasks", nargs="*", default=["pendulum", "gym:Pendulum-v1",
                                                        "gym:MountainCarContinuous-v0"])

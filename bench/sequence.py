@@ -24,6 +24,7 @@ import numpy as np
 import yaml
 
 from armrl.pipeline import run
+from armrl.pipeline.workers import stop_workers_on_signals
 from armrl.report import curve_windows, evidence_lines
 
 REPO = Path(__file__).resolve().parents[1]
@@ -46,6 +47,7 @@ def run_seed(base: Path, seed: int, jobs: int) -> Path:
 
 
 def main() -> None:
+    stop_workers_on_signals()  # a killed run leaves no worker processes
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--jobs", type=int, default=2)

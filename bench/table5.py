@@ -46,6 +46,7 @@ from sklearn.ensemble import ExtraTreesRegressor
 
 from armrl.envs import make_env
 from armrl.io.transitions import concat_transitions
+from armrl.pipeline.workers import stop_workers_on_signals
 from armrl.rl.fqi import fitted_q_iteration
 from armrl.rl.learn import learn
 from armrl.rl.params import FQIParams, LearnParams
@@ -305,6 +306,7 @@ EPISODES = 100
 
 
 def main() -> None:
+    stop_workers_on_signals()  # a killed run leaves no worker processes
     global EPISODES
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sets", type=int, default=5)

@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from armrl.pipeline.workers import stop_workers_on_signals
 from armrl.trees import ForestParams, TreeParams, builder, fit_forest, fit_tree, q_max
 from armrl.trees.criteria import SSE
 
@@ -283,6 +284,7 @@ def lingauss_exact(repeats):
 
 
 def main() -> None:
+    stop_workers_on_signals()  # a killed run leaves no worker processes
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--sizes", type=int, nargs="+", default=[2000, 5000, 15000, 50000])

@@ -143,3 +143,48 @@ def test_parallel_loky_equals_serial_byte_for_byte(tmp_path):
     report = run(parallel, jobs=2)
     assert report.ran == ["near/random", "far/random"]
     assert output_hashes(tmp_path / "serial/demo") == output_hashes(tmp_path / "parallel/demo")
+
+
+@pytest.mark.slow
+def test_a_script_stopped_by_sigterm_leaves_no_worker_processes(tmp_path):
+    """stop_workers_on_signals (bench scripts): the loky workers of a killed script die."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "pool.py"
+    script.write_text(f"""
+import os, time
+from joblib import Parallel, delayed
+from armrl.pipeline.workers import stop_workers_on_signals
+stop_workers_on_signals()
+def slow(i):
+    open(os.path.join({str(tmp_path)!r}, f"pid{{os.getpid()}}"), "w").close()
+    time.sleep(120)
+Parallel(n_jobs=2)(delayed(slow)(i) for i in range(4))
+""")
+    proc = subprocess.Popen([sys.executable, str(script)])
+    deadline = time.monotonic() + 60
+    while len(list(tmp_path.glob("pid*"))) < 2 and time.monotonic() < deadline:
+        time.sleep(0.2)
+    workers = [int(p.name[3:]) for p in tmp_path.glob("pid*")]
+    assert len(workers) == 2
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=30) == 128 + signal.SIGTERM
+
+    def alive(pid):
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        return True
+
+    deadline = time.monotonic() + 20
+    while any(map(alive, workers)) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    left = [pid for pid in workers if alive(pid)]
+    for pid in left:  # (this test's own workers)
+        os.kill(pid, signal.SIGKILL)
+    assert left == []

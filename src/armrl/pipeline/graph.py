@@ -54,14 +54,6 @@ class Graph:
         node = self.nodes[node_id]
         return self.manifest.run_dir / node.task.name / node.stage.name
 
-    def downstream(self, node_id: str) -> set[str]:
-        """Every node that reads, directly or not, from ``node_id``."""
-        out: set[str] = set()
-        for nid, node in self.nodes.items():
-            if node_id in node.upstream or out.intersection(node.upstream):
-                out.add(nid)
-        return out
-
 
 def build_graph(m: Manifest) -> Graph:
     """Resolve every binding of every (task, stage) and order the nodes; ManifestError on

@@ -8,6 +8,7 @@ records, and locks, the same as a serial one (README, "Manifests").
 from __future__ import annotations
 
 import contextlib
+import signal
 from collections.abc import Iterator
 
 from armrl.errors import ArmrlError, ParameterError
@@ -89,6 +90,23 @@ class Workers:
         self._stack.enter_context(_dask_client(self.scheduler, self.n_jobs, self.timeout))
         self._stack.enter_context(joblib.parallel_config(backend="dask"))
         self._dask_open = True
+
+
+def stop_workers_on_signals() -> None:
+    """On SIGINT or SIGTERM, kill joblib's worker processes (loky's reusable pool, which
+    outlives a process killed by a signal) and exit with 128 + the signal's number.  For
+    scripts that start pools (``bench/``): nobody has to find their workers by name."""
+
+    def stop(signum, frame):
+        from joblib.externals.loky import reusable_executor
+
+        executor = reusable_executor._executor  # None: no pool was started
+        if executor is not None:
+            executor.shutdown(wait=False, kill_workers=True)
+        raise SystemExit(128 + signum)
+
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, stop)
 
 
 def _safe_execute(job: Job) -> dict:
