@@ -19,14 +19,17 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 
 
-def wall(args: list[str], repeat: int) -> float:
-    """Median wall time (s) of ``repeat`` runs of ``args``."""
-    times = []
+def walls(commands: list[list[str]], repeat: int) -> list[float]:
+    """Median wall time (s) of ``repeat`` runs of each command, run in turn (one round runs
+    each command once) so that a change of the machine's load touches them alike."""
+    times: list[list[float]] = [[] for _ in commands]
     for _ in range(repeat):
-        start = time.perf_counter()
-        subprocess.run(args, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+        for args, out in zip(commands, times, strict=True):
+            start = time.perf_counter()
+            subprocess.run(args, check=True, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
+            out.append(time.perf_counter() - start)
+    return [statistics.median(t) for t in times]
 
 
 def main() -> None:
@@ -42,16 +45,18 @@ def main() -> None:
         manifest = Path(tmp) / "m.yaml"
         manifest.write_text((REPO / "configs" / "quickstart.yaml").read_text()
                             .replace("artifacts: ../artifacts", f"artifacts: {tmp}/artifacts"))
-        bare = wall([sys.executable, "-c", "import numpy, click, yaml"], args.repeat)
-        print(f"python -c 'import numpy, click, yaml' (reference): {bare:.3f} s")
-        for command in (["--help"], ["fqi", "--help"], ["envs"], ["show", str(sample)],
-                        ["status", str(manifest)]):
-            seconds = wall([*armrl, *command], args.repeat)
-            ratio = seconds / bare
-            shown = " ".join(Path(c).name if "/" in c else c for c in command)
-            print(f"armrl {shown}: {seconds:.3f} s, {ratio:.2f}x the reference "
-                  f"({'met' if ratio <= 2 else 'NOT met'}: within 2x)")
-
+        subprocess.run([*armrl, "--help"], check=True, stdout=subprocess.DEVNULL)  # warm
+        commands = [["--help"], ["fqi", "--help"], ["envs"], ["show", str(sample)],
+                    ["status", str(manifest)]]
+        reference = [sys.executable, "-c", "import numpy, click, yaml"]
+        bare, *seconds = walls([reference, *([*armrl, *c] for c in commands)], args.repeat)
+    cached = "off (PYTHONDONTWRITEBYTECODE)" if sys.dont_write_bytecode else "on"
+    print(f"median of {args.repeat}, interleaved; bytecode caching {cached}")
+    print(f"python -c 'import numpy, click, yaml' (reference): {bare:.3f} s")
+    for command, s in zip(commands, seconds, strict=True):
+        shown = " ".join(Path(c).name if "/" in c else c for c in command)
+        print(f"armrl {shown}: {s:.3f} s, {s / bare:.2f}x the reference "
+              f"({'met' if s / bare <= 2 else 'NOT met'}: within 2x)")
 
 if __name__ == "__main__":
     main()

@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import click
 import numpy as np
 import pytest
 import yaml
@@ -179,7 +180,7 @@ def _stage_commands():
     for spec in STAGES.values():
         if spec.command:
             group = models if spec.command.name.startswith("models ") else cli
-            yield spec, group.commands[spec.command.name.split()[-1]]
+            yield spec, group.get_command(None, spec.command.name.split()[-1])
 
 
 @pytest.mark.parametrize(("spec", "command"), list(_stage_commands()),
@@ -223,3 +224,16 @@ def test_a_given_option_overrides_the_dataclass_default_and_json_prints_the_summ
     assert result.exit_code == 0, result.output
     summary = json.loads(result.stdout)
     assert summary["transitions"] == 25 and summary["episodes"] == 5
+
+
+def test_the_env_option_lists_the_registry_s_environments(monkeypatch):
+    """--env's help is generated from the registry: a new environment appears in it."""
+    from armrl.envs.registry import ENVS, EnvEntry
+
+    monkeypatch.setitem(ENVS, "newenv", EnvEntry("armrl.envs.arm:ArmEnv", (), "test"))
+    from armrl.cli import stage_command
+    from armrl.stages import STAGES
+
+    text = " ".join(stage_command(STAGES["learn"]).get_help(
+        click.Context(cli)).split())
+    assert f"Environment: {', '.join(ENVS)} or gym:<id>." in text and "newenv" in text

@@ -28,7 +28,34 @@ from armrl.params import FieldSpec, field_specs
 from armrl.stages import STAGES, StageSpec, command_context, run_command
 
 
-class ArmrlGroup(click.Group):
+class StageGroup(click.Group):
+    """A group whose stage commands are built from their :class:`StageSpec` when first
+    asked for (``stages``: command name -> spec); its help lists them from the specs'
+    help, so that ``armrl --help`` builds no stage's options (docs/design.md §14)."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.stages: dict[str, StageSpec] = {}
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted({*self.commands, *self.stages})
+
+    def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
+        if name not in self.commands and name in self.stages:
+            self.add_command(stage_command(self.stages[name]))
+        return self.commands.get(name)
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        names = self.list_commands(ctx)
+        limit = formatter.width - 6 - max(map(len, names))
+        rows = [(name, self.commands[name].get_short_help_str(limit) if name in self.commands
+                 else click.utils.make_default_short_help(self.stages[name].help, limit))
+                for name in names]
+        with formatter.section("Commands"):
+            formatter.write_dl(rows)
+
+
+class ArmrlGroup(StageGroup):
     """The command group; its ``main`` turns user errors into one line and exit code 2."""
 
     def main(self, args=None, prog_name=None, **kwargs):
@@ -77,7 +104,7 @@ def cli(ctx: click.Context, debug: bool, verbose: int, quiet: bool) -> None:
     ctx.obj = {"verbose": verbose, "quiet": quiet}
 
 
-@cli.group(epilog="""\b
+@cli.group(cls=StageGroup, epilog="""\b
 Examples:
   armrl models add lib/ --samples k3.0.parquet --reward reward.joblib --name k3.0
   armrl models match lib/ --samples a.parquet --samples b.parquet --kind transition --json
@@ -153,8 +180,8 @@ def _param_option(options: tuple[str, ...], f: FieldSpec) -> click.Option:
 
 for _spec in STAGES.values():
     if _spec.command:
-        (models if _spec.command.name.startswith("models ") else cli).add_command(
-            stage_command(_spec))
+        (models if _spec.command.name.startswith("models ") else cli).stages[
+            _spec.command.name.split()[-1]] = _spec
 
 
 # -- commands that are not stages ----------------------------------------------------------

@@ -30,3 +30,19 @@ def lazy_exports(package: str, exports: Mapping[str, str]
         return sorted(exports)
 
     return __getattr__, __dir__
+
+
+class Deferred:
+    """A module imported when one of its attributes is first read: ``pq = Deferred(
+    "pyarrow.parquet")`` at the top of a file, ``pq.read_table(...)`` in its functions.
+    For the heavy libraries every command would otherwise import (pyarrow, joblib); each
+    attribute read costs one ``sys.modules`` lookup."""
+
+    def __init__(self, name: str) -> None:
+        self._name = name
+
+    def __getattr__(self, attr: str) -> Any:
+        return getattr(importlib.import_module(self._name), attr)
+
+    def __repr__(self) -> str:
+        return f"<deferred module {self._name!r}>"

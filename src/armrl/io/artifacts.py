@@ -29,6 +29,9 @@ from armrl.io.atomic import atomic_write_bytes, atomic_write_text
 from armrl.io.hashing import file_sha256
 from armrl.io.provenance import KEY as PROVENANCE_KEY
 from armrl.io.provenance import check_domain, recorded
+from armrl.lazy import Deferred
+
+joblib = Deferred("joblib")  # imported on first use (docs/design.md §14)
 
 ARTIFACT_SCHEMA_VERSION = 1
 SIDECAR_SUFFIX = ".json"
@@ -67,8 +70,6 @@ def save_artifact(path: str | os.PathLike, data: Any, kind: str, params: dict | 
     provenance : the domain it was made on (:mod:`armrl.io.provenance`), recorded in
         the sidecar under ``"provenance"``.
     """
-    import joblib  # here: its import costs every command 0.14 s (docs/design.md §14)
-
     buffer = io.BytesIO()
     joblib.dump({"kind": kind, "data": data}, buffer, compress=3)
     payload = buffer.getvalue()
@@ -103,8 +104,6 @@ def load_artifact(path: str | os.PathLike, kind: str | tuple[str, ...] | None = 
     info = check_artifact(path, kind)
     if domain is not None:
         check_domain(str(info.path), f"the {info.kind}", domain, info.provenance)
-    import joblib
-
     try:
         blob = joblib.load(info.path)
     except Exception as exc:  # a pickle can fail in many ways; all mean a bad file

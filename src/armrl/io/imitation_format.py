@@ -18,11 +18,13 @@ import json
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
 
 from armrl.errors import InputDataError
 from armrl.io.minari_format import observation_rows
 from armrl.io.transitions import Transitions
+from armrl.lazy import Deferred
+
+pa = Deferred("pyarrow")  # imported on first use (docs/design.md §14)
 
 
 def is_imitation_folder(path: Path) -> bool:

@@ -28,13 +28,17 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from armrl.errors import InputDataError, ParameterError
 from armrl.io.atomic import atomic_dir
 from armrl.io.names import PLAIN_DOMAIN_RULE, is_plain_domain
 from armrl.io.transitions import Transitions
+from armrl.lazy import Deferred
+
+# imported on first use (docs/design.md §14, "Start-up")
+pa = Deferred("pyarrow")
+pq = Deferred("pyarrow.parquet")
+pads = Deferred("pyarrow.dataset")
 
 ARMRL_KEY = "armrl"  # the metadata key holding armrl's domain, params and names
 FORMATS = ("arrow", "parquet", "hdf5")
@@ -386,8 +390,6 @@ def _write_episodes(tr: Transitions, groups: list[np.ndarray], first: int, data:
 
     episode = np.repeat(np.arange(first, len(groups), dtype=np.int32),
                         [len(g) + 1 for g in groups[first:]])
-    import pyarrow.dataset as pads  # here: its import costs every command 0.1 s
-
     table = pa.table({"episode_id": episode, "observations": vectors(obs),
                       "actions": vectors(padded(tr.a)), "rewards": padded(tr.r),
                       "terminations": padded(tr.terminated),

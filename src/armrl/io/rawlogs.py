@@ -29,11 +29,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from armrl.errors import InputDataError
 from armrl.io.atomic import atomic_path
+from armrl.lazy import Deferred
+
+# imported on first use (docs/design.md §14, "Start-up")
+pa = Deferred("pyarrow")
+pq = Deferred("pyarrow.parquet")
+pacsv = Deferred("pyarrow.csv")
 
 INDEX_NAME = "trials.csv"
 INDEX_COLUMNS = ("file", "subject", "resistance", "goal", "trial")
@@ -156,8 +160,6 @@ def write_index(folder: str | os.PathLike, entries: Sequence[TrialEntry]) -> Pat
 def _write_table(path: Path, table: pa.Table) -> None:
     if path.suffix not in SUFFIXES:
         raise InputDataError(f"{path}: a trial file must end in .csv or .parquet")
-    import pyarrow.csv as pacsv  # here, as in _read_csv: its import costs every command
-
     with atomic_path(path) as tmp:
         if path.suffix == ".csv":
             pacsv.write_csv(table, tmp)
@@ -363,8 +365,6 @@ def _numbers(path: Path, table: pa.Table, col: str) -> np.ndarray:
 def _read_csv(path: Path, types: dict) -> pa.Table:
     if not path.is_file():
         raise InputDataError(f"{path}: file not found")
-    import pyarrow.csv as pacsv
-
     try:
         return pacsv.read_csv(path, convert_options=pacsv.ConvertOptions(
             column_types=types, strings_can_be_null=False))

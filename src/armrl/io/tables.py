@@ -7,11 +7,14 @@ import os
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from armrl.errors import InputDataError
 from armrl.io.atomic import atomic_path
+from armrl.lazy import Deferred
+
+# imported on first use (docs/design.md §14, "Start-up")
+pa = Deferred("pyarrow")
+pq = Deferred("pyarrow.parquet")
 
 
 def write_table(path: str | os.PathLike, columns: dict[str, np.ndarray],
@@ -27,8 +30,9 @@ def write_table(path: str | os.PathLike, columns: dict[str, np.ndarray],
 def read_table(path: str | os.PathLike, required: tuple[str, ...] = ()) -> tuple[dict, dict]:
     """Columns (name -> array) and the ``armrl.meta`` dict of a table written by write_table."""
     path = Path(path)
-    try:
-        table = pq.read_table(path)
+    try:  # one file: ParquetFile, not read_table (whose dataset layer costs 60 ms to import)
+        with pq.ParquetFile(path) as f:
+            table = f.read()
     except FileNotFoundError:
         raise InputDataError(f"{path}: table not found") from None
     except (pa.ArrowException, OSError) as exc:

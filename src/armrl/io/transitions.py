@@ -19,12 +19,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from armrl.errors import InputDataError
 from armrl.io.atomic import atomic_path
 from armrl.io.names import PLAIN_DOMAIN_RULE, is_plain_domain
+from armrl.lazy import Deferred
+
+# imported on first use (docs/design.md §14, "Start-up")
+pa = Deferred("pyarrow")
+pq = Deferred("pyarrow.parquet")
 
 SCHEMA_VERSION = 1
 _META_KEYS = ("armrl.schema_version", "armrl.domain", "armrl.params",
@@ -163,8 +166,9 @@ def read_transitions(path: str | os.PathLike) -> Transitions:
 def _read_table(path: Path) -> pa.Table:
     if not path.is_file():
         raise InputDataError(f"{path}: transitions file not found")
-    try:
-        return pq.read_table(path)
+    try:  # one file: ParquetFile, not read_table (whose dataset layer costs 60 ms to import)
+        with pq.ParquetFile(path) as f:
+            return f.read()
     except (pa.ArrowException, OSError) as exc:
         raise InputDataError(f"{path}: not a readable Parquet file ({exc})") from exc
 

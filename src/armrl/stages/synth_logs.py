@@ -19,8 +19,6 @@ from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from armrl import __version__
 from armrl.errors import ParameterError
@@ -28,8 +26,13 @@ from armrl.haptics.kinematics import PhantomGeometry
 from armrl.haptics.subject import PEN_MASS, SubjectModel, draw_person, simulate_trial
 from armrl.io.atomic import atomic_dir, atomic_write_text, check_replaceable
 from armrl.io.rawlogs import TrialData, TrialEntry, write_index, write_trial
+from armrl.lazy import Deferred
 from armrl.params import Choice, Interval, Items, validate_fields
 from armrl.stages.base import Command, StageContext, StageSpec
+
+# imported on first use (docs/design.md §14, "Start-up")
+pa = Deferred("pyarrow")
+pq = Deferred("pyarrow.parquet")
 
 GOALS = (0.0528, 0.0726, 0.0792, 0.1017, 0.1081)  # m (thesis §3.3.6)
 RESISTANCES = (0.0, 0.5, 1.5, 2.5, 3.0)  # N s/m (thesis §3.3.6)
