@@ -72,3 +72,24 @@ def test_a_failed_write_leaves_the_old_artifact(tmp_path, monkeypatch):
     monkeypatch.undo()
     assert load_artifact(path).data == {"x": 1}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["p.joblib", "p.joblib.json"]
+
+
+def test_an_equal_dtype_of_another_origin_gives_the_same_bytes(tmp_path):
+    """A pickle memoises dtypes by identity: an array whose float64 dtype is an equal
+    object of another origin (unpickled here; numba's cold cache made such arrays) must
+    not change the artifact's bytes (FQI's ensemble pi_tree differed between the first and
+    later runs of the same command)."""
+    import pickle
+
+    other = pickle.loads(pickle.dumps(np.dtype("f8")))
+    assert other == np.dtype("f8") and other is not np.dtype("f8")
+    shared = np.arange(3.0)
+    plain = {"a": np.arange(4.0), "b": [np.ones(2), (np.zeros(1),)], "s": shared, "t": shared}
+    odd = {"a": np.arange(4.0).view(other), "b": [np.ones(2).view(other),
+                                                 (np.zeros(1).view(other),)],
+           "s": shared, "t": shared}
+    sha_plain = save_artifact(tmp_path / "plain.joblib", plain, "test")
+    sha_odd = save_artifact(tmp_path / "odd.joblib", odd, "test")
+    assert sha_plain == sha_odd
+    back = load_artifact(tmp_path / "odd.joblib", "test").data
+    np.testing.assert_array_equal(back["b"][1][0], np.zeros(1))

@@ -212,3 +212,24 @@ def test_an_old_tabular_policy_without_a_basis_kind_loads(tmp_path):
     save_artifact(tmp_path / "old.joblib", data, kind="policy")
     back = load_policy(tmp_path / "old.joblib")
     assert back.basis == basis and back.act(np.array([[0.9]])).tolist() == [[-0.5]]
+
+
+def test_each_basis_kind_declares_its_settings_once_and_every_one_has_an_option():
+    """settings_of reads a kind's own settings from its class; each is a field of the
+    learner's and FQI's parameters (their command-line option), and make_basis builds
+    every kind from the resolved settings alone."""
+    import dataclasses
+
+    from armrl.envs import make_env
+    from armrl.rl.basis import BASES, SETTINGS, make_basis, settings_of
+    from armrl.rl.params import DPGParams, FQIParams
+
+    assert settings_of("tiles") == {"tilings": 8} and settings_of("tabular") == {}
+    for params in (DPGParams, FQIParams):
+        assert set(SETTINGS) <= {f.name for f in dataclasses.fields(params)}
+    env = make_env("arm")
+    for kind in BASES:
+        cfg = DPGParams(basis=kind).resolve(env)
+        basis = make_basis(cfg)
+        assert basis.kind == kind and set(settings_of(kind)) <= set(cfg)
+        assert all(getattr(basis, name) == cfg[name] for name in settings_of(kind))

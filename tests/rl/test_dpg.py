@@ -6,8 +6,8 @@ import pytest
 from armrl.envs import make_env
 from armrl.envs.arm import ArmEnv
 from armrl.errors import ParameterError
-from armrl.rl.basis import TabularBasis, TileBasis
-from armrl.rl.dpg import CopdacQ, make_basis
+from armrl.rl.basis import TabularBasis, TileBasis, make_basis
+from armrl.rl.dpg import CopdacQ
 from armrl.rl.learn import learn
 from armrl.rl.params import DPGParams, LearnParams
 
@@ -252,6 +252,7 @@ def test_a_tile_coded_learner_improves_on_the_arm():
 
 def test_tilings_on_a_basis_without_tilings_is_refused_not_ignored():
     env = make_env("arm", resistance=3.0, goal=0.0726)
-    with pytest.raises(ParameterError, match="only the tiles basis has tilings"):
+    with pytest.raises(ParameterError,
+                       match=r"tilings: only the tiles basis has tilings \(basis .tabular.\)"):
         DPGParams(basis="tabular", tilings=4).resolve(env)
     assert "tilings" not in DPGParams(basis="tabular").resolve(env)

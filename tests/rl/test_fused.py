@@ -51,7 +51,7 @@ class _Push:
 
 
 def good_basis(env):
-    from armrl.rl.dpg import make_basis
+    from armrl.rl.basis import make_basis
     from armrl.rl.params import DPGParams
 
     return make_basis(DPGParams().resolve(env))
@@ -152,7 +152,8 @@ def test_a_non_finite_reward_query_is_the_numpy_paths_error(tree_reward, monkeyp
 
 
 def _nan_agent(env, params, cfg):
-    from armrl.rl.dpg import CopdacQ, make_basis
+    from armrl.rl.basis import make_basis
+    from armrl.rl.dpg import CopdacQ
 
     agent = CopdacQ(make_basis(cfg), params.learners, env.action_space.low,
                     env.action_space.high, gamma=cfg["gamma"], alpha_theta=cfg["alpha_theta"],

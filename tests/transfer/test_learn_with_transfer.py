@@ -6,7 +6,7 @@ import pytest
 from armrl.envs import make_env
 from armrl.errors import ParameterError
 from armrl.models import ModelParams, NewModel, add_models, create_library, fit_model
-from armrl.rl.dpg import make_basis
+from armrl.rl.basis import make_basis
 from armrl.rl.learn import learn
 from armrl.rl.params import LearnParams
 from armrl.rl.policies import LinearPolicy

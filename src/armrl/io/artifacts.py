@@ -23,6 +23,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from armrl import __version__
 from armrl.errors import ArtifactError
 from armrl.io.atomic import atomic_write_bytes, atomic_write_text
@@ -71,7 +73,7 @@ def save_artifact(path: str | os.PathLike, data: Any, kind: str, params: dict | 
         the sidecar under ``"provenance"``.
     """
     buffer = io.BytesIO()
-    joblib.dump({"kind": kind, "data": data}, buffer, compress=3)
+    joblib.dump({"kind": kind, "data": canonical_dtypes(data)}, buffer, compress=3)
     payload = buffer.getvalue()
     sha = hashlib.sha256(payload).hexdigest()
     atomic_write_bytes(path, payload)
@@ -86,6 +88,26 @@ def save_artifact(path: str | os.PathLike, data: Any, kind: str, params: dict | 
         sidecar[PROVENANCE_KEY] = provenance
     atomic_write_text(sidecar_path(path), json.dumps(sidecar, indent=2, sort_keys=True) + "\n")
     return sha
+
+
+def canonical_dtypes(value: Any, seen: dict[int, Any] | None = None) -> Any:
+    """``value`` with every array of a number (or object) dtype viewed as numpy's own
+    instance of that dtype.  A pickle memoises dtypes by identity, and an equal dtype
+    object of another origin (arrays numba's warm cache returned, or unpickled ones)
+    pickled into other bytes: the same data and seed then gave another artifact.  Arrays
+    already on numpy's instance are kept as they are (and shared ones stay shared)."""
+    seen = {} if seen is None else seen
+    if isinstance(value, np.ndarray):
+        numeric = value.dtype.kind in "?biufcO" and value.dtype.names is None
+        own = np.dtype(value.dtype.str) if numeric else value.dtype  # (numpy's singleton)
+        if own is value.dtype:
+            return value
+        return seen.setdefault(id(value), value.view(own))
+    if isinstance(value, dict):
+        return {k: canonical_dtypes(v, seen) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return type(value)(canonical_dtypes(v, seen) for v in value)
+    return value
 
 
 def load_artifact(path: str | os.PathLike, kind: str | tuple[str, ...] | None = None,

@@ -21,8 +21,7 @@ from armrl.envs.core import ArmrlEnv
 from armrl.irl.logistic import fit_logistic
 from armrl.irl.params import IRLParams
 from armrl.irl.scores import GaussianTreeScore, ProbabilityScore, action_index
-from armrl.rl.basis import TabularBasis
-from armrl.rl.dpg import make_basis
+from armrl.rl.basis import TabularBasis, make_basis
 from armrl.rl.params import DPGParams
 from armrl.rl.reward import LinearReward, TreeReward
 from armrl.trees import TreeParams, fit_tree

@@ -22,8 +22,10 @@ of boxing per call.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numba
 import numpy as np
@@ -104,7 +106,7 @@ class TabularBasis:
     @property
     def n_features(self) -> int:
         """Length of phi(s): the number of grid cells."""
-        return int(np.prod(self.bins))
+        return math.prod(self.bins)  # Python ints: exact however large the grid
 
     def index(self, s: np.ndarray) -> np.ndarray:
         """``(n,)`` int cell index of each state row of ``s`` ``(n, d_s)``."""
@@ -284,7 +286,7 @@ class TileBasis:
     @property
     def n_features(self) -> int:
         """T * prod(bins + 1) tiles."""
-        return self.tilings * int(np.prod(np.asarray(self.bins) + 1))
+        return self.tilings * math.prod(b + 1 for b in self.bins)
 
     @property
     def n_active(self) -> int:
@@ -399,6 +401,28 @@ def grid_tables(basis: Basis) -> tuple | None:
 
 # every basis kind, by the name saved with it (DPGParams.basis chooses one)
 BASES: dict[str, type] = {"tabular": TabularBasis, "tiles": TileBasis}
+BOX = ("low", "high", "bins")
+"""The fields every basis is built from (the domain's box and its bins per dimension)."""
+
+
+def settings_of(kind: str) -> dict[str, Any]:
+    """A basis kind's own settings beyond :data:`BOX`, with their defaults: the fields its
+    class declares (``tiles``: ``tilings``, 8; ``tabular``: none).  Declared once, there;
+    :meth:`armrl.rl.params.DPGParams.resolve`, :func:`make_basis`, FQI's pi_linear basis
+    and the model world's FQI read them from here."""
+    return {f.name: f.default for f in dataclasses.fields(BASES[kind]) if f.name not in BOX}
+
+
+SETTINGS = tuple(sorted({name for kind in BASES for name in settings_of(kind)}))
+"""Every basis kind's settings: each is a field of ``DPGParams`` and ``FQIParams`` (its
+option; a test checks it)."""
+
+
+def make_basis(cfg: dict[str, Any]) -> Basis:
+    """The basis of resolved settings (:meth:`armrl.rl.params.DPGParams.resolve`): its kind,
+    ``basis_low`` / ``basis_high``, ``bins`` and the kind's own settings."""
+    return BASES[cfg["basis"]](cfg["basis_low"], cfg["basis_high"], cfg["bins"],
+                               **{name: cfg[name] for name in settings_of(cfg["basis"])})
 
 
 def basis_from_data(data: dict) -> Basis:

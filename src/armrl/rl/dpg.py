@@ -37,19 +37,11 @@ from typing import Any
 import numba
 import numpy as np
 
-from armrl.rl.basis import BASES, Basis, TabularBasis, linear_values
+from armrl.rl.basis import Basis, TabularBasis, linear_values
 
 TRACE_FLOOR = 1e-4
 """An eligibility trace below this is cut to zero (a visit adds the feature's weight, 1 on
 the one-hot grid and tiles; at gamma lambda = 0.7 a trace falls below it 26 steps on)."""
-
-def make_basis(cfg: dict[str, Any]) -> Basis:
-    """The basis of resolved settings (:meth:`DPGParams.resolve`)."""
-    box = (cfg["basis_low"], cfg["basis_high"], cfg["bins"])
-    if cfg["basis"] == "tiles":
-        return BASES["tiles"](*box, cfg["tilings"])
-    return BASES[cfg["basis"]](*box)
-
 
 class CopdacQ:
     """The weights of ``n_learners`` COPDAC-Q learners on one basis.

@@ -28,7 +28,7 @@ import numpy as np
 
 from armrl.envs.core import ArmrlEnv
 from armrl.io.transitions import Transitions
-from armrl.rl.basis import Basis, cell_means
+from armrl.rl.basis import Basis, cell_means, settings_of
 from armrl.rl.params import FQIParams
 from armrl.rl.policies import LinearPolicy, TreePolicy, greedy_action, linearize_policy
 from armrl.trees import (
@@ -118,7 +118,7 @@ def basis_settings(basis: Basis) -> dict[str, Any]:
     """What a run summary records of pi_linear's basis: its kind, bins (and tilings)."""
     data = basis.to_data()
     return {"basis": data["kind"], "bins": data["bins"],
-            **({"tilings": data["tilings"]} if "tilings" in data else {})}
+            **{name: data[name] for name in settings_of(data["kind"])}}
 
 
 def changed_share(new: np.ndarray, old: np.ndarray, bounds: np.ndarray) -> float:

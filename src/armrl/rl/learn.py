@@ -34,8 +34,8 @@ import numpy as np
 from armrl.envs.core import ArmrlEnv
 from armrl.errors import ArmrlWarning, ParameterError
 from armrl.rl import fused
-from armrl.rl.basis import Basis
-from armrl.rl.dpg import CopdacQ, make_basis
+from armrl.rl.basis import Basis, make_basis
+from armrl.rl.dpg import CopdacQ
 from armrl.rl.hooks import Hook, LearnStep
 from armrl.rl.params import DPGParams, LearnParams
 from armrl.rl.policies import LinearPolicy

@@ -18,9 +18,10 @@ if TYPE_CHECKING:
 BASIS_KINDS = ("tabular", "tiles")
 """The learner bases, the keys of :data:`armrl.rl.basis.BASES` (a test checks they agree)."""
 
-BASIS_DEFAULTS = {"basis": "tabular", "tilings": 8, "trace_decay": 0.0}
+BASIS_DEFAULTS = {"basis": "tabular", "trace_decay": 0.0}
 """What a domain gets when its ``dpg_defaults`` names none: the thesis's one-hot grid and
-TD(0) critic.
+TD(0) critic.  The chosen basis kind's own settings default to what its class declares
+(:func:`armrl.rl.basis.settings_of`: 8 tilings of tiles).
 
 A domain's ``dpg_defaults`` may name its default ``basis`` and, under ``"bases"``,
 settings per basis kind that override the rest when that kind is used (e.g. wider tiles
@@ -70,12 +71,16 @@ class DPGParams:
 
     def resolve(self, env: ArmrlEnv) -> dict[str, Any]:
         """Every setting, with the domain's defaults filled in."""
+        from armrl.rl.basis import BASES, SETTINGS, make_basis, settings_of
+
         defaults = dict(env.dpg_defaults())
         per_basis = defaults.pop("bases", {})
         basis = self.basis or defaults.get("basis", BASIS_DEFAULTS["basis"])
-        out = {**BASIS_DEFAULTS, **defaults, **per_basis.get(basis, {}), "basis": basis,
-               "gamma": defaults.get("gamma", env.gamma)}  # a domain may name its learner's
-        for key in ("gamma", "alpha_theta", "alpha_w", "alpha_v", "sigma", "bins", "tilings",
+        own = settings_of(basis)
+        out = {"basis": basis, **own, **BASIS_DEFAULTS, **defaults, **per_basis.get(basis, {})}
+        out.update(basis=basis, gamma=defaults.get("gamma", env.gamma))  # (a domain may name
+        # its learner's gamma)
+        for key in ("gamma", "alpha_theta", "alpha_w", "alpha_v", "sigma", "bins", *SETTINGS,
                     "trace_decay"):
             if getattr(self, key) is not None:
                 out[key] = getattr(self, key)
@@ -84,15 +89,16 @@ class DPGParams:
                                  f"{env.state_names}, got {list(out['bins'])}")
         out["bins"] = tuple(int(b) for b in out["bins"])
         out["clamp_theta"] = self.clamp_theta
-        if out["basis"] == "tiles":
-            out["tilings"] = int(out["tilings"])
-        elif self.tilings is not None:  # asked for, it would be silently dropped
-            raise ParameterError(f"tilings: only the tiles basis has tilings (basis "
-                                 f"{out['basis']!r}); leave tilings out or use basis tiles")
-        else:
-            out.pop("tilings")
-        from armrl.rl.dpg import make_basis
-
+        for key in SETTINGS:
+            if key in own:
+                out[key] = type(own[key])(out[key])
+            elif getattr(self, key) is not None:  # asked for, it would be silently dropped
+                kinds = [kind for kind in BASES if key in settings_of(kind)]
+                raise ParameterError(f"{key}: only the {' and '.join(kinds)} basis has {key} "
+                                     f"(basis {basis!r}); leave {key} out or use basis "
+                                     f"{kinds[0]}")
+            else:
+                out.pop(key, None)
         make_basis(out)  # a bad basis fails here, before any learning
         return out
 
@@ -263,7 +269,7 @@ class FQIParams:
 
     def linear_basis(self, env: ArmrlEnv) -> Basis:
         """pi_linear's basis: the domain's learner basis with this run's overrides."""
-        from armrl.rl.dpg import make_basis
+        from armrl.rl.basis import SETTINGS, make_basis
 
-        return make_basis(DPGParams(basis=self.basis, tilings=self.tilings,
-                                    bins=self.bins).resolve(env))
+        overrides = {key: getattr(self, key) for key in SETTINGS}
+        return make_basis(DPGParams(basis=self.basis, bins=self.bins, **overrides).resolve(env))

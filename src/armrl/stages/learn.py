@@ -96,10 +96,9 @@ def check_learn_memory(env: ArmrlEnv, params: LearnParams) -> None:
     per learner, the curves (cycles x 8 values) and about a dozen weight vectors (actor,
     critic, kept snapshots) over the basis (its features, counted as
     :mod:`armrl.rl.basis` does, per action)."""
-    cfg = params.resolve(env)
-    bins = np.asarray(cfg["bins"], dtype=float)
-    features = (cfg["tilings"] * float(np.prod(bins + 1)) if cfg["basis"] == "tiles"
-                else float(np.prod(bins)))
+    from armrl.rl.basis import make_basis
+
+    features = float(make_basis(params.resolve(env)).n_features)
     estimate = 8.0 * params.learners * (8 * params.cycles
                                         + 12 * features * len(env.action_names))
     check_memory(estimate, f"--learners {params.learners} x --cycles {params.cycles} with "

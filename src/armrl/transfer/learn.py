@@ -18,6 +18,7 @@ from armrl.errors import ParameterError
 from armrl.io.transitions import Transitions
 from armrl.models import Library
 from armrl.rl import learn as plain
+from armrl.rl.basis import SETTINGS
 from armrl.rl.hooks import Hook
 from armrl.rl.learn import RewardFn
 from armrl.rl.params import FQIParams, LearnParams
@@ -79,7 +80,8 @@ def _augmentation(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
     """The model-augmented learner's hook for ``params``' settings."""
     cfg = params.resolve(env)  # the learners' gamma and basis, for the world's FQI
     fqi = FQIParams(n_init=params.fqi_n_init, n_fqi=params.fqi_n_fqi, gamma=cfg["gamma"],
-                    basis=cfg["basis"], tilings=cfg.get("tilings"), bins=cfg["bins"])
+                    basis=cfg["basis"], bins=cfg["bins"],
+                    **{name: cfg.get(name) for name in SETTINGS})
     own = _labeller(env, reward) if params.world_reward == "own" else None
     return Augmentation(env, library, biasing, fqi, schedule_steps(params.schedule), rng,
                         bias_critic=params.bias_critic, own_reward=own,
