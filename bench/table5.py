@@ -47,6 +47,7 @@ from sklearn.ensemble import ExtraTreesRegressor
 from armrl.envs import make_env
 from armrl.io.transitions import concat_transitions
 from armrl.pipeline.workers import stop_workers_on_signals
+from armrl.rl.basis import make_basis
 from armrl.rl.fqi import fitted_q_iteration
 from armrl.rl.learn import learn
 from armrl.rl.params import FQIParams, LearnParams
@@ -198,8 +199,8 @@ def one_set(name: str, k: int, expert, reward, episodes: int, seed: int,
 
 def thesis_linear(env, samples, pi_tree) -> LinearPolicy:
     """pi_tree linearised (Alg. 6.5) onto the thesis's one-hot grid: its pi_tabular."""
-    basis = FQIParams(basis="tabular").linear_basis(env)
     states = np.concatenate([samples.s, samples.s2])
+    basis = make_basis(FQIParams(basis="tabular").linear_settings(env, states, "samples"))
     return LinearPolicy(basis, linearize_policy(basis, states, pi_tree.act(states)))
 
 

@@ -237,9 +237,20 @@ _PACKED = re.compile(r";\s+([a-z_]\w*(?:,\s*[a-z_]\w*)*)\s+:\s+")
 _ENTRY = re.compile(r"^([A-Za-z_]\w*(?:\s*,\s*[A-Za-z_]\w*)*)\s+:\s+(.*)$")
 
 
+IF_SET = {"recorded": "if set"}
+"""Field metadata (``field(default=None, metadata=IF_SET)``) of a parameter added after
+runs were recorded: at its default it is left out of :func:`params_dict`, so that it
+changes no stage key, record, lock or artifact sidecar of a run that does not use it."""
+
+
 def params_dict(params: Any) -> dict[str, Any]:
-    """A params dataclass as a plain dict (for hashing and stage records)."""
-    return dataclasses.asdict(params)
+    """A params dataclass as a plain dict (for hashing and stage records), without the
+    :data:`IF_SET` fields left at their default."""
+    out = dataclasses.asdict(params)
+    for f in dataclasses.fields(params):
+        if f.metadata.get("recorded") == "if set" and out[f.name] == f.default:
+            del out[f.name]
+    return out
 
 
 def coerce(where: str, hint: Any, value: Any) -> Any:

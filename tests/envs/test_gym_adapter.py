@@ -1,6 +1,8 @@
 """The gym:<id> adapter: the contract, true rewards recomputed, typed parameters, starts,
 declared success and infinite bounds (issue 14, item 2)."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -189,7 +191,12 @@ def test_success_is_declared_per_task_and_none_where_there_is_none():
         make_env("gym:Pendulum-v1", success="upright")
 
 
-def test_infinite_bounds_are_never_probed_and_the_basis_needs_a_box():
+def test_infinite_bounds_are_never_probed_and_the_basis_box_comes_from_data():
+    """checked_act never calls a policy at infinite states; the learner's box, where the
+    bounds are infinite, is the 1-99% quantiles of a fixed-seed random-action probe (the
+    same every time), or the options' (issue 24, item 2)."""
+    from armrl.rl.params import BOX_QUANTILES, DPGParams, _probe_states
+
     env = make_env(f"gym:{UNBOUNDED}")
     seen = []
 
@@ -200,8 +207,37 @@ def test_infinite_bounds_are_never_probed_and_the_basis_needs_a_box():
 
     checked_act(env, Probe())
     assert np.isfinite(seen[0]).all()
-    with pytest.raises(ParameterError, match="observation bounds are infinite"):
-        env.dpg_defaults()
+    assert not np.isfinite(env.dpg_defaults()["basis_low"]).any()
+    cfg = DPGParams().resolve(env)
+    assert cfg == DPGParams().resolve(make_env(f"gym:{UNBOUNDED}"))
+    states = _probe_states(env)
+    low, high = np.asarray(cfg["basis_low"]), np.asarray(cfg["basis_high"])
+    np.testing.assert_allclose(low, np.quantile(states, BOX_QUANTILES[0], axis=0))
+    inside = np.mean(np.all((states >= low) & (states <= high), axis=1))
+    assert 0.9 < inside < 1.0 and cfg["box_from"].endswith("quantiles of a probe")
+    given = DPGParams(box_low=(-1.0, -2.0), box_high=(1.0, 2.0)).resolve(env)
+    assert (given["basis_low"], given["basis_high"], given["box_from"]) == (
+        (-1.0, -2.0), (1.0, 2.0), "option")
+
+
+@pytest.mark.parametrize(("low", "high", "message"), [
+    ((-1.0,), (1.0,), "need 2 values each"),
+    ((1.0, 0.0), (-1.0, 1.0), "each low < high"),
+    ((-1.0, -1.0), None, "give both or neither"),
+])
+def test_a_bad_box_option_is_refused_naming_it(low, high, message):
+    from armrl.rl.params import DPGParams
+
+    with pytest.raises(ParameterError, match=message):
+        DPGParams(box_low=low, box_high=high).resolve(make_env(f"gym:{UNBOUNDED}"))
+
+
+def test_a_box_from_samples_refuses_a_constant_dimension_naming_the_file_and_state():
+    from armrl.rl.params import DPGParams
+
+    states = np.column_stack([np.linspace(-1, 1, 50), np.full(50, 0.5)])
+    with pytest.raises(ParameterError, match=r"s.parquet: state o1 is constant .*--box-low"):
+        DPGParams().resolve(make_env(f"gym:{UNBOUNDED}"), states, "s.parquet")
 
 
 def _invoke(*args):
@@ -235,5 +271,52 @@ def test_the_command_line_recomputes_a_known_ids_reward_and_refuses_an_unknown_o
     assert lines[0].startswith("armrl: error: reward 'true': gym:ArmrlTestUnbounded-v0: armrl "
                                "cannot recompute")
     assert not (tmp_path / "bad").exists()
-    out = _invoke("sample", "--env", f"gym:{UNBOUNDED}", "--n", "30", "-o", tmp_path / "x.pq")
+    out = _invoke("sample", "--env", f"gym:{UNBOUNDED}", "--start", "sampling", "--n", "30",
+                  "-o", tmp_path / "x.pq")
     assert out.exit_code == 2 and "start 'sampling': armrl cannot set" in out.stderr
+
+
+def test_learn_and_fqi_run_where_the_bounds_are_infinite_and_record_their_box(tmp_path):
+    """Before, both were refused ('observation bounds are infinite'), fqi after its fits:
+    now learn's box comes from the probe, fqi's from the samples' quantiles, recorded in
+    the outputs and the policies' sidecars; an option overrides it."""
+    from armrl.io.tables import read_table
+
+    env = ["--env", f"gym:{UNBOUNDED}"]
+    result = _invoke("learn", *env, "--learners", 2, "--cycles", 2, "--eval-episodes", 1,
+                     "--final-episodes", 1, "-o", tmp_path / "learn")
+    assert result.exit_code == 0, result.output
+    _, meta = read_table(tmp_path / "learn/curve.parquet")
+    sidecar = json.loads((tmp_path / "learn/policy_best.joblib.json").read_text())
+    assert meta["settings"]["box_from"].endswith("quantiles of a probe")
+    assert sidecar["params"]["basis_low"] == meta["settings"]["basis_low"]
+    assert np.isfinite(sidecar["params"]["basis_high"]).all()
+
+    samples = tmp_path / "s.parquet"
+    assert _invoke("sample", *env, "--n", 300, "--start", "eval", "-o", samples).exit_code == 0
+    result = _invoke("fqi", "--samples", samples, "--reward", "own", "--n-init", 1,
+                     "--n-fqi", 1, "-o", tmp_path / "fqi")
+    assert result.exit_code == 0, result.output
+    summary = json.loads((tmp_path / "fqi/summary.json").read_text())
+    assert summary["box_from"] == "0.01-0.99 quantiles of the samples"
+    assert json.loads((tmp_path / "fqi/pi_linear.joblib.json").read_text())["params"][
+        "basis_low"] == summary["basis_low"]
+    result = _invoke("fqi", "--samples", samples, "--reward", "own", "--n-init", 1,
+                     "--n-fqi", 1, "--box-low", "-5,-5", "--box-high", "5,5",
+                     "-o", tmp_path / "fqi2")
+    assert result.exit_code == 0, result.output
+    summary = json.loads((tmp_path / "fqi2/summary.json").read_text())
+    assert (summary["basis_low"], summary["box_from"]) == ([-5.0, -5.0], "option")
+
+
+def test_sample_start_auto_takes_the_wrapped_reset_where_no_state_can_be_set(tmp_path):
+    """``sample`` on an id armrl cannot set (every MuJoCo task): the default start is the
+    wrapped reset, said in one warning line (before, 'sampling' was refused)."""
+    result = _invoke("sample", "--env", f"gym:{UNBOUNDED}", "--n", 50, "-o",
+                     tmp_path / "s.parquet")
+    assert result.exit_code == 0, result.output
+    assert result.stderr.strip().splitlines() == [
+        f"armrl: warning: gym:{UNBOUNDED}: random samples start from the evaluation starts "
+        "(start 'eval'): armrl cannot set this environment's state"]
+    assert make_env(f"gym:{UNBOUNDED}").random_start == "eval"
+    assert make_env("gym:Pendulum-v1").random_start == "sampling"

@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
 
 from armrl.errors import ParameterError
 from armrl.rl.basis import (
@@ -156,8 +157,9 @@ def test_a_ridge_penalty_that_is_not_positive_is_a_one_line_parameter_error():
 def test_bases_round_trip_through_their_data_and_compare_by_value():
     tab = TabularBasis((0.0, -1.0), (1.0, 1.0), (3, 4))
     tiles = TileBasis((0.0, -1.0), (1.0, 1.0), (3, 4), 4)
-    assert set(BASES) == {"tabular", "tiles"}
-    for basis in (tab, tiles):
+    linear = BASES["linear"]((0.0, -1.0), (1.0, 1.0))
+    assert set(BASES) == {"tabular", "tiles", "linear"}
+    for basis in (tab, tiles, linear):
         back = basis_from_data(basis.to_data())
         assert back == basis and type(back) is type(basis)
     assert tiles != TileBasis((0.0, -1.0), (1.0, 1.0), (3, 4), 8) and tab != tiles
@@ -233,3 +235,31 @@ def test_each_basis_kind_declares_its_settings_once_and_every_one_has_an_option(
         basis = make_basis(cfg)
         assert basis.kind == kind and set(settings_of(kind)) <= set(cfg)
         assert all(getattr(basis, name) == cfg[name] for name in settings_of(kind))
+
+
+@settings(max_examples=50, deadline=None)
+@given(hnp.arrays(np.float64, (7, 3), elements=st.floats(-10, 10)))
+def test_the_linear_basis_is_a_constant_and_the_clipped_normalised_state(s):
+    from armrl.rl.basis import LinearBasis, basis_from_data
+
+    basis = LinearBasis((-1.0, 0.0, 2.0), (1.0, 4.0, 3.0))
+    idx, weight = basis.active(s)
+    assert basis.n_features == basis.n_active == 4
+    assert (idx == np.arange(4)).all() and (weight[:, 0] == 1).all()
+    assert (np.abs(weight) <= 1).all()
+    inside = (s >= basis.low) & (s <= basis.high)
+    z = (s - np.array([0.0, 2.0, 2.5])) / np.array([1.0, 2.0, 0.5])
+    np.testing.assert_allclose(weight[:, 1:][inside], z[inside])
+    np.testing.assert_array_equal(basis.features(s), weight)
+    assert basis_from_data(basis.to_data()) == basis
+
+
+def test_a_linear_policy_linearised_onto_the_linear_basis_is_recovered():
+    from armrl.rl.basis import LinearBasis
+    from armrl.rl.policies import linearize_policy
+
+    basis = LinearBasis((0.0, -2.0), (1.0, 2.0))
+    states = basis.centers()
+    actions = 0.3 + 0.2 * basis.features(states)[:, 1:2] - 0.1 * basis.features(states)[:, 2:]
+    theta = linearize_policy(basis, states, actions)
+    np.testing.assert_allclose(theta[:, 0], [0.3, 0.2, -0.1], atol=1e-4)

@@ -105,3 +105,15 @@ def test_fqi_command_takes_the_split_and_rule_and_records_them(tmp_path):
     with pytest.raises(ParameterError, match="split"):
         fqi(tmp_path / "h", split="quaternary")
     assert not (tmp_path / "h").exists()
+
+
+def test_a_pi_linear_basis_too_large_to_fill_is_refused_before_the_fits(tmp_path):
+    """pi_linear on 8 x 100,001^2 tiles cannot be filled: one line naming the options,
+    before any Q-tree is fitted (the fits would be lost with it)."""
+    from tests.reliability.helpers import assert_refused
+
+    invoke("sample", "--env", "arm", "--n", 300, "-o", tmp_path / "random.parquet")
+    result = invoke("fqi", "--samples", tmp_path / "random.parquet", "--bins", "100000,100000",
+                    "--n-init", 1000, "-o", tmp_path / "fqi")
+    assert_refused(result, "pi_linear on", "--bins")
+    assert not (tmp_path / "fqi").exists()

@@ -133,6 +133,13 @@ class ArmrlEnv:
                 "bins": (12,) * len(self.state_names),
                 "basis_low": tuple(map(float, low)), "basis_high": tuple(map(float, high))}
 
+    @property
+    def random_start(self) -> str:
+        """Where random samples start unless told (``sample --start auto``): a word of
+        :data:`STARTS`, ``"sampling"`` (the base) or, for an environment whose state armrl
+        cannot set, ``"eval"``."""
+        return "sampling"
+
     def step_kernel(self) -> StepKernel | None:
         """The compiled one-row step of :meth:`dynamics` and :meth:`outcome`
         (:data:`STEP_SIGNATURE`), with which the learners run whole episodes in one

@@ -148,13 +148,17 @@ class GymnasiumEnv(ArmrlEnv):
         return self.task.outcome(s, self.control(a), s2, self._make_kwargs)
 
     def dpg_defaults(self) -> dict[str, Any]:
-        """The generic defaults over the observation bounds; a ParameterError if they are
-        infinite (the basis would be NaN: no probing at infinite bounds)."""
-        low, high = self.observation_space.low, self.observation_space.high
-        if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
-            raise ParameterError(f"{self.name}: its observation bounds are infinite, so the "
-                                 "learner has no box for its basis")
-        return super().dpg_defaults()
+        """The generic defaults over the observation bounds, infinite ones kept: the
+        learner's box then comes from data (:func:`armrl.rl.params.data_box`)."""
+        box = self.observation_space
+        return {**super().dpg_defaults(), "basis_low": tuple(map(float, box.low)),
+                "basis_high": tuple(map(float, box.high))}
+
+    @property
+    def random_start(self) -> str:
+        """``"sampling"`` for a known id; ``"eval"`` (the wrapped reset) for any other,
+        whose state armrl cannot set."""
+        return "sampling" if self.task is not None else "eval"
 
     def start_box(self, start: str) -> Box:
         """``"eval"``: a box holding the wrapped reset's starts; ``"sampling"``: the

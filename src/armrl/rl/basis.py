@@ -392,6 +392,68 @@ def _tile_value(s, i, low, scale, shift, top, strides, first_tile, table, base, 
         out[k] = total
 
 
+@dataclass(frozen=True)
+class LinearBasis:
+    """Features linear in the normalised state: phi(s) = [1, z(s)], ``z`` each state
+    dimension mapped from the box ``[low, high]`` to ``[-1, 1]`` and clipped there (NaN
+    to 0).  Every feature is active; ``d_s + 1`` of them, so memory and time per step grow
+    linearly in the dimension, where the grids grow as ``bins ** d_s`` (Mania et al. 2018
+    found linear policies on normalised observations enough for the MuJoCo locomotion
+    tasks).  A state basis beyond the thesis (docs/learner.md).
+
+    With weights in ``[-1, 1]``, theta clamped to the action bounds divided by
+    ``n_active`` keeps mu(s) inside the bounds, as on the grids.
+    """
+
+    low: tuple[float, ...]
+    high: tuple[float, ...]
+
+    kind = "linear"
+
+    def __post_init__(self) -> None:
+        low, high, _ = _checked_box(self.low, self.high, (1,) * len(tuple(self.low)))
+        object.__setattr__(self, "low", low)
+        object.__setattr__(self, "high", high)
+        object.__setattr__(self, "_mid", (np.asarray(high) + np.asarray(low)) / 2)
+        object.__setattr__(self, "_half", (np.asarray(high) - np.asarray(low)) / 2)
+
+    @property
+    def n_features(self) -> int:
+        """``d_s + 1``: a constant and one per state dimension."""
+        return len(self.low) + 1
+
+    @property
+    def n_active(self) -> int:
+        """Every feature."""
+        return len(self.low) + 1
+
+    def active(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Indices ``0..d_s`` of every row, weights ``[1, z(s)]``."""
+        z = (np.asarray(s, dtype=np.float64) - self._mid) / self._half
+        z = np.nan_to_num(np.clip(z, -1.0, 1.0), nan=0.0)
+        weight = np.column_stack([np.ones(len(z)), z])
+        return np.tile(np.arange(self.n_features), (len(z), 1)), weight
+
+    def features(self, s: np.ndarray) -> np.ndarray:
+        """``(n, d_s + 1)`` dense phi(s) (the weights: every feature is active)."""
+        return self.active(s)[1]
+
+    def centers(self) -> np.ndarray:
+        """``(32 (d_s + 1), d_s)`` states spread over the box (a fixed-seed uniform draw):
+        where a policy is least-squares fitted onto the basis (Alg. 6.5)."""
+        rng = np.random.default_rng(0)
+        return rng.uniform(self.low, self.high, (32 * self.n_features, len(self.low)))
+
+    def to_data(self) -> dict:
+        """Plain data for an artifact."""
+        return {"kind": self.kind, "low": list(self.low), "high": list(self.high)}
+
+    @classmethod
+    def from_data(cls, data: dict) -> LinearBasis:
+        """Inverse of :meth:`to_data`."""
+        return cls(tuple(data["low"]), tuple(data["high"]))
+
+
 def grid_tables(basis: Basis) -> tuple | None:
     """The tables the compiled tile kernels take (:func:`_tile_index`) for a grid basis:
     tiles, or the one-hot grid as one tiling without offset (the same cells as
@@ -400,7 +462,7 @@ def grid_tables(basis: Basis) -> tuple | None:
 
 
 # every basis kind, by the name saved with it (DPGParams.basis chooses one)
-BASES: dict[str, type] = {"tabular": TabularBasis, "tiles": TileBasis}
+BASES: dict[str, type] = {"tabular": TabularBasis, "tiles": TileBasis, "linear": LinearBasis}
 BOX = ("low", "high", "bins")
 """The fields every basis is built from (the domain's box and its bins per dimension)."""
 
@@ -421,8 +483,11 @@ option; a test checks it)."""
 def make_basis(cfg: dict[str, Any]) -> Basis:
     """The basis of resolved settings (:meth:`armrl.rl.params.DPGParams.resolve`): its kind,
     ``basis_low`` / ``basis_high``, ``bins`` and the kind's own settings."""
-    return BASES[cfg["basis"]](cfg["basis_low"], cfg["basis_high"], cfg["bins"],
-                               **{name: cfg[name] for name in settings_of(cfg["basis"])})
+    cls = BASES[cfg["basis"]]
+    box = {"low": cfg["basis_low"], "high": cfg["basis_high"], "bins": cfg["bins"]}
+    fields = {f.name for f in dataclasses.fields(cls)}  # (the linear basis has no bins)
+    return cls(**{k: v for k, v in box.items() if k in fields},
+               **{name: cfg[name] for name in settings_of(cfg["basis"])})
 
 
 def basis_from_data(data: dict) -> Basis:

@@ -28,7 +28,8 @@ import numpy as np
 
 from armrl.envs.core import ArmrlEnv
 from armrl.io.transitions import Transitions
-from armrl.rl.basis import Basis, cell_means, settings_of
+from armrl.params import check_memory
+from armrl.rl.basis import Basis, cell_means, make_basis, settings_of
 from armrl.rl.params import FQIParams
 from armrl.rl.policies import LinearPolicy, TreePolicy, greedy_action, linearize_policy
 from armrl.trees import (
@@ -66,11 +67,19 @@ class FQIResult:
 
 def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
                        rng: np.random.Generator, reward: np.ndarray | None = None,
-                       progress=None) -> FQIResult:
-    """Continuous FQI (Alg. 5.3 then 5.4) on ``samples``; rewards ``reward`` if given
-    (a relabelling), else the samples' own (which must then be known)."""
+                       progress=None, where: str = "the samples") -> FQIResult:
+    """Continuous FQI (Alg. 5.3 then 5.4) on ``samples`` (named ``where`` in messages);
+    rewards ``reward`` if given (a relabelling), else the samples' own (which must then
+    be known)."""
     r = samples.r if reward is None else np.asarray(reward, dtype=float)
     s, a, s2 = samples.s, samples.a, samples.s2
+    states = np.concatenate([s, s2])  # Alg. 6.5: pre- and post-transition states
+    cfg = params.linear_settings(env, states, where)  # before the fits: a bad box costs none
+    basis = make_basis(cfg)
+    # ... nor a basis pi_linear cannot fill (Alg. 6.5's weights and their solve, per action)
+    check_memory(8.0 * 4 * basis.n_features * len(env.action_names),
+                 f"pi_linear on {basis.n_features:,} basis features (--basis, --bins, "
+                 "--tilings)")
     gamma = env.gamma if params.gamma is None else params.gamma
     not_end = ~samples.terminated  # truncation is not termination: it bootstraps
     bounds = np.column_stack([env.action_space.low, env.action_space.high])
@@ -102,15 +111,15 @@ def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
         if k > 0 and changed <= params.tol_changed and \
                 log["bellman_residual"][-1] <= params.tol_residual:
             break
-    basis = params.linear_basis(env)
     seed = int(rng.integers(2**31))
     leaf_action = leaf_actions(model, sa, a) if isinstance(model, Tree) else None
     pi_tree = TreePolicy(model, bounds, params.rule, seed, leaf_action)
-    states = np.concatenate([s, s2])  # Alg. 6.5: pre- and post-transition states
     theta = linearize_policy(basis, states, greedy_action(
         model, states, bounds, params.rule, np.random.default_rng(seed), leaf_action))
+    box = {k: cfg[k] for k in ("basis_low", "basis_high", "box_from") if "box_from" in cfg}
     return FQIResult(model, pi_tree, LinearPolicy(basis, theta), log,
-                     {"gamma": gamma, **basis_settings(basis), "iterations": len(log["phase"])},
+                     {"gamma": gamma, **basis_settings(basis), **box,
+                      "iterations": len(log["phase"])},
                      time_s=time.perf_counter() - start)
 
 

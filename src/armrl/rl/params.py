@@ -4,18 +4,19 @@ these dataclasses without importing the learner (docs/design.md §14, "Start-up"
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, ClassVar
 
 from armrl.envs.spaces import STARTS
 from armrl.errors import ParameterError
-from armrl.params import Choice, Interval, Items, Pattern
+from armrl.params import IF_SET, Choice, Interval, Items, Pattern
 
 if TYPE_CHECKING:
-    from armrl.envs.core import ArmrlEnv
-    from armrl.rl.basis import Basis
+    import numpy as np
 
-BASIS_KINDS = ("tabular", "tiles")
+    from armrl.envs.core import ArmrlEnv
+
+BASIS_KINDS = ("tabular", "tiles", "linear")
 """The learner bases, the keys of :data:`armrl.rl.basis.BASES` (a test checks they agree)."""
 
 BASIS_DEFAULTS = {"basis": "tabular", "trace_decay": 0.0}
@@ -44,12 +45,15 @@ class DPGParams:
         the tile width is one bin.
     clamp_theta : keep theta inside the action bounds (divided by the number of active
         features, so that mu(s) stays inside them).
-    basis : the state basis: ``tabular`` (the thesis's one-hot grid) or ``tiles`` (tile
-        coding, beyond the thesis; step sizes are divided by the number of tilings)
-        (default: the domain's).
+    basis : the state basis: ``tabular`` (the thesis's one-hot grid), ``tiles`` (tile
+        coding, beyond the thesis; step sizes are divided by the number of tilings) or
+        ``linear`` (features linear in the normalised state, for many state dimensions;
+        step sizes divided by d_s + 1) (default: the domain's).
     tilings : the number of offset tilings of the tiles basis (default: the domain's).
     trace_decay : lambda of the critic's eligibility traces (TD(lambda) for w and v,
         beyond the thesis's TD(0); docs/learner.md) (default: the domain's; 0: none).
+    box_low, box_high : the basis's box, one value per state dimension (default: the
+        domain's state bounds; where they are infinite, from data: :func:`data_box`).
     """
 
     gamma: float | None = None
@@ -62,15 +66,22 @@ class DPGParams:
     basis: str | None = None
     tilings: int | None = None
     trace_decay: float | None = None
+    box_low: tuple[float, ...] | None = field(default=None, metadata=IF_SET)
+    box_high: tuple[float, ...] | None = field(default=None, metadata=IF_SET)
 
     constraints: ClassVar = {"gamma": Interval(0.0, 1.0), "alpha_theta": Interval(0.0),
                              "alpha_w": Interval(0.0), "alpha_v": Interval(0.0),
                              "sigma": Interval(0.0), "bins": Items(Interval(1), kind=int),
                              "basis": Choice(BASIS_KINDS),
-                             "tilings": Interval(1), "trace_decay": Interval(0.0, 1.0)}
+                             "tilings": Interval(1), "trace_decay": Interval(0.0, 1.0),
+                             "box_low": Items(kind=float), "box_high": Items(kind=float)}
 
-    def resolve(self, env: ArmrlEnv) -> dict[str, Any]:
-        """Every setting, with the domain's defaults filled in."""
+    def resolve(self, env: ArmrlEnv, states: np.ndarray | None = None,
+                where: str = "") -> dict[str, Any]:
+        """Every setting, with the domain's defaults filled in; the basis's box where the
+        domain's bounds are infinite from ``states`` (rows of states the run learns from,
+        named ``where`` in messages), or without them from a probe of the task
+        (:func:`data_box`)."""
         from armrl.rl.basis import BASES, SETTINGS, make_basis, settings_of
 
         defaults = dict(env.dpg_defaults())
@@ -99,8 +110,37 @@ class DPGParams:
                                      f"{kinds[0]}")
             else:
                 out.pop(key, None)
+        out.update(self._box(env, out, states, where))
         make_basis(out)  # a bad basis fails here, before any learning
         return out
+
+    def _box(self, env: ArmrlEnv, cfg: dict[str, Any], states: np.ndarray | None,
+             where: str) -> dict[str, Any]:
+        """``basis_low`` / ``basis_high``: the options, else the domain's, with infinite
+        entries from data (then also ``box_from``, which records where they came from)."""
+        import numpy as np
+
+        if (self.box_low is None) != (self.box_high is None):
+            raise ParameterError("box_low, box_high: give both or neither")
+        d = len(env.state_names)
+        if self.box_low is not None:
+            low, high = np.asarray(self.box_low, float), np.asarray(self.box_high, float)
+            if len(low) != d or len(high) != d or not np.all(low < high):
+                raise ParameterError(f"box_low, box_high: need {d} values each (one per state "
+                                     f"{', '.join(env.state_names)}), each low < high; got "
+                                     f"{list(low)} / {list(high)}")
+            return {"basis_low": tuple(low.tolist()), "basis_high": tuple(high.tolist()),
+                    "box_from": "option"}
+        low, high = np.array(cfg["basis_low"], float), np.array(cfg["basis_high"], float)
+        open_ = ~(np.isfinite(low) & np.isfinite(high))
+        if not open_.any():
+            return {}
+        origin = where or "a probe of random-action episodes"
+        q_low, q_high = data_box(env, states, origin)
+        low[open_], high[open_] = q_low[open_], q_high[open_]
+        return {"basis_low": tuple(low.tolist()), "basis_high": tuple(high.tolist()),
+                "box_from": f"{BOX_QUANTILES[0]:g}-{BOX_QUANTILES[1]:g} quantiles of "
+                            f"{'the samples' if where else 'a probe'}"}
 
 
 @dataclass(frozen=True)
@@ -231,11 +271,13 @@ class FQIParams:
         their greedy action (moved by more than 1% of the action range,
         :data:`armrl.rl.fqi.CHANGED`) ...
     tol_residual : ... and the RMS Bellman residual is at most this.
-    basis : the state basis of pi_linear, ``tabular`` or ``tiles`` (default: the domain's
-        learner basis, so that a learner reads pi_linear on its own basis).
+    basis : the state basis of pi_linear, ``tabular``, ``tiles`` or ``linear`` (default:
+        the domain's learner basis, so that a learner reads pi_linear on its own basis).
     tilings : the number of offset tilings of a tiles basis (default: the domain's).
     bins : bins per state dimension of pi_linear's basis (default: the domain's).
     n_jobs : workers fitting an ensemble's trees (same result for any value).
+    box_low, box_high : pi_linear's basis box, one value per state dimension (default:
+        the domain's state bounds; where they are infinite, the samples' quantiles).
     """
 
     gamma: float | None = None
@@ -252,6 +294,8 @@ class FQIParams:
     tilings: int | None = None
     bins: tuple[int, ...] | None = None
     n_jobs: int = 1
+    box_low: tuple[float, ...] | None = field(default=None, metadata=IF_SET)
+    box_high: tuple[float, ...] | None = field(default=None, metadata=IF_SET)
 
     @property
     def leaf_size(self) -> int:
@@ -265,11 +309,65 @@ class FQIParams:
         "max_depth": Interval(1), "min_leaf": Interval(1), "ensemble": Interval(1),
         "split": Choice(("binary", "ternary")), "rule": Choice(("data", "midpoint", "uniform")),
         "tol_changed": Interval(0.0, 1.0), "tol_residual": Interval(0.0), "n_jobs": Interval(1),
-        "basis": Choice(BASIS_KINDS), "tilings": Interval(1)}
+        "basis": Choice(BASIS_KINDS), "tilings": Interval(1),
+        "box_low": Items(kind=float), "box_high": Items(kind=float)}
 
-    def linear_basis(self, env: ArmrlEnv) -> Basis:
-        """pi_linear's basis: the domain's learner basis with this run's overrides."""
-        from armrl.rl.basis import SETTINGS, make_basis
+    def linear_settings(self, env: ArmrlEnv, states: np.ndarray, where: str) -> dict[str, Any]:
+        """pi_linear's basis settings: the domain's learner basis with this run's overrides
+        (where the domain's bounds are infinite, a box from ``states``, the samples)."""
+        from armrl.rl.basis import SETTINGS
 
-        overrides = {key: getattr(self, key) for key in SETTINGS}
-        return make_basis(DPGParams(basis=self.basis, bins=self.bins, **overrides).resolve(env))
+        overrides = {key: getattr(self, key) for key in (*SETTINGS, "box_low", "box_high")}
+        return DPGParams(basis=self.basis, bins=self.bins, **overrides).resolve(
+            env, states, where)
+
+
+BOX_QUANTILES = (0.01, 0.99)
+"""A box from data spans these quantiles of each state dimension (outliers of random
+dynamics, e.g. a joint velocity's spikes, would stretch a min / max box)."""
+PROBE_EPISODES = 20
+PROBE_SEED = 0
+"""The probe's fixed seed: the box is a function of the task alone, the same in every
+stage and run that learns on it."""
+
+
+def data_box(env: ArmrlEnv, states: np.ndarray | None, where: str
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """Per state dimension, the :data:`BOX_QUANTILES` of ``states``, or (None) of the
+    states of :data:`PROBE_EPISODES` random-action episodes from the task's evaluation
+    starts; a ParameterError naming ``where`` and the dimension where it is constant."""
+    import numpy as np
+
+    if states is None:
+        key = (env.name, tuple(sorted((k, repr(v)) for k, v in env.params.items())))
+        if key not in _PROBES:
+            _PROBES[key] = _probe_states(env)
+        states = _PROBES[key]
+    low, high = np.quantile(np.asarray(states, float), BOX_QUANTILES, axis=0)
+    flat_dims = np.flatnonzero(~(high > low))
+    if flat_dims.size:
+        j = int(flat_dims[0])
+        raise ParameterError(f"{where}: state {env.state_names[j]} is constant over the data "
+                             f"({low[j]:g}), so the basis's box cannot come from it; give "
+                             "--box-low and --box-high")
+    return low, high
+
+
+_PROBES: dict[tuple, np.ndarray] = {}  # task -> its probe's states (one probe per process)
+
+
+def _probe_states(env: ArmrlEnv) -> np.ndarray:
+    """The states of :data:`PROBE_EPISODES` uniform-random-action episodes from the task's
+    evaluation starts (seed :data:`PROBE_SEED`)."""
+    import numpy as np
+
+    from armrl.rl.rollout import run_episodes
+
+    rng = np.random.default_rng(PROBE_SEED)
+    act = env.action_space
+
+    def uniform(s: np.ndarray) -> np.ndarray:
+        return rng.uniform(act.low, act.high, (len(s), len(act.low)))
+
+    flat = run_episodes(env, uniform, PROBE_EPISODES, rng, start="eval").flat()
+    return np.concatenate([flat["s"], flat["s2"]])

@@ -27,9 +27,11 @@ def run(ctx: StageContext) -> dict:
     reward = ctx.inputs.get("reward")
     r = rewards_for(samples, env, reward, str(paths[0]))
     result = fitted_q_iteration(samples, env, ctx.params, ctx.rng(), reward=r,
-                                progress=ctx.progress)
+                                progress=ctx.progress, where=str(paths[0]))
     ctx.timings["fqi_s"] = result.time_s
-    meta = {**params_dict(ctx.params), "samples": [file_ref(p) for p in paths],
+    box = {k: v for k, v in result.settings.items() if k in ("basis_low", "basis_high",
+                                                              "box_from")}
+    meta = {**params_dict(ctx.params), **box, "samples": [file_ref(p) for p in paths],
             "reward": file_ref(reward) if isinstance(reward, Path) else reward or "true"}
     save_policy(ctx.outputs["pi_tree"], result.pi_tree, meta, of_env(env))
     save_policy(ctx.outputs["pi_linear"], result.pi_linear, meta, of_env(env))

@@ -125,8 +125,10 @@ def run(ctx: StageContext) -> dict:
     result = learn_with_transfer(env, ctx.params, ctx.rng(), reward=reward, bias=bias,
                                  library=library, expert=expert, progress=ctx.progress)
     ctx.timings.update(learn_timings(result))
+    box = {k: result.settings[k] for k in ("basis_low", "basis_high", "box_from")
+           if "box_from" in result.settings}  # a box from data: recorded with the policies
     return write_learn_outputs(env, result, ctx.outputs,
-                               {"seed": ctx.seed, **params_dict(ctx.params)})
+                               {"seed": ctx.seed, **params_dict(ctx.params), **box})
 
 
 def _render(summary: dict, ctx: StageContext) -> str:

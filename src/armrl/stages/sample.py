@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
 from armrl.envs.spaces import STARTS
+from armrl.errors import ArmrlWarning
 from armrl.io.provenance import of_env
 from armrl.io.transitions import Transitions, write_transitions
 from armrl.params import Choice, Interval, check_memory
@@ -27,9 +29,10 @@ class SampleParams:
     n : number of transitions; the last episode is cut there.
     episode_steps : episode length limit; default 10 for random samples
         (§5.3.2), the environment's own limit for policy rollouts.
-    start : where episodes start: ``"auto"`` (``"sampling"`` for random samples,
-        ``"eval"`` for policy rollouts) or one of the environments' starts
-        (``"eval"``, ``"sampling"``, ``"zero"``).
+    start : where episodes start: ``"auto"`` (random samples: ``"sampling"`` where the
+        environment can be set to a state, else ``"eval"``, said in a warning; policy
+        rollouts: ``"eval"``) or one of the environments' starts (``"eval"``,
+        ``"sampling"``, ``"zero"``).
     """
 
     n: int = 3000
@@ -47,7 +50,11 @@ def sample(env: ArmrlEnv, params: SampleParams, rng: np.random.Generator,
     from armrl.rl.rollout import rollout_policy, sample_random
 
     if policy_path is None:
-        start = "sampling" if params.start == "auto" else params.start
+        start = env.random_start if params.start == "auto" else params.start
+        if start != "sampling" and params.start == "auto":
+            warnings.warn(f"{env.name}: random samples start from the evaluation starts "
+                          f"(start {start!r}): armrl cannot set this environment's state",
+                          ArmrlWarning, stacklevel=2)
         return sample_random(env, params.n, rng, episode_steps=params.episode_steps,
                              start=start)
     start = "eval" if params.start == "auto" else params.start

@@ -79,9 +79,11 @@ def _augmentation(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
                   expert: Transitions | None) -> Augmentation:
     """The model-augmented learner's hook for ``params``' settings."""
     cfg = params.resolve(env)  # the learners' gamma and basis, for the world's FQI
+    box = ({"box_low": cfg["basis_low"], "box_high": cfg["basis_high"]}
+           if "box_from" in cfg else {})  # the world's pi_linear on the learners' own box
     fqi = FQIParams(n_init=params.fqi_n_init, n_fqi=params.fqi_n_fqi, gamma=cfg["gamma"],
                     basis=cfg["basis"], bins=cfg["bins"],
-                    **{name: cfg.get(name) for name in SETTINGS})
+                    **{name: cfg.get(name) for name in SETTINGS}, **box)
     own = _labeller(env, reward) if params.world_reward == "own" else None
     return Augmentation(env, library, biasing, fqi, schedule_steps(params.schedule), rng,
                         bias_critic=params.bias_critic, own_reward=own,
