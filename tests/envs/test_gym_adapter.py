@@ -265,11 +265,24 @@ def test_the_command_line_recomputes_a_known_ids_reward_and_refuses_an_unknown_o
     other = tmp_path / "other.parquet"
     assert _invoke("sample", "--env", f"gym:{UNBOUNDED}", "--start", "eval", "--n", "30",
                    "-o", other).exit_code == 0
-    out = _invoke("fqi", "--samples", other, "--reward", "true", "-o", tmp_path / "bad")
+    out = _invoke("fqi", "--samples", other, "--reward", "true", "--n-init", "1", "--n-fqi",
+                  "1", "-o", tmp_path / "recorded")  # the rewards its step returned
+    assert out.exit_code == 0, out.output
+    assert out.stderr.strip().splitlines() == [
+        f"armrl: warning: {other}: gym:{UNBOUNDED}'s true reward cannot be recomputed from "
+        "(s, a, s'): the rewards the environment returned while armrl sampled this file are "
+        "used"]
+    from armrl.io.transitions import read_transitions, write_transitions
+
+    relabelled = tmp_path / "relabelled.parquet"  # e.g. an import: no record of its rewards
+    tr = read_transitions(other)
+    tr.reward_source = ""
+    write_transitions(relabelled, tr)
+    out = _invoke("fqi", "--samples", relabelled, "--reward", "true", "-o", tmp_path / "bad")
     lines = out.stderr.strip().splitlines()
     assert out.exit_code == 2 and len(lines) == 1 and "Traceback" not in out.output
-    assert lines[0].startswith("armrl: error: reward 'true': gym:ArmrlTestUnbounded-v0: armrl "
-                               "cannot recompute")
+    assert lines[0].startswith(f"armrl: error: {relabelled}: reward 'true': "
+                               f"gym:{UNBOUNDED}'s reward cannot be recomputed")
     assert not (tmp_path / "bad").exists()
     out = _invoke("sample", "--env", f"gym:{UNBOUNDED}", "--start", "sampling", "--n", "30",
                   "-o", tmp_path / "x.pq")

@@ -114,3 +114,20 @@ def test_joined_extra_columns_keep_the_first_files_order_in_every_process(tmp_pa
                              env={**os.environ, "PYTHONHASHSEED": str(seed)},
                              check=True).stdout for seed in range(6)}
     assert orders == {"['subject', 'goal', 'resistance', 'trial', 't']\n"}
+
+
+def test_the_reward_source_round_trips_and_is_absent_unless_set(tmp_path):
+    from armrl.io.transitions import REWARD_SOURCE
+
+    write_transitions(tmp_path / "a.parquet", make())
+    assert read_transitions(tmp_path / "a.parquet").reward_source == ""
+    assert REWARD_SOURCE.encode() not in pq.read_schema(tmp_path / "a.parquet").metadata
+    tr = make()
+    tr.reward_source = "environment"
+    write_transitions(tmp_path / "b.parquet", tr)
+    assert read_transitions(tmp_path / "b.parquet").reward_source == "environment"
+    table = pq.read_table(tmp_path / "b.parquet")
+    meta = {**table.schema.metadata, REWARD_SOURCE.encode(): b"made up"}
+    pq.write_table(table.replace_schema_metadata(meta), tmp_path / "c.parquet")
+    with pytest.raises(InputDataError, match=r"c\.parquet: metadata 'armrl\.reward_source'"):
+        read_transitions(tmp_path / "c.parquet")

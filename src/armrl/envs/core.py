@@ -133,6 +133,11 @@ class ArmrlEnv:
                 "bins": (12,) * len(self.state_names),
                 "basis_low": tuple(map(float, low)), "basis_high": tuple(map(float, high))}
 
+    recomputes_reward = True
+    """:meth:`outcome` computes the task's reward from (s, a, s') (``--reward true`` on
+    stored transitions); False for a wrapped environment whose reward only its own step
+    knows (every MuJoCo task)."""
+
     @property
     def random_start(self) -> str:
         """Where random samples start unless told (``sample --start auto``): a word of

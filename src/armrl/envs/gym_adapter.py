@@ -112,6 +112,7 @@ class GymnasiumEnv(ArmrlEnv):
         if not (isinstance(obs, gymnasium.spaces.Box) and isinstance(act, gymnasium.spaces.Box)):
             raise ParameterError(f"gym:{env_id}: needs Box observation and action spaces")
         self.task = GYM_TASKS.get(env_id)
+        self.recomputes_reward = self.task is not None
         self.state_names = tuple(f"o{i}" for i in range(int(np.prod(obs.shape))))
         self.action_names = tuple(f"u{i}" for i in range(int(np.prod(act.shape))))
         self.observation_space = Box(obs.low.ravel(), obs.high.ravel())

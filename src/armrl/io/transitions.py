@@ -30,6 +30,10 @@ pa = Deferred("pyarrow")
 pq = Deferred("pyarrow.parquet")
 
 SCHEMA_VERSION = 1
+REWARD_SOURCE = "armrl.reward_source"
+"""Optional metadata: ``"environment"`` where ``r`` holds the rewards the environment
+returned while armrl sampled the file, for a task whose reward armrl cannot recompute
+from (s, a, s') (``--reward true`` then takes them; docs/design.md §3.1)."""
 _META_KEYS = ("armrl.schema_version", "armrl.domain", "armrl.params",
               "armrl.state_names", "armrl.action_names")
 _CORE = ("episode", "step", "r", "terminated", "truncated")
@@ -50,6 +54,9 @@ class Transitions:
     state_names, action_names : feature names (columns ``s_<name>``, ``a_<name>``).
     domain : registered environment name; params : its parameters.
     extra : further per-row columns, name -> (n,) array.
+    reward_source : ``"environment"`` where ``r`` is what the environment returned while
+        armrl sampled, for a task whose reward cannot be recomputed (:data:`REWARD_SOURCE`);
+        else empty.
     """
 
     episode: np.ndarray
@@ -65,6 +72,7 @@ class Transitions:
     domain: str = ""
     params: dict = field(default_factory=dict)
     extra: dict[str, np.ndarray] = field(default_factory=dict)
+    reward_source: str = ""
 
     def __post_init__(self) -> None:
         n = len(self.episode)
@@ -110,6 +118,8 @@ def write_transitions(path: str | os.PathLike, tr: Transitions) -> None:
         "armrl.state_names": json.dumps(list(tr.state_names)),
         "armrl.action_names": json.dumps(list(tr.action_names)),
     }
+    if tr.reward_source:  # (absent where the reward can be recomputed: the bytes as before)
+        meta[REWARD_SOURCE] = tr.reward_source
     table = pa.table(columns).replace_schema_metadata(meta)
     with atomic_path(path) as tmp:
         pq.write_table(table, tmp)
@@ -160,6 +170,7 @@ def read_transitions(path: str | os.PathLike) -> Transitions:
         r=arrays["r"], terminated=arrays["terminated"], truncated=arrays["truncated"],
         state_names=tuple(state_names), action_names=tuple(action_names),
         domain=meta["armrl.domain"], params=meta["armrl.params"], extra=extra,
+        reward_source=meta[REWARD_SOURCE],
     )
 
 
@@ -198,6 +209,10 @@ def _read_meta(path: Path, schema: pa.Schema) -> dict:
             raise InputDataError(f"{path}: metadata '{key}' must be a JSON list of names")
     if not isinstance(meta["armrl.params"], dict):
         raise InputDataError(f"{path}: metadata 'armrl.params' must be a JSON object")
+    meta[REWARD_SOURCE] = raw.get(REWARD_SOURCE, "")
+    if meta[REWARD_SOURCE] not in ("", "environment"):
+        raise InputDataError(f"{path}: metadata '{REWARD_SOURCE}' "
+                             f"{meta[REWARD_SOURCE]!r}: expected 'environment' or none")
     return meta
 
 
@@ -244,4 +259,6 @@ def concat_transitions(parts: list[Transitions], names: list[str] | None = None)
     return Transitions(episode=np.concatenate(episodes), **cols, state_names=first.state_names,
                        action_names=first.action_names, domain=first.domain,
                        params=first.params,
-                       extra={k: np.concatenate([tr.extra[k] for tr in parts]) for k in shared})
+                       extra={k: np.concatenate([tr.extra[k] for tr in parts]) for k in shared},
+                       reward_source=first.reward_source if all(
+                           tr.reward_source == first.reward_source for tr in parts) else "")

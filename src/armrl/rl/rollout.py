@@ -163,9 +163,12 @@ def collect(env: ArmrlEnv, act: ActFn, n: int, rng: np.random.Generator,
 
 
 def to_transitions(env: ArmrlEnv, columns: dict[str, np.ndarray]) -> Transitions:
-    """Transitions of ``env`` from flat columns (as :meth:`EpisodeBatch.flat` gives)."""
+    """Transitions of ``env`` from flat columns (as :meth:`EpisodeBatch.flat` gives): the
+    rewards its steps returned, marked as the environment's where it cannot recompute them
+    (:data:`armrl.io.transitions.REWARD_SOURCE`)."""
     return Transitions(**columns, state_names=env.state_names, action_names=env.action_names,
-                       domain=env.name, params=env.params)
+                       domain=env.name, params=env.params,
+                       reward_source="" if env.recomputes_reward else "environment")
 
 
 def evaluate(env: ArmrlEnv, act: ActFn | None, n_episodes: int, rng: np.random.Generator,

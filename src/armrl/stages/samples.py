@@ -127,7 +127,9 @@ def true_rewards(tr: Transitions, where: str) -> np.ndarray:
     refused naming ``where``."""
     tasks = tr.params.get("tasks")
     if not tasks:
-        return samples_env(tr).outcome(tr.s, tr.a, tr.s2)[0]
+        env = samples_env(tr)
+        return (env.outcome(tr.s, tr.a, tr.s2)[0] if env.recomputes_reward
+                else recorded_rewards(tr, env, where))
     keys = sorted({key for task in tasks for key in task})
     missing = [key for key in keys if key not in tr.extra]
     if missing:
@@ -148,6 +150,21 @@ def true_rewards(tr: Transitions, where: str) -> np.ndarray:
                              f"({', '.join(f'{k}={tr.extra[k][stray[0]]}' for k in keys)}) "
                              "name none of the metadata's 'tasks'")
     return r
+
+
+def recorded_rewards(tr: Transitions, env: ArmrlEnv, where: str) -> np.ndarray:
+    """The true reward of a task armrl cannot recompute from (s, a, s'): the rewards its
+    environment returned while armrl sampled the file (said in a warning); a file without
+    them (an import, a relabelling, demonstrations) is refused naming ``where``."""
+    if tr.reward_source != "environment" or not np.isfinite(tr.r).all():
+        raise InputDataError(f"{where}: reward 'true': {env.name}'s reward cannot be "
+                             "recomputed from (s, a, s'), and this file's rewards are not "
+                             "ones the environment returned while armrl sampled it; give "
+                             "'own' (its stored rewards) or a reward artifact")
+    warnings.warn(f"{where}: {env.name}'s true reward cannot be recomputed from (s, a, s'): "
+                  "the rewards the environment returned while armrl sampled this file are "
+                  "used", ArmrlWarning, stacklevel=3)
+    return tr.r
 
 
 def rewards_for(samples: Transitions, env: ArmrlEnv, reward: str | os.PathLike | None,
