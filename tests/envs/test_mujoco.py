@@ -41,3 +41,60 @@ def test_sample_fqi_and_learn_run_on_inverted_pendulum(tmp_path):
     result = invoke("learn", *env, "--basis", "linear", "--learners", 2, "--cycles", 2,
                     "--eval-episodes", 1, "--final-episodes", 1, "-o", tmp_path / "learn")
     assert result.exit_code == 0, result.output
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_sampling_starts_perturb_the_reset_through_the_simulator_state(task):
+    """'sampling' on a MuJoCo task: its own reset with qpos / qvel moved within
+    MUJOCO_SPREAD, the same under a seed; a given start state stays refused."""
+    from armrl.envs.gym_adapter import MUJOCO_SPREAD
+    from armrl.errors import ParameterError
+
+    env = make_env(f"gym:{task}")
+    assert env.random_start == "sampling"
+    a = env.vector(3, np.random.default_rng(1)).reset(start="sampling")
+    b = env.vector(3, np.random.default_rng(1)).reset(start="sampling")
+    evals = env.vector(3, np.random.default_rng(1)).reset(start="eval")
+    np.testing.assert_array_equal(a, b)
+    assert not np.allclose(a, evals)
+    nudge = env.draw_starts(np.random.default_rng(2), 1)[0]
+    nq = len(env.gym_env.unwrapped.init_qpos)
+    assert np.all(np.abs(nudge[:nq]) <= MUJOCO_SPREAD[0])
+    assert np.all(np.abs(nudge[nq:]) <= MUJOCO_SPREAD[1])
+    env.start_at(5, None)
+    data = env.gym_env.unwrapped.data
+    qpos, qvel = data.qpos.copy(), data.qvel.copy()
+    env.start_at(5, nudge)  # the same reset, moved
+    np.testing.assert_allclose(data.qpos, qpos + nudge[:nq])
+    np.testing.assert_allclose(data.qvel, qvel + nudge[nq:])
+    with pytest.raises(ParameterError, match="given state"):
+        env.reset(options={"state": a[0]})
+
+
+def test_sample_defaults_to_the_sampling_starts_on_a_mujoco_task(tmp_path):
+    result = invoke("sample", "--env", "gym:InvertedPendulum-v5", "--n", 100, "-o",
+                    tmp_path / "s.parquet")
+    assert result.exit_code == 0 and result.stderr == "", result.output
+
+
+def test_a_minari_mujoco_dataset_imports_and_fqi_runs_on_it(tmp_path):
+    """A Minari-format dataset of InvertedPendulum-v5 (the layout of mujoco/
+    invertedpendulum/expert-v0, made here by armrl export) -> armrl import -> fqi: on
+    its stored rewards ('own'); 'true' is refused, the import being no armrl sampling."""
+    pytest.importorskip("minari")
+    from tests.reliability.helpers import assert_refused
+
+    samples, root = tmp_path / "s.parquet", tmp_path / "datasets"
+    assert invoke("sample", "--env", "gym:InvertedPendulum-v5", "--n", 300, "-o",
+                  samples).exit_code == 0
+    result = invoke("export", samples, "--dataset-id", "mujoco/invertedpendulum/test-v0",
+                    "--root", root)
+    assert result.exit_code == 0, result.output
+    imported = tmp_path / "imported.parquet"
+    result = invoke("import", root / "mujoco/invertedpendulum/test-v0", "-o", imported)
+    assert result.exit_code == 0, result.output
+    result = invoke("fqi", "--samples", imported, "--reward", "own", "--n-init", 1,
+                    "--n-fqi", 1, "-o", tmp_path / "fqi")
+    assert result.exit_code == 0, result.output
+    assert_refused(invoke("fqi", "--samples", imported, "-o", tmp_path / "fqi2"),
+                   str(imported), "reward 'true'", "give 'own'")

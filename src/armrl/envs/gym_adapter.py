@@ -19,6 +19,11 @@ from armrl.errors import ParameterError
 from armrl.params import Choice, Interval, coerce
 
 _ADAPTER_KEYS = {"gamma": 0.99, "success": "auto"}
+MUJOCO_SPREAD = (0.1, 0.5)
+"""A MuJoCo task's ``"sampling"`` starts: its own reset, then every qpos moved by up to
+0.1 and every qvel by up to 0.5 (uniformly; radians or metres, and per second): wider
+than the tasks' reset noise (0.01 to 0.1), as the built-in domains' sampling starts are
+wider than their evaluation starts (docs/datasets.md)."""
 SUCCESS_WORDS = ("auto", "terminated", "truncated", "none")
 _INT = re.compile(r"[+-]?\d+")
 
@@ -69,7 +74,9 @@ class GymnasiumEnv(ArmrlEnv):
         ``"sampling"`` draws the wrapped state uniformly over a declared wide box
         (Pendulum-v1: any angle, |thetadot| <= 8; MountainCarContinuous-v0: the
         state bounds) and sets it, and a given start state is set (an observation
-        of a state: for Pendulum-v1, cos^2 + sin^2 = 1).  For any other id both
+        of a state: for Pendulum-v1, cos^2 + sin^2 = 1).  For a MuJoCo task,
+        ``"sampling"`` is its own reset with the simulator's qpos and qvel perturbed
+        (:data:`MUJOCO_SPREAD`), and a given start is refused.  For any other id both
         are refused with a ParameterError, and ``"zero"`` always is.
 
     Episode End
@@ -113,6 +120,9 @@ class GymnasiumEnv(ArmrlEnv):
             raise ParameterError(f"gym:{env_id}: needs Box observation and action spaces")
         self.task = GYM_TASKS.get(env_id)
         self.recomputes_reward = self.task is not None
+        unwrapped = self.gym_env.unwrapped
+        self._mujoco = self.task is None and all(  # a MuJoCo task's simulator state
+            hasattr(unwrapped, k) for k in ("set_state", "init_qpos", "init_qvel", "_get_obs"))
         self.state_names = tuple(f"o{i}" for i in range(int(np.prod(obs.shape))))
         self.action_names = tuple(f"u{i}" for i in range(int(np.prod(act.shape))))
         self.observation_space = Box(obs.low.ravel(), obs.high.ravel())
@@ -157,9 +167,9 @@ class GymnasiumEnv(ArmrlEnv):
 
     @property
     def random_start(self) -> str:
-        """``"sampling"`` for a known id; ``"eval"`` (the wrapped reset) for any other,
-        whose state armrl cannot set."""
-        return "sampling" if self.task is not None else "eval"
+        """``"sampling"`` for a known id or a MuJoCo task; ``"eval"`` (the wrapped reset)
+        for any other, whose state armrl cannot set."""
+        return "sampling" if self.task is not None or self._mujoco else "eval"
 
     def start_box(self, start: str) -> Box:
         """``"eval"``: a box holding the wrapped reset's starts; ``"sampling"``: the
@@ -168,15 +178,22 @@ class GymnasiumEnv(ArmrlEnv):
         if start == "zero":
             raise ParameterError(f"{self.name}: cannot start from the zero state (the wrapped "
                                  "environment's reset draws every start)")
-        if start == "sampling" and self.task is None:
+        if start == "sampling" and self.task is None and not self._mujoco:
             raise ParameterError(f"{self.name}: start 'sampling': armrl cannot set this "
                                  f"environment's state (known: {', '.join(GYM_TASKS)}); use "
                                  "start 'eval' (the wrapped reset)")
         return super().start_box(start)
 
     def draw_starts(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        """``n`` observations ``(n, d_s)`` of wrapped states drawn uniformly over the
-        sampling box (rounded as the wrapped environment rounds its observations)."""
+        """``n`` sampling starts: for a known id, observations ``(n, d_s)`` of wrapped
+        states drawn uniformly over the sampling box (rounded as the wrapped environment
+        rounds its observations); for a MuJoCo task, perturbations ``(n, nq + nv)`` of
+        the wrapped reset's simulator state, uniform within :data:`MUJOCO_SPREAD`."""
+        if self._mujoco:
+            unwrapped = self.gym_env.unwrapped
+            spread = np.concatenate([np.full(len(unwrapped.init_qpos), MUJOCO_SPREAD[0]),
+                                     np.full(len(unwrapped.init_qvel), MUJOCO_SPREAD[1])])
+            return rng.uniform(-spread, spread, (n, len(spread)))
         task = self.task
         state = rng.uniform(task.state_low, task.state_high, size=(n, len(task.state_low)))
         obs = task.to_obs(state.astype(task.state_dtype).astype(np.float64))
@@ -197,12 +214,18 @@ class GymnasiumEnv(ArmrlEnv):
 
     def start_at(self, seed: int | None, obs: np.ndarray | None) -> np.ndarray:
         """The wrapped ``reset(seed=seed)``, then (if ``obs`` is given: see
-        :meth:`given_start`) its state set to the one ``obs`` observes; returns the
-        observation."""
+        :meth:`given_start`) its state set to the one ``obs`` observes, or for a MuJoCo
+        task (``obs`` a row of :meth:`draw_starts`) its simulator's qpos and qvel moved by
+        that perturbation; returns the observation."""
         wrapped, _ = self.gym_env.reset(seed=seed)
         self._elapsed = 0
         if obs is None:
             return np.asarray(wrapped, dtype=np.float64).ravel()
+        if self._mujoco:
+            unwrapped = self.gym_env.unwrapped
+            nq = len(unwrapped.init_qpos)
+            unwrapped.set_state(unwrapped.data.qpos + obs[:nq], unwrapped.data.qvel + obs[nq:])
+            return np.asarray(unwrapped._get_obs(), dtype=np.float64).ravel()
         state = self.task.from_obs(obs[None])[0]
         self.gym_env.unwrapped.state = np.asarray(state, dtype=self.task.state_dtype)
         return obs
