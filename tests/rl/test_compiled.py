@@ -71,6 +71,7 @@ class HalfTiles:
         self.tiles = TileBasis(*args)
         self.low, self.high = self.tiles.low, self.tiles.high
         self.n_features, self.n_active = self.tiles.n_features, self.tiles.n_active
+        self.clamp_divisor = self.tiles.clamp_divisor
 
     def active(self, s):
         idx, weight = self.tiles.active(s)

@@ -46,6 +46,11 @@ class Basis(Protocol):
     def n_active(self) -> int:
         """Features every state activates."""
 
+    @property
+    def clamp_divisor(self) -> int:
+        """theta is clamped to the action bounds divided by this (``n_active`` on the
+        binary grids, so that mu(s), a sum of weight-1 entries, stays inside them)."""
+
     def active(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``idx`` (n, n_active) int64 in ``[0, F)`` and ``weight`` (n, n_active) float64."""
 
@@ -85,6 +90,7 @@ class TabularBasis:
 
     kind = "tabular"
     n_active = 1
+    clamp_divisor = 1
 
     def __post_init__(self) -> None:
         low, high, bins = _checked_box(self.low, self.high, self.bins)
@@ -293,6 +299,11 @@ class TileBasis:
         """One tile per tiling."""
         return self.tilings
 
+    @property
+    def clamp_divisor(self) -> int:
+        """``n_active``: mu(s), a sum of T weight-1 entries, stays inside the bounds."""
+        return self.tilings
+
     def active(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The tile of each tiling ``(n, T)`` (tiling order), weight 1 each."""
         s = np.asarray(s, dtype=np.float64)
@@ -401,9 +412,14 @@ class LinearBasis:
     found linear policies on normalised observations enough for the MuJoCo locomotion
     tasks).  A state basis beyond the thesis (docs/learner.md).
 
-    With weights in ``[-1, 1]``, theta clamped to the action bounds divided by
-    ``n_active`` keeps mu(s) inside the bounds, as on the grids.
+    theta is clamped to the action bounds weight by weight (``clamp_divisor`` 1): divided
+    by ``n_active``, as the grids' are to keep mu(s) inside the bounds, no dimension
+    could command more than a fraction of the action range (InvertedPendulum-v5 learned
+    nothing so, docs/learner.md); mu(s) may then leave the bounds, and the environment
+    clips the action.
     """
+
+    clamp_divisor = 1
 
     low: tuple[float, ...]
     high: tuple[float, ...]

@@ -82,8 +82,9 @@ class CopdacQ:
         self._one_hot = isinstance(basis, TabularBasis) and trace_decay == 0.0
         self._traces = _empty_traces(n_learners if trace_decay > 0.0 else 0,
                                      basis.n_features, d_a)
-        # theta's clamp on n_active features: mu(s), their sum, stays inside the bounds
-        self._bounds = np.stack([self.low, self.high]) / basis.n_active
+        # theta's clamp (Basis.clamp_divisor): on the grids mu(s), a sum of n_active
+        # weight-1 entries, stays inside the bounds; on the linear basis each weight does
+        self._bounds = np.stack([self.low, self.high]) / basis.clamp_divisor
 
     def start_episode(self) -> None:
         """A new learning episode: the eligibility traces start at zero."""
@@ -103,7 +104,7 @@ class CopdacQ:
 
     def feasible(self, theta: np.ndarray) -> np.ndarray:
         """``theta`` (..., F, d_a) inside the set the update keeps theta in: clamped to the
-        action bounds / ``n_active`` (if clamping; a biasing target, eq. 6.6, then pulls
+        action bounds / ``basis.clamp_divisor`` (if clamping; a biasing target, eq. 6.6, then pulls
         theta along a segment that stays inside it)."""
         return np.clip(theta, *self._bounds) if self.clamp_theta else theta
 
