@@ -72,7 +72,8 @@ def main() -> None:
     args = parser.parse_args()
     print(f"{args.learners} learners x {args.cycles} cycles, true reward, alpha_theta "
           f"{args.alpha_theta}, alpha_w {args.alpha_w}, sigma {args.sigma} (None: the "
-          f"domain's), clamp {not args.no_clamp}; mean return over learners, first / last "
+          f"domain's), --clamp-theta {not args.no_clamp} (the linear basis is never clamped); "
+          f"mean return over learners, first / last "
           f"{WINDOW} cycles, and policy_best on 100 episodes; mean +- sd over seeds "
           f"{args.seeds}")
     for task in args.tasks:

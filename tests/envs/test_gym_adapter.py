@@ -333,3 +333,24 @@ def test_sample_start_auto_takes_the_wrapped_reset_where_no_state_can_be_set(tmp
         "(start 'eval'): armrl cannot set this environment's state"]
     assert make_env(f"gym:{UNBOUNDED}").random_start == "eval"
     assert make_env("gym:Pendulum-v1").random_start == "sampling"
+
+
+def test_beyond_two_dimensions_a_wrapped_task_learns_on_the_unclamped_linear_basis():
+    """gym:Pendulum-v1 (3-D observation) defaults to the linear basis and its step sizes,
+    theta unclamped there; a 2-D task (MountainCarContinuous-v0) keeps the one-hot grid,
+    and --basis tabular the generic step sizes."""
+    from armrl.envs.gym_adapter import LINEAR_STEPS
+    from armrl.rl.basis import make_basis
+    from armrl.rl.dpg import CopdacQ
+    from armrl.rl.params import DPGParams
+
+    env = make_env("gym:Pendulum-v1")
+    cfg = DPGParams().resolve(env)
+    assert cfg["basis"] == "linear"
+    assert {k: cfg[k] for k in LINEAR_STEPS} == LINEAR_STEPS
+    assert DPGParams(basis="tabular").resolve(env)["alpha_theta"] == 0.003
+    assert DPGParams().resolve(make_env("gym:MountainCarContinuous-v0"))["basis"] == "tabular"
+    agent = CopdacQ(make_basis(cfg), 1, env.action_space.low, env.action_space.high,
+                    gamma=0.9, alpha_theta=1.0, alpha_w=1.0, alpha_v=1.0)
+    big = np.full_like(agent.theta, 50.0)
+    np.testing.assert_array_equal(agent.feasible(big), big)  # never clamped

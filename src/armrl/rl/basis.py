@@ -47,9 +47,10 @@ class Basis(Protocol):
         """Features every state activates."""
 
     @property
-    def clamp_divisor(self) -> int:
+    def clamp_divisor(self) -> int | None:
         """theta is clamped to the action bounds divided by this (``n_active`` on the
-        binary grids, so that mu(s), a sum of weight-1 entries, stays inside them)."""
+        binary grids, so that mu(s), a sum of weight-1 entries, stays inside them); None:
+        never clamped on this basis (the linear basis)."""
 
     def active(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``idx`` (n, n_active) int64 in ``[0, F)`` and ``weight`` (n, n_active) float64."""
@@ -412,14 +413,13 @@ class LinearBasis:
     found linear policies on normalised observations enough for the MuJoCo locomotion
     tasks).  A state basis beyond the thesis (docs/learner.md).
 
-    theta is clamped to the action bounds weight by weight (``clamp_divisor`` 1): divided
-    by ``n_active``, as the grids' are to keep mu(s) inside the bounds, no dimension
-    could command more than a fraction of the action range (InvertedPendulum-v5 learned
-    nothing so, docs/learner.md); mu(s) may then leave the bounds, and the environment
-    clips the action.
+    theta is not clamped on this basis (``clamp_divisor`` None): a clamp that keeps mu(s)
+    inside the action bounds limits every dimension's gain (InvertedPendulum-v5's kept
+    policy: 26.6 clamped to the bounds / n_active, 225.5 to the bounds weight by weight,
+    1000 unclamped; docs/learner.md); the environment clips the action.
     """
 
-    clamp_divisor = 1
+    clamp_divisor = None
 
     low: tuple[float, ...]
     high: tuple[float, ...]

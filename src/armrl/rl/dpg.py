@@ -69,7 +69,6 @@ class CopdacQ:
         self.gamma, self.alpha_theta, self.alpha_w, self.alpha_v = gamma, alpha_theta, \
             alpha_w, alpha_v
         self.low, self.high = np.asarray(action_low), np.asarray(action_high)
-        self.clamp_theta = clamp_theta
         self.actor_warmup = actor_warmup
         self.updates = np.zeros(n_learners, dtype=np.int64)  # each learner's updates so far
         self._offset = np.arange(n_learners) * basis.n_features
@@ -83,8 +82,9 @@ class CopdacQ:
         self._traces = _empty_traces(n_learners if trace_decay > 0.0 else 0,
                                      basis.n_features, d_a)
         # theta's clamp (Basis.clamp_divisor): on the grids mu(s), a sum of n_active
-        # weight-1 entries, stays inside the bounds; on the linear basis each weight does
-        self._bounds = np.stack([self.low, self.high]) / basis.clamp_divisor
+        # weight-1 entries, stays inside the bounds; the linear basis has none
+        self.clamp_theta = clamp_theta and basis.clamp_divisor is not None
+        self._bounds = np.stack([self.low, self.high]) / (basis.clamp_divisor or 1)
 
     def start_episode(self) -> None:
         """A new learning episode: the eligibility traces start at zero."""

@@ -126,7 +126,7 @@ def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
 def basis_settings(basis: Basis) -> dict[str, Any]:
     """What a run summary records of pi_linear's basis: its kind, bins (and tilings)."""
     data = basis.to_data()
-    return {"basis": data["kind"], "bins": data["bins"],
+    return {"basis": data["kind"], **{k: data[k] for k in ("bins",) if k in data},
             **{name: data[name] for name in settings_of(data["kind"])}}
 
 

@@ -44,7 +44,7 @@ class DPGParams:
     bins : bins per state dimension of the basis (default: the domain's); with tiles,
         the tile width is one bin.
     clamp_theta : keep theta inside the action bounds (divided by the number of active
-        features, so that mu(s) stays inside them).
+        features, so that mu(s) stays inside them); the linear basis is never clamped.
     basis : the state basis: ``tabular`` (the thesis's one-hot grid), ``tiles`` (tile
         coding, beyond the thesis; step sizes are divided by the number of tilings) or
         ``linear`` (features linear in the normalised state, for many state dimensions;
