@@ -110,7 +110,7 @@ def test_a_corrupt_index_is_a_clear_error(tmp_path):
     with pytest.raises(InputDataError, match="corrupt library index"):
         open_library(tmp_path / "lib")
     index.write_text(json.dumps({"schema": 1}))
-    with pytest.raises(InputDataError, match=r"corrupt library index .field"):
+    with pytest.raises(InputDataError, match=r"corrupt library index: max_size: expected"):
         open_library(tmp_path / "lib")
     with pytest.raises(InputDataError, match="not a model library"):
         open_library(tmp_path / "nothing")

@@ -155,17 +155,7 @@ def open_library(folder: str | os.PathLike) -> Library:
         raise InputDataError(f"{folder}: not a model library (no {INDEX})") from None
     except (OSError, ValueError) as exc:
         raise InputDataError(f"{path}: corrupt library index ({exc})") from exc
-    try:
-        if doc["schema"] > INDEX_SCHEMA:
-            raise InputDataError(f"{path}: schema {doc['schema']} is newer than this armrl")
-        entries = {k: [Entry(**e) for e in doc["lists"].get(k, [])] for k in KINDS}
-        size = int(doc["max_size"]["transition"])
-        lib = Library(folder, {k: int(doc["max_size"].get(k, size)) for k in KINDS},
-                      bool(doc["fixed_reward"]), entries, recorded(doc, str(path)))
-    except (KeyError, TypeError) as exc:
-        raise InputDataError(f"{path}: corrupt library index (field {exc})") from None
-    except ValueError as exc:  # e.g. max_size "ten"
-        raise InputDataError(f"{path}: corrupt library index ({exc})") from None
+    lib = Library(folder, *_checked_index(doc, path), recorded(doc, str(path)))
     for kind, items in lib.entries.items():
         for i, entry in enumerate(items):
             if not isinstance(entry.name, str) or not is_safe_name(entry.name):
@@ -181,6 +171,67 @@ def open_library(folder: str | os.PathLike) -> Library:
     if lib.domain is None and lib.entries["transition"]:  # an index from before provenance
         lib.domain = of_transitions(lib.samples(lib.entries["transition"][0]))
     return lib
+
+
+_ENTRY_TYPES = {"name": str, "kind": str, "n_samples": int, "source": dict, "policy": bool}
+
+
+def _checked_index(doc, path: Path) -> tuple[dict[str, int], bool, dict[str, list[Entry]]]:
+    """``max_size``, ``fixed_reward`` and the lists of an index, each checked for its JSON
+    kind and value (an index is data: a size it cannot hold would evict models, a null list
+    or a twice-listed model would corrupt the next write); InputDataError naming the field."""
+    def bad(field: str, why: str) -> InputDataError:
+        return InputDataError(f"{path}: corrupt library index: {field}: {why}")
+
+    if not isinstance(doc, dict):
+        raise bad("the index", f"expected a JSON object, got {type(doc).__name__}")
+    schema = doc.get("schema")
+    if not isinstance(schema, int) or isinstance(schema, bool):
+        raise bad("schema", f"expected an integer, got {schema!r}")
+    if schema > INDEX_SCHEMA:
+        raise InputDataError(f"{path}: schema {schema} is newer than this armrl")
+    sizes, lists = doc.get("max_size"), doc.get("lists")
+    if not isinstance(sizes, dict) or "transition" not in sizes:
+        raise bad("max_size", f"expected an object with a 'transition' size, got {sizes!r}")
+    if not isinstance(lists, dict):
+        raise bad("lists", f"expected an object, got {lists!r}")
+    if not isinstance(doc.get("fixed_reward"), bool):
+        raise bad("fixed_reward", f"expected true or false, got {doc.get('fixed_reward')!r}")
+    max_size, entries = {}, {}
+    for kind in KINDS:
+        size = sizes.get(kind, sizes["transition"])
+        if not isinstance(size, int) or isinstance(size, bool) or size < 1:
+            raise bad(f"max_size.{kind}", f"expected an integer >= 1, got {size!r}")
+        items = lists.get(kind, [])
+        if not isinstance(items, list):
+            raise bad(f"lists.{kind}", f"expected a list, got {items!r}")
+        if len(items) > size:
+            raise bad(f"lists.{kind}", f"{len(items)} models, more than its max_size {size}")
+        for i, item in enumerate(items):
+            _check_entry(item, f"lists.{kind}[{i}]", bad)
+        names = [item["name"] for item in items]
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise bad(f"lists.{kind}", f"lists {twice[0]!r} twice")
+        max_size[kind], entries[kind] = size, [Entry(**item) for item in items]
+    return max_size, doc["fixed_reward"], entries
+
+
+def _check_entry(item, where: str, bad) -> None:
+    """One entry of a list: an object of :data:`_ENTRY_TYPES` (name, kind, n_samples >= 0,
+    source, policy; the name and kind are checked against the folder by the caller)."""
+    if not isinstance(item, dict):
+        raise bad(where, f"expected an object, got {item!r}")
+    unknown = sorted(set(item) - set(_ENTRY_TYPES))
+    if unknown or not {"name", "kind", "n_samples"} <= set(item):
+        raise bad(where, f"expected the keys {', '.join(_ENTRY_TYPES)}, got {sorted(item)}")
+    for key, kind in _ENTRY_TYPES.items():
+        value = item.get(key)
+        if key in item and key != "name" and (not isinstance(value, kind) or (
+                kind is int and isinstance(value, bool))):
+            raise bad(f"{where}.{key}", f"expected {kind.__name__}, got {value!r}")
+    if item["n_samples"] < 0:
+        raise bad(f"{where}.n_samples", f"expected >= 0, got {item['n_samples']}")
 
 
 def open_or_create(folder: str | os.PathLike, max_size: int = 10,
@@ -214,6 +265,7 @@ def add_models(lib: Library, new: list[NewModel], out: str | os.PathLike | None 
     one line per change.
     """
     out = Path(out or lib.folder)
+    _refuse_foreign_files(lib, out)
     for item in new:
         lib.check_domain(of_transitions(item.batch), f"model {item.name!r}")
     if lib.domain is None and new:
@@ -240,6 +292,23 @@ def add_models(lib: Library, new: list[NewModel], out: str | os.PathLike | None 
         entries[kind][victim] = entry
     _write(lib, entries, new, out)
     return open_library(out), notes
+
+
+def _refuse_foreign_files(lib: Library, out: Path) -> None:
+    """An update swaps in a whole new folder, so a file of ``out`` (the library's own
+    folder, updated in place) that its index does not own would be deleted: refuse it."""
+    if not (out / INDEX).is_file() or out.resolve() != lib.folder.resolve():
+        return
+    owned = {INDEX}
+    for items in lib.entries.values():
+        for e in items:
+            owned |= {e.model_file(), e.model_file() + ".json", e.samples_file(),
+                      e.policy_file(), e.policy_file() + ".json"}
+    foreign = sorted(p.name for p in out.iterdir() if p.name not in owned)
+    if foreign:
+        raise InputDataError(f"{out / foreign[0]}: not a file of the model library (its index "
+                             "does not own it), and updating the library would delete it; "
+                             "move it out of the library's folder")
 
 
 def _write(lib: Library, entries: dict[str, list[Entry]], new: list[NewModel],
