@@ -139,3 +139,40 @@ def test_the_cli_prints_a_partial_divergence_as_one_warning_line(tmp_path, monke
     assert len(lines) == 1 and lines[0].startswith("armrl: warning: weights non-finite: "
                                                    "learner 0 at cycle 1 (1 of 2 learners)")
     assert (tmp_path / "out" / "policy_best.joblib").exists()
+
+
+def test_a_repeated_param_is_refused_not_silently_the_last(tmp_path):
+    result = invoke("sample", "--env", "arm", "--param", "goal=0.05", "--param", "goal=0.1",
+                    "--n", 10, "-o", tmp_path / "never.parquet")
+    assert_refused(result, "--param goal: given twice", "'0.05'", "'0.1'")
+    assert not (tmp_path / "never.parquet").exists()
+
+
+def test_a_scheduler_without_the_dask_backend_is_refused_not_ignored(tmp_path):
+    manifest = tmp_path / "m.yaml"
+    manifest.write_text("run: r\nseed: 0\ndomain: arm\ntasks:\n  - name: t\nstages:\n"
+                        "  - name: random\n    uses: sample\n    params: {n: 10}\n")
+    assert_refused(invoke("run", manifest, "--scheduler", "tcp://127.0.0.1:1"),
+                   "--scheduler", "--backend dask")
+    assert not (tmp_path / "artifacts").exists()
+
+
+def test_a_policy_of_nan_weights_is_refused_by_sample_with_nothing_written(tmp_path):
+    """Before, `sample --policy` wrote NaN transitions (exit 0) that no reader accepts."""
+    import numpy as np
+
+    from armrl.envs import make_env
+    from armrl.io.provenance import of_env
+    from armrl.rl.basis import make_basis
+    from armrl.rl.params import DPGParams
+    from armrl.rl.policies import LinearPolicy, save_policy
+
+    env = make_env("arm")
+    basis = make_basis(DPGParams().resolve(env))
+    policy = tmp_path / "nan.joblib"
+    save_policy(policy, LinearPolicy(basis, np.full((basis.n_features, 1), np.nan)), {},
+                of_env(env))
+    out = tmp_path / "rollouts.parquet"
+    assert_refused(invoke("sample", "--env", "arm", "--policy", policy, "--n", 50, "-o", out),
+                   str(policy), "non-finite action")
+    assert not out.exists()

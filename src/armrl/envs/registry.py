@@ -145,6 +145,9 @@ def parse_param_strings(items: Iterable[str]) -> dict[str, str]:
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
             raise ParameterError(f"--param {item!r}: expected KEY=VALUE")
+        if key.strip() in out:  # the last would silently win
+            raise ParameterError(f"--param {key.strip()}: given twice "
+                                 f"({out[key.strip()]!r} and {value.strip()!r})")
         out[key.strip()] = value.strip()
     return out
 

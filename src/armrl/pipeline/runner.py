@@ -137,6 +137,8 @@ def run(manifest_path: str | os.PathLike, *, force: bool = False,
         raise ParameterError(f"--backend: expected one of {BACKENDS}, got {backend!r}")
     if jobs < 1:
         raise ParameterError(f"--jobs: must be >= 1, got {jobs}")
+    if scheduler is not None and backend != "dask":  # it would be silently ignored
+        raise ParameterError("--scheduler: a Dask scheduler needs --backend dask")
     graph = build_graph(load_manifest(manifest_path))
     selected = select(graph, only)
     if dry_run:

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 from armrl.envs.spaces import STARTS
-from armrl.errors import ArmrlWarning
+from armrl.errors import ArmrlWarning, InputDataError
 from armrl.io.provenance import of_env
 from armrl.io.transitions import Transitions, write_transitions
 from armrl.params import Choice, Interval, check_memory
@@ -75,8 +75,21 @@ def run(ctx: StageContext) -> dict:
     row = 8 * (2 * len(env.state_names) + len(env.action_names) + 6)
     check_memory(3.0 * row * ctx.params.n, f"--n {ctx.params.n}")
     tr = sample(env, ctx.params, ctx.rng(), ctx.inputs.get("policy"))
+    _refuse_non_finite(tr, ctx.inputs.get("policy") or env.name)
     write_transitions(ctx.outputs["transitions"], tr)
     return summarize(tr)
+
+
+def _refuse_non_finite(tr: Transitions, where) -> None:
+    """A policy whose weights are not finite (or an environment that overflowed) gives NaN
+    or infinite actions and states, which no reader of transitions accepts: refused
+    naming the policy, instead of a file armrl cannot read back."""
+    bad = ~(np.isfinite(tr.a).all(axis=1) & np.isfinite(tr.s).all(axis=1)
+            & np.isfinite(tr.s2).all(axis=1))
+    if bad.any():
+        row = int(np.flatnonzero(bad)[0])
+        raise InputDataError(f"{where}: gave a non-finite action or state at row {row} of "
+                             f"{len(tr)} (action {tr.a[row].tolist()}); nothing written")
 
 
 def _render(summary: dict, ctx: StageContext) -> str:
