@@ -52,3 +52,24 @@ def test_bad_demonstrations_are_refused_in_one_line(tmp_path, files, label, args
     before = tree_digest(tmp_path)
     assert_refused(invoke(*[a.format(**files) for a in args]), *culprits)
     assert tree_digest(tmp_path) == before and not files["out"].exists()
+
+
+def test_a_goal_outside_the_arm_s_workspace_is_refused_naming_its_row(tmp_path):
+    """Before, preprocess accepted a 5 m goal (the workspace ends at 0.15 m)."""
+    import csv
+
+    raw = tmp_path / "raw"
+    result = invoke("synth-logs", "-o", raw, "--goals", "0.0792", "--resistances", "3.0",
+                    "--trials", 2)
+    assert result.exit_code == 0, result.output
+    rows = list(csv.DictReader((raw / "trials.csv").open()))
+    rows[1]["goal"] = "5"
+    with (raw / "trials.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    before = tree_digest(raw)
+    out = tmp_path / "demos.parquet"
+    assert_refused(invoke("preprocess", raw, "-o", out), "trials.csv", "'goal'",
+                   "goal 5 m lies outside [-0.02, 0.15] m")
+    assert not out.exists() and tree_digest(raw) == before

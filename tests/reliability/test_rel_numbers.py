@@ -176,3 +176,23 @@ def test_a_policy_of_nan_weights_is_refused_by_sample_with_nothing_written(tmp_p
     assert_refused(invoke("sample", "--env", "arm", "--policy", policy, "--n", 50, "-o", out),
                    str(policy), "non-finite action")
     assert not out.exists()
+
+
+def test_a_huge_sigma_is_named_when_the_learners_diverge(tmp_path):
+    """Before, --sigma 1e300 was blamed on --alpha-w (only step sizes were candidates)."""
+    result = invoke("learn", "--env", "arm", "--sigma", "1e300", "--learners", 2, "--cycles", 2,
+                    "--eval-episodes", 1, "--final-episodes", 1, "-o", tmp_path / "out")
+    line = assert_refused(result, "every learner diverged", "lower sigma (--sigma")
+    assert "alpha" not in line
+
+
+@pytest.mark.parametrize("command", ["learn", "fqi"])
+def test_a_billion_tilings_are_refused_before_any_allocation(tmp_path, command):
+    """Before, --tilings 1e9 had the kernel kill learn and fqi: the tile basis's own
+    tables (T x d_s) were allocated before any memory estimate."""
+    samples = tmp_path / "s.parquet"
+    assert invoke("sample", "--env", "arm", "--n", 50, "-o", samples).exit_code == 0
+    args = (["learn", "--env", "arm"] if command == "learn" else ["fqi", "--samples", samples])
+    assert_refused(invoke(*args, "--tilings", 10**9, "-o", tmp_path / "out"),
+                   "--tilings 1000000000", "GiB")
+    assert not (tmp_path / "out").exists()

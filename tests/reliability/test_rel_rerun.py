@@ -97,3 +97,16 @@ def test_two_runs_of_the_quickstart_kinds_in_two_processes_give_the_same_bytes(t
     assert assert_same_bytes(tmp_path / "a", tmp_path / "b") > 60
     bias = pq.read_metadata(tmp_path / "a/artifacts/small/t2/learn/bias.parquet")
     assert bias.num_rows > 0  # the second task's learners did match the library
+
+
+def test_a_no_op_rerun_rewrites_the_lock_with_the_same_bytes(tmp_path):
+    """The lock is written with sorted keys: a fresh run (its records in the order they were
+    made) and a no-op rerun (records read back from stage.json) write the same bytes;
+    before, the rerun wrote another key order (issue 27, item 5)."""
+    manifest = project(tmp_path, CHEAP)
+    assert run(manifest).exit_code == 0
+    lock = manifest.with_suffix(".lock")
+    first = lock.read_bytes()
+    lock.unlink()
+    assert run(manifest).exit_code == 0  # nothing to do: the lock comes from the records
+    assert lock.read_bytes() == first

@@ -26,6 +26,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from armrl.envs.registry import ARM_WORKSPACE
 from armrl.errors import InputDataError, ParameterError
 from armrl.haptics.kinematics import PhantomGeometry, cartesian_velocity
 from armrl.haptics.subject import PEN_MASS
@@ -200,7 +201,7 @@ def preprocess(raw_dir: str | os.PathLike, params: PreprocessParams = Preprocess
         also a trial that ends before the dropped prefix), or no good trial.
     """
     checks = LogChecks(sample_rate=params.sample_rate, t_tolerance=params.t_tolerance,
-                       max_joint_speed=params.max_joint_speed)
+                       max_joint_speed=params.max_joint_speed, goal_range=ARM_WORKSPACE)
     logs = read_raw_logs(raw_dir, params.on_error, checks)
     geometry = PhantomGeometry(params.l1, params.l2)
     report = PreprocessReport(Path(raw_dir), skipped=list(logs.skipped))

@@ -111,12 +111,15 @@ class LogChecks:
     max_joint_speed : largest plausible |dq| (rad/s); larger values are
         taken for degrees.
     max_joint_angle : largest plausible |q| (rad).
+    goal_range : where a trial's goal may lie (m from home; ``preprocess``: the arm's
+        workspace); a goal outside is a bad index row.
     """
 
     sample_rate: float = 1000.0
     t_tolerance: float = 0.1
     max_joint_speed: float = 10.0
     max_joint_angle: float = float(np.pi)
+    goal_range: tuple[float, float] = (-float(np.inf), float(np.inf))
 
 
 @dataclass
@@ -190,7 +193,7 @@ def read_raw_logs(folder: str | os.PathLike, on_error: str = "fail",
         A missing or empty folder or index, or a bad index header, always; a
         bad index row or trial file under ``on_error="fail"``.
     """
-    entries, skipped = read_index(folder, on_error)
+    entries, skipped = read_index(folder, on_error, checks)
     logs = RawLogs(Path(folder), skipped=skipped)
     for entry in entries:
         try:
@@ -202,8 +205,8 @@ def read_raw_logs(folder: str | os.PathLike, on_error: str = "fail",
     return logs
 
 
-def read_index(folder: str | os.PathLike,
-               on_error: str = "fail") -> tuple[list[TrialEntry], list[SkippedTrial]]:
+def read_index(folder: str | os.PathLike, on_error: str = "fail",
+               checks: LogChecks = LogChecks()) -> tuple[list[TrialEntry], list[SkippedTrial]]:
     """The entries of ``folder/trials.csv``, checked; bad rows raise or are skipped."""
     folder = Path(folder)
     if not folder.is_dir():
@@ -219,7 +222,8 @@ def read_index(folder: str | os.PathLike,
     entries, skipped, seen = [], [], {}
     for row in range(table.num_rows):  # index rows: a few hundred at most
         try:
-            entry = _index_entry(folder, path, row, {c: cols[c][row] for c in INDEX_COLUMNS})
+            entry = _index_entry(folder, path, row, {c: cols[c][row] for c in INDEX_COLUMNS},
+                                 checks)
             if entry.file in seen:
                 raise InputDataError(f"{_where(path, row, 'file')}: '{entry.file}' is already "
                                      f"listed in row {seen[entry.file]}")
@@ -232,7 +236,8 @@ def read_index(folder: str | os.PathLike,
     return entries, skipped
 
 
-def _index_entry(folder: Path, path: Path, row: int, values: dict) -> TrialEntry:
+def _index_entry(folder: Path, path: Path, row: int, values: dict, checks: LogChecks
+                 ) -> TrialEntry:
     name = (values["file"] or "").strip()
     if not name:
         raise InputDataError(f"{_where(path, row, 'file')}: empty file name")
@@ -253,6 +258,10 @@ def _index_entry(folder: Path, path: Path, row: int, values: dict) -> TrialEntry
     if numbers["resistance"] < 0:
         raise InputDataError(f"{_where(path, row, 'resistance')}: negative resistance "
                              f"{numbers['resistance']}")
+    low, high = checks.goal_range
+    if not low <= numbers["goal"] <= high:
+        raise InputDataError(f"{_where(path, row, 'goal')}: goal {numbers['goal']:g} m lies "
+                             f"outside [{low:g}, {high:g}] m (the task's workspace)")
     try:
         trial = float((values["trial"] or "").strip())
     except ValueError:

@@ -37,8 +37,18 @@ def write_lock(graph: Graph, records: dict[str, dict | None]) -> Path:
         }
     doc = {"schema": LOCK_SCHEMA, "run": m.run, "armrl_version": _version(records),
            "stages": stages}
-    atomic_write_text(m.lock_path, yaml.safe_dump(doc, sort_keys=False, width=100))
+    # canonical: keys sorted and no YAML aliases, so that a fresh run (records in the order
+    # they were made, sharing objects) and a rerun (records read back) give the same bytes
+    atomic_write_text(m.lock_path, yaml.dump(doc, Dumper=_CanonicalDumper, sort_keys=True,
+                                             width=100))
     return m.lock_path
+
+
+class _CanonicalDumper(yaml.SafeDumper):
+    """safe_dump that writes a shared object out every time (no ``&id001`` / ``*id001``)."""
+
+    def ignore_aliases(self, data) -> bool:
+        return True
 
 
 def _rel(path: str, base: Path) -> str:

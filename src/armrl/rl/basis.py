@@ -31,6 +31,7 @@ import numba
 import numpy as np
 
 from armrl.errors import ParameterError
+from armrl.params import check_memory
 
 
 class Basis(Protocol):
@@ -270,6 +271,8 @@ class TileBasis:
             raise ParameterError(f"basis tilings: need >= 1, got {self.tilings}")
         low, high, bins = _checked_box(self.low, self.high, self.bins)
         T = int(self.tilings)
+        # its tables are a few (T, d_s) arrays: refused before they are, not by the kernel
+        check_memory(8.0 * 8 * T * len(bins), f"--tilings {T} (the tile basis's tables)")
         for name, value in (("low", low), ("high", high), ("bins", bins), ("tilings", T)):
             object.__setattr__(self, name, value)
         nb = np.asarray(bins)

@@ -266,10 +266,11 @@ def _stopped(diverged: np.ndarray, most: int = 5) -> str:
 
 
 def _to_lower(env: ArmrlEnv, params: LearnParams, cfg: dict[str, Any]) -> str:
-    """Which step size to lower: the one furthest above the domain's default."""
+    """Which setting to lower: the step size or exploration noise (sigma) furthest above
+    the domain's default (a huge sigma overflows the actions as a huge step size does)."""
     defaults = DPGParams(basis=cfg["basis"]).resolve(env)
     ratio = {k: cfg[k] / defaults[k] if defaults[k] > 0 else np.inf
-             for k in ("alpha_w", "alpha_theta", "alpha_v")}
+             for k in ("alpha_w", "alpha_theta", "alpha_v", "sigma")}
     key = max(ratio, key=ratio.get)
     return (f"lower {key} (--{key.replace('_', '-')}; now {cfg[key]:g}, the domain's "
             f"default {defaults[key]:g})")
