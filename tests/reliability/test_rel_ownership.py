@@ -125,3 +125,30 @@ def test_run_never_replaces_a_users_folder_at_a_stage_path(tmp_path):
     assert "Traceback" not in result.output
     assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
     assert not list(mine.parent.glob(".armrl-*"))
+
+
+@pytest.mark.parametrize("forged", ["/etc/passwd", "../../../outside.txt"])
+def test_status_never_opens_an_output_path_a_forged_record_names(tmp_path, forged,
+                                                                monkeypatch):
+    """Before, a stage.json output path of /etc/passwd made `armrl status` open and hash
+    that file; now the record's paths must be the stage kind's own names, and a record
+    that says otherwise makes the stage stale without opening anything."""
+    import json
+
+    import armrl.pipeline.store as store
+
+    manifest = tmp_path / "m.yaml"
+    manifest.write_text("run: r\nseed: 0\ndomain: arm\ntasks:\n  - name: t\nstages:\n"
+                        "  - name: random\n    uses: sample\n    params: {n: 20}\n")
+    assert invoke("run", manifest).exit_code == 0
+    record_path = tmp_path / "artifacts/r/t/random/stage.json"
+    record = json.loads(record_path.read_text())
+    record["outputs"]["transitions"]["path"] = forged
+    record_path.write_text(json.dumps(record))
+    opened = []
+    real = store.path_sha256
+    monkeypatch.setattr(store, "path_sha256", lambda p: opened.append(str(p)) or real(p))
+    result = invoke("status", manifest)
+    assert result.exit_code == 0, result.output
+    assert "not the stage's own 'transitions.parquet'" in result.output
+    assert not any(forged.strip("./") in p for p in opened)

@@ -97,13 +97,24 @@ def read_record(stage_dir: Path) -> dict | None:
 
 
 def outputs_intact(stage_dir: Path, record: dict) -> str | None:
-    """None if every recorded output exists with its recorded hash, else what is wrong."""
-    for name, out in record.get("outputs", {}).items():
-        path = stage_dir / out["path"]
+    """None if every output of the stage's kind exists with its recorded hash, else what
+    is wrong.  A record is data: the files checked are the kind's own output names inside
+    the stage folder, never a path the record names (a forged ``/etc/passwd`` or
+    ``../../x`` is a mismatch, not a file armrl opens)."""
+    spec = STAGES.get(record.get("uses"))
+    outputs = record.get("outputs")
+    if spec is None or not isinstance(outputs, dict) or set(outputs) != set(spec.outputs):
+        return "its record does not list its stage kind's outputs"
+    for name, rel in spec.outputs.items():
+        out = outputs[name] if isinstance(outputs[name], dict) else {"path": outputs[name]}
+        if out.get("path") != rel:
+            return (f"output {name}: the record names {out.get('path')!r}, not the stage's "
+                    f"own {rel!r}")
+        path = stage_dir / rel
         if not path.exists():
-            return f"output {name} ({out['path']}) is missing"
-        if path_sha256(path) != out["sha256"]:
-            return f"output {name} ({out['path']}) was modified"
+            return f"output {name} ({rel}) is missing"
+        if path_sha256(path) != out.get("sha256"):
+            return f"output {name} ({rel}) was modified"
     return None
 
 
