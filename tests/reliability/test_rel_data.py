@@ -208,3 +208,39 @@ def test_show_checks_the_sidecar_without_loading(tmp_path, sidecar, culprit):
         side.write_text(sidecar)
     assert_refused(invoke("show", path), culprit)
     assert not marker.exists()
+
+
+def test_a_one_letter_namespace_is_refused_in_one_line_not_by_minari(tmp_path):
+    """Minari needs namespaces of 2 characters or more: armrl's own check said yes to
+    'a/b-v0' and Minari then raised a traceback (issue 27)."""
+    pytest.importorskip("minari")
+    samples = tmp_path / "t.parquet"
+    assert invoke("sample", "--env", "arm", "--n", 20, "-o", samples).exit_code == 0
+    assert_refused(invoke("export", samples, "--dataset-id", "a/b-v0", "--root",
+                          tmp_path / "ds"), "'a/b-v0'", "at least 2 characters")
+    assert not (tmp_path / "ds").exists()
+
+
+@pytest.mark.slow
+def test_a_fifo_where_a_minari_episode_file_should_be_is_refused_not_waited_on(tmp_path):
+    """Before, `armrl import` blocked forever opening the FIFO (run in a subprocess with a
+    timeout, so that a regression fails instead of hanging the suite)."""
+    import os
+    import subprocess
+    import sys
+
+    pytest.importorskip("minari")
+    samples = tmp_path / "t.parquet"
+    assert invoke("sample", "--env", "arm", "--n", 40, "-o", samples).exit_code == 0
+    assert invoke("export", samples, "--dataset-id", "ab/t-v0", "--root",
+                  tmp_path / "ds").exit_code == 0
+    episode = next((tmp_path / "ds/ab/t-v0/data").glob("*/part-0.arrow"))
+    episode.unlink()
+    os.mkfifo(episode)
+    done = subprocess.run([sys.executable, "-m", "armrl", "import", tmp_path / "ds/ab/t-v0",
+                           "-o", tmp_path / "imported.parquet"], capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines()[-1].endswith("part-0.arrow is a FIFO, not a "
+                                                         "regular file")
+    assert not (tmp_path / "imported.parquet").exists()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import stat
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -130,6 +131,22 @@ def _name_target(exc: BaseException, tmp: Path, path: Path) -> None:
         exc.filename = str(path)
     elif name.startswith(str(tmp)):
         exc.filename = str(path) + name[len(str(tmp)):]
+
+
+def regular_file(path: str | os.PathLike, where: str) -> Path:
+    """``path``, if it is a regular file (not followed through a link to a FIFO, device or
+    socket, which an open would block on or read without end); else an InputDataError
+    naming ``where`` and the file."""
+    path = Path(path)
+    try:
+        mode = path.stat().st_mode
+    except OSError:
+        raise InputDataError(f"{where}: {path.name}: not found") from None
+    if not stat.S_ISREG(mode):
+        kind = "a FIFO" if stat.S_ISFIFO(mode) else "a folder" if stat.S_ISDIR(mode) else \
+            "a device or socket"
+        raise InputDataError(f"{where}: {path.name} is {kind}, not a regular file")
+    return path
 
 
 def check_writable(path: str | os.PathLike) -> None:

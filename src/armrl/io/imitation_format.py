@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from armrl.errors import InputDataError
+from armrl.io.atomic import regular_file
 from armrl.io.minari_format import observation_rows
 from armrl.io.transitions import Transitions
 from armrl.lazy import Deferred
@@ -35,9 +36,10 @@ def is_imitation_folder(path: Path) -> bool:
 def read_imitation(path: Path, where: str) -> Transitions:
     """The transitions of the trajectories saved in ``path`` (no domain)."""
     try:
-        files = [f["filename"] for f in json.loads((path / "state.json").read_text())
-                 ["_data_files"]]
-        table = pa.concat_tables([pa.ipc.open_stream(path / Path(f).name).read_all()
+        files = [f["filename"] for f in json.loads(
+            regular_file(path / "state.json", where).read_text())["_data_files"]]
+        table = pa.concat_tables([pa.ipc.open_stream(regular_file(path / Path(f).name,
+                                                                  where)).read_all()
                                   for f in files])
     except (OSError, ValueError, KeyError, TypeError, pa.ArrowException) as exc:
         raise InputDataError(f"{where}: not a readable imitation trajectory folder "

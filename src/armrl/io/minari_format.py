@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from armrl.errors import InputDataError, ParameterError
-from armrl.io.atomic import atomic_dir
+from armrl.io.atomic import atomic_dir, regular_file
 from armrl.io.names import PLAIN_DOMAIN_RULE, is_plain_domain
 from armrl.io.transitions import Transitions
 from armrl.lazy import Deferred
@@ -42,8 +42,9 @@ pads = Deferred("pyarrow.dataset")
 
 ARMRL_KEY = "armrl"  # the metadata key holding armrl's domain, params and names
 FORMATS = ("arrow", "parquet", "hdf5")
-DATASET_ID = re.compile(r"([A-Za-z0-9][A-Za-z0-9_.-]*/){0,2}[A-Za-z0-9][A-Za-z0-9_.-]*-v\d+")
-DATASET_ID_RULE = "NAMESPACE/NAME-vN (letters, digits, '_', '-', '.')"
+DATASET_ID = re.compile(r"([A-Za-z0-9][A-Za-z0-9_-]+/){0,2}[A-Za-z0-9][A-Za-z0-9_-]*-v\d+")
+DATASET_ID_RULE = ("NAMESPACE/NAME-vN (letters, digits, '_', '-'; each namespace part at least "
+                   "2 characters, as Minari requires)")
 
 
 def datasets_root(root: str | os.PathLike | None = None) -> Path:
@@ -110,7 +111,7 @@ def read_minari(data: Path, where: str) -> Transitions:
 
 def _json(path: Path, where: str) -> Any:
     try:
-        return json.loads(path.read_text())
+        return json.loads(regular_file(path, where).read_text())
     except (OSError, ValueError) as exc:
         raise InputDataError(f"{where}: {path.name}: not readable JSON ({exc})") from None
 
@@ -170,7 +171,7 @@ def _read_arrow(data: Path, fmt: str, where: str) -> tuple[np.ndarray, pa.Table]
 
 def _read_episode(folder: Path, fmt: str) -> pa.Table:
     """One episode folder's rows (its files in name order; Minari writes one)."""
-    files = sorted(folder.glob(f"*.{fmt}"))
+    files = [regular_file(f, str(folder)) for f in sorted(folder.glob(f"*.{fmt}"))]
     if fmt == "arrow":
         tables = [pa.ipc.open_file(pa.memory_map(str(f))).read_all() for f in files]
     else:
@@ -187,7 +188,7 @@ def _read_hdf5(data: Path, where: str) -> tuple[np.ndarray, dict]:
     out: dict[str, list] = {k: [] for k in ("observations", "actions", "rewards",
                                              "terminations", "truncations")}
     rows = []
-    with h5py.File(data / "main_data.hdf5", "r") as f:
+    with h5py.File(regular_file(data / "main_data.hdf5", where), "r") as f:
         for name in sorted(f, key=lambda n: int(n.split("_")[-1])):
             group = f[name]
             for key in out:
