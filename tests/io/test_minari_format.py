@@ -270,7 +270,7 @@ def test_a_dataset_naming_no_environment_needs_a_domain(datasets, tmp_path):
      "metadata 'armrl' does not fit the spaces"),
     ("armrl", json.dumps({"domain": "pendulum", "state_names": ["a", "b", "c"],
                           "action_names": ["u"], "episodes": [0]}),
-     "'episodes' must list 2 episode ids"),
+     "'episodes' must list 2 distinct episode ids"),
     ("env_spec", "[1, 2]", "metadata 'env_spec' is not a JSON object"),
     ("observation_space", json.dumps({"type": "Box"}), "no numeric 'low' bounds"),
 ])

@@ -244,3 +244,65 @@ def test_a_fifo_where_a_minari_episode_file_should_be_is_refused_not_waited_on(t
     assert done.stderr.strip().splitlines()[-1].endswith("part-0.arrow is a FIFO, not a "
                                                          "regular file")
     assert not (tmp_path / "imported.parquet").exists()
+
+
+def _exported(tmp_path):
+    """A valid Minari dataset (Arrow) of 4 arm episodes, and its folder."""
+    pytest.importorskip("minari")
+    samples = tmp_path / "t.parquet"
+    assert invoke("sample", "--env", "arm", "--n", 40, "-o", samples).exit_code == 0
+    assert invoke("export", samples, "--dataset-id", "ab/t-v0", "--root",
+                  tmp_path / "ds").exit_code == 0
+    return tmp_path / "ds/ab/t-v0"
+
+
+def _meta(folder, change, episode=None):
+    import json
+
+    path = folder / "data" / (f"{episode}/metadata.json" if episode is not None else
+                              "metadata.json")
+    path.write_text(json.dumps(change(json.loads(path.read_text()))))
+
+
+def _space(meta, size):
+    import json
+
+    space = json.loads(meta["observation_space"])
+    meta["observation_space"] = json.dumps({**space, "shape": [size], "low": [0.0] * size,
+                                            "high": [1.0] * size})
+    return meta
+
+
+def _dup_ids(meta):
+    import json
+
+    known = json.loads(meta["armrl"])
+    meta["armrl"] = json.dumps({**known, "episodes": [0, 0, 1, 2]})
+    return meta
+
+
+@pytest.mark.parametrize(("label", "mutate", "message"), [
+    ("metadata a JSON list", lambda f: _meta(f, lambda m: [m]),
+     "metadata.json: expected a JSON object, got a JSON list"),
+    ("an episode's metadata a list", lambda f: _meta(f, lambda m: [m], 0),
+     "episode 0: metadata.json: expected a JSON object"),
+    ("total_steps a string", lambda f: _meta(f, lambda m: {**m, "total_steps": "ten"}, 0),
+     "'total_steps' must be an integer, got 'ten'"),
+    ("a declared size the data do not have", lambda f: _meta(f, lambda m: _space(m, 4)),
+     "'observations': 2 values per row, where the metadata's space declares 4"),
+    ("a garbage main_data.hdf5", lambda f: (_meta(f, lambda m: {**m, "data_format": "hdf5"}),
+                                            (f / "data/main_data.hdf5").write_bytes(b"x")),
+     "main_data.hdf5: not a readable HDF5 file"),
+    ("duplicate episode ids", lambda f: _meta(f, _dup_ids),
+     "distinct episode ids"),
+], ids=lambda v: v if isinstance(v, str) else "")
+def test_a_malformed_minari_dataset_is_one_line_not_a_traceback(tmp_path, label, mutate,
+                                                               message):
+    """Each of these was a traceback (AttributeError, numpy's UFuncNoLoopError, a reshape
+    error, h5py's OSError) or, for repeated episode ids, episodes silently merged."""
+    folder = _exported(tmp_path)
+    mutate(folder)
+    before = tree_digest(folder)
+    out = tmp_path / "imported.parquet"
+    assert_refused(invoke("import", folder, "-o", out), message)
+    assert not out.exists() and tree_digest(folder) == before

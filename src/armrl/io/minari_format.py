@@ -101,19 +101,26 @@ def read_minari(data: Path, where: str) -> Transitions:
     ids = (_meta_json(meta, ARMRL_KEY, where) or {}).get("episodes")
     if ids is not None:
         if not (isinstance(ids, list) and len(ids) == len(episodes)
-                and all(isinstance(i, int) and i >= 0 for i in ids)):
+                and all(isinstance(i, int) and not isinstance(i, bool) and i >= 0
+                        for i in ids) and len(set(ids)) == len(ids)):
             raise InputDataError(f"{where}: metadata '{ARMRL_KEY}': 'episodes' must list "
-                                 f"{len(episodes)} episode ids >= 0")
+                                 f"{len(episodes)} distinct episode ids >= 0 (a repeated id "
+                                 "would merge episodes)")
         columns["episode"] = np.asarray(ids, dtype=np.int64)[columns["episode"]]
     return Transitions(**columns, state_names=names[0], action_names=names[1], domain=domain,
                        params=params)
 
 
-def _json(path: Path, where: str) -> Any:
+def _json(path: Path, where: str) -> dict:
+    """A metadata file's JSON object; one line naming the file for anything else."""
     try:
-        return json.loads(regular_file(path, where).read_text())
+        value = json.loads(regular_file(path, where).read_text())
     except (OSError, ValueError) as exc:
         raise InputDataError(f"{where}: {path.name}: not readable JSON ({exc})") from None
+    if not isinstance(value, dict):
+        raise InputDataError(f"{where}: {path.name}: expected a JSON object, got a JSON "
+                             f"{type(value).__name__}")
+    return value
 
 
 def _meta_json(meta: dict, key: str, where: str) -> dict | None:
@@ -165,7 +172,12 @@ def _read_arrow(data: Path, fmt: str, where: str) -> tuple[np.ndarray, pa.Table]
         raise InputDataError(f"{where}: not readable as {fmt} ({exc})") from None
     counts = [part.num_rows for part in parts]
     ids = np.array([int(p.name) for p in folders], dtype=np.int64)
-    steps = [_json(p / "metadata.json", where).get("total_steps", -1) for p in folders]
+    steps = [_json(p / "metadata.json", f"{where}: episode {p.name}").get("total_steps", -1)
+             for p in folders]
+    for p, value in zip(folders, steps, strict=True):
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise InputDataError(f"{where}: episode {p.name}: metadata.json: 'total_steps' "
+                                 f"must be an integer, got {value!r}")
     return np.column_stack([ids, steps, counts]), table
 
 
@@ -188,7 +200,12 @@ def _read_hdf5(data: Path, where: str) -> tuple[np.ndarray, dict]:
     out: dict[str, list] = {k: [] for k in ("observations", "actions", "rewards",
                                              "terminations", "truncations")}
     rows = []
-    with h5py.File(regular_file(data / "main_data.hdf5", where), "r") as f:
+    try:
+        handle = h5py.File(regular_file(data / "main_data.hdf5", where), "r")
+    except OSError as exc:
+        raise InputDataError(f"{where}: main_data.hdf5: not a readable HDF5 file "
+                             f"({str(exc).splitlines()[0]})") from None
+    with handle as f:
         for name in sorted(f, key=lambda n: int(n.split("_")[-1])):
             group = f[name]
             for key in out:
@@ -216,10 +233,17 @@ def _array(tables: pa.Table | dict, key: str, width: int | None, where: str) -> 
         if width is not None:
             if not pa.types.is_fixed_size_list(column.type):
                 raise InputDataError(f"{where}: column '{key}' is {column.type}, not a flat Box")
+            if column.type.list_size != width:
+                raise InputDataError(f"{where}: column '{key}': {column.type.list_size} values "
+                                     f"per row, where the metadata's space declares {width}")
             column = column.flatten()
         values = column.to_numpy(zero_copy_only=False)
     values = np.asarray(values, dtype=np.float64 if width is not None or key == "rewards"
                         else bool)
+    if width is not None and (values.size % width or (values.ndim == 2
+                                                      and values.shape[1] != width)):
+        raise InputDataError(f"{where}: column '{key}': {values.size} values are not rows of "
+                             f"the declared space's {width}")
     return values.reshape(-1, width) if width is not None else values.reshape(-1)
 
 
