@@ -44,3 +44,30 @@ def test_a_file_write_onto_a_folder_and_a_folder_write_onto_a_file_are_user_erro
         pass
     assert (tmp_path / "file").read_text() == "keep" and (tmp_path / "folder").is_dir()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "folder"]
+
+
+def test_a_killed_writer_s_temporaries_are_removed_by_the_next_writer(tmp_path):
+    """A killed `fqi -o`, `learn -o` or `export` left `.armrl-tmp-<name>.*` folders that no
+    command removed (one was 105 MB): the next write of the same path deletes those whose
+    writer is dead, and keeps a live writer's and an unnamed (older) one."""
+    import os
+    import subprocess
+    import sys
+
+    from armrl.io.atomic import _HOST, atomic_dir
+
+    done = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)
+    dead = int(done.stdout)  # that process has exited
+    out = tmp_path / "out"
+    killed = tmp_path / f".armrl-tmp-out.{_HOST}-{dead}.abc123"
+    live = tmp_path / f".armrl-tmp-out.{_HOST}-{os.getpid()}.def456"
+    old = tmp_path / ".armrl-tmp-out.ghi789"  # written before writers were named
+    for folder in (killed, live, old):
+        folder.mkdir()
+        (folder / "big.bin").write_bytes(b"x" * 1000)
+    with atomic_dir(out) as tmp:
+        (tmp / "result.txt").write_text("new")
+        assert tmp.name.startswith(f".armrl-tmp-out.{_HOST}-{os.getpid()}.")
+    assert not killed.exists() and live.exists() and old.exists()
+    assert (out / "result.txt").read_text() == "new"

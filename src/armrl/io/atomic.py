@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import shutil
+import socket
 import stat
 import tempfile
 from collections.abc import Iterator
@@ -31,7 +33,8 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     if path.is_dir():
         raise InputDataError(f"{path}: is a folder; give the name of a file to write")
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=TMP_MARK + path.name + ".", dir=path.parent)
+    remove_dead_temporaries(path)
+    fd, tmp = tempfile.mkstemp(prefix=_temporary_prefix(path), dir=path.parent)
     os.close(fd)
     tmp = Path(tmp)
     try:
@@ -74,7 +77,8 @@ def atomic_dir(path: str | os.PathLike) -> Iterator[Path]:
         raise InputDataError(f"{path}: is a file; give the name of a folder to write")
     path.parent.mkdir(parents=True, exist_ok=True)
     recover_swap(path)
-    tmp = Path(tempfile.mkdtemp(prefix=TMP_MARK + path.name + ".", dir=path.parent))
+    remove_dead_temporaries(path)
+    tmp = Path(tempfile.mkdtemp(prefix=_temporary_prefix(path), dir=path.parent))
     try:
         yield tmp
     except BaseException as exc:
@@ -89,6 +93,45 @@ def atomic_dir(path: str | os.PathLike) -> Iterator[Path]:
     os.replace(tmp, path)
     _fsync_dir(path.parent)
     shutil.rmtree(old, ignore_errors=True)
+
+
+_HOST = re.sub(r"[^A-Za-z0-9]", "_", socket.gethostname()) or "host"
+
+
+def _temporary_prefix(path: Path) -> str:
+    """``.armrl-tmp-<name>.<host>-<pid>.``: a temporary file or folder names its writer, so
+    that a later writer can tell a killed one's leftovers from a live one's."""
+    return f"{TMP_MARK}{path.name}.{_HOST}-{os.getpid()}."
+
+
+def remove_dead_temporaries(path: str | os.PathLike) -> int:
+    """Delete the temporary files and folders of ``path`` (beside it) whose writer, a
+    process of this machine, is no longer alive: what a killed ``export``, ``fqi -o`` or
+    ``learn -o`` left.  A live writer's, another machine's and an unnamed one's (written
+    before writers were named) are kept.  Returns how many were deleted."""
+    path = Path(path)
+    prefix = f"{TMP_MARK}{path.name}.{_HOST}-"
+    count = 0
+    for entry in path.parent.iterdir() if path.parent.is_dir() else ():
+        pid = entry.name[len(prefix):].split(".", 1)[0]
+        if not (entry.name.startswith(prefix) and pid.isdigit()) or _alive(int(pid)):
+            continue
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry, ignore_errors=True)
+        else:
+            entry.unlink(missing_ok=True)
+        count += 1
+    return count
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's live process
+        return True
+    return True
 
 
 def swap_interrupted(path: str | os.PathLike) -> bool:
