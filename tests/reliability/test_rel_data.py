@@ -306,3 +306,17 @@ def test_a_malformed_minari_dataset_is_one_line_not_a_traceback(tmp_path, label,
     out = tmp_path / "imported.parquet"
     assert_refused(invoke("import", folder, "-o", out), message)
     assert not out.exists() and tree_digest(folder) == before
+
+
+def test_a_symlink_leading_out_of_a_minari_dataset_is_refused(tmp_path):
+    """Before, a dataset's episode file that was a link to a file outside the dataset was
+    followed and imported (raw log folders already refused such links)."""
+    folder = _exported(tmp_path)
+    episode = next((folder / "data").glob("*/part-0.arrow"))
+    outside = tmp_path / "elsewhere.arrow"
+    episode.rename(outside)
+    episode.symlink_to(outside)
+    out = tmp_path / "imported.parquet"
+    assert_refused(invoke("import", folder, "-o", out), "part-0.arrow links to a file "
+                   "outside")
+    assert not out.exists()

@@ -176,11 +176,14 @@ def _name_target(exc: BaseException, tmp: Path, path: Path) -> None:
         exc.filename = str(path) + name[len(str(tmp)):]
 
 
-def regular_file(path: str | os.PathLike, where: str) -> Path:
+def regular_file(path: str | os.PathLike, where: str, inside: Path | None = None) -> Path:
     """``path``, if it is a regular file (not followed through a link to a FIFO, device or
-    socket, which an open would block on or read without end); else an InputDataError
-    naming ``where`` and the file."""
+    socket, which an open would block on or read without end) and, given ``inside``, one
+    that lies in that folder once links are resolved (a dataset's symlink may not lead
+    out of it); else an InputDataError naming ``where`` and the file."""
     path = Path(path)
+    if inside is not None and not path.resolve().is_relative_to(Path(inside).resolve()):
+        raise InputDataError(f"{where}: {path.name} links to a file outside {inside}")
     try:
         mode = path.stat().st_mode
     except OSError:

@@ -37,9 +37,9 @@ def read_imitation(path: Path, where: str) -> Transitions:
     """The transitions of the trajectories saved in ``path`` (no domain)."""
     try:
         files = [f["filename"] for f in json.loads(
-            regular_file(path / "state.json", where).read_text())["_data_files"]]
+            regular_file(path / "state.json", where, inside=path).read_text())["_data_files"]]
         table = pa.concat_tables([pa.ipc.open_stream(regular_file(path / Path(f).name,
-                                                                  where)).read_all()
+                                                                  where, path)).read_all()
                                   for f in files])
     except (OSError, ValueError, KeyError, TypeError, pa.ArrowException) as exc:
         raise InputDataError(f"{where}: not a readable imitation trajectory folder "

@@ -114,7 +114,7 @@ def read_minari(data: Path, where: str) -> Transitions:
 def _json(path: Path, where: str) -> dict:
     """A metadata file's JSON object; one line naming the file for anything else."""
     try:
-        value = json.loads(regular_file(path, where).read_text())
+        value = json.loads(regular_file(path, where, inside=path.parent.parent).read_text())
     except (OSError, ValueError) as exc:
         raise InputDataError(f"{where}: {path.name}: not readable JSON ({exc})") from None
     if not isinstance(value, dict):
@@ -183,7 +183,8 @@ def _read_arrow(data: Path, fmt: str, where: str) -> tuple[np.ndarray, pa.Table]
 
 def _read_episode(folder: Path, fmt: str) -> pa.Table:
     """One episode folder's rows (its files in name order; Minari writes one)."""
-    files = [regular_file(f, str(folder)) for f in sorted(folder.glob(f"*.{fmt}"))]
+    files = [regular_file(f, str(folder), inside=folder.parent)
+             for f in sorted(folder.glob(f"*.{fmt}"))]
     if fmt == "arrow":
         tables = [pa.ipc.open_file(pa.memory_map(str(f))).read_all() for f in files]
     else:
@@ -201,7 +202,7 @@ def _read_hdf5(data: Path, where: str) -> tuple[np.ndarray, dict]:
                                              "terminations", "truncations")}
     rows = []
     try:
-        handle = h5py.File(regular_file(data / "main_data.hdf5", where), "r")
+        handle = h5py.File(regular_file(data / "main_data.hdf5", where, inside=data), "r")
     except OSError as exc:
         raise InputDataError(f"{where}: main_data.hdf5: not a readable HDF5 file "
                              f"({str(exc).splitlines()[0]})") from None
