@@ -320,3 +320,23 @@ def test_a_symlink_leading_out_of_a_minari_dataset_is_refused(tmp_path):
     assert_refused(invoke("import", folder, "-o", out), "part-0.arrow links to a file "
                    "outside")
     assert not out.exists()
+
+
+@pytest.mark.parametrize("goal", [float("nan"), "near"])
+def test_a_task_parameter_armrl_cannot_make_is_refused_at_import(tmp_path, goal):
+    """Before, `armrl import` wrote a file whose task (a NaN or a string goal) every later
+    command then refused."""
+    import json
+
+    folder = _exported(tmp_path)
+
+    def forge(meta):
+        known = json.loads(meta["armrl"])
+        meta["armrl"] = json.dumps({**known, "params": {**known["params"], "goal": goal}})
+        return meta
+
+    _meta(folder, forge)
+    out = tmp_path / "imported.parquet"
+    assert_refused(invoke("import", folder, "-o", out), "metadata names the task arm",
+                   "parameter 'goal'")
+    assert not out.exists()

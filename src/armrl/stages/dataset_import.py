@@ -8,9 +8,11 @@ from pathlib import Path
 from typing import ClassVar
 
 from armrl.envs import make_env
-from armrl.errors import InputDataError
+from armrl.envs.registry import resolve_params
+from armrl.errors import ArmrlError, InputDataError
 from armrl.io.imitation_format import is_imitation_folder, read_imitation
 from armrl.io.minari_format import find_dataset, read_minari
+from armrl.io.names import GYM_PREFIX
 from armrl.io.transitions import Transitions, write_transitions
 from armrl.params import Choice
 from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
@@ -53,6 +55,7 @@ def import_dataset(source: str | Path, params: ImportParams) -> Transitions:
                   "imitation": "an imitation trajectory folder"}[params.format]
         raise InputDataError(f"{where}: not {wanted}")
     if tr.domain and params.domain is None:
+        _check_task(tr, where)
         return tr
     if params.domain is None:
         raise InputDataError(f"{where}: names no environment; give --domain NAME")
@@ -64,6 +67,19 @@ def import_dataset(source: str | Path, params: ImportParams) -> Transitions:
                              f"{env.state_names} and {env.action_names}")
     return replace(tr, domain=env.name, params=env.params, state_names=env.state_names,
                    action_names=env.action_names)
+
+
+def _check_task(tr: Transitions, where: str) -> None:
+    """The task the dataset's metadata names is one armrl can make: a NaN, a string or an
+    out-of-range parameter would give a file every later command refuses (a wrapped
+    ``gym:<id>`` is made by its command, whose keywords only gymnasium knows)."""
+    if tr.domain.startswith(GYM_PREFIX):
+        return
+    try:
+        resolve_params(tr.domain, {k: v for k, v in tr.params.items() if k != "tasks"})
+    except ArmrlError as exc:
+        raise InputDataError(f"{where}: metadata names the task {tr.domain} "
+                             f"{tr.params}: {exc}") from None
 
 
 def run(ctx: StageContext) -> dict:
