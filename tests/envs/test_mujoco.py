@@ -16,6 +16,13 @@ TASKS = ["InvertedPendulum-v5", "Reacher-v5", "HalfCheetah-v5"]
 REPO = Path(__file__).resolve().parents[2]
 
 
+@pytest.fixture(autouse=True)
+def _mujoco_log_elsewhere(tmp_path, monkeypatch):
+    """MuJoCo writes MUJOCO_LOG.TXT (HalfCheetah's model warnings) into the working
+    folder: keep it out of the repository."""
+    monkeypatch.chdir(tmp_path)
+
+
 @pytest.mark.parametrize("task", TASKS)
 def test_check_env_passes_on_a_mujoco_task(task):
     env = make_env(f"gym:{task}")
