@@ -196,3 +196,30 @@ def test_a_billion_tilings_are_refused_before_any_allocation(tmp_path, command):
     assert_refused(invoke(*args, "--tilings", 10**9, "-o", tmp_path / "out"),
                    "--tilings 1000000000", "GiB")
     assert not (tmp_path / "out").exists()
+
+
+def test_a_trillion_evaluation_episodes_are_refused_before_running(tmp_path):
+    """Before, `evaluate --episodes 1e12` ran on (its results alone would take 24 TB)."""
+    import numpy as np
+
+    from armrl.envs import make_env
+    from armrl.io.provenance import of_env
+    from armrl.rl.basis import make_basis
+    from armrl.rl.params import DPGParams
+    from armrl.rl.policies import LinearPolicy, save_policy
+
+    env = make_env("arm")
+    basis = make_basis(DPGParams().resolve(env))
+    policy = tmp_path / "zero.joblib"
+    save_policy(policy, LinearPolicy(basis, np.zeros((basis.n_features, 1))), {}, of_env(env))
+    assert_refused(invoke("evaluate", "--env", "arm", "--policy", policy, "--episodes",
+                          10**12), "--episodes 1000000000000", "GiB")
+
+
+def test_a_billion_tree_ensemble_is_refused_before_any_fit(tmp_path):
+    """Before, `fqi --ensemble 1e9` ran on."""
+    samples = tmp_path / "s.parquet"
+    assert invoke("sample", "--env", "arm", "--n", 200, "-o", samples).exit_code == 0
+    assert_refused(invoke("fqi", "--samples", samples, "--ensemble", 10**9, "-o",
+                          tmp_path / "fqi"), "--ensemble 1000000000", "GiB")
+    assert not (tmp_path / "fqi").exists()

@@ -13,7 +13,7 @@ from armrl.envs.spaces import STARTS
 from armrl.io.atomic import atomic_write_text
 from armrl.io.provenance import of_env
 from armrl.io.transitions import write_transitions
-from armrl.params import Choice, Interval
+from armrl.params import Choice, Interval, check_memory
 from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
 
 if TYPE_CHECKING:
@@ -59,7 +59,13 @@ def evaluate_policy(env: ArmrlEnv, policy_path: str | os.PathLike, params: Evalu
 
 
 def run(ctx: StageContext) -> dict:
-    summary = evaluate_policy(ctx.make_env(), ctx.inputs["policy"], ctx.params, ctx.rng(),
+    env = ctx.make_env()
+    # per episode its return, success and length; with -o every step's row as well
+    row = 8 * (2 * len(env.state_names) + len(env.action_names) + 6)
+    steps = env.max_episode_steps if ctx.outputs.get("trajectories") else 0
+    check_memory(ctx.params.episodes * (24.0 + 2 * row * steps),
+                 f"--episodes {ctx.params.episodes}")
+    summary = evaluate_policy(env, ctx.inputs["policy"], ctx.params, ctx.rng(),
                               ctx.outputs.get("trajectories"))
     if ctx.outputs.get("evaluation"):
         atomic_write_text(ctx.outputs["evaluation"], json.dumps(summary, indent=2) + "\n")

@@ -9,7 +9,7 @@ from armrl.io.atomic import atomic_write_text
 from armrl.io.hashing import file_ref
 from armrl.io.provenance import of_env
 from armrl.io.tables import write_table
-from armrl.params import params_dict
+from armrl.params import check_memory, params_dict
 from armrl.rl.params import FQIParams
 from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
 from armrl.stages.samples import REWARD_HELP, REWARD_WORDS, read_samples, rewards_for, samples_env
@@ -24,6 +24,10 @@ def run(ctx: StageContext) -> dict:
     paths = ctx.paths("samples", "more_samples")
     samples = read_samples(paths)
     env = samples_env(samples)
+    # an ensemble's trees: up to 2 n / min_leaf nodes each, a few 8-byte arrays per node
+    params = ctx.params
+    check_memory(params.ensemble * 2.0 * len(samples) / params.leaf_size * 8 * 8,
+                 f"--ensemble {params.ensemble} on {len(samples):,} transitions")
     reward = ctx.inputs.get("reward")
     r = rewards_for(samples, env, reward, str(paths[0]))
     result = fitted_q_iteration(samples, env, ctx.params, ctx.rng(), reward=r,
