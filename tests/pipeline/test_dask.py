@@ -39,3 +39,32 @@ def test_a_bad_connect_timeout_is_a_user_error(tmp_path, monkeypatch, timeout):
     m = write_manifest(tmp_path, QUICK)
     with pytest.raises(ParameterError, match="ARMRL_DASK_TIMEOUT: expected a positive duration"):
         run(m, jobs=2, backend="dask", scheduler="tcp://127.0.0.1:9")
+
+
+@pytest.mark.slow
+def test_a_scheduler_address_that_is_no_dask_scheduler_fails_within_the_timeout(
+        tmp_path, monkeypatch):
+    """An HTTP server accepts the connection and never answers as Dask does: before, the
+    run waited past ARMRL_DASK_TIMEOUT for good; now one line after about the timeout."""
+    import http.server
+    import threading
+    import time
+
+    from tests.reliability.helpers import assert_refused, invoke
+
+    class Quiet(http.server.BaseHTTPRequestHandler):
+        def log_message(self, *args):
+            pass
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Quiet)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        monkeypatch.setenv("ARMRL_DASK_TIMEOUT", "2s")
+        manifest = write_manifest(tmp_path, QUICK)
+        start = time.monotonic()
+        result = invoke("run", manifest, "--jobs", 2, "--backend", "dask", "--scheduler",
+                        f"tcp://127.0.0.1:{server.server_address[1]}")
+        assert_refused(result, "no Dask scheduler answered within 2 s")
+        assert time.monotonic() - start < 20
+    finally:
+        server.shutdown()

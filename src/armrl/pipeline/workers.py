@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import threading
 from collections.abc import Iterator
 
 from armrl.errors import ArmrlError, ParameterError
@@ -133,7 +134,9 @@ def _dask_client(scheduler: str | None, n_jobs: int, timeout: str) -> Iterator:
     if scheduler:
         seconds = _seconds(timeout)
         try:
-            client = Client(scheduler, timeout=seconds)
+            client = _within(seconds, f"--scheduler {scheduler}: no Dask scheduler answered "
+                                      f"within {seconds:g} s (ARMRL_DASK_TIMEOUT); is it one?",
+                             lambda: Client(scheduler, timeout=seconds))
         except OSError as exc:
             raise ParameterError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
         with client:
@@ -142,6 +145,30 @@ def _dask_client(scheduler: str | None, n_jobs: int, timeout: str) -> Iterator:
     with LocalCluster(n_workers=n_jobs, threads_per_worker=1, host="127.0.0.1",
                       dashboard_address=None, processes=True) as cluster, Client(cluster) as c:
         yield c
+
+
+def _within(seconds: float, message: str, make):
+    """``make()``, run in a daemon thread and waited for at most ``seconds`` (plus one): a
+    server that accepts the connection and never answers as Dask does (an HTTP server)
+    kept Dask's own handshake waiting past its timeout.  Its error is raised here, and a
+    ParameterError with ``message`` on the deadline (the thread is left to die with the
+    process)."""
+    out: dict = {}
+
+    def work() -> None:
+        try:
+            out["value"] = make()
+        except BaseException as exc:  # re-raised in the caller's thread
+            out["error"] = exc
+
+    thread = threading.Thread(target=work, daemon=True)
+    thread.start()
+    thread.join(seconds + 1.0)
+    if thread.is_alive():
+        raise ParameterError(message)
+    if "error" in out:
+        raise out["error"]
+    return out["value"]
 
 
 def _seconds(timeout: str) -> float:
