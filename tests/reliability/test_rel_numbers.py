@@ -159,19 +159,7 @@ def test_a_scheduler_without_the_dask_backend_is_refused_not_ignored(tmp_path):
 
 def test_a_policy_of_nan_weights_is_refused_by_sample_with_nothing_written(tmp_path):
     """Before, `sample --policy` wrote NaN transitions (exit 0) that no reader accepts."""
-    import numpy as np
-
-    from armrl.envs import make_env
-    from armrl.io.provenance import of_env
-    from armrl.rl.basis import make_basis
-    from armrl.rl.params import DPGParams
-    from armrl.rl.policies import LinearPolicy, save_policy
-
-    env = make_env("arm")
-    basis = make_basis(DPGParams().resolve(env))
-    policy = tmp_path / "nan.joblib"
-    save_policy(policy, LinearPolicy(basis, np.full((basis.n_features, 1), np.nan)), {},
-                of_env(env))
+    policy = arm_policy(tmp_path / "nan.joblib", float("nan"))
     out = tmp_path / "rollouts.parquet"
     assert_refused(invoke("sample", "--env", "arm", "--policy", policy, "--n", 50, "-o", out),
                    str(policy), "non-finite action")
@@ -200,18 +188,7 @@ def test_a_billion_tilings_are_refused_before_any_allocation(tmp_path, command):
 
 def test_a_trillion_evaluation_episodes_are_refused_before_running(tmp_path):
     """Before, `evaluate --episodes 1e12` ran on (its results alone would take 24 TB)."""
-    import numpy as np
-
-    from armrl.envs import make_env
-    from armrl.io.provenance import of_env
-    from armrl.rl.basis import make_basis
-    from armrl.rl.params import DPGParams
-    from armrl.rl.policies import LinearPolicy, save_policy
-
-    env = make_env("arm")
-    basis = make_basis(DPGParams().resolve(env))
-    policy = tmp_path / "zero.joblib"
-    save_policy(policy, LinearPolicy(basis, np.zeros((basis.n_features, 1))), {}, of_env(env))
+    policy = arm_policy(tmp_path / "zero.joblib", 0.0)
     assert_refused(invoke("evaluate", "--env", "arm", "--policy", policy, "--episodes",
                           10**12), "--episodes 1000000000000", "GiB")
 
@@ -223,3 +200,20 @@ def test_a_billion_tree_ensemble_is_refused_before_any_fit(tmp_path):
     assert_refused(invoke("fqi", "--samples", samples, "--ensemble", 10**9, "-o",
                           tmp_path / "fqi"), "--ensemble 1000000000", "GiB")
     assert not (tmp_path / "fqi").exists()
+
+
+def arm_policy(path, weight: float):
+    """A linear policy artifact of the arm's default basis, every weight ``weight``."""
+    import numpy as np
+
+    from armrl.envs import make_env
+    from armrl.io.provenance import of_env
+    from armrl.rl.basis import make_basis
+    from armrl.rl.params import DPGParams
+    from armrl.rl.policies import LinearPolicy, save_policy
+
+    env = make_env("arm")
+    basis = make_basis(DPGParams().resolve(env))
+    save_policy(path, LinearPolicy(basis, np.full((basis.n_features, 1), weight)), {},
+                of_env(env))
+    return path
