@@ -94,3 +94,25 @@ def test_the_library_learner_matches_on_its_schedule_and_logs_every_decision(env
     assert log["biasing"].any()
     np.testing.assert_array_equal(log["lambda"] > 0, log["biasing"])
     assert (log["transition_model"][log["biasing"]] == "a").all()
+
+
+@pytest.mark.slow
+def test_biasing_and_the_library_work_on_the_linear_basis(env, library):
+    """The basis for any dimension (docs/learner.md) carries transfer: eq. 6.6 pulls its
+    unclamped theta onto a target whose mu leaves the action bounds, and the library
+    learner matches, solves the world's FQI onto the learners' linear basis and biases."""
+    basis = make_basis(LearnParams(basis="linear").resolve(env))
+    pi = LinearPolicy(basis, np.array([[0.1], [2.0], [-0.3]]))  # d_s + 1 = 3 weights
+    held = learn_with_transfer(env, LearnParams(**SHAPE, basis="linear", w_input=1.0,
+                                                w_decay=0.0), np.random.default_rng(2), bias=pi)
+    np.testing.assert_allclose(held.theta_final, np.broadcast_to(pi.theta,
+                                                                 held.theta_final.shape))
+    res = learn_with_transfer(env, LearnParams(**SHAPE, basis="linear", fqi_n_init=2,
+                                               fqi_n_fqi=1), np.random.default_rng(3),
+                              library=library)
+    assert res.basis.kind == "linear" and res.theta_final.shape == (3, 3, 1)
+    log = {k: np.asarray(v) for k, v in res.bias_log.items()}
+    assert log["biasing"].any() and (log["transition_model"][log["biasing"]] == "a").all()
+    assert np.isfinite(res.theta_final).all()
+    assert not np.array_equal(res.theta_final, learn(
+        env, LearnParams(**SHAPE, basis="linear"), np.random.default_rng(3)).theta_final)
