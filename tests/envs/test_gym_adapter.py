@@ -56,6 +56,33 @@ def test_discrete_gymnasium_environment_is_refused():
         make_env("gym:CartPole-v1")
 
 
+def test_a_task_whose_package_is_missing_names_the_extra_to_install(monkeypatch, tmp_path):
+    """Without ``mujoco`` Gymnasium's MuJoCo tasks raise DependencyNotInstalled when made:
+    one line naming the task and ``armrl[mujoco]``, exit 2, nothing written."""
+    def missing(env_id, **kwargs):
+        raise gymnasium.error.DependencyNotInstalled('MuJoCo is not installed, run `pip '
+                                                     'install "gymnasium[mujoco]"`')
+
+    monkeypatch.setattr(gymnasium, "make", missing)
+    with pytest.raises(ParameterError, match=r"gym:Reacher-v5: needs a package .*armrl\[mujoco\]"):
+        make_env("gym:Reacher-v5")
+    result = _invoke("learn", "--env", "gym:Reacher-v5", "-o", tmp_path / "out")
+    assert result.exit_code == 2 and "Traceback" not in result.output
+    assert result.stderr.strip().splitlines()[-1].startswith("armrl: error: gym:Reacher-v5: ")
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("box", [("nan,0", "1,1"), ("-inf,0", "1,1"), ("0,0", "1"),
+                                 ("1,0", "0,1")])
+def test_a_bad_box_on_the_command_line_is_one_line_and_writes_nothing(box, tmp_path):
+    result = _invoke("learn", "--env", f"gym:{UNBOUNDED}", "--learners", 1, "--cycles", 1,
+                     "--box-low", box[0], "--box-high", box[1], "-o", tmp_path / "out")
+    assert result.exit_code == 2 and "Traceback" not in result.output, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("armrl: error: ") and "box" in lines[0]
+    assert not (tmp_path / "out").exists()
+
+
 def test_unknown_gymnasium_id_is_a_parameter_error():
     with pytest.raises(ParameterError, match="cannot make it"):
         make_env("gym:NoSuchEnv-v0")
@@ -221,9 +248,12 @@ def test_infinite_bounds_are_never_probed_and_the_basis_box_comes_from_data():
 
 
 @pytest.mark.parametrize(("low", "high", "message"), [
-    ((-1.0,), (1.0,), "need 2 values each"),
+    ((-1.0,), (1.0,), "need 2 finite values each"),
     ((1.0, 0.0), (-1.0, 1.0), "each low < high"),
     ((-1.0, -1.0), None, "give both or neither"),
+    ((np.nan, -1.0), (1.0, 1.0), "need 2 finite values each"),
+    ((-np.inf, -1.0), (1.0, 1.0), "need 2 finite values each"),
+    ((), (), "need 2 finite values each"),
 ])
 def test_a_bad_box_option_is_refused_naming_it(low, high, message):
     from armrl.rl.params import DPGParams

@@ -116,6 +116,10 @@ class GymnasiumEnv(ArmrlEnv):
         self._make_kwargs = params
         try:
             self.gym_env = gymnasium.make(env_id, **params)
+        except gymnasium.error.DependencyNotInstalled as exc:  # e.g. a MuJoCo task
+            raise ParameterError(
+                f"gym:{env_id}: needs a package that is not installed ({exc}); for "
+                "Gymnasium's MuJoCo tasks: pip install 'armrl[mujoco]'") from None
         except Exception as exc:  # gymnasium raises many kinds for a bad id or kwargs
             raise ParameterError(f"gym:{env_id}: cannot make it ({exc})") from exc
         obs, act = self.gym_env.observation_space, self.gym_env.action_space

@@ -125,10 +125,11 @@ class DPGParams:
         d = len(env.state_names)
         if self.box_low is not None:
             low, high = np.asarray(self.box_low, float), np.asarray(self.box_high, float)
-            if len(low) != d or len(high) != d or not np.all(low < high):
-                raise ParameterError(f"box_low, box_high: need {d} values each (one per state "
-                                     f"{', '.join(env.state_names)}), each low < high; got "
-                                     f"{list(low)} / {list(high)}")
+            if len(low) != d or len(high) != d or not (
+                    np.isfinite(low).all() and np.isfinite(high).all() and np.all(low < high)):
+                raise ParameterError(f"box_low, box_high: need {d} finite values each (one per "
+                                     f"state {', '.join(env.state_names)}), each low < high; "
+                                     f"got {list(low)} / {list(high)}")
             return {"basis_low": tuple(low.tolist()), "basis_high": tuple(high.tolist()),
                     "box_from": "option"}
         low, high = np.array(cfg["basis_low"], float), np.array(cfg["basis_high"], float)
