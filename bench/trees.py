@@ -113,7 +113,7 @@ def fit_times(sizes, repeats, Xt, yt):
             row(f"n={n} {name}", t, None, "-", "-", f"{tree.n_leaves} leaves{extra}")
 
 
-def vs_sklearn_tree(sizes, repeats):
+def vs_sklearn_tree(sizes, repeats, Xt, yt):
     from sklearn.tree import DecisionTreeRegressor
 
     header("constant-leaf tree vs scikit-learn DecisionTreeRegressor (depth 30, min leaf 5)")
@@ -123,19 +123,52 @@ def vs_sklearn_tree(sizes, repeats):
             lambda X=X, y=y: DecisionTreeRegressor(max_depth=30, min_samples_leaf=5).fit(X, y),
             repeats,
         )
-        for split in ("binary", "ternary"):
-            params = TreeParams(max_depth=30, min_samples_leaf=5, split=split)
+        sk_mse = seed_mse(lambda: DecisionTreeRegressor(max_depth=30, min_samples_leaf=5),
+                          n, Xt, yt)
+        for label, params in (
+            ("binary", TreeParams(max_depth=30, min_samples_leaf=5, split="binary")),
+            ("ternary", TreeParams(max_depth=30, min_samples_leaf=5)),
+            ("binary hist", TreeParams(max_depth=30, min_samples_leaf=5, split="binary",
+                                       split_search="hist")),
+        ):
             ours, tree = median_time(lambda p=params, X=X, y=y: fit_tree(X, y, p), repeats)
             same = np.mean(np.abs(tree.predict(X) - sk.predict(X)) <= 1e-12)
-            target = "<= 2.0 @15000" if n == 15000 else ""
+            hist = params.split_search == "hist"
+            target = ("<= 0.5" if hist else "<= 2.0 @15000") if n in (15000, 50000) else ""
+            test = seed_mse(lambda p=params: Fitted(p), n, Xt, yt)
             row(
-                f"n={n} {split}",
+                f"n={n} {label}",
                 ours,
                 ref,
                 "DecisionTreeRegressor",
                 target,
-                f"same prediction on {100 * same:.2f}% of rows",
+                f"same prediction on {100 * same:.2f}% of rows; test MSE over data seeds "
+                f"{SEEDS[0]}-{SEEDS[-1]} {test.mean():.5f} +- {test.std():.5f} (sklearn "
+                f"{sk_mse.mean():.5f} +- {sk_mse.std():.5f}; {_better(test, sk_mse)})",
             )
+
+
+SEEDS = range(5)
+"""Data sets a tree's test MSE is averaged over (one set's figure varies by +-10%)."""
+
+
+class Fitted:
+    """``fit(X, y)`` -> the fitted armrl tree, as a scikit-learn estimator is called."""
+
+    def __init__(self, params: TreeParams) -> None:
+        self.params = params
+
+    def fit(self, X, y):
+        return fit_tree(X, y, self.params)
+
+
+def seed_mse(make, n: int, Xt, yt) -> np.ndarray:
+    """Test MSE of ``make().fit`` on :data:`SEEDS`' training sets of ``n`` rows."""
+    return np.array([mse(make().fit(*make_data(n, seed)), Xt, yt) for seed in SEEDS])
+
+
+def _better(ours: np.ndarray, ref: np.ndarray) -> str:
+    return f"lower on {int(np.sum(ours < ref))} of {len(ref)} sets"
 
 
 def vs_linear_tree(sizes, repeats, python: str | None, data_sets: int = 5):
@@ -297,7 +330,7 @@ def main() -> None:
     small = [n for n in args.sizes if n <= 5000]
     calls = {
         "fit": lambda: fit_times(args.sizes, args.repeats, Xt, yt),
-        "sklearn": lambda: vs_sklearn_tree(args.sizes, args.repeats),
+        "sklearn": lambda: vs_sklearn_tree(args.sizes, args.repeats, Xt, yt),
         "linear-tree": lambda: vs_linear_tree(small, args.repeats, args.linear_tree_python),
         "naive": lambda: vs_naive(args.repeats),
         "extra-trees": lambda: vs_extra_trees(args.repeats),

@@ -117,3 +117,54 @@ def test_a_pi_linear_basis_too_large_to_fill_is_refused_before_the_fits(tmp_path
                     "--n-init", 1000, "-o", tmp_path / "fqi")
     assert_refused(result, "pi_linear on", "--bins")
     assert not (tmp_path / "fqi").exists()
+
+
+def test_fqi_with_histogram_split_search_is_the_bins_tree_and_refuses_what_it_cannot_do(
+        tmp_path):
+    """``--split-search hist`` grows the Q-trees from binned features (docs/fqi.md): the
+    same Q-trees as the exact search on the same global bins, recorded in the sidecar; a
+    ternary split or an ensemble is refused in one line before any work."""
+    from armrl.io.transitions import read_transitions
+    from armrl.rl.fqi import fitted_q_iteration
+    from armrl.rl.params import FQIParams
+    from armrl.stages.samples import samples_env
+
+    samples = tmp_path / "random.parquet"
+    invoke("sample", "--env", "arm", "--n", 500, "-o", samples)
+    result = invoke("fqi", "--samples", samples, "--n-init", 2, "--n-fqi", 2,
+                    "--split-search", "hist", "-o", tmp_path / "fqi")
+    assert result.exit_code == 0, result.output
+    sidecar = json.loads((tmp_path / "fqi/pi_tree.joblib.json").read_text())
+    assert sidecar["params"]["split_search"] == "hist"
+    default = invoke("fqi", "--samples", samples, "--n-init", 1, "--n-fqi", 0,
+                     "-o", tmp_path / "exact")
+    assert default.exit_code == 0
+    assert "split_search" not in json.loads(
+        (tmp_path / "exact/pi_tree.joblib.json").read_text())["params"]
+
+    tr = read_transitions(samples)
+    env = samples_env(tr)
+    hist = fitted_q_iteration(tr, env, FQIParams(n_init=2, n_fqi=2, split_search="hist"),
+                              np.random.default_rng(0))
+    from armrl.rl import fqi as fqi_module
+    from armrl.trees import TreeParams
+
+    def bins(**kwargs):  # the exact search, restricted to the same global bins
+        return TreeParams(**{**kwargs, "split_search": "exact", "thresholds": "bins"})
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(fqi_module, "TreeParams", bins)
+        exact = fitted_q_iteration(tr, env, FQIParams(n_init=2, n_fqi=2, split_search="hist"),
+                                   np.random.default_rng(0))
+    assert exact.model.params["thresholds"] == "bins" and "split_search" not in \
+        exact.model.params
+    np.testing.assert_array_equal(hist.model.feature, exact.model.feature)
+    np.testing.assert_allclose(hist.model.threshold, exact.model.threshold)
+    np.testing.assert_allclose(hist.pi_linear.theta, exact.pi_linear.theta, atol=1e-12)
+
+    for extra, message in ((["--split", "ternary"], "needs --split binary"),
+                           (["--ensemble", 3], "give --ensemble 1")):
+        bad = invoke("fqi", "--samples", samples, "--split-search", "hist", *extra,
+                     "-o", tmp_path / "bad")
+        assert bad.exit_code == 2 and message in bad.stderr and "Traceback" not in bad.output
+        assert not (tmp_path / "bad").exists()

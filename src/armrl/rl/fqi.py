@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from armrl.envs.core import ArmrlEnv
+from armrl.errors import ParameterError
 from armrl.io.transitions import Transitions
 from armrl.params import check_memory
 from armrl.rl.basis import Basis, cell_means, make_basis, settings_of
@@ -137,22 +138,42 @@ def changed_share(new: np.ndarray, old: np.ndarray, bounds: np.ndarray) -> float
 
 
 def _fitter(env: ArmrlEnv, params: FQIParams, rng: np.random.Generator):
-    """fit(X, y, with_actions) -> a constant-leaf Q-model (tree or forest)."""
+    """fit(X, y, with_actions) -> a constant-leaf Q-model (tree or forest); the trees'
+    parameters are checked here, before any fit."""
     names_s, names_a = list(env.state_names), list(env.action_names)
+    search = params.split_search or "exact"
+    if params.ensemble == 1:
+        tree = _checked(lambda: TreeParams(criterion="sse", split=params.split,
+                                           max_depth=params.max_depth,
+                                           min_samples_leaf=params.leaf_size,
+                                           split_search=search))
+    elif search != "exact":
+        raise ParameterError(f"--split-search {search}: the ensemble's trees draw one random "
+                             "threshold per feature (no split search); give --ensemble 1")
+    else:
+        tree = TreeParams(criterion="sse", splitter="random", split="binary",
+                          max_depth=params.max_depth, min_samples_leaf=params.leaf_size)
 
     def fit(X: np.ndarray, y: np.ndarray, with_actions: bool):
         names = names_s + (names_a if with_actions else [])
         roles = ["state"] * len(names_s) + (["action"] * len(names_a) if with_actions else [])
         if params.ensemble == 1:
-            tree = TreeParams(criterion="sse", split=params.split, max_depth=params.max_depth,
-                              min_samples_leaf=params.leaf_size)
             return fit_tree(X, y, tree, roles=roles, feature_names=names, rng=rng)
-        tree = TreeParams(criterion="sse", splitter="random", split="binary",
-                          max_depth=params.max_depth, min_samples_leaf=params.leaf_size)
         return fit_forest(X, y, ForestParams(n_estimators=params.ensemble, tree=tree),
                           roles=roles, feature_names=names, seed=int(rng.integers(2**31)),
                           n_jobs=params.n_jobs)
     return fit
+
+
+def _checked(make) -> TreeParams:
+    """``make()``, its ParameterError restated with the options' names."""
+    try:
+        return make()
+    except ParameterError as exc:
+        if "split_search" not in str(exc):
+            raise
+        raise ParameterError("--split-search hist: needs --split binary (its cuts are binary "
+                             "cuts between bins)") from None
 
 
 def _record(log: dict, phase: str, k: int, model, target: np.ndarray, fitted: np.ndarray,

@@ -277,6 +277,9 @@ class FQIParams:
     tilings : the number of offset tilings of a tiles basis (default: the domain's).
     bins : bins per state dimension of pi_linear's basis (default: the domain's).
     n_jobs : workers fitting an ensemble's trees (same result for any value).
+    split_search : how the single tree finds its splits: ``"exact"`` (default: every
+        threshold between two sample values) or ``"hist"`` (at most 255 global quantile
+        edges per feature, compiled, :mod:`armrl.trees.hist`; docs/fqi.md).
     box_low, box_high : pi_linear's basis box, one value per state dimension (default:
         the domain's state bounds; where they are infinite, the samples' quantiles).
     """
@@ -295,6 +298,7 @@ class FQIParams:
     tilings: int | None = None
     bins: tuple[int, ...] | None = None
     n_jobs: int = 1
+    split_search: str | None = field(default=None, metadata=IF_SET)
     box_low: tuple[float, ...] | None = field(default=None, metadata=IF_SET)
     box_high: tuple[float, ...] | None = field(default=None, metadata=IF_SET)
 
@@ -311,6 +315,7 @@ class FQIParams:
         "split": Choice(("binary", "ternary")), "rule": Choice(("data", "midpoint", "uniform")),
         "tol_changed": Interval(0.0, 1.0), "tol_residual": Interval(0.0), "n_jobs": Interval(1),
         "basis": Choice(BASIS_KINDS), "tilings": Interval(1),
+        "split_search": Choice(("exact", "hist")),
         "box_low": Items(kind=float), "box_high": Items(kind=float)}
 
     def linear_settings(self, env: ArmrlEnv, states: np.ndarray, where: str) -> dict[str, Any]:

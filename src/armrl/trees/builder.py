@@ -20,7 +20,7 @@ import numpy as np
 
 from armrl.errors import InputDataError, ParameterError
 from armrl.trees.criteria import CRITERIA, Criterion, Level
-from armrl.trees.extra import grow_extra_sse
+from armrl.trees.extra import grow_compiled_sse
 from armrl.trees.params import TreeParams
 from armrl.trees.splitter import SPLITTERS, bin_edges, segment_best
 from armrl.trees.tree import LEAF, ROLES, UNDEFINED, Tree
@@ -78,8 +78,9 @@ def fit_tree(
     names = _check_names(feature_names, X.shape[1], "feature_names", default=None)
     crit = crit_cls(X, Y, params)
     rng = np.random.default_rng(rng)
-    compiled = params.splitter == "random" and params.criterion == "sse"
-    nodes = grow_extra_sse(X, Y, params, rng, TIE_TOL) if compiled else _grow(
+    compiled = params.criterion == "sse" and (params.splitter == "random"
+                                              or params.split_search == "hist")
+    nodes = grow_compiled_sse(X, Y, params, rng, TIE_TOL) if compiled else _grow(
         X, crit, params, rng)
     return Tree(
         **nodes,

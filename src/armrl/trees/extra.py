@@ -1,5 +1,5 @@
-"""Compiled growth of extra-trees with constant leaves: the FQI ensemble's trees
-(docs/design.md §9.3).
+"""Compiled growth of constant-leaf trees: extra-trees (the FQI ensemble's trees,
+docs/design.md §9.3) and histogram split search (:mod:`~armrl.trees.hist`).
 
 The generic builder (:mod:`~armrl.trees.builder`) grows any criterion with
 any splitter in numpy, one depth at a time.  For ``splitter="random"`` with
@@ -12,7 +12,8 @@ Generator``, in the generic builder's order, so the stream is the same):
 the tree partitions the samples the same way (``tests/trees/test_extra.py``
 checks it node for node; only where two features give the same partition
 can rounding pick the other one).
-``bench/trees.py`` prints the gain (the 3x bar of the house style).
+``bench/trees.py`` prints the gain (the 3x bar of the house style).  The same level
+loop grows a histogram tree: only the per-node split search differs.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from armrl.trees.hist import feature_codes, hist_splits
 from armrl.trees.params import TreeParams
 
 
@@ -132,10 +134,13 @@ def _partition(Xs, Ys, seg_start, feat, thr, size_lt):  # pragma: no cover - com
 
 
 @numba.njit(cache=True, nogil=True)
-def _grow(X, Y, rng, min_split, min_leaf, max_depth, max_features,
-          tie_tol):  # pragma: no cover - compiled
-    """The level loop: node arrays numbered breadth first, as the generic builder's."""
-    n, d = X.shape
+def _grow(X, Y, rng, min_split, min_leaf, max_depth, max_features, tie_tol,
+          n_codes):  # pragma: no cover - compiled
+    """The level loop: node arrays numbered breadth first, as the generic builder's.
+
+    ``n_codes`` 0: random splits on the features ``X``; else histogram splits
+    (:func:`~armrl.trees.hist.hist_splits`), ``X`` the features then their codes."""
+    n, d = X.shape[0], X.shape[1] // 2 if n_codes else X.shape[1]
     k = Y.shape[1]
     cap = 2 * n  # a binary split needs two samples: at most 2n - 1 nodes
     lt, gt = np.full(cap, -1, dtype=np.int64), np.full(cap, -1, dtype=np.int64)
@@ -164,9 +169,13 @@ def _grow(X, Y, rng, min_split, min_leaf, max_depth, max_features,
                 for s in range(n_seg):
                     rank = np.argsort(np.argsort(keys[s]))
                     allowed[s] &= rank < max_features
-            u = rng.random((n_seg, d))
-            _random_splits(Xs, Ys, seg_start, allowed, u, values, min_leaf, tie_tol, feat, thr,
-                           size_lt)
+            if n_codes:
+                hist_splits(Xs, Ys, seg_start, allowed, values, n_codes, min_leaf, tie_tol,
+                            feat, thr, size_lt)
+            else:
+                u = rng.random((n_seg, d))
+                _random_splits(Xs, Ys, seg_start, allowed, u, values, min_leaf, tie_tol,
+                               feat, thr, size_lt)
         child = first + n_seg
         for s in range(n_seg):
             node = first + s
@@ -182,17 +191,22 @@ def _grow(X, Y, rng, min_split, min_leaf, max_depth, max_features,
         first, depth = first + n_seg, depth + 1
 
 
-def grow_extra_sse(X: np.ndarray, Y: np.ndarray, params: TreeParams, rng: np.random.Generator,
-                   tie_tol: float) -> dict:
-    """Node arrays of a random-splitter constant-leaf tree (:class:`~armrl.trees.Tree`
-    fields); ``rng`` is drawn from exactly as the generic builder draws."""
+def grow_compiled_sse(X: np.ndarray, Y: np.ndarray, params: TreeParams,
+                      rng: np.random.Generator, tie_tol: float) -> dict:
+    """Node arrays of a constant-leaf tree (:class:`~armrl.trees.Tree` fields) with random
+    splits (``splitter="random"``) or histogram splits (``split_search="hist"``); ``rng``
+    is drawn from exactly as the generic builder draws."""
     big = np.iinfo(np.int64).max
     max_depth = big if params.max_depth is None else params.max_depth
     max_features = big if params.max_features is None else params.max_features
+    X = np.ascontiguousarray(X, dtype=np.float64)
+    n_codes = 0
+    if params.split_search == "hist":
+        codes = feature_codes(X, params.max_candidates)
+        X, n_codes = np.ascontiguousarray(np.hstack([X, codes])), int(codes.max()) + 1
     lt, gt, feature, threshold, size, depth, value = _grow(
-        np.ascontiguousarray(X, dtype=np.float64), np.ascontiguousarray(Y, dtype=np.float64),
-        rng, params.min_samples_split, params.min_samples_leaf, max_depth, max_features,
-        tie_tol)
+        X, np.ascontiguousarray(Y, dtype=np.float64), rng, params.min_samples_split,
+        params.min_samples_leaf, max_depth, max_features, tie_tol, n_codes)
     return {"children_lt": lt, "children_eq": gt.copy(), "children_gt": gt, "feature": feature,
             "threshold": threshold, "n_node_samples": size, "node_depth": depth,
             "node_values": {"value": value}}

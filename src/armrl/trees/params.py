@@ -65,6 +65,12 @@ class TreeParams:
     ``"bins"``, global quantiles per feature)."""
     max_features: int | None = None
     """Features drawn at random per node; ``None``: all of them."""
+    split_search: str = "exact"
+    """How the ``"best"`` splitter finds a node's best split: ``"exact"`` from prefix sums
+    along each feature's sorted order (every candidate of ``thresholds``), ``"hist"`` from
+    per-bin sums of the features quantised once at ``max_candidates`` global quantiles
+    (:mod:`armrl.trees.hist`; the candidates of ``thresholds="bins"``, compiled; ``sse``,
+    binary splits)."""
     delta: float | tuple[float, ...] | None = None
     """Half-width of the f_CDF box (eq. 4.6), one per output (or one for all);
     ``None``: ``delta_scale`` times each output's standard deviation in the training data."""
@@ -83,6 +89,7 @@ class TreeParams:
         "thresholds": Choice(("auto", "exact", "candidates", "bins")),
         "max_candidates": Interval(1),
         "max_features": Interval(1),
+        "split_search": Choice(("exact", "hist")),
         "delta": PositiveFloats(),
         "delta_scale": Interval(0.0, open_low=True),
         "sigma_floor": Interval(0.0, open_low=True),
@@ -94,9 +101,21 @@ class TreeParams:
             raise ParameterError(f"TreeParams.thresholds {self.thresholds!r} has no effect with "
                                  "splitter 'random' (one drawn threshold per feature)")
 
+        if self.split_search == "hist" and (self.criterion, self.split, self.splitter,
+                                            self.thresholds) != ("sse", "binary", "best",
+                                                                 "auto"):
+            raise ParameterError(
+                "TreeParams.split_search 'hist' needs criterion 'sse', split 'binary', splitter "
+                f"'best' and thresholds 'auto' (its candidates are its bins), got criterion "
+                f"{self.criterion!r}, split {self.split!r}, splitter {self.splitter!r}, "
+                f"thresholds {self.thresholds!r}")
+
     def to_dict(self) -> dict:
-        """JSON-able dict of the fields."""
+        """JSON-able dict of the fields (``split_search`` only when not ``"exact"``: the
+        trees saved before it existed keep their bytes)."""
         out = asdict(self)
+        if out["split_search"] == "exact":
+            del out["split_search"]
         if isinstance(out["delta"], tuple | list):
             out["delta"] = [float(v) for v in out["delta"]]
         return out

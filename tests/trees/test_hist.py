@@ -1,0 +1,74 @@
+"""Histogram split search (``split_search="hist"``): the exact builder's tree on the
+candidates of ``thresholds="bins"``, compiled; checked node for node."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from armrl.errors import ParameterError
+from armrl.trees import TreeParams, fit_tree
+from armrl.trees.hist import feature_codes
+from armrl.trees.params import tree_params_from_dict
+from armrl.trees.splitter import bin_edges
+from tests.trees.helpers import assert_same_nodes, generic_tree
+
+
+def test_a_step_is_split_at_the_midpoint_between_its_two_values_by_hand():
+    X = np.array([[0.0], [1.0], [2.0], [3.0]])
+    tree = fit_tree(X, [0.0, 0.0, 1.0, 1.0], TreeParams(split="binary", split_search="hist"))
+    assert tree.node_count == 3 and tree.feature[0] == 0 and tree.threshold[0] == 1.5
+    np.testing.assert_array_equal(tree.predict(np.array([[-5.0], [1.4], [1.6], [9.0]])),
+                                  [0.0, 0.0, 1.0, 1.0])
+
+
+def test_codes_put_each_value_in_the_bin_of_its_edges():
+    X = np.column_stack([np.arange(10.0), np.r_[np.zeros(5), np.ones(5)]])
+    codes = feature_codes(X, 3)
+    edges = bin_edges(X, 3)
+    for f in range(2):
+        e = edges[f]
+        c = codes[:, f].astype(int)
+        assert ((c == 0) | (X[:, f] > e[np.maximum(c - 1, 0)])).all()
+        assert ((c == len(e)) | (X[:, f] <= e[np.minimum(c, len(e) - 1)])).all()
+    assert codes[:, 0].max() == 3  # 3 edges, 4 bins
+    assert set(codes[:, 1]) == {0.0, 2.0}  # edges 0, 0.5, 1: the values 0 and 1 apart
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.integers(2, 400),
+    k=st.integers(1, 2),
+    min_leaf=st.integers(1, 8),
+    max_depth=st.one_of(st.none(), st.integers(0, 6)),
+    max_features=st.one_of(st.none(), st.integers(1, 3)),
+    edges=st.sampled_from([1, 3, 16, 255]),
+    ties=st.booleans(),
+)
+def test_histogram_tree_equals_the_exact_builder_on_the_bins_candidates(
+        seed, n, k, min_leaf, max_depth, max_features, edges, ties):
+    rng = np.random.default_rng(seed)
+    X = rng.normal(size=(n, 3))
+    if ties:  # repeated feature values and labels: pure nodes, unsplittable features
+        X = np.round(X)
+    Y = np.round(X[:, :1] * 2 + rng.normal(size=(n, k)), 0 if ties else 6)
+    common = dict(split="binary", min_samples_leaf=min_leaf, max_depth=max_depth,
+                  max_features=max_features, max_candidates=edges)
+    tree = fit_tree(X, Y, TreeParams(split_search="hist", **common), rng=seed)
+    exact = TreeParams(thresholds="bins", **common)
+    assert_same_nodes(tree, generic_tree(X, Y, exact, seed), X)
+
+
+def test_histogram_search_needs_sse_binary_best_splits_and_is_recorded_only_when_set():
+    for bad in ({"split": "ternary"}, {"criterion": "r2", "split": "binary"},
+                {"splitter": "random", "split": "binary"},
+                {"split": "binary", "thresholds": "exact"}):
+        with pytest.raises(ParameterError, match="split_search 'hist' needs"):
+            TreeParams(split_search="hist", **bad)
+    with pytest.raises(ParameterError, match="split_search"):
+        TreeParams(split_search="sorted")
+    assert "split_search" not in TreeParams().to_dict()  # trees saved before keep their bytes
+    hist = TreeParams(split="binary", split_search="hist")
+    assert tree_params_from_dict(hist.to_dict()) == hist
+    assert tree_params_from_dict(TreeParams().to_dict()) == TreeParams()
