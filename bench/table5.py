@@ -30,7 +30,7 @@ Ernst's FQI on the same samples in the same run (medians over the sets).
 scikit-learn is a reference here, not a dependency of armrl.
 
     python bench/table5.py [--sets 5] [--episodes 100] [--jobs 2] [--rows all]
-                           [--reward true|ct-csirl] [--seed 0] [--no-ernst]
+                           [--reward true|ct-csirl] [--seed 0] [--no-ernst] [--hist]
 """
 
 from __future__ import annotations
@@ -160,8 +160,9 @@ def score(env, policy, episodes: int, seed: int) -> float:
 
 
 def one_set(name: str, k: int, expert, reward, episodes: int, seed: int,
-            ensemble: bool, ernst: bool = True) -> dict:
-    """FQI (one tree, ensemble), Ernst's FQI and pi_random on sample set ``k`` of a row."""
+            ensemble: bool, ernst: bool = True, hist: bool = False) -> dict:
+    """FQI (one tree, ensemble; with ``hist`` also one tree with histogram split search),
+    Ernst's FQI and pi_random on sample set ``k`` of a row."""
     _, _, s_r, s_e, n_init, n_fqi, _ = ROWS[name]
     env = make_row_env(name)
     seeds = np.random.SeedSequence([seed, 3, list(ROWS).index(name), k]).generate_state(8)
@@ -171,11 +172,12 @@ def one_set(name: str, k: int, expert, reward, episodes: int, seed: int,
     r = (env.outcome(samples.s, samples.a, samples.s2)[0] if reward is None
          else reward.reward(samples.s, samples.a))
     out = {"row": name, "set": k, "terminal": int(samples.terminated.sum())}
-    variants = [("single", 1)] + ([("ensemble", ENSEMBLE)] if ensemble else [])
-    for label, size in variants:
+    variants = [("single", 1, None)] + ([("hist", 1, "hist")] if hist else []) + (
+        [("ensemble", ENSEMBLE, None)] if ensemble else [])
+    for label, size, search in variants:
         t0 = time.perf_counter()
         res = fitted_q_iteration(samples, env, FQIParams(n_init=n_init, n_fqi=n_fqi,
-                                                         ensemble=size),
+                                                         ensemble=size, split_search=search),
                                  np.random.default_rng(seeds[1]), reward=r)
         out[f"{label}_time"] = time.perf_counter() - t0
         out[f"{label}_iterations"] = len(res.log["phase"])
@@ -236,6 +238,9 @@ def print_tables(rows: dict[str, list[dict]], experts: dict, ensemble: bool,
                      ("one tree   pi_linear", cell([s["single_linear"] for s in sets])),
                      ("one tree   pi_tabular (thesis basis)",
                       cell([s["single_tabular"] for s in sets]))]
+            if "hist_tree" in sets[0]:
+                lines += [(f"one tree, hist  pi_{w}", cell([s[f"hist_{w}"] for s in sets]))
+                          for w in ("tree", "linear", "tabular")]
             ens_sets = [s for s in sets if "ensemble_tree" in s]
             if ensemble:
                 lines += [(f"ensemble {ENSEMBLE} pi_{w} ({len(ens_sets)} sets)",
@@ -324,6 +329,8 @@ def main() -> None:
     parser.add_argument("--no-ernst", action="store_true",
                         help="skip Ernst's FQI (10-20 min per arm set) and the speed rows")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--hist", action="store_true",
+                        help="also one tree with histogram split search, on the same sets")
     args = parser.parse_args()
     EPISODES = args.episodes
     names = (list(ROWS) if args.rows == "all" else
@@ -343,7 +350,7 @@ def main() -> None:
     results = Parallel(n_jobs=args.jobs)(
         delayed(one_set)(n, k, experts[n][0], rewards[n], args.episodes, args.seed,
                          ensemble and n in args.ensemble_rows.split(",")
-                         and k < args.ensemble_sets, not args.no_ernst)
+                         and k < args.ensemble_sets, not args.no_ernst, args.hist)
         for n, k in jobs)
     rows = {n: sorted([r for r in results if r["row"] == n], key=lambda r: r["set"])
             for n in names}
@@ -353,7 +360,19 @@ def main() -> None:
     print("\nTargets")
     for label, (value, ok) in verdicts.items():
         print(f"  {label:52s} {value:9.3f}  {'met' if ok else 'NOT met'}")
+    if args.hist:
+        print_hist_speed(rows)
     print(f"\nwhole bench: {time.perf_counter() - t0:.0f} s with {args.jobs} jobs")
+
+
+def print_hist_speed(rows: dict[str, list[dict]]) -> None:
+    """Per row, the one-tree FQI time with histogram split search against the exact
+    search's on the same sets (medians; the two ran one after the other in one worker)."""
+    print("\nOne-tree FQI time, hist / exact split search (medians over the sets)")
+    for name, sets in rows.items():
+        hist = float(np.median([s["hist_time"] for s in sets]))
+        exact = float(np.median([s["single_time"] for s in sets]))
+        print(f"  {name:8s} exact {exact:7.2f} s  hist {hist:7.2f} s  ratio {hist / exact:6.3f}")
 
 
 if __name__ == "__main__":

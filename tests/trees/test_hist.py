@@ -48,16 +48,47 @@ def test_codes_put_each_value_in_the_bin_of_its_edges():
 )
 def test_histogram_tree_equals_the_exact_builder_on_the_bins_candidates(
         seed, n, k, min_leaf, max_depth, max_features, edges, ties):
+    """Continuous labels: two cuts of one feature tie only by accident.  (With repeated
+    labels they tie often, and the order of the sums, which differs, picks one of them:
+    the next test.)"""
     rng = np.random.default_rng(seed)
     X = rng.normal(size=(n, 3))
-    if ties:  # repeated feature values and labels: pure nodes, unsplittable features
+    if ties:  # repeated feature values: unsplittable features, equal partitions
         X = np.round(X)
-    Y = np.round(X[:, :1] * 2 + rng.normal(size=(n, k)), 0 if ties else 6)
+    Y = np.round(X[:, :1] * 2 + rng.normal(size=(n, k)), 6)
     common = dict(split="binary", min_samples_leaf=min_leaf, max_depth=max_depth,
                   max_features=max_features, max_candidates=edges)
     tree = fit_tree(X, Y, TreeParams(split_search="hist", **common), rng=seed)
     exact = TreeParams(thresholds="bins", **common)
     assert_same_nodes(tree, generic_tree(X, Y, exact, seed), X)
+
+
+def sse_gain(X, y, feature, threshold):
+    """The SSE reduction of splitting rows ``X`` at ``x_feature < threshold``."""
+    left = X[:, feature] < threshold
+    return np.sum((y - y.mean()) ** 2) - sum(np.sum((y[m] - y[m].mean()) ** 2)
+                                             for m in (left, ~left))
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(10, 300), min_leaf=st.integers(1, 5))
+def test_on_repeated_labels_the_root_split_is_as_good_and_leaves_are_their_means(
+        seed, n, min_leaf):
+    rng = np.random.default_rng(seed)
+    X = np.round(rng.normal(size=(n, 3)))
+    y = np.round(X[:, 0] * 2 + rng.normal(size=n))
+    params = dict(split="binary", min_samples_leaf=min_leaf)
+    tree = fit_tree(X, y, TreeParams(split_search="hist", **params))
+    nodes = generic_tree(X, y[:, None], TreeParams(thresholds="bins", **params), 0)
+    assert (tree.feature[0] < 0) == (nodes["feature"][0] < 0)
+    if tree.feature[0] >= 0:
+        ours = sse_gain(X, y, tree.feature[0], tree.threshold[0])
+        theirs = sse_gain(X, y, nodes["feature"][0], nodes["threshold"][0])
+        assert ours == pytest.approx(theirs, rel=1e-9, abs=1e-9)
+    leaf = tree.apply(X)
+    for node in np.unique(leaf):
+        assert np.sum(leaf == node) >= min_leaf
+        assert tree.predict(X[leaf == node][:1])[0] == pytest.approx(y[leaf == node].mean())
 
 
 def test_histogram_search_needs_sse_binary_best_splits_and_is_recorded_only_when_set():

@@ -41,6 +41,7 @@ from armrl.trees import (
     fit_tree,
     max_and_argmax,
 )
+from armrl.trees.hist import feature_codes
 from armrl.trees.params import ForestParams
 
 CHANGED = 0.01
@@ -154,11 +155,18 @@ def _fitter(env: ArmrlEnv, params: FQIParams, rng: np.random.Generator):
         tree = TreeParams(criterion="sse", splitter="random", split="binary",
                           max_depth=params.max_depth, min_samples_leaf=params.leaf_size)
 
+    binned: dict[bool, tuple] = {}  # the (X, codes) of each phase: its X is one array
+
     def fit(X: np.ndarray, y: np.ndarray, with_actions: bool):
         names = names_s + (names_a if with_actions else [])
         roles = ["state"] * len(names_s) + (["action"] * len(names_a) if with_actions else [])
         if params.ensemble == 1:
-            return fit_tree(X, y, tree, roles=roles, feature_names=names, rng=rng)
+            codes = None
+            if search == "hist":  # the features binned once per phase (docs/design.md §6.2)
+                if binned.get(with_actions, (None,))[0] is not X:
+                    binned[with_actions] = (X, feature_codes(X, tree.max_candidates))
+                codes = binned[with_actions][1]
+            return fit_tree(X, y, tree, roles=roles, feature_names=names, rng=rng, codes=codes)
         return fit_forest(X, y, ForestParams(n_estimators=params.ensemble, tree=tree),
                           roles=roles, feature_names=names, seed=int(rng.integers(2**31)),
                           n_jobs=params.n_jobs)

@@ -45,6 +45,7 @@ def fit_tree(
     roles: Sequence[str] | None = None,
     feature_names: Sequence[str] | None = None,
     rng: np.random.Generator | int | None = None,
+    codes: np.ndarray | None = None,
 ) -> Tree:
     """Grow one tree on ``X`` (n, d) and labels ``y`` (n,) or (n, k).
 
@@ -57,6 +58,9 @@ def fit_tree(
         :func:`armrl.trees.q_max` and :func:`armrl.trees.argmax_action`.
     feature_names : names used by :meth:`Tree.describe` (default ``x0, x1, ...``).
     rng : generator or seed for the random parts (random splitter, ``max_features``).
+    codes : with ``split_search="hist"``, ``X``'s bin codes
+        (:func:`armrl.trees.hist.feature_codes` of ``X`` and ``params.max_candidates``),
+        when many trees are grown on the same ``X`` (FQI's iterations): binned once.
 
     Returns
     -------
@@ -80,7 +84,7 @@ def fit_tree(
     rng = np.random.default_rng(rng)
     compiled = params.criterion == "sse" and (params.splitter == "random"
                                               or params.split_search == "hist")
-    nodes = grow_compiled_sse(X, Y, params, rng, TIE_TOL) if compiled else _grow(
+    nodes = grow_compiled_sse(X, Y, params, rng, TIE_TOL, codes) if compiled else _grow(
         X, crit, params, rng)
     return Tree(
         **nodes,

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from armrl.errors import InputDataError
 from armrl.trees.hist import feature_codes, hist_splits
 from armrl.trees.params import TreeParams
 
@@ -192,7 +193,8 @@ def _grow(X, Y, rng, min_split, min_leaf, max_depth, max_features, tie_tol,
 
 
 def grow_compiled_sse(X: np.ndarray, Y: np.ndarray, params: TreeParams,
-                      rng: np.random.Generator, tie_tol: float) -> dict:
+                      rng: np.random.Generator, tie_tol: float,
+                      codes: np.ndarray | None = None) -> dict:
     """Node arrays of a constant-leaf tree (:class:`~armrl.trees.Tree` fields) with random
     splits (``splitter="random"``) or histogram splits (``split_search="hist"``); ``rng``
     is drawn from exactly as the generic builder draws."""
@@ -202,7 +204,9 @@ def grow_compiled_sse(X: np.ndarray, Y: np.ndarray, params: TreeParams,
     X = np.ascontiguousarray(X, dtype=np.float64)
     n_codes = 0
     if params.split_search == "hist":
-        codes = feature_codes(X, params.max_candidates)
+        codes = feature_codes(X, params.max_candidates) if codes is None else codes
+        if codes.shape != X.shape:
+            raise InputDataError(f"codes must have X's shape {X.shape}, got {codes.shape}")
         X, n_codes = np.ascontiguousarray(np.hstack([X, codes])), int(codes.max()) + 1
     lt, gt, feature, threshold, size, depth, value = _grow(
         X, np.ascontiguousarray(Y, dtype=np.float64), rng, params.min_samples_split,
