@@ -34,6 +34,7 @@ from armrl.io.atomic import atomic_dir, regular_file
 from armrl.io.names import PLAIN_DOMAIN_RULE, is_plain_domain
 from armrl.io.transitions import Transitions
 from armrl.lazy import Deferred
+from armrl.params import check_memory
 
 # imported on first use (docs/design.md §14, "Start-up")
 pa = Deferred("pyarrow")
@@ -207,23 +208,78 @@ def _read_hdf5(data: Path, where: str) -> tuple[np.ndarray, dict]:
         raise InputDataError(f"{where}: main_data.hdf5: not a readable HDF5 file "
                              f"({str(exc).splitlines()[0]})") from None
     with handle as f:
-        for name in sorted(f, key=lambda n: int(n.split("_")[-1])):
-            group = f[name]
+        groups = _episode_groups(f, h5py, f"{where}: main_data.hdf5")
+        data_sets = {(name, key): _data_set(group, name, key, h5py, where)
+                     for name, group in groups for key in out}
+        check_memory(8.0 * sum(d.size for d in data_sets.values()),
+                     f"{where}: main_data.hdf5's datasets")
+        for name, group in groups:
             for key in out:
-                if key not in group or not isinstance(group[key], h5py.Dataset):
-                    raise InputDataError(f"{where}: {name}/{key}: missing, or a group "
-                                         "(Dict observations are not supported)")
-                values = np.asarray(group[key])
+                values = np.asarray(data_sets[name, key])
                 pad = 1 if key != "observations" else 0  # as the Arrow layout stores them
                 out[key].append(np.concatenate([values, np.zeros((pad, *values.shape[1:]),
                                                                  values.dtype)]))
-            rows.append((int(group.attrs.get("id", name.split("_")[-1])),
-                         int(group.attrs.get("total_steps", len(out["rewards"][-1]) - 1)),
+            rows.append((_int_attr(group, "id", int(name.split("_")[-1]), where),
+                         _int_attr(group, "total_steps", len(out["rewards"][-1]) - 1, where),
                          len(out["observations"][-1])))
     if not rows:
         raise InputDataError(f"{where}: no episodes")
     return np.array(rows, dtype=np.int64), \
         {k: np.concatenate(v) for k, v in out.items()}
+
+
+def _episode_groups(f, h5py, where: str) -> list[tuple[str, Any]]:
+    """The file's ``episode_<id>`` groups by id, each a hard link of the file itself: an
+    external link would open another file, anywhere (docs/security.md)."""
+    groups = []
+    for name in f:
+        _own_object(f, name, h5py, where)
+        if not (isinstance(f[name], h5py.Group) and re.fullmatch(r"episode_\d+", name)):
+            raise InputDataError(f"{where}: /{name}: expected only groups named "
+                                 "episode_<id> at the top")
+        groups.append((int(name.split("_")[1]), name, f[name]))
+    return [(name, group) for _, name, group in sorted(groups, key=lambda g: g[0])]
+
+
+def _own_object(parent, key: str, h5py, where: str) -> None:
+    """Refuse a member that is a soft or external link, not an object of this file."""
+    link = parent.get(key, getlink=True)
+    if not isinstance(link, h5py.HardLink):
+        kind = {"SoftLink": "a soft link", "ExternalLink": "an external link"}.get(
+            type(link).__name__, type(link).__name__)
+        raise InputDataError(f"{where}: {parent.name.rstrip('/')}/{key} is {kind} (armrl "
+                             "reads only the file's own objects)")
+
+
+def _data_set(group, name: str, key: str, h5py, where: str):
+    """``group[key]``: a numeric dataset stored in this file (not a group, a link, a
+    virtual dataset or one whose data lives in external raw files)."""
+    here = f"{where}: main_data.hdf5: {name}/{key}"
+    if key not in group:
+        raise InputDataError(f"{here}: missing")
+    _own_object(group, key, h5py, f"{where}: main_data.hdf5")
+    data = group[key]
+    if not isinstance(data, h5py.Dataset):
+        raise InputDataError(f"{here}: a group, not a dataset (Dict observations are not "
+                             "supported)")
+    if data.is_virtual or data.external:
+        raise InputDataError(f"{here}: its data lives in other files (a virtual or external "
+                             "dataset); armrl reads only the file's own data")
+    if data.dtype.kind not in "biuf" or data.ndim not in (1, 2):
+        raise InputDataError(f"{here}: {data.dtype} of shape {data.shape}, not numbers in "
+                             "rows")
+    return data
+
+
+def _int_attr(group, key: str, default: int, where: str) -> int:
+    """An integer attribute of an episode group (``default`` if absent)."""
+    value = group.attrs.get(key, default)
+    if isinstance(value, np.ndarray) and value.shape == ():
+        value = value.item()
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
+        raise InputDataError(f"{where}: main_data.hdf5: {group.name.lstrip('/')} attribute "
+                             f"'{key}' is {value!r}, not an integer")
+    return int(value)
 
 
 def _array(tables: pa.Table | dict, key: str, width: int | None, where: str) -> np.ndarray:
