@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from armrl.errors import InputDataError
-from armrl.io.yamlfile import MAX_EXPANDED_NODES, load_yaml
+from armrl.io.yamlfile import MAX_EXPANDED_BYTES, MAX_EXPANDED_NODES, load_yaml
 from tests.reliability.helpers import assert_refused, invoke
 
 GOOD = """\
@@ -60,6 +60,21 @@ def test_expansion_limit_counts_every_use(tmp_path):
     assert 101 * 1000 > MAX_EXPANDED_NODES
     with pytest.raises(InputDataError, match="line 2"):
         load_yaml(m)
+
+
+def test_few_nodes_standing_for_gigabytes_are_refused_at_the_use_that_crosses(tmp_path):
+    """A 1 MB string aliased 20 times: 21 nodes, far under the node bound, but 21 MB of
+    text (a 1 MB manifest of such aliases stood for 9.9 GB once hashed)."""
+    m = tmp_path / "m.yaml"
+    uses = [f"u{i}: *s" for i in range(20)]
+    m.write_text("s: &s " + "x" * 2**20 + "\n" + "\n".join(uses) + "\n")
+    assert 21 < MAX_EXPANDED_NODES and 21 * 2**20 > MAX_EXPANDED_BYTES
+    crossing = MAX_EXPANDED_BYTES // 2**20 + 2  # the line of the use past the bound
+    with pytest.raises(InputDataError, match=f"line {crossing}: aliases expand to more than "
+                                             f"{MAX_EXPANDED_BYTES:,} characters"):
+        load_yaml(m)
+    m.write_text("s: &s " + "x" * 2**20 + "\n" + "\n".join(uses[:10]) + "\n")
+    assert len(load_yaml(m)["u9"]) == 2**20  # 11 MB: under the bound, loads
 
 
 def test_every_yaml_reader_uses_the_one_loader():

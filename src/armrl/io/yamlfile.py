@@ -20,6 +20,10 @@ from armrl.errors import ArmrlError, InputDataError
 MAX_EXPANDED_NODES = 100_000
 """The most nodes a document may stand for once its aliases are expanded (a manifest
 of every thesis experiment has a few hundred)."""
+MAX_EXPANDED_BYTES = 16 * 2**20
+"""The most characters of scalars a document may stand for once its aliases are
+expanded: few nodes can still stand for gigabytes (one long string aliased thousands of
+times), which hashing or writing the parsed manifest would then spell out."""
 
 _MERGE_TAG = "tag:yaml.org,2002:merge"
 
@@ -98,34 +102,44 @@ def load_yaml(path: str | os.PathLike, error: type[ArmrlError] = InputDataError,
 
 
 def _check_expansion(alias_uses: list[tuple[yaml.Node, yaml.Mark]]) -> None:
-    """Count the nodes every alias use stands for, in document order; refuse the use that
-    takes the total past :data:`MAX_EXPANDED_NODES`, or an alias inside its own anchor."""
-    sizes: dict[int, int] = {}
-    total = 0
+    """Count the nodes and scalar characters every alias use stands for, in document
+    order; refuse the use that takes either total past its bound
+    (:data:`MAX_EXPANDED_NODES`, :data:`MAX_EXPANDED_BYTES`), or an alias inside its own
+    anchor."""
+    sizes: dict[int, tuple[int, int]] = {}
+    nodes = chars = 0
     for node, mark in alias_uses:
-        total += _size(node, sizes, mark)
-        if total > MAX_EXPANDED_NODES:
+        more_nodes, more_chars = _size(node, sizes, mark)
+        nodes, chars = nodes + more_nodes, chars + more_chars
+        if nodes > MAX_EXPANDED_NODES:
             raise _Refused(mark, f"aliases expand to more than {MAX_EXPANDED_NODES:,} nodes "
                                  "(an alias bomb?); write the values out")
+        if chars > MAX_EXPANDED_BYTES:
+            raise _Refused(mark, f"aliases expand to more than {MAX_EXPANDED_BYTES:,} "
+                                 "characters (an alias bomb?); write the values out")
 
 
-def _size(node: yaml.Node, sizes: dict[int, int], mark: yaml.Mark) -> int:
-    """The nodes ``node`` stands for, aliases expanded (memoised by identity: a shared
-    node is counted at each use, computed once).  Iterative: no recursion limit."""
+def _size(node: yaml.Node, sizes: dict[int, tuple[int, int]], mark: yaml.Mark
+          ) -> tuple[int, int]:
+    """The nodes and scalar characters ``node`` stands for, aliases expanded (memoised by
+    identity: a shared node is counted at each use, computed once).  Iterative: no
+    recursion limit."""
     stack = [(node, False)]
     while stack:
         current, children_done = stack.pop()
         key = id(current)
         if children_done:
-            sizes[key] = 1 + sum(sizes[id(c)] for c in _children(current))
+            kids = [sizes[id(c)] for c in _children(current)]
+            own = len(current.value) if isinstance(current, yaml.ScalarNode) else 0
+            sizes[key] = (1 + sum(k[0] for k in kids), own + sum(k[1] for k in kids))
             continue
-        if sizes.get(key, 0) > 0:
+        if sizes.get(key, (0, 0))[0] > 0:
             continue
-        if key in sizes:  # 0: on the stack, unfinished: the node contains itself
+        if key in sizes:  # (0, 0): on the stack, unfinished: the node contains itself
             raise _Refused(mark, "recursive alias (a node inside its own anchor)")
-        sizes[key] = 0
+        sizes[key] = (0, 0)
         stack.append((current, True))
-        stack += [(c, False) for c in _children(current) if sizes.get(id(c), 0) == 0]
+        stack += [(c, False) for c in _children(current) if sizes.get(id(c), (0, 0))[0] == 0]
     return sizes[id(node)]
 
 
