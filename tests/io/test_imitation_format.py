@@ -100,6 +100,47 @@ def test_what_does_not_fit_is_refused_in_one_line(tmp_path):
     assert not out.exists()
 
 
+def _rewrite(folder, **columns):
+    """The saved folder ``folder`` (one data file) with ``columns`` replaced."""
+    name = json.loads((folder / "state.json").read_text())["_data_files"][0]["filename"]
+    table = pa.ipc.open_stream((folder / name).read_bytes()).read_all()  # not mapped
+    for key, value in columns.items():
+        table = table.set_column(table.column_names.index(key), key, value)
+    with pa.ipc.new_stream(folder / name, table.schema) as writer:
+        writer.write_table(table)
+
+
+@pytest.mark.parametrize(("columns", "message"), [
+    ({"rews": pa.array([[0.0, 1.0], [0.0] * 5, [0.0, 0.0]])},
+     "column 'rews', trajectory 0: not one reward per action"),
+    ({"rews": pa.array([[0.0, None, 1.0], [0.0] * 5, [0.0, 0.0]])},
+     "column 'rews': missing rewards inside a trajectory"),
+    ({"rews": pa.array([None, [0.0] * 5, [0.0, 0.0]], pa.list_(pa.float64()))},
+     "column 'rews': 1 missing trajectories"),
+    ({"rews": pa.array([1.0, 2.0, 3.0])}, "column 'rews', trajectory 0: not one reward"),
+    ({"terminal": pa.array(["yes", "no", "no"])},
+     "column 'terminal' is string, not one bool per trajectory"),
+])
+def test_columns_of_the_wrong_shape_or_with_holes_are_refused_in_one_line(tmp_path, columns,
+                                                                         message):
+    save_trajectories(tmp_path / "t", trajectories(), files=1)
+    _rewrite(tmp_path / "t", **columns)
+    out = tmp_path / "demos.parquet"
+    _refused(invoke("import", tmp_path / "t", "--domain", "gym:Pendulum-v1", "-o", out),
+             message)
+    assert not out.exists()
+
+
+def test_a_folder_of_no_trajectories_is_refused(tmp_path):
+    save_trajectories(tmp_path / "t", trajectories(), files=1)
+    name = json.loads((tmp_path / "t/state.json").read_text())["_data_files"][0]["filename"]
+    table = pa.ipc.open_stream(tmp_path / "t" / name).read_all().slice(0, 0)
+    with pa.ipc.new_stream(tmp_path / "t" / name, table.schema) as writer:
+        writer.write_table(table)
+    _refused(invoke("import", tmp_path / "t", "--domain", "gym:Pendulum-v1", "-o",
+                    tmp_path / "d.parquet"), "no trajectories")
+
+
 def imitation_dict(trajs):
     """The dict ``imitation.data.huggingface_utils.trajectories_to_dict`` builds (imitation's
     source, src/imitation/data/huggingface_utils.py): per trajectory ``obs`` (T + 1, d) and

@@ -47,6 +47,15 @@ def read_imitation(path: Path, where: str) -> Transitions:
     for col in ("obs", "acts", "terminal"):
         if col not in table.column_names:
             raise InputDataError(f"{where}: no column '{col}' (not imitation trajectories)")
+    if table.num_rows == 0:
+        raise InputDataError(f"{where}: no trajectories")
+    for col in ("obs", "acts", "terminal", "rews"):
+        if col in table.column_names and table.column(col).null_count:
+            raise InputDataError(f"{where}: column '{col}': {table.column(col).null_count} "
+                                 "missing trajectories")
+    if not pa.types.is_boolean(table.column("terminal").type):
+        raise InputDataError(f"{where}: column 'terminal' is {table.column('terminal').type},"
+                             " not one bool per trajectory")
     obs, n_obs = _nested(table, "obs", where)
     acts, n_acts = _nested(table, "acts", where)
     if not np.array_equal(n_obs, n_acts + 1) or (n_acts < 1).any():
@@ -57,7 +66,17 @@ def read_imitation(path: Path, where: str) -> Transitions:
     keep, nxt, traj, step = observation_rows(n_acts)
     r = np.full(steps, np.nan)
     if "rews" in table.column_names:
-        r = _flat(table.column("rews").combine_chunks(), where, "rews")
+        rews = table.column("rews").combine_chunks()
+        n_rews = rews.value_lengths().to_numpy(zero_copy_only=False) if (
+            pa.types.is_list(rews.type) or pa.types.is_large_list(rews.type)) else None
+        if n_rews is None or not np.array_equal(n_rews, n_acts):
+            bad = 0 if n_rews is None else int(np.flatnonzero(n_rews != n_acts)[0])
+            raise InputDataError(f"{where}: column 'rews', trajectory {bad}: not one reward "
+                                 "per action")
+        r = _flat(rews, where, "rews")
+        if rews.flatten().null_count:
+            raise InputDataError(f"{where}: column 'rews': missing rewards inside a "
+                                 "trajectory")
     for name, bad in (("obs", ~np.isfinite(obs).all(axis=1)),
                       ("acts", ~np.isfinite(acts).all(axis=1)), ("rews", np.isinf(r))):
         if bad.any():
