@@ -1,6 +1,7 @@
 """Helpers shared by the tests of the compiled tree paths (extra-trees, histograms)."""
 
 import numpy as np
+from hypothesis import strategies as st
 
 from armrl.trees import builder
 from armrl.trees.criteria import SSE
@@ -30,3 +31,15 @@ def assert_same_nodes(tree, nodes, X):
     same = tree.feature == nodes["feature"]
     np.testing.assert_array_equal(tree.threshold[same], nodes["threshold"][same])
     assert same.mean() > 0.9
+
+
+CASES = {
+    "seed": st.integers(0, 10_000),
+    "n": st.integers(2, 400),
+    "k": st.integers(1, 2),
+    "min_leaf": st.integers(1, 8),
+    "max_depth": st.one_of(st.none(), st.integers(0, 6)),
+    "max_features": st.one_of(st.none(), st.integers(1, 3)),
+    "ties": st.booleans(),
+}
+"""Hypothesis strategies of the data and tree shapes the compiled paths are checked on."""

@@ -2,25 +2,16 @@
 
 import numpy as np
 from hypothesis import example, given, settings
-from hypothesis import strategies as st
 
 from armrl.trees import TreeParams, fit_tree
-from tests.trees.helpers import assert_same_nodes, generic_tree
+from tests.trees.helpers import CASES, assert_same_nodes, generic_tree
 
 
 @settings(max_examples=25, deadline=None)
 @example(seed=10000, n=68, k=1, min_leaf=1, max_depth=None, max_features=None, ties=True)
 @example(seed=10000, n=66, k=1, min_leaf=1, max_depth=None, max_features=None, ties=True)
 @example(seed=8012, n=218, k=1, min_leaf=1, max_depth=None, max_features=None, ties=False)
-@given(
-    seed=st.integers(0, 10_000),
-    n=st.integers(2, 400),
-    k=st.integers(1, 2),
-    min_leaf=st.integers(1, 8),
-    max_depth=st.one_of(st.none(), st.integers(0, 6)),
-    max_features=st.one_of(st.none(), st.integers(1, 3)),
-    ties=st.booleans(),
-)
+@given(**CASES)
 def test_compiled_extra_tree_equals_the_generic_builder(seed, n, k, min_leaf, max_depth,
                                                         max_features, ties):
     rng = np.random.default_rng(seed)

@@ -11,7 +11,7 @@ from armrl.trees import TreeParams, fit_tree
 from armrl.trees.hist import feature_codes
 from armrl.trees.params import tree_params_from_dict
 from armrl.trees.splitter import bin_edges
-from tests.trees.helpers import assert_same_nodes, generic_tree
+from tests.trees.helpers import CASES, assert_same_nodes, generic_tree
 
 
 def test_a_step_is_split_at_the_midpoint_between_its_two_values_by_hand():
@@ -36,16 +36,7 @@ def test_codes_put_each_value_in_the_bin_of_its_edges():
 
 
 @settings(max_examples=30, deadline=None)
-@given(
-    seed=st.integers(0, 10_000),
-    n=st.integers(2, 400),
-    k=st.integers(1, 2),
-    min_leaf=st.integers(1, 8),
-    max_depth=st.one_of(st.none(), st.integers(0, 6)),
-    max_features=st.one_of(st.none(), st.integers(1, 3)),
-    edges=st.sampled_from([1, 3, 16, 255]),
-    ties=st.booleans(),
-)
+@given(edges=st.sampled_from([1, 3, 16, 255]), **CASES)
 def test_histogram_tree_equals_the_exact_builder_on_the_bins_candidates(
         seed, n, k, min_leaf, max_depth, max_features, edges, ties):
     """Continuous labels: two cuts of one feature tie only by accident.  (With repeated

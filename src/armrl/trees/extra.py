@@ -22,7 +22,7 @@ import numba
 import numpy as np
 
 from armrl.errors import InputDataError
-from armrl.trees.hist import feature_codes, hist_splits
+from armrl.trees.hist import feature_codes, hist_splits, node_totals
 from armrl.trees.params import TreeParams
 
 
@@ -75,12 +75,9 @@ def _random_splits(Xs, Ys, seg_start, allowed, u, means, min_leaf, tie_tol,
             t[f] = lo[f] + u[s, f] * (hi[f] - lo[f])
             if not t[f] > lo[f]:
                 t[f] = hi[f]
-        n_left[:], left[:], total[:] = 0, 0.0, 0.0
-        sst = 0.0
+        n_left[:], left[:] = 0, 0.0
+        sst = node_totals(Ys, a, b, means[s], total)
         for p in range(a, b):
-            for j in range(k):
-                total[j] += Ys[p, j] - means[s, j]
-                sst += (Ys[p, j] - means[s, j]) ** 2
             for f in range(d):
                 if Xs[p, f] < t[f]:
                     n_left[f] += 1

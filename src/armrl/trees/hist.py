@@ -56,13 +56,10 @@ def hist_splits(XC, Ys, seg_start, allowed, means, n_codes, min_leaf, tie_tol,
         a, b = seg_start[s], seg_start[s + 1]
         if not allowed[s].any():
             continue
-        count[:], sums[:], total[:] = 0, 0.0, 0.0
+        count[:], sums[:] = 0, 0.0
         lo[:], hi[:] = n_codes, -1
-        sst = 0.0
+        sst = node_totals(Ys, a, b, means[s], total)
         for p in range(a, b):
-            for j in range(k):
-                total[j] += Ys[p, j] - means[s, j]
-                sst += (Ys[p, j] - means[s, j]) ** 2
             for f in range(d):
                 c = int(XC[p, d + f])
                 count[f, c] += 1
@@ -95,6 +92,19 @@ def hist_splits(XC, Ys, seg_start, allowed, means, n_codes, min_leaf, tie_tol,
                 best, feat[s], size_lt[s], thr[s] = f_best, f, f_size, f_cut
         if feat[s] >= 0:
             thr[s] = _threshold(XC, a, b, feat[s], int(thr[s]))
+
+
+@numba.njit(cache=True, nogil=True)
+def node_totals(Ys, a, b, mean, total):  # pragma: no cover - compiled
+    """``total`` = the sums of rows ``a:b``'s labels centred at ``mean``; returns their
+    sum of squares (the scale of the tie margin, ``builder.TIE_TOL``)."""
+    total[:] = 0.0
+    sst = 0.0
+    for p in range(a, b):
+        for j in range(Ys.shape[1]):
+            total[j] += Ys[p, j] - mean[j]
+            sst += (Ys[p, j] - mean[j]) ** 2
+    return sst
 
 
 @numba.njit(cache=True, nogil=True)
