@@ -19,6 +19,8 @@ CONFIGS = [
     ("mountaincar", {}),
     ("pendulum", {"g": 10.0}),
     ("pendulum", {"g": 9.81}),
+    ("reach", {"resistance": 1.5, "goal": (0.06, 0.03), "start": "random"}),
+    ("reach", {"resistance": 0.0, "goal": (0.1, -0.02, 0.05), "start": "zero"}),
 ]
 IDS = [f"{n}-{'-'.join(map(str, p.values()))}" for n, p in CONFIGS]
 

@@ -50,11 +50,11 @@ class _Push:
         return np.where(s[:, :1] < TASK["goal"] - 0.01, 1.0, -5.0 * s[:, 1:2])
 
 
-def good_basis(env):
+def good_basis(env, params=None):
     from armrl.rl.basis import make_basis
     from armrl.rl.params import DPGParams
 
-    return make_basis(DPGParams().resolve(env))
+    return make_basis((params or DPGParams()).resolve(env))
 
 
 def results(res) -> dict:
@@ -89,6 +89,21 @@ def test_compiled_learning_on_the_other_domains_gives_the_numpy_loops_bytes(name
     slow_env.step_kernel = lambda: None
     assert fast_env.step_kernel() is not None
     shape = LearnParams(learners=3, cycles=3, eval_episodes=2, final_episodes=2)
+    fast = learn(fast_env, shape, np.random.default_rng(5))
+    slow = learn(slow_env, shape, np.random.default_rng(5))
+    assert results(fast) == results(slow)
+
+
+@pytest.mark.parametrize("goal", [(0.06, 0.03), (0.06, 0.03, -0.02)])
+def test_compiled_learning_on_the_reach_gives_the_numpy_loops_bytes(goal):
+    """The reach in the plane and in space, on a coarse tile grid (its default linear
+    basis has no compiled form yet: the learners run the numpy loop there)."""
+    fast_env, slow_env = (make_env("reach", resistance=1.5, goal=goal) for _ in range(2))
+    slow_env.step_kernel = lambda: None
+    assert fast_env.step_kernel() is not None
+    shape = LearnParams(learners=3, cycles=3, eval_episodes=2, final_episodes=2,
+                        basis="tiles", bins=(3,) * (2 * len(goal)), tilings=2)
+    assert fused.kernels(fast_env, good_basis(fast_env, shape)) is not None
     fast = learn(fast_env, shape, np.random.default_rng(5))
     slow = learn(slow_env, shape, np.random.default_rng(5))
     assert results(fast) == results(slow)

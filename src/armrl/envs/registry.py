@@ -58,6 +58,25 @@ ARM_WORKSPACE = (-0.02, 0.15)
 """The arm's position bounds (m), where its goal may lie: ``ArmEnv.x_min, ArmEnv.x_max``
 (a test checks they agree)."""
 
+REACH_WORKSPACE = ((-0.02, 0.15), (-0.08, 0.08), (-0.08, 0.08))
+"""The reaching pen's position bounds (m) per axis x, y, z (``armrl.envs.reach``): x as
+the arm's, y and z across the movement axis; where a goal point may lie."""
+
+
+@dataclass(frozen=True)
+class GoalPoint:
+    """A goal of 2 or 3 coordinates (x first), each inside the workspace's axis."""
+
+    def check(self, where: str, value: tuple[float, ...]) -> None:
+        if len(value) not in (2, 3):
+            raise ParameterError(f"{where}: expected 2 or 3 coordinates (x, y[, z]) in m, "
+                                 f"got {len(value)}")
+        for axis, v, (lo, hi) in zip("xyz", value, REACH_WORKSPACE, strict=False):
+            if not lo <= v <= hi:
+                raise ParameterError(f"{where}: {axis} = {v:g} m is outside the workspace "
+                                     f"[{lo:g}, {hi:g}]")
+
+
 ENVS: dict[str, EnvEntry] = {
     "arm": EnvEntry("armrl.envs.arm:ArmEnv", (
         EnvParam("resistance", float, 0.0, "resistance constant k (N s/m)", Interval(0.0)),
@@ -66,6 +85,15 @@ ENVS: dict[str, EnvEntry] = {
         EnvParam("start", str, "random", "evaluation starts (what the reset start 'eval' draws): "
                  "uniform over the bounds or (0, 0)", Choice(("random", "zero"))),
     ), "pen moved to a goal against a resistance (thesis §3.3.5)"),
+    "reach": EnvEntry("armrl.envs.reach:ReachEnv", (
+        EnvParam("resistance", float, 0.0, "resistance constant k (N s/m), on every axis",
+                 Interval(0.0)),
+        EnvParam("goal", tuple[float, ...], (0.06, 0.03), "goal point (m from home, x first; "
+                 "2 coordinates: the plane, 3: space), e.g. goal=0.06,0.03,-0.02",
+                 GoalPoint()),
+        EnvParam("start", str, "random", "evaluation starts: uniform over the bounds or home "
+                 "at rest", Choice(("random", "zero"))),
+    ), "pen moved to a goal point in the plane or in space against a resistance"),
     "cartpole": EnvEntry("armrl.envs.cartpole:CartPoleEnv", (
         EnvParam("pole_mass", float, 1.0, "pole mass (kg)", Interval(1e-6)),
         EnvParam("discrete", bool, False, "actions in {-1, 1} instead of [-1, 1]"),
