@@ -371,3 +371,17 @@ def check_memory(estimate: float, what: str) -> None:
         raise ParameterError(f"{what}: needs about {estimate / 2**30:,.1f} GiB of memory "
                              f"(estimated), more than the {free / 2**30:,.1f} GiB available; "
                              "ask for less")
+
+
+MAX_RUN_SECONDS = 30 * 24 * 3600.0
+"""The longest computation a command starts: settings whose lower-bound time estimate
+passes it (a month) are refused (:func:`check_time`)."""
+
+
+def check_time(estimate_s: float, what: str) -> None:
+    """Refuse, before the computation, settings that would run for more than
+    :data:`MAX_RUN_SECONDS` even at ``estimate_s``, a lower bound of their time (a count
+    option given far too large: the run would only ever be killed)."""
+    if estimate_s > MAX_RUN_SECONDS:
+        raise ParameterError(f"{what}: would take at least {estimate_s / 86400:,.0f} days "
+                             "(estimated), more than a month; ask for less")

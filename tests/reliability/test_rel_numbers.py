@@ -202,6 +202,27 @@ def test_a_billion_tree_ensemble_is_refused_before_any_fit(tmp_path):
     assert not (tmp_path / "fqi").exists()
 
 
+def test_a_trillion_fqi_iterations_are_refused_before_any_fit(tmp_path):
+    """Before, `fqi --n-init 1e12` ran on (about 0.1 s an iteration: 3,000 years)."""
+    samples = tmp_path / "s.parquet"
+    assert invoke("sample", "--env", "arm", "--n", 200, "-o", samples).exit_code == 0
+    assert_refused(invoke("fqi", "--samples", samples, "--n-init", 10**12, "-o",
+                          tmp_path / "fqi"), "--n-init 1000000000000", "days", "a month")
+    assert not (tmp_path / "fqi").exists()
+    ok = invoke("fqi", "--samples", samples, "--n-init", 2, "--n-fqi", 1, "-o",
+                tmp_path / "ok")
+    assert ok.exit_code == 0, ok.output
+
+
+@pytest.mark.parametrize("option", ["--eval-episodes", "--final-episodes"])
+def test_a_billion_evaluation_episodes_per_learner_are_refused_naming_the_option(tmp_path,
+                                                                                 option):
+    """Before, `learn --eval-episodes 1e9` ended in the generic 'out of memory'."""
+    result = invoke("learn", "--env", "arm", option, 10**10, "-o", tmp_path / "out")
+    assert_refused(result, f"{option} 10000000000", "evaluation episodes", "GiB")
+    assert not (tmp_path / "out").exists()
+
+
 def arm_policy(path, weight: float):
     """A linear policy artifact of the arm's default basis, every weight ``weight``."""
     import numpy as np

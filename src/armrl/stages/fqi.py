@@ -9,7 +9,7 @@ from armrl.io.atomic import atomic_write_text
 from armrl.io.hashing import file_ref
 from armrl.io.provenance import of_env
 from armrl.io.tables import write_table
-from armrl.params import check_memory, params_dict
+from armrl.params import check_memory, check_time, params_dict
 from armrl.rl.params import FQIParams
 from armrl.stages.base import Command, InputSpec, StageContext, StageSpec
 from armrl.stages.samples import REWARD_HELP, REWARD_WORDS, read_samples, rewards_for, samples_env
@@ -28,6 +28,13 @@ def run(ctx: StageContext) -> dict:
     params = ctx.params
     check_memory(params.ensemble * 2.0 * len(samples) / params.leaf_size * 8 * 8,
                  f"--ensemble {params.ensemble} on {len(samples):,} transitions")
+    # every iteration fits a tree on every transition: at least ~0.1 us per transition
+    # (one tree at 15,000 transitions takes 10-60 ms, docs/design.md §6.6)
+    iterations = params.n_init + params.n_fqi + 1
+    check_time(1e-7 * iterations * params.ensemble * len(samples),
+               f"--n-init {params.n_init} + --n-fqi {params.n_fqi} iterations"
+               f"{f' x --ensemble {params.ensemble}' if params.ensemble > 1 else ''} on "
+               f"{len(samples):,} transitions")
     reward = ctx.inputs.get("reward")
     r = rewards_for(samples, env, reward, str(paths[0]))
     result = fitted_q_iteration(samples, env, ctx.params, ctx.rng(), reward=r,

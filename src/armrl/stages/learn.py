@@ -103,6 +103,13 @@ def check_learn_memory(env: ArmrlEnv, params: LearnParams) -> None:
                                         + 12 * features * len(env.action_names))
     check_memory(estimate, f"--learners {params.learners} x --cycles {params.cycles} with "
                            f"{features:,.0f} basis features (--bins, --tilings)")
+    # the evaluation episodes of all learners step as one batch: a few state and action
+    # rows and counters each
+    width = 4 * len(env.state_names) + 2 * len(env.action_names) + 8
+    episodes = max(params.eval_episodes, params.final_episodes)
+    check_memory(8.0 * params.learners * episodes * width,
+                 f"--learners {params.learners} x --eval-episodes {params.eval_episodes} / "
+                 f"--final-episodes {params.final_episodes} evaluation episodes")
 
 
 def run(ctx: StageContext) -> dict:
