@@ -143,14 +143,15 @@ def _fitter(env: ArmrlEnv, params: FQIParams, rng: np.random.Generator):
     parameters are checked here, before any fit."""
     names_s, names_a = list(env.state_names), list(env.action_names)
     search = params.split_search or "exact"
-    if params.ensemble == 1:
-        tree = _checked(lambda: TreeParams(criterion="sse", split=params.split,
-                                           max_depth=params.max_depth,
-                                           min_samples_leaf=params.leaf_size,
-                                           split_search=search))
-    elif search != "exact":
+    if search == "hist" and params.ensemble > 1:
         raise ParameterError(f"--split-search {search}: the ensemble's trees draw one random "
                              "threshold per feature (no split search); give --ensemble 1")
+    if search == "hist" and params.split != "binary":
+        raise ParameterError("--split-search hist: needs --split binary (its cuts are binary "
+                             "cuts between bins)")
+    if params.ensemble == 1:
+        tree = TreeParams(criterion="sse", split=params.split, max_depth=params.max_depth,
+                          min_samples_leaf=params.leaf_size, split_search=search)
     else:
         tree = TreeParams(criterion="sse", splitter="random", split="binary",
                           max_depth=params.max_depth, min_samples_leaf=params.leaf_size)
@@ -171,17 +172,6 @@ def _fitter(env: ArmrlEnv, params: FQIParams, rng: np.random.Generator):
                           roles=roles, feature_names=names, seed=int(rng.integers(2**31)),
                           n_jobs=params.n_jobs)
     return fit
-
-
-def _checked(make) -> TreeParams:
-    """``make()``, its ParameterError restated with the options' names."""
-    try:
-        return make()
-    except ParameterError as exc:
-        if "split_search" not in str(exc):
-            raise
-        raise ParameterError("--split-search hist: needs --split binary (its cuts are binary "
-                             "cuts between bins)") from None
 
 
 def _record(log: dict, phase: str, k: int, model, target: np.ndarray, fitted: np.ndarray,
