@@ -19,9 +19,13 @@ from armrl.errors import ParameterError
 from armrl.params import Choice, Interval, coerce
 
 _ADAPTER_KEYS = {"gamma": 0.99, "success": "auto"}
-LINEAR_STEPS = {"alpha_theta": 0.3, "alpha_w": 0.3}
+LINEAR_STEPS = {"alpha_theta": 0.03, "alpha_w": 0.3}
 """The linear basis's step sizes on a wrapped task (divided by its d + 1 active features,
-as every basis's are; the generic 0.003 / 0.1 learned nothing on InvertedPendulum-v5)."""
+as every basis's are; the generic 0.003 / 0.1 learned nothing on InvertedPendulum-v5).
+The actor ten times slower than the critic: ``bench/gym_mujoco.py``, 20 learners x 500
+cycles, 3 seeds, the learners' last 20 cycles with alpha_theta 0.03 against 0.3:
+InvertedPendulum-v5 155.3 +- 21.2 against 7.3 +- 1.3, Reacher-v5 -11.4 +- 0.4 against
+-59.0 +- 7.3 (docs/learner.md)."""
 MUJOCO_SPREAD = (0.1, 0.5)
 """A MuJoCo task's ``"sampling"`` starts: its own reset, then every qpos moved by up to
 0.1 and every qvel by up to 0.5 (uniformly; radians or metres, and per second): wider
@@ -170,9 +174,10 @@ class GymnasiumEnv(ArmrlEnv):
         learner's box then comes from data (:func:`armrl.rl.params.data_box`).  Beyond two
         observation dimensions the linear basis, whose features grow linearly with them
         (the one-hot grid's 12 ** d cells do not: 12^10 on Reacher-v5), with its own step
-        sizes: ``bench/gym_mujoco.py``, 10 learners x 200 cycles, 3 seeds, the kept policy
-        on 100 episodes: InvertedPendulum-v5 1000.0 +- 0.0 (the one-hot grid and the
-        generic step sizes: about 26, the zero action 24.1) (docs/learner.md)."""
+        sizes (:data:`LINEAR_STEPS`): ``bench/gym_mujoco.py``, 20 learners x 500 cycles,
+        3 seeds, the kept policy on 100 episodes: InvertedPendulum-v5 1000.0 +- 0.0 (the
+        one-hot grid and the generic step sizes: about 26, the zero action 24.1),
+        Reacher-v5 -8.5 +- 0.3 (zero action -11.9) (docs/learner.md)."""
         box = self.observation_space
         out = {**super().dpg_defaults(), "basis_low": tuple(map(float, box.low)),
                "basis_high": tuple(map(float, box.high))}
