@@ -41,6 +41,7 @@ def read_imitation(path: Path, where: str) -> Transitions:
         table = pa.concat_tables([pa.ipc.open_stream(regular_file(path / Path(f).name,
                                                                   where, path)).read_all()
                                   for f in files])
+        table.validate(full=True)  # offsets inside the buffers (corrupt bytes: fuzzing)
     except (OSError, ValueError, KeyError, TypeError, pa.ArrowException) as exc:
         raise InputDataError(f"{where}: not a readable imitation trajectory folder "
                              f"({type(exc).__name__}: {exc})") from None

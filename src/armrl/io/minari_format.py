@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from armrl.errors import InputDataError, ParameterError
+from armrl.errors import ArmrlError, InputDataError, ParameterError
 from armrl.io.atomic import atomic_dir, regular_file
 from armrl.io.names import PLAIN_DOMAIN_RULE, is_plain_domain
 from armrl.io.transitions import Transitions
@@ -43,6 +43,8 @@ pads = Deferred("pyarrow.dataset")
 
 ARMRL_KEY = "armrl"  # the metadata key holding armrl's domain, params and names
 FORMATS = ("arrow", "parquet", "hdf5")
+COLUMNS = ("observations", "actions", "rewards", "terminations", "truncations")
+"""Every episode's columns (Box spaces: no Dict observations)."""
 DATASET_ID = re.compile(r"([A-Za-z0-9][A-Za-z0-9_-]+/){0,2}[A-Za-z0-9][A-Za-z0-9_-]*-v\d+")
 DATASET_ID_RULE = ("NAMESPACE/NAME-vN (letters, digits, '_', '-'; each namespace part at least "
                    "2 characters, as Minari requires)")
@@ -168,8 +170,13 @@ def _read_arrow(data: Path, fmt: str, where: str) -> tuple[np.ndarray, pa.Table]
         raise InputDataError(f"{where}: no episodes")
     try:
         parts = [_read_episode(p, fmt) for p in folders]
+        for p, part in zip(folders, parts, strict=True):
+            for col in COLUMNS:
+                if col not in part.column_names or part.column(col).null_count:
+                    raise InputDataError(f"{where}: episode {p.name}: column '{col}' missing "
+                                         "or with missing values")
         table = pa.concat_tables(parts, promote_options="default")
-    except (pa.ArrowException, OSError) as exc:
+    except (pa.ArrowException, OSError, ValueError) as exc:  # ValueError: a corrupt name
         raise InputDataError(f"{where}: not readable as {fmt} ({exc})") from None
     counts = [part.num_rows for part in parts]
     ids = np.array([int(p.name) for p in folders], dtype=np.int64)
@@ -190,6 +197,8 @@ def _read_episode(folder: Path, fmt: str) -> pa.Table:
         tables = [pa.ipc.open_file(pa.memory_map(str(f))).read_all() for f in files]
     else:
         tables = [pq.read_table(f) for f in files]
+    for table in tables:  # offsets and lengths inside the buffers (corrupt bytes that open
+        table.validate(full=True)  # lazily fail later, anywhere: found by fuzzing)
     return pa.concat_tables(tables) if len(tables) != 1 else tables[0]
 
 
@@ -199,33 +208,46 @@ def _read_hdf5(data: Path, where: str) -> tuple[np.ndarray, dict]:
     except ImportError:
         raise InputDataError(f"{where}: an HDF5 dataset needs h5py (pip install "
                              "'armrl[minari]')") from None
-    out: dict[str, list] = {k: [] for k in ("observations", "actions", "rewards",
-                                             "terminations", "truncations")}
-    rows = []
+    out: dict[str, list] = {k: [] for k in COLUMNS}
     try:
         handle = h5py.File(regular_file(data / "main_data.hdf5", where, inside=data), "r")
     except OSError as exc:
         raise InputDataError(f"{where}: main_data.hdf5: not a readable HDF5 file "
                              f"({str(exc).splitlines()[0]})") from None
-    with handle as f:
-        groups = _episode_groups(f, h5py, f"{where}: main_data.hdf5")
-        data_sets = {(name, key): _data_set(group, name, key, h5py, where)
-                     for name, group in groups for key in out}
-        check_memory(8.0 * sum(d.size for d in data_sets.values()),
-                     f"{where}: main_data.hdf5's datasets")
-        for name, group in groups:
-            for key in out:
-                values = np.asarray(data_sets[name, key])
-                pad = 1 if key != "observations" else 0  # as the Arrow layout stores them
-                out[key].append(np.concatenate([values, np.zeros((pad, *values.shape[1:]),
-                                                                 values.dtype)]))
-            rows.append((_int_attr(group, "id", int(name.split("_")[-1]), where),
-                         _int_attr(group, "total_steps", len(out["rewards"][-1]) - 1, where),
-                         len(out["observations"][-1])))
+    try:
+        with handle as f:
+            rows = _hdf5_episodes(f, h5py, out, where)
+    except ArmrlError:
+        raise
+    except (OSError, RuntimeError, KeyError, ValueError, TypeError) as exc:  # h5py's, on
+        # a file whose structure opens but whose bytes are corrupt (found by fuzzing)
+        raise InputDataError(f"{where}: main_data.hdf5: corrupt or unreadable "
+                             f"({type(exc).__name__}: {str(exc).splitlines()[0]})") from None
     if not rows:
         raise InputDataError(f"{where}: no episodes")
     return np.array(rows, dtype=np.int64), \
         {k: np.concatenate(v) for k, v in out.items()}
+
+
+def _hdf5_episodes(f, h5py, out: dict[str, list], where: str) -> list[tuple[int, int, int]]:
+    """Fill ``out`` with every episode's columns (padded as the Arrow layout stores them);
+    the episodes' (id, total_steps, observations)."""
+    groups = _episode_groups(f, h5py, f"{where}: main_data.hdf5")
+    data_sets = {(name, key): _data_set(group, name, key, h5py, where)
+                 for name, group in groups for key in out}
+    check_memory(8.0 * sum(d.size for d in data_sets.values()),
+                 f"{where}: main_data.hdf5's datasets")
+    rows = []
+    for name, group in groups:
+        for key in out:
+            values = np.asarray(data_sets[name, key])
+            pad = 1 if key != "observations" else 0
+            out[key].append(np.concatenate([values, np.zeros((pad, *values.shape[1:]),
+                                                             values.dtype)]))
+        rows.append((_int_attr(group, "id", int(name.split("_")[-1]), where),
+                     _int_attr(group, "total_steps", len(out["rewards"][-1]) - 1, where),
+                     len(out["observations"][-1])))
+    return rows
 
 
 def _episode_groups(f, h5py, where: str) -> list[tuple[str, Any]]:

@@ -32,6 +32,7 @@ import numpy as np
 
 from armrl.errors import InputDataError
 from armrl.io.atomic import atomic_path
+from armrl.io.tables import read_parquet
 from armrl.lazy import Deferred
 
 # imported on first use (docs/design.md §14, "Start-up")
@@ -388,11 +389,7 @@ def _read_csv(path: Path, types: dict) -> pa.Table:
 def _read_parquet(path: Path) -> pa.Table:
     if not path.is_file():
         raise InputDataError(f"{path}: file not found")
-    try:
-        return pq.read_table(path)
-    except (pa.ArrowException, OSError) as exc:
-        raise InputDataError(f"{path}: not a readable Parquet file "
-                             f"({str(exc).splitlines()[0]})") from exc
+    return read_parquet(path)
 
 
 def _where(path: Path, row: int | None, col: str) -> str:

@@ -27,16 +27,29 @@ def write_table(path: str | os.PathLike, columns: dict[str, np.ndarray],
         pq.write_table(table, tmp)
 
 
-def read_table(path: str | os.PathLike, required: tuple[str, ...] = ()) -> tuple[dict, dict]:
-    """Columns (name -> array) and the ``armrl.meta`` dict of a table written by write_table."""
-    path = Path(path)
+def read_parquet(path: Path) -> pa.Table:
+    """One Parquet file, its buffers validated (offsets and lengths inside them: corrupt
+    bytes that open lazily fail later, anywhere; found by fuzzing).  FileNotFoundError
+    passes through; anything else unreadable is one InputDataError naming the file."""
     try:  # one file: ParquetFile, not read_table (whose dataset layer costs 60 ms to import)
         with pq.ParquetFile(path) as f:
             table = f.read()
+        table.validate(full=True)
+    except FileNotFoundError:
+        raise
+    except (pa.ArrowException, OSError, ValueError) as exc:  # ValueError: a corrupt name
+        raise InputDataError(f"{path}: not a readable Parquet file "
+                             f"({str(exc).splitlines()[0]})") from None
+    return table
+
+
+def read_table(path: str | os.PathLike, required: tuple[str, ...] = ()) -> tuple[dict, dict]:
+    """Columns (name -> array) and the ``armrl.meta`` dict of a table written by write_table."""
+    path = Path(path)
+    try:
+        table = read_parquet(path)
     except FileNotFoundError:
         raise InputDataError(f"{path}: table not found") from None
-    except (pa.ArrowException, OSError) as exc:
-        raise InputDataError(f"{path}: not a readable Parquet file ({exc})") from exc
     for col in required:
         if col not in table.column_names:
             raise InputDataError(f"{path}: missing column '{col}'")

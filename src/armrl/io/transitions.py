@@ -23,6 +23,7 @@ import numpy as np
 from armrl.errors import InputDataError
 from armrl.io.atomic import atomic_path
 from armrl.io.names import PLAIN_DOMAIN_RULE, is_plain_domain
+from armrl.io.tables import read_parquet
 from armrl.lazy import Deferred
 
 # imported on first use (docs/design.md §14, "Start-up")
@@ -177,15 +178,17 @@ def read_transitions(path: str | os.PathLike) -> Transitions:
 def _read_table(path: Path) -> pa.Table:
     if not path.is_file():
         raise InputDataError(f"{path}: transitions file not found")
-    try:  # one file: ParquetFile, not read_table (whose dataset layer costs 60 ms to import)
-        with pq.ParquetFile(path) as f:
-            return f.read()
-    except (pa.ArrowException, OSError) as exc:
-        raise InputDataError(f"{path}: not a readable Parquet file ({exc})") from exc
+    try:
+        return read_parquet(path)
+    except FileNotFoundError:
+        raise InputDataError(f"{path}: transitions file not found") from None
 
 
 def _read_meta(path: Path, schema: pa.Schema) -> dict:
-    raw = {k.decode(): v.decode() for k, v in (schema.metadata or {}).items()}
+    try:
+        raw = {k.decode(): v.decode() for k, v in (schema.metadata or {}).items()}
+    except UnicodeDecodeError as exc:
+        raise InputDataError(f"{path}: malformed schema metadata ({exc})") from None
     missing = [k for k in _META_KEYS if k not in raw]
     if missing:
         raise InputDataError(

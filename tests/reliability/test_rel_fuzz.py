@@ -1,0 +1,152 @@
+"""Bounded fuzzing of what ``armrl import`` and ``armrl show`` read (docs/security.md):
+a dataset with some bytes changed, cut short, or a metadata value replaced by any JSON
+either reads or is refused in one line naming the file; never a traceback, a hang or a
+half-written output."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from tests.reliability.helpers import invoke
+
+pytest.importorskip("minari")
+
+JSON = st.recursive(st.none() | st.booleans() | st.integers(-2**70, 2**70)
+                    | st.floats(allow_nan=True, allow_infinity=True) | st.text(max_size=8),
+                    lambda inner: st.lists(inner, max_size=4)
+                    | st.dictionaries(st.text(max_size=6), inner, max_size=4),
+                    max_leaves=8)
+FUZZ = settings(max_examples=100, deadline=None,
+                suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+@pytest.fixture(scope="module")
+def pristine(tmp_path_factory):
+    """Minari datasets in each layout and an imitation folder, made once."""
+    from tests.io.helpers import episodes, make_dataset
+    from tests.io.test_imitation_format import save_trajectories, trajectories
+
+    root = tmp_path_factory.mktemp("fuzz")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("MINARI_DATASETS_PATH", str(root / "minari"))
+        for fmt in ("arrow", "hdf5"):
+            make_dataset(f"fuzz/{fmt}-v0", episodes(), data_format=fmt)
+    save_trajectories(root / "imitation", trajectories(), files=1)
+    (root / "transitions").mkdir()
+    result = invoke("sample", "--env", "arm", "--n", 60, "-o",
+                    root / "transitions" / "t.parquet")
+    assert result.exit_code == 0, result.output
+    return root
+
+
+def _copy(pristine, tmp_path, which: str):
+    """A fresh copy of one pristine dataset folder, and the files in it."""
+    src = pristine / which if which in ("imitation", "transitions") else \
+        pristine / "minari" / "fuzz" / f"{which}-v0"
+    dst = tmp_path / which
+    shutil.rmtree(dst, ignore_errors=True)
+    shutil.copytree(src, dst)
+    return dst, sorted(p for p in dst.rglob("*") if p.is_file())
+
+
+def _import(folder, tmp_path):
+    """``import`` of the dataset (``show`` of a transitions file, then ``fqi`` on it)."""
+    if folder.name == "transitions":
+        out = tmp_path / "fqi"
+        shutil.rmtree(out, ignore_errors=True)
+        shown = invoke("show", folder / "t.parquet")
+        if shown.exit_code != 0:
+            return shown, out
+        return invoke("fqi", "--samples", folder / "t.parquet", "--n-init", 1, "--n-fqi", 0,
+                      "-o", out), out
+    out = tmp_path / "out.parquet"
+    out.unlink(missing_ok=True)
+    args = ["import", folder, "-o", out] + (["--domain", "gym:Pendulum-v1"]
+                                           if folder.name == "imitation" else [])
+    return invoke(*args), out
+
+
+def _reads_or_refuses(result, out, folder) -> None:
+    """Exit 0 with the output written, or exit 2 with one line naming the dataset."""
+    assert "Traceback" not in result.output, result.output
+    if result.exit_code == 0:
+        assert out.exists()
+        return
+    lines = result.stderr.strip().splitlines()
+    assert result.exit_code == 2, (result.exit_code, result.output, result.exception)
+    assert len(lines) == 1 and lines[0].startswith("armrl: error: "), result.stderr
+    assert folder.name in lines[0], lines[0]
+    assert not out.exists()
+
+
+@pytest.mark.slow
+@FUZZ
+@given(which=st.sampled_from(["arrow", "hdf5", "imitation", "transitions"]),
+       pick=st.integers(0, 99),
+       spots=st.lists(st.tuples(st.floats(0.0, 1.0), st.integers(0, 255)), min_size=1,
+                      max_size=8))
+def test_changed_bytes_are_read_or_refused_in_one_line(pristine, tmp_path, which, pick,
+                                                       spots):
+    folder, files = _copy(pristine, tmp_path, which)
+    target = files[pick % len(files)]
+    data = bytearray(target.read_bytes())
+    for where, byte in spots:
+        if data:
+            data[min(int(where * len(data)), len(data) - 1)] = byte
+    target.write_bytes(bytes(data))
+    _reads_or_refuses(*_import(folder, tmp_path), folder)
+
+
+@pytest.mark.slow
+@FUZZ
+@given(which=st.sampled_from(["arrow", "hdf5", "imitation", "transitions"]),
+       pick=st.integers(0, 99), keep=st.floats(0.0, 0.99))
+def test_files_cut_short_are_refused_in_one_line(pristine, tmp_path, which, pick, keep):
+    folder, files = _copy(pristine, tmp_path, which)
+    target = files[pick % len(files)]
+    data = target.read_bytes()
+    target.write_bytes(data[:int(keep * len(data))])
+    _reads_or_refuses(*_import(folder, tmp_path), folder)
+
+
+@pytest.mark.slow
+@FUZZ
+@given(which=st.sampled_from(["arrow", "hdf5", "imitation"]), path=st.lists(
+    st.integers(0, 50), min_size=1, max_size=3), value=JSON)
+def test_any_json_in_the_metadata_is_read_or_refused_in_one_line(pristine, tmp_path, which,
+                                                                 path, value):
+    """One value of ``metadata.json`` (Minari) or ``state.json`` (imitation), picked by
+    ``path`` through the nested keys and items, replaced by any JSON value."""
+    folder, _ = _copy(pristine, tmp_path, which)
+    meta = folder / ("state.json" if which == "imitation" else "data/metadata.json")
+    doc = json.loads(meta.read_text())
+    node = doc
+    for step in path[:-1]:
+        if isinstance(node, dict) and node:
+            child = node[sorted(node)[step % len(node)]]
+        elif isinstance(node, list) and node:
+            child = node[step % len(node)]
+        else:
+            break
+        if not isinstance(child, dict | list):
+            break
+        node = child
+    if isinstance(node, dict) and node:
+        node[sorted(node)[path[-1] % len(node)]] = value
+    elif isinstance(node, list) and node:
+        node[path[-1] % len(node)] = value
+    meta.write_text(json.dumps(doc))
+    _reads_or_refuses(*_import(folder, tmp_path), folder)
+
+
+def test_the_pristine_datasets_import(pristine, tmp_path):
+    """The fuzzing starts from datasets that read (else every case is a refusal)."""
+    for which in ("arrow", "hdf5", "imitation"):
+        folder, _ = _copy(pristine, tmp_path, which)
+        result, out = _import(folder, tmp_path)
+        assert result.exit_code == 0, (which, result.output)
