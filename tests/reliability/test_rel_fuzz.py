@@ -1,7 +1,8 @@
-"""Bounded fuzzing of what ``armrl import`` and ``armrl show`` read (docs/security.md):
-a dataset with some bytes changed, cut short, or a metadata value replaced by any JSON
-either reads or is refused in one line naming the file; never a traceback, a hang or a
-half-written output."""
+"""Bounded fuzzing of what ``armrl import``, ``show``, ``fqi`` and ``models`` read
+(docs/security.md): a dataset with some bytes changed, cut short, or a metadata value
+replaced by any JSON, and a library index with any JSON in it, either read or are
+refused in one line naming the file; never a traceback, a hang, a half-written output or
+a changed input."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tests.reliability.helpers import invoke
+from tests.reliability.helpers import invoke, tree_digest
 
 pytest.importorskip("minari")
 
@@ -71,8 +72,11 @@ def _import(folder, tmp_path):
     return invoke(*args), out
 
 
-def _reads_or_refuses(result, out, folder) -> None:
-    """Exit 0 with the output written, or exit 2 with one line naming the dataset."""
+def _reads_or_refuses(result, out, folder, before=None) -> None:
+    """Exit 0 with the output written, or exit 2 with one line naming the dataset; the
+    dataset's files unchanged either way (``before``: their digests)."""
+    if before is not None:
+        assert tree_digest(folder) == before
     assert "Traceback" not in result.output, result.output
     if result.exit_code == 0:
         assert out.exists()
@@ -99,7 +103,8 @@ def test_changed_bytes_are_read_or_refused_in_one_line(pristine, tmp_path, which
         if data:
             data[min(int(where * len(data)), len(data) - 1)] = byte
     target.write_bytes(bytes(data))
-    _reads_or_refuses(*_import(folder, tmp_path), folder)
+    before = tree_digest(folder)
+    _reads_or_refuses(*_import(folder, tmp_path), folder, before)
 
 
 @pytest.mark.slow
@@ -111,7 +116,8 @@ def test_files_cut_short_are_refused_in_one_line(pristine, tmp_path, which, pick
     target = files[pick % len(files)]
     data = target.read_bytes()
     target.write_bytes(data[:int(keep * len(data))])
-    _reads_or_refuses(*_import(folder, tmp_path), folder)
+    before = tree_digest(folder)
+    _reads_or_refuses(*_import(folder, tmp_path), folder, before)
 
 
 @pytest.mark.slow
@@ -124,7 +130,15 @@ def test_any_json_in_the_metadata_is_read_or_refused_in_one_line(pristine, tmp_p
     ``path`` through the nested keys and items, replaced by any JSON value."""
     folder, _ = _copy(pristine, tmp_path, which)
     meta = folder / ("state.json" if which == "imitation" else "data/metadata.json")
-    doc = json.loads(meta.read_text())
+    doc = _replace(json.loads(meta.read_text()), path, value)
+    meta.write_text(json.dumps(doc))
+    before = tree_digest(folder)
+    _reads_or_refuses(*_import(folder, tmp_path), folder, before)
+
+
+def _replace(doc, path, value):
+    """``doc`` with the value ``path`` picks through its nested keys and items (taken
+    modulo each level's size) replaced by ``value``."""
     node = doc
     for step in path[:-1]:
         if isinstance(node, dict) and node:
@@ -140,8 +154,50 @@ def test_any_json_in_the_metadata_is_read_or_refused_in_one_line(pristine, tmp_p
         node[sorted(node)[path[-1] % len(node)]] = value
     elif isinstance(node, list) and node:
         node[path[-1] % len(node)] = value
-    meta.write_text(json.dumps(doc))
-    _reads_or_refuses(*_import(folder, tmp_path), folder)
+    return doc
+
+
+@pytest.fixture(scope="module")
+def pristine_library(tmp_path_factory):
+    """A library of two transition models and one reward model, and samples to add."""
+    root = tmp_path_factory.mktemp("fuzzlib")
+    samples = root / "s.parquet"
+    assert invoke("sample", "--env", "arm", "--param", "resistance=3.0", "--n", 300,
+                  "-o", samples).exit_code == 0
+    for name in ("a", "b"):
+        result = invoke("models", "add", root / "lib", "--samples", samples, "--reward",
+                        "true", "--name", name, "--max-depth", 2)
+        assert result.exit_code == 0, result.output
+    return root
+
+
+@pytest.mark.slow
+@FUZZ
+@given(path=st.lists(st.integers(0, 50), min_size=1, max_size=4), value=JSON,
+       command=st.sampled_from(["show", "add"]))
+def test_any_json_in_a_library_index_is_read_or_refused_and_never_deletes(
+        pristine_library, tmp_path, path, value, command):
+    """``models show`` and ``models add`` on a library whose index has one value replaced
+    by any JSON: they work, or refuse in one line; no file the pristine index owned is
+    removed or changed unless ``add`` succeeded (an eviction under a valid index)."""
+    lib = tmp_path / "lib"
+    shutil.rmtree(lib, ignore_errors=True)
+    shutil.copytree(pristine_library / "lib", lib)
+    index = lib / "index.json"
+    index.write_text(json.dumps(_replace(json.loads(index.read_text()), path, value)))
+    before = tree_digest(lib)
+    args = (["models", "show", lib] if command == "show" else
+            ["models", "add", lib, "--samples", pristine_library / "s.parquet", "--reward",
+             "true", "--name", "c", "--max-depth", 1])
+    result = invoke(*args)
+    assert "Traceback" not in result.output, result.output
+    if result.exit_code == 0 and command == "add":
+        return  # a valid index: the add (and any eviction it allows) is the library's own
+    assert result.exit_code in (0, 2), (result.exit_code, result.output, result.exception)
+    if result.exit_code == 2:
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("armrl: error: "), result.stderr
+    assert tree_digest(lib) == before
 
 
 def test_the_pristine_datasets_import(pristine, tmp_path):
