@@ -472,6 +472,11 @@ def option_cases() -> list[Case]:
         (add, "--kind", ["everything"]),
         (add, "--max-size", ["0", "ten"]),
         (add, "--max-depth", ["-1"]),
+        (fqi, "--n-init", ["1000000000000"]),
+        (fqi, "--split-search", ["sorted"]),
+        (learn, "--eval-episodes", ["10000000000"]),
+        (learn, "--final-episodes", ["10000000000"]),
+        (learn, "--box-low", ["-inf,0"]),
     ]
     for base, option, values in bad:
         for value in values:
@@ -486,6 +491,15 @@ def option_cases() -> list[Case]:
         for value, culprit in params[:4] if command[0] == "learn" else params:
             cases.append(Case(f"{command[0]} --param {value}", [*command, "--param", value],
                               (culprit,)))
+    cases += [Case("fqi --split-search hist --split ternary",
+                   [*fqi, "--split-search", "hist", "--split", "ternary"], ("--split",)),
+              Case("fqi --split-search hist --ensemble 3",
+                   [*fqi, "--split-search", "hist", "--ensemble", "3"], ("--ensemble",))]
+    for goal, culprit in (("0.06", "goal"), ("0.06,0.5", "y = 0.5"), ("0.06,0,0,0", "goal"),
+                          ("0.3,0", "x = 0.3"), ("0.06,nan", "goal")):
+        cases.append(Case(f"sample --env reach --param goal={goal}",
+                          ["sample", "--env", "reach", "--param", f"goal={goal}", "-o", out],
+                          (culprit,)))
     for env in ("nosuch", "gym:NoSuchEnv-v9", ""):
         cases.append(Case(f"sample --env {env!r}", ["sample", "--env", env, "-o", out],
                           (env or "--env",)))
@@ -762,6 +776,9 @@ def manifest_cases() -> list[Case]:
     docs = [
         ("duplicate key seed", dup, "line"),
         ("alias bomb", bomb, "alias"),
+        ("alias bomb of bytes (a 1 MiB string, 20 uses)",
+         "s: &s " + "x" * 2**20 + "\n" + "".join(f"u{i}: *s\n" for i in range(20)),
+         "characters"),
         ("not a mapping", "- 1\n- 2\n", "m.yaml"),
         ("YAML syntax error", "run: [unclosed\n", "m.yaml"),
         ("empty file", "", "m.yaml"),

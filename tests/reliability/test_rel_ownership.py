@@ -110,9 +110,14 @@ def test_a_folder_armrl_wrote_is_replaced_whole(tmp_path, random_parquet, raw, c
 
 
 def test_run_never_replaces_a_users_folder_at_a_stage_path(tmp_path):
+    """Refused before any stage runs: before, the independent stage ``learn`` ran and
+    wrote its folder (and the run its run.json) before ``random`` refused."""
     doc = {"run": "demo", "seed": 0, "domain": "arm", "artifacts": "artifacts",
            "tasks": [{"name": "t0", "params": {"resistance": 3.0, "goal": 0.0792}}],
-           "stages": [{"name": "random", "uses": "sample", "params": {"n": 100}}]}
+           "stages": [{"name": "random", "uses": "sample", "params": {"n": 100}},
+                      {"name": "learn", "uses": "learn",
+                       "params": {"learners": 1, "cycles": 1, "eval_episodes": 1,
+                                  "final_episodes": 1}}]}
     m = tmp_path / "m.yaml"
     m.write_text(yaml.safe_dump(doc))
     mine = tmp_path / "artifacts/demo/t0/random"
@@ -125,6 +130,9 @@ def test_run_never_replaces_a_users_folder_at_a_stage_path(tmp_path):
     assert "Traceback" not in result.output
     assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
     assert not list(mine.parent.glob(".armrl-*"))
+    assert sorted(p.name for p in (tmp_path / "artifacts").rglob("*")) == [
+        "demo", "notes.txt", "random", "t0"]  # nothing of learn's, no run.json
+    assert not (tmp_path / "m.lock").exists()
 
 
 @pytest.mark.parametrize("forged", ["/etc/passwd", "../../../outside.txt"])

@@ -181,6 +181,9 @@ def parse_param_strings(items: Iterable[str]) -> dict[str, str]:
 
 
 def _known(name: str) -> str:
+    if not name:
+        raise ParameterError(f"no environment named: give --env NAME (or a manifest's "
+                             f"domain; known: {', '.join(ENVS)}, or gym:<id>)")
     if name not in ENVS:
         raise ParameterError(
             f"unknown environment {name!r} (known: {', '.join(ENVS)}, or gym:<id>)")

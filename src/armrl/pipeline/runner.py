@@ -17,8 +17,8 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from armrl.errors import ParameterError
-from armrl.io.atomic import remove_leftovers
+from armrl.errors import InputDataError, ParameterError
+from armrl.io.atomic import check_replaceable, remove_leftovers
 from armrl.io.lockfile import hold_lock, lock_beside
 from armrl.pipeline.graph import Graph, build_graph
 from armrl.pipeline.lock import write_lock
@@ -35,7 +35,7 @@ from armrl.pipeline.plan import (
     plan,
     select,
 )
-from armrl.pipeline.store import read_record, write_run_index
+from armrl.pipeline.store import RECORD, read_record, write_run_index
 from armrl.pipeline.workers import BACKENDS, DEFAULT_DASK_TIMEOUT, Workers
 
 Progress = Callable[[str, int, int], None]  # (node id, finished, total)
@@ -146,6 +146,7 @@ def run(manifest_path: str | os.PathLike, *, force: bool = False,
     with hold_lock(lock_beside(graph.manifest.run_dir), f"{graph.manifest.path}: run "
                    f"{graph.manifest.run!r}", wait=wait, hint=", or pass --wait"):
         _clean_leftovers(graph)  # (another run's temporary folders are not leftovers)
+        _refuse_foreign_folders(graph, selected)
         m = graph.manifest
         write_run_index(m.run_dir, [t.name for t in m.tasks], [s.name for s in m.stages])
         workers = Workers(jobs, backend, scheduler,
@@ -248,6 +249,17 @@ class _Tally:
 def _records(graph: Graph) -> Records:
     """Every node's stage record (None where it never ran or is unreadable)."""
     return {nid: read_record(graph.stage_dir(nid)) for nid in graph.nodes}
+
+
+def _refuse_foreign_folders(graph: Graph, selected: set[str]) -> None:
+    """Before any stage runs: a selected stage's folder that armrl did not write (a
+    user's folder at its path) refuses the whole run, rather than that stage after the
+    others have run (each stage checks it again when it writes)."""
+    for nid in sorted(selected, key=list(graph.nodes).index):
+        try:
+            check_replaceable(graph.stage_dir(nid), RECORD, "a stage folder armrl wrote")
+        except InputDataError as exc:
+            raise InputDataError(f"{nid}: {exc}") from None
 
 
 def _clean_leftovers(graph: Graph) -> None:
