@@ -200,6 +200,79 @@ def test_any_json_in_a_library_index_is_read_or_refused_and_never_deletes(
     assert tree_digest(lib) == before
 
 
+MANIFEST = {"run": "fz", "seed": 0, "domain": "arm", "artifacts": "artifacts",
+            "tasks": [{"name": "t0", "params": {"resistance": 3.0, "goal": 0.0792}}],
+            "stages": [{"name": "random", "uses": "sample",
+                        "params": {"n": 60, "episode_steps": 10}},
+                       {"name": "fqi", "uses": "fqi", "inputs": {"samples": "random.transitions"},
+                        "params": {"n_init": 1, "n_fqi": 0}}]}
+
+
+@pytest.fixture(scope="module")
+def pristine_run(tmp_path_factory):
+    """A manifest whose two stages have run (their records and outputs on disk)."""
+    import yaml
+
+    root = tmp_path_factory.mktemp("fuzzrun")
+    (root / "m.yaml").write_text(yaml.safe_dump(MANIFEST, sort_keys=False))
+    result = invoke("run", root / "m.yaml")
+    assert result.exit_code == 0, result.output
+    return root
+
+
+@pytest.mark.slow
+@FUZZ
+@given(path=st.lists(st.integers(0, 50), min_size=1, max_size=4), value=JSON,
+       command=st.sampled_from(["status", "dry-run", "run"]))
+def test_any_value_in_a_manifest_is_run_or_refused_in_one_line(pristine_run, tmp_path, path,
+                                                               value, command):
+    """One value of the manifest replaced by any JSON value (YAML reads JSON): ``status``,
+    ``run --dry-run`` and ``run`` work or refuse in one line naming the manifest, and a
+    refusal changes nothing of the run folder."""
+    run = tmp_path / "run"
+    shutil.rmtree(run, ignore_errors=True)
+    shutil.copytree(pristine_run, run)
+    doc = _replace(json.loads(json.dumps(MANIFEST)), path, value)
+    (run / "m.yaml").write_text(json.dumps(doc))
+    before = tree_digest(run / "artifacts")
+    args = {"status": ["status", run / "m.yaml"],
+            "dry-run": ["run", "--dry-run", run / "m.yaml"],
+            "run": ["run", "-q", run / "m.yaml"]}[command]
+    result = invoke(*args)
+    assert "Traceback" not in result.output, result.output
+    assert result.exit_code in (0, 2), (result.exit_code, result.output, result.exception)
+    if result.exit_code == 2 and command != "run":
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("armrl: error: "), result.stderr
+        assert tree_digest(run / "artifacts") == before
+
+
+@pytest.mark.slow
+@FUZZ
+@given(stage=st.sampled_from(["random", "fqi"]), path=st.lists(st.integers(0, 50),
+                                                               min_size=1, max_size=4),
+       value=JSON, command=st.sampled_from(["status", "run"]))
+def test_any_value_in_a_stage_record_is_read_or_refused(pristine_run, tmp_path, stage, path,
+                                                        value, command):
+    """One value of a stage's ``stage.json`` replaced by any JSON: ``status`` reports (an
+    unreadable or mismatched record makes its stage stale) and ``run`` reruns what is
+    stale or refuses in one line; no file outside the run folder is touched."""
+    run = tmp_path / "run"
+    shutil.rmtree(run, ignore_errors=True)
+    shutil.copytree(pristine_run, run)
+    record = run / "artifacts" / "fz" / "t0" / stage / "stage.json"
+    record.write_text(json.dumps(_replace(json.loads(record.read_text()), path, value)))
+    outside = tree_digest(pristine_run)
+    args = ["status", run / "m.yaml"] if command == "status" else ["run", "-q", run / "m.yaml"]
+    result = invoke(*args)
+    assert "Traceback" not in result.output, result.output
+    assert result.exit_code in (0, 2), (result.exit_code, result.output, result.exception)
+    if result.exit_code == 2:
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("armrl: error: "), result.stderr
+    assert tree_digest(pristine_run) == outside
+
+
 def test_the_pristine_datasets_import(pristine, tmp_path):
     """The fuzzing starts from datasets that read (else every case is a refusal)."""
     for which in ("arrow", "hdf5", "imitation"):

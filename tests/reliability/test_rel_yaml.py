@@ -87,3 +87,26 @@ def test_every_yaml_reader_uses_the_one_loader():
                  and any(word in p.read_text() for word in ("yaml.safe_load", "yaml.load(",
                                                             "SafeLoader", "yaml.Loader"))]
     assert offenders == []
+
+
+def test_json_escapes_of_a_character_beyond_the_bmp_are_joined_and_lone_ones_refused(
+        tmp_path):
+    """PyYAML reads "\\ud800\\udc00" (JSON's escape of U+10000) as two lone surrogates, which
+    no file name holds (found by fuzzing: a UnicodeEncodeError when the run used it)."""
+    m = tmp_path / "m.yaml"
+    m.write_text('run: "a\\ud800\\udc00"\nk: ["\\ud83d\\ude00"]\n')
+    assert load_yaml(m) == {"run": "a\U00010000", "k": ["\U0001F600"]}
+    m.write_text('run: "a\\ud800"\n')
+    with pytest.raises(InputDataError, match="lone surrogate"):
+        load_yaml(m)
+    m.write_text('artifacts: "a\\0b"\n')  # a path with a NUL: a ValueError when used
+    with pytest.raises(InputDataError, match="a NUL character"):
+        load_yaml(m)
+
+
+def test_a_document_nested_past_the_recursion_limit_is_one_line(tmp_path):
+    """Before, 900 nested lists were a RecursionError traceback from PyYAML's composer."""
+    m = tmp_path / "m.yaml"
+    m.write_text("a: " + "[" * 900 + "]" * 900 + "\n")
+    line = assert_refused(invoke("status", m), str(m), "nested too deeply")
+    assert "Traceback" not in line

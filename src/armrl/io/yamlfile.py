@@ -89,9 +89,16 @@ def load_yaml(path: str | os.PathLike, error: type[ArmrlError] = InputDataError,
         if node is None:
             return None
         _check_expansion(loader.alias_uses)
-        return loader.construct_document(node)
+        return _proper_text(loader.construct_document(node))
     except _Refused as exc:
         raise error(f"{path}: line {exc.mark.line + 1}: {exc.problem}") from None
+    except RecursionError:  # PyYAML composes nested nodes recursively
+        raise error(f"{path}: nested too deeply (more levels than Python's recursion "
+                    "limit); write it flatter") from None
+    except UnicodeError as exc:
+        problem = ("a NUL character (\\0)" if str(exc) == "NUL" else "a lone surrogate "
+                   "escape (\\ud800-\\udfff without its pair), which is no character")
+        raise error(f"{path}: a string holds {problem}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" line {mark.line + 1}:" if mark is not None else ""
@@ -99,6 +106,29 @@ def load_yaml(path: str | os.PathLike, error: type[ArmrlError] = InputDataError,
         raise error(f"{path}:{where} invalid YAML ({problem})") from None
     finally:
         loader.dispose()
+
+
+def _proper_text(data: Any) -> Any:
+    """``data`` with every string's surrogate pairs joined into their characters.
+
+    PyYAML reads the escape ``"\\ud800\\udc00"`` (JSON's spelling of U+10000) as two
+    lone surrogates, a string no file name or output can hold (found by fuzzing: a
+    UnicodeEncodeError when the name was used); a lone one, or a NUL character, is a
+    UnicodeError here."""
+    def fix(text: str) -> str:
+        if "\x00" in text:  # no path, name or option holds one (found by fuzzing)
+            raise UnicodeError("NUL")
+        if not any("\ud800" <= c <= "\udfff" for c in text):
+            return text
+        return text.encode("utf-16", "surrogatepass").decode("utf-16")
+
+    if isinstance(data, str):
+        return fix(data)
+    if isinstance(data, list):
+        return [_proper_text(v) for v in data]
+    if isinstance(data, dict):
+        return {_proper_text(k): _proper_text(v) for k, v in data.items()}
+    return data
 
 
 def _check_expansion(alias_uses: list[tuple[yaml.Node, yaml.Mark]]) -> None:

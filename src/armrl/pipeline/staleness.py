@@ -15,7 +15,7 @@ from armrl import __version__
 from armrl.errors import InputDataError
 from armrl.io.hashing import path_sha256
 from armrl.pipeline.graph import Graph
-from armrl.pipeline.store import Job, derive_seed, full_params, outputs_intact
+from armrl.pipeline.store import Job, derive_seed, full_params, outputs_intact, record_key
 
 NEVER_RUN = "never run"
 
@@ -87,6 +87,8 @@ def explain(job: Job, record: dict | None, stage_dir: Path) -> list[str]:
         return [NEVER_RUN]
     if record.get("key") == job.key:
         problem = outputs_intact(stage_dir, record)
+        if problem is None and record_key(record) != job.key:
+            problem = "its record's fields do not hash to its key (an edited record)"
         return [problem] if problem else []
     reasons = _diff("param", record.get("params", {}), job.params)
     reasons += _env_changes(record.get("env", {}), job)

@@ -88,12 +88,44 @@ def full_params(uses: str, values: dict[str, Any], where: str) -> dict[str, Any]
 
 
 def read_record(stage_dir: Path) -> dict | None:
-    """The stage folder's record, or None if absent or unreadable (then the stage is stale)."""
+    """The stage folder's record, or None if absent, unreadable or not of a record's shape
+    (then the stage is stale and re-runs)."""
     try:
         record = json.loads((stage_dir / RECORD).read_text())
     except (OSError, ValueError):
         return None
-    return record if isinstance(record, dict) and "key" in record else None
+    return record if _well_formed(record) else None
+
+
+def _well_formed(record: Any) -> bool:
+    """The fields the runner, the lock and the report read, of the kinds they read:
+    inputs and outputs name paths (text, or null for an absent input) and hashes."""
+    def entries(value: Any, optional: bool) -> bool:
+        kinds = (str, type(None)) if optional else (str,)
+        return isinstance(value, dict) and all(
+            isinstance(v, dict) and isinstance(v.get("path"), kinds)
+            and isinstance(v.get("sha256"), kinds) for v in value.values())
+
+    return (isinstance(record, dict) and isinstance(record.get("key"), str)
+            and isinstance(record.get("stage"), str) and isinstance(record.get("uses"), str)
+            and isinstance(record.get("params"), dict) and isinstance(record.get("env"), dict)
+            and isinstance(record["env"].get("params"), dict)
+            and entries(record.get("inputs"), True) and entries(record.get("outputs"), False))
+
+
+def record_key(record: dict) -> str | None:
+    """The key the record's own fields hash to, as :attr:`Job.key` hashes a job's (None:
+    a field missing or of the wrong kind).  A record is up to date only if this is also
+    the job's key: an edited record (a forged version, parameter or input) is stale, not
+    trusted (found by fuzzing: a record whose version was null broke the lock's writer)."""
+    try:
+        return value_sha256({
+            "uses": record["uses"], "params": record["params"], "env": record["env"],
+            "inputs": {k: v["sha256"] for k, v in record["inputs"].items()},
+            "seed": record["seed"], "armrl_version": record["armrl_version"],
+            "outputs": dict(sorted((k, v["path"]) for k, v in record["outputs"].items()))})
+    except (KeyError, TypeError, AttributeError, ValueError):
+        return None
 
 
 def outputs_intact(stage_dir: Path, record: dict) -> str | None:
