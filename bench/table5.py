@@ -318,7 +318,8 @@ def main() -> None:
     parser.add_argument("--sets", type=int, default=5)
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--rows", default="all", help="'all', 'arm', 'cartpole' or names")
+    parser.add_argument("--rows", default="all",
+                        help="'all', or domains (arm, cartpole) and row names, comma-separated")
     parser.add_argument("--reward", choices=("true", "ct-csirl"), default="true")
     parser.add_argument("--no-ensemble", action="store_true")
     parser.add_argument("--ensemble-sets", type=int, default=2,
@@ -333,8 +334,12 @@ def main() -> None:
                         help="also one tree with histogram split search, on the same sets")
     args = parser.parse_args()
     EPISODES = args.episodes
-    names = (list(ROWS) if args.rows == "all" else
-             [n for n in ROWS if ROWS[n][0] == args.rows] or args.rows.split(","))
+    names = list(ROWS) if args.rows == "all" else [
+        n for n in ROWS if n in args.rows.split(",") or ROWS[n][0] in args.rows.split(",")]
+    unknown = set(args.rows.split(",")) - set(ROWS) - {r[0] for r in ROWS.values()} - {"all"}
+    if unknown or not names:
+        parser.error(f"--rows: unknown {sorted(unknown)}; give 'all', domains (arm, "
+                     f"cartpole) or rows ({', '.join(ROWS)}), comma-separated")
     ensemble = not args.no_ensemble
     t0 = time.perf_counter()
     trained = Parallel(n_jobs=args.jobs)(delayed(train_expert)(n, args.seed) for n in names)
