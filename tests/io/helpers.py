@@ -1,6 +1,9 @@
 """Helpers shared by the dataset tests (Minari, imitation)."""
 
+import json
+
 import numpy as np
+import pyarrow as pa
 import pytest
 from click.testing import CliRunner
 
@@ -44,3 +47,35 @@ def make_dataset(dataset_id, eps, data_format="arrow", env="Pendulum-v1"):
             dataset_id, buffers, env=env, data_format=data_format,
             observation_space=box(-np.inf, np.inf, (d_s,), np.float64),
             action_space=box(-2.0, 2.0, (1,), np.float64))
+
+
+def save_trajectories(folder, trajs, files=2):
+    """What ``imitation.data.serialize.save`` writes (via ``datasets.save_to_disk``): the
+    rows split over ``files`` Arrow stream files listed in state.json."""
+    folder.mkdir()
+    names = [f"data-{i:05d}-of-{files:05d}.arrow" for i in range(files)]
+    for i, name in enumerate(names):
+        part = trajs[i::files]
+        table = pa.table({
+            "obs": [t["obs"].tolist() for t in part],
+            "acts": [t["acts"].tolist() for t in part],
+            "infos": [[json.dumps({})] * len(t["acts"]) for t in part],
+            "terminal": [t["terminal"] for t in part],
+            **({"rews": [t["rews"].tolist() for t in part]} if "rews" in part[0] else {})})
+        with pa.ipc.new_stream(folder / name, table.schema) as writer:
+            writer.write_table(table)
+    (folder / "state.json").write_text(json.dumps(
+        {"_data_files": [{"filename": n} for n in names], "_fingerprint": "x"}))
+    (folder / "dataset_info.json").write_text("{}")
+
+
+def trajectories(rews=True):
+    rng = np.random.default_rng(0)
+    out = []
+    for i, n in enumerate((3, 5, 2)):
+        t = {"obs": rng.normal(size=(n + 1, 3)).astype(np.float32),
+             "acts": rng.normal(size=(n, 1)).astype(np.float32), "terminal": i == 1}
+        if rews:
+            t["rews"] = rng.normal(size=n)
+        out.append(t)
+    return out

@@ -10,42 +10,11 @@ from click.testing import CliRunner
 
 from armrl.cli import cli
 from armrl.io.transitions import read_transitions
+from tests.io.helpers import save_trajectories, trajectories
 
 
 def invoke(*args):
     return CliRunner().invoke(cli, list(map(str, args)), prog_name="armrl")
-
-
-def save_trajectories(folder, trajs, files=2):
-    """What ``imitation.data.serialize.save`` writes (via ``datasets.save_to_disk``): the
-    rows split over ``files`` Arrow stream files listed in state.json."""
-    folder.mkdir()
-    names = [f"data-{i:05d}-of-{files:05d}.arrow" for i in range(files)]
-    for i, name in enumerate(names):
-        part = trajs[i::files]
-        table = pa.table({
-            "obs": [t["obs"].tolist() for t in part],
-            "acts": [t["acts"].tolist() for t in part],
-            "infos": [[json.dumps({})] * len(t["acts"]) for t in part],
-            "terminal": [t["terminal"] for t in part],
-            **({"rews": [t["rews"].tolist() for t in part]} if "rews" in part[0] else {})})
-        with pa.ipc.new_stream(folder / name, table.schema) as writer:
-            writer.write_table(table)
-    (folder / "state.json").write_text(json.dumps(
-        {"_data_files": [{"filename": n} for n in names], "_fingerprint": "x"}))
-    (folder / "dataset_info.json").write_text("{}")
-
-
-def trajectories(rews=True):
-    rng = np.random.default_rng(0)
-    out = []
-    for i, n in enumerate((3, 5, 2)):
-        t = {"obs": rng.normal(size=(n + 1, 3)).astype(np.float32),
-             "acts": rng.normal(size=(n, 1)).astype(np.float32), "terminal": i == 1}
-        if rews:
-            t["rews"] = rng.normal(size=n)
-        out.append(t)
-    return out
 
 
 def test_imitation_trajectories_import_to_the_exact_arrays(tmp_path):

@@ -29,8 +29,7 @@ FUZZ = settings(max_examples=100, deadline=None,
 @pytest.fixture(scope="module")
 def pristine(tmp_path_factory):
     """Minari datasets in each layout and an imitation folder, made once."""
-    from tests.io.helpers import episodes, make_dataset
-    from tests.io.test_imitation_format import save_trajectories, trajectories
+    from tests.io.helpers import episodes, make_dataset, save_trajectories, trajectories
 
     root = tmp_path_factory.mktemp("fuzz")
     with pytest.MonkeyPatch.context() as mp:
