@@ -226,8 +226,9 @@ def pristine_run(tmp_path_factory):
 def test_any_value_in_a_manifest_is_run_or_refused_in_one_line(pristine_run, tmp_path, path,
                                                                value, command):
     """One value of the manifest replaced by any JSON value (YAML reads JSON): ``status``,
-    ``run --dry-run`` and ``run`` work or refuse in one line naming the manifest, and a
-    refusal changes nothing of the run folder."""
+    ``run --dry-run`` and ``run`` exit 0 or 2 without a traceback; ``status`` and
+    ``--dry-run`` refuse in one line and change nothing of the run folder (``run`` may
+    print a failed stage's line beside its summary, and rerun what the edit made stale)."""
     run = tmp_path / "run"
     shutil.rmtree(run, ignore_errors=True)
     shutil.copytree(pristine_run, run)

@@ -72,14 +72,22 @@ class Job:
     @property
     def key_material(self) -> dict[str, Any]:
         """What the stage key hashes: change any of it and the stage re-runs."""
-        return {"uses": self.uses, "params": self.params,
-                "env": {"domain": self.domain, "params": self.env_params},
-                "inputs": self.input_hashes, "seed": self.seed, "armrl_version": __version__,
-                "outputs": dict(sorted(STAGES[self.uses].outputs.items()))}
+        return key_material(self.uses, self.params,
+                            {"domain": self.domain, "params": self.env_params},
+                            self.input_hashes, self.seed, __version__,
+                            STAGES[self.uses].outputs)
 
     @property
     def key(self) -> str:
         return value_sha256(self.key_material)
+
+
+def key_material(uses: str, params: dict, env: dict, input_hashes: dict, seed: int,
+                 version: str, outputs: dict) -> dict[str, Any]:
+    """What a stage key hashes (a job's, :attr:`Job.key_material`, or a record's own
+    fields, :func:`record_key`): the one definition of both."""
+    return {"uses": uses, "params": params, "env": env, "inputs": input_hashes,
+            "seed": seed, "armrl_version": version, "outputs": dict(sorted(outputs.items()))}
 
 
 def full_params(uses: str, values: dict[str, Any], where: str) -> dict[str, Any]:
@@ -119,11 +127,10 @@ def record_key(record: dict) -> str | None:
     the job's key: an edited record (a forged version, parameter or input) is stale, not
     trusted (found by fuzzing: a record whose version was null broke the lock's writer)."""
     try:
-        return value_sha256({
-            "uses": record["uses"], "params": record["params"], "env": record["env"],
-            "inputs": {k: v["sha256"] for k, v in record["inputs"].items()},
-            "seed": record["seed"], "armrl_version": record["armrl_version"],
-            "outputs": dict(sorted((k, v["path"]) for k, v in record["outputs"].items()))})
+        return value_sha256(key_material(
+            record["uses"], record["params"], record["env"],
+            {k: v["sha256"] for k, v in record["inputs"].items()}, record["seed"],
+            record["armrl_version"], {k: v["path"] for k, v in record["outputs"].items()}))
     except (KeyError, TypeError, AttributeError, ValueError):
         return None
 
