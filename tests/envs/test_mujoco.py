@@ -30,6 +30,31 @@ def test_check_env_passes_on_a_mujoco_task(task):
     assert not np.isfinite(env.observation_space.low).any()  # the case boxes from data serve
 
 
+def test_mujoco_warnings_are_one_line_per_kind_and_no_log_file(tmp_path, monkeypatch):
+    """HalfCheetah-v5's model file warns each time a copy is compiled; MuJoCo printed it
+    and wrote MUJOCO_LOG.TXT into the working folder: now one ArmrlWarning."""
+    import warnings
+
+    import mujoco
+
+    from armrl.envs.gym_adapter import mujoco_warnings_once
+    from armrl.errors import ArmrlWarning
+
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(None)
+    try:
+        mujoco_warnings_once()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            for _ in range(3):
+                make_env("gym:HalfCheetah-v5")
+    finally:
+        mujoco.set_mju_user_warning(previous)
+    assert [w.category for w in caught] == [ArmrlWarning]
+    assert "settotalmass" in str(caught[0].message)
+    assert not any(tmp_path.iterdir())
+
+
 def test_sample_fqi_and_learn_run_on_inverted_pendulum(tmp_path):
     """Each was refused before: sample (no 'sampling' start), fqi after its fits and learn
     (infinite bounds).  The true reward is the one the environment returned."""

@@ -162,3 +162,61 @@ def test_people_differ_around_the_population():
 def test_model_refuses_bad_parameters_naming_the_field(bad):
     with pytest.raises(ParameterError, match=next(iter(bad))):
         SubjectModel(**bad)
+
+
+# -- reaching to a goal point (the reach task) ---------------------------------------------
+
+POINT = (0.06, 0.03, -0.02)
+
+
+def test_a_goal_of_one_coordinate_is_the_1d_trial():
+    """The same random draws in the same order: a list [g] gives the float goal's trial."""
+    a, b = trial(goal=0.0792, seed=4), trial(goal=[0.0792], seed=4)
+    np.testing.assert_array_equal(a.dq, b.dq)
+    assert a.truth.keys() == b.truth.keys()
+    for name in a.truth:
+        np.testing.assert_array_equal(a.truth[name], b.truth[name])
+
+
+@pytest.mark.parametrize("goal", [POINT, POINT[:2], (0.1, -0.06, 0.05)])
+def test_a_reach_to_a_point_stops_there_on_every_axis(goal):
+    d = len(goal)
+    for seed in range(4):
+        tr = trial(goal=goal, k=1.5, seed=seed)
+        t = tr.truth
+        press = np.flatnonzero(tr.button)[0]
+        at = np.array([t[a][press] for a in "xyz"[:d]])
+        speed = np.linalg.norm([t[f"{a}dot"][press] for a in "xyz"[:d]])
+        assert np.linalg.norm(at - goal) < 2 * GOAL_HALF_WIDTH and speed < 0.01
+        # the applied force compensates the resistance on each of the goal's axes
+        for axis, f in zip("xyz"[:d], ["f", "fy", "fz"], strict=False):
+            np.testing.assert_allclose(t[f], PEN_MASS * t[f"{axis}ddot"] + 1.5 * t[f"{axis}dot"])
+            assert np.abs(t[f]).max() < 1.0 and np.abs(t[f"{axis}dot"]).max() < 0.5
+        # the joint angles are still the inverse kinematics of the pen
+        q = np.column_stack([t["q1"], t["q2"], t["q3"]])
+        np.testing.assert_allclose(forward_kinematics(q), np.column_stack(
+            [t["x"], t["y"], t["z"]]), atol=1e-12)
+
+
+def test_the_path_to_a_point_is_nearly_straight_and_only_free_axes_wobble():
+    quiet = replace(MODEL, motor_noise=0.0, scatter_base=0.0, scatter_slope=0.0,
+                    undershoot=0.0, wall_noise=0.0)
+    t = trial(goal=POINT[:2], seed=1, model=quiet).truth
+    p = np.column_stack([t["x"], t["y"]])
+    direction = np.array(POINT[:2]) / np.linalg.norm(POINT[:2])
+    off_line = p - np.outer(p @ direction, direction)
+    assert np.abs(off_line).max() < 1e-9  # one straight minimum-jerk stroke, out and back
+    assert np.all(t["z"] == 0.0)  # no wall noise: z stays home
+    wobbly = trial(goal=POINT[:2], seed=1).truth
+    assert 0 < np.abs(wobbly["z"]).max() < 0.003  # against the wall, as y and z in 1-D
+    assert np.abs(trial(goal=POINT, seed=1).truth["z"]).max() > 0.015  # z is the goal's
+
+
+def test_the_correction_aims_at_the_goal_point_in_space():
+    short = replace(MODEL, scatter_base=0.0, scatter_slope=0.0, motor_noise=0.0,
+                    undershoot=0.3)
+    tr = trial(goal=POINT, model=short)
+    assert tr.events["corrections"] == 2
+    press = np.flatnonzero(tr.button)[0]
+    miss = np.array([tr.truth[a][press] for a in "xyz"]) - POINT
+    np.testing.assert_allclose(miss, -(0.3**3) * np.array(POINT), rtol=1e-3)

@@ -141,3 +141,45 @@ def test_one_batch_from_several_starts_is_one_evaluation_per_start(name, params)
             np.testing.assert_array_equal(getattr(got, field), getattr(want, field))
     with pytest.raises(ParameterError, match="episodes"):
         evaluate_starts(env, act_rows, [(3, "eval"), (0, "zero")], rng)
+
+
+def test_batch_groups_cut_groups_into_batches_in_order():
+    from armrl.rl.rollout import batch_groups
+
+    assert batch_groups([(5, "eval"), (3, "zero")], 4) == [
+        (0, [(4, "eval")]), (4, [(1, "eval"), (3, "zero")])]
+    assert batch_groups([(2, "eval"), (2, "zero")], 4) == [(0, [(2, "eval"), (2, "zero")])]
+    assert batch_groups([(9, "eval")], 4) == [(0, [(4, "eval")]), (4, [(4, "eval")]),
+                                              (8, [(1, "eval")])]
+
+
+def test_a_bounded_batch_gives_the_outcomes_of_one_batch(monkeypatch):
+    """An environment with max_batch (a wrapped simulator per copy) never steps more
+    copies at once, and its outcomes are those of one whole batch."""
+    from armrl.envs.core import ArmrlEnv
+    from armrl.rl.rollout import evaluate, evaluate_starts
+
+    env = make_env("cartpole")
+    d = env.dpg_defaults()
+    basis = TabularBasis(d["basis_low"], d["basis_high"], d["bins"])
+    table = np.random.default_rng(1).uniform(-1, 1, (3 * basis.n_features, 1))
+    policy_of = np.arange(40) % 3
+
+    def act_rows(s, rows):
+        return table[basis.index(s) + policy_of[rows] * basis.n_features]
+
+    groups = [(30, "eval"), (10, "zero")]
+    whole = evaluate_starts(env, act_rows, groups, np.random.default_rng(2))
+    whole_one = evaluate(env, None, 40, np.random.default_rng(3), act_rows=act_rows)
+    widths = []
+    vector = ArmrlEnv.vector
+    monkeypatch.setattr(ArmrlEnv, "vector",
+                        lambda self, n, rng=None: widths.append(n) or vector(self, n, rng))
+    env.max_batch = 7
+    cut = evaluate_starts(env, act_rows, groups, np.random.default_rng(2))
+    cut_one = evaluate(env, None, 40, np.random.default_rng(3), act_rows=act_rows)
+    assert max(widths) == 7 and len(widths) == 6 + 6
+    for got, want in [*zip(cut, whole, strict=True), (cut_one, whole_one)]:
+        for field in ("returns", "steps", "success"):
+            np.testing.assert_array_equal(getattr(got, field), getattr(want, field))
+    assert len(set(whole[0].steps)) > 1  # episodes of different lengths

@@ -54,6 +54,9 @@ class ArmrlEnv:
     has_success : whether the task declares a success (:meth:`is_success`); False
         for a task that has none (a pendulum that never terminates): its
         ``is_success`` is all False, and evaluations report no success rate.
+    max_batch : the most copies an evaluation steps at once (None: all its
+        episodes in one batch); it bounds the memory of an environment whose
+        copies are heavy (a wrapped simulator each), not its results.
     observation_space : Box of the state bounds (states are kept inside it).
     action_space : Box of the action bounds (actions are clipped to it).
     start_space : Box the ``"eval"`` starts are drawn from (uniformly).
@@ -87,6 +90,7 @@ class ArmrlEnv:
     dt: float | None
     discrete_actions: tuple[float, ...] | None = None
     has_success: bool = True
+    max_batch: int | None = None
     observation_space: Box
     action_space: Box
     start_space: Box

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 from typing import Any
 
 import numpy as np
@@ -15,7 +16,7 @@ import numpy as np
 from armrl.envs.core import ArmrlEnv, VectorEnv
 from armrl.envs.gym_tasks import GYM_TASKS
 from armrl.envs.spaces import Box
-from armrl.errors import ParameterError
+from armrl.errors import ArmrlWarning, ParameterError
 from armrl.params import Choice, Interval, coerce
 
 _ADAPTER_KEYS = {"gamma": 0.99, "success": "auto"}
@@ -33,6 +34,27 @@ than the tasks' reset noise (0.01 to 0.1), as the built-in domains' sampling sta
 wider than their evaluation starts (docs/datasets.md)."""
 SUCCESS_WORDS = ("auto", "terminated", "truncated", "none")
 _INT = re.compile(r"[+-]?\d+")
+
+
+def mujoco_warnings_once() -> None:
+    """Route MuJoCo's own warnings (printed by its C library to stderr, one per model it
+    compiles: HalfCheetah-v5's file warns of a deprecated attribute for every copy) to
+    one :class:`ArmrlWarning` per kind of message; a handler set by someone else is kept."""
+    try:
+        import mujoco
+    except ImportError:
+        return
+    if mujoco.get_mju_user_warning() is not None:
+        return
+    seen: set[str] = set()
+
+    def warn(text: str) -> None:
+        kind = re.sub(r"-?\d[\d.eE+-]*", "#", text)  # the same warning at another time or DOF
+        if kind not in seen:
+            seen.add(kind)
+            warnings.warn(f"MuJoCo: {text}", ArmrlWarning, stacklevel=2)
+
+    mujoco.set_mju_user_warning(warn)
 
 
 def typed_value(value: Any) -> Any:
@@ -89,6 +111,9 @@ class GymnasiumEnv(ArmrlEnv):
     Episode End
         The wrapped environment's termination and truncation, and
         truncation at its ``max_episode_steps`` (1000 if it declares none).
+        An evaluation steps at most :attr:`max_batch` copies at once: each holds
+        its own simulator (a MuJoCo model and data, about 1.2 MB for
+        HalfCheetah-v5).
 
     Arguments
         The Gymnasium id, ``gamma`` (default 0.99), ``success`` (which episode end
@@ -101,6 +126,8 @@ class GymnasiumEnv(ArmrlEnv):
         The wrapped environment's; ``dt`` is its ``unwrapped.dt`` (seconds
         per step) if it has one, else None.
     """
+
+    max_batch = 128  # copies stepped at once by an evaluation (ArmrlEnv.max_batch)
 
     def __init__(self, env_id: str, **params: Any) -> None:
         try:
@@ -118,6 +145,7 @@ class GymnasiumEnv(ArmrlEnv):
         self.gamma = coerce(where, float, self._options["gamma"])
         Interval(0.0, 1.0).check(where, self.gamma)
         self._make_kwargs = params
+        mujoco_warnings_once()
         try:
             self.gym_env = gymnasium.make(env_id, **params)
         except gymnasium.error.DependencyNotInstalled as exc:  # e.g. a MuJoCo task

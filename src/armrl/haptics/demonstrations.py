@@ -10,6 +10,14 @@ one episode of ``Transitions`` (domain ``"arm"``, states ``x, xdot``, action
 ``f``) with the per-row columns ``subject, resistance, goal, trial`` and
 ``t`` (s in the raw log).
 
+With ``axes`` ``"xy"`` or ``"xyz"`` (by default the index's goal coordinates: a
+collection of reaches to goal points) the same steps run on each of those axes and
+every trial is an episode of the ``reach`` task: states ``x, y[, z], xdot, ydot[,
+zdot]``, actions ``fx, fy[, fz]``, per-row goal columns ``goal`` (x), ``goal_y`` (and
+``goal_z``).  A goal with fewer coordinates than the axes lies at 0 on the others (a
+1-D trial read in the plane reaches for (goal, 0)); one with more is projected (its
+other coordinates are dropped, with a warning).
+
 The action is the force the subject applied, ``f = m*xddot + k*xdot``
 (``action="applied"``), so that the arm simulator (docs/design.md §2.2) reproduces the
 demonstrated velocities exactly; ``action="net"`` gives the thesis's
@@ -24,19 +32,23 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import ClassVar
 
+import warnings
+
 import numpy as np
 
-from armrl.envs.registry import ARM_WORKSPACE
-from armrl.errors import InputDataError, ParameterError
+from armrl.envs.registry import ARM_WORKSPACE, REACH_WORKSPACE
+from armrl.errors import ArmrlWarning, InputDataError, ParameterError
 from armrl.haptics.kinematics import PhantomGeometry, cartesian_velocity
-from armrl.haptics.subject import PEN_MASS
+from armrl.haptics.subject import AXES, PEN_MASS
 from armrl.io.rawlogs import LogChecks, RawTrial, SkippedTrial, TrialEntry, read_raw_logs
 from armrl.io.transitions import Transitions
 from armrl.params import Choice, Interval, Items, validate_fields
 
 STATE_NAMES = ("x", "xdot")
 ACTION_NAMES = ("f",)
-SPLIT_KEYS = ("subject", "resistance", "goal", "trial")
+SPLIT_KEYS = ("subject", "resistance", "goal", "goal_y", "goal_z", "trial")
+AXES_WORDS = ("auto", "x", "xy", "xyz")
+GOAL_COLUMNS = ("goal", "goal_y", "goal_z")  # a goal's coordinates, x first, per row
 
 
 @dataclass(frozen=True)
@@ -46,6 +58,9 @@ class PreprocessParams:
     Attributes
     ----------
     action : ``"applied"`` (m*xddot + k*xdot) or ``"net"`` (m*xddot, the thesis's).
+    axes : the pen's axes kept: ``"x"`` (the arm task), ``"xy"`` or ``"xyz"`` (the
+        ``reach`` task in the plane or in space); ``"auto"``: as many as the index's
+        goals have coordinates.
     window : moving-average window (samples at ``sample_rate``).
     rate : output rate (Hz); ``sample_rate / rate`` must be a whole number.
     drop : steps dropped at the start of each trial (reaction time).
@@ -64,6 +79,7 @@ class PreprocessParams:
     """
 
     action: str = "applied"
+    axes: str = "auto"
     window: int = 10
     rate: float = 200.0
     drop: int = 30
@@ -80,7 +96,7 @@ class PreprocessParams:
 
     constraints: ClassVar = {
         "select": Choice(("task", "all")),
-        "action": Choice(("applied", "net")), "window": Interval(1, 1000),
+        "action": Choice(("applied", "net")), "axes": Choice(AXES_WORDS), "window": Interval(1, 1000),
         "rate": Interval(1.0, 100_000.0), "drop": Interval(0), "on_error": Choice(("fail", "skip")),
         "split_by": Items(Choice(SPLIT_KEYS), 0, str), "sample_rate": Interval(1.0, 1_000_000.0),
         "mass": Interval(1e-4, 10.0), "l1": Interval(0.01, 2.0), "l2": Interval(0.01, 2.0),
@@ -107,16 +123,17 @@ class TrialSummary:
 
     Attributes
     ----------
-    file, subject, resistance, goal, trial : from the index.
+    file, subject, resistance, goal, trial : from the index (goal: the goal point, x
+        first, on the ``reach`` task's axes).
     steps : transitions kept; time_to_goal : s from the first kept step to the
         first state inside the goal region and stopped (docs/design.md §2.2), NaN if never;
-    peak_velocity : largest |xdot| (m/s).
+    peak_velocity : largest pen speed (m/s; |xdot| on one axis).
     """
 
     file: str
     subject: str
     resistance: float
-    goal: float
+    goal: float | tuple[float, ...]
     trial: int
     steps: int
     time_to_goal: float
@@ -157,23 +174,26 @@ class PreprocessReport:
 def render_report(d: dict, folder: str | os.PathLike) -> str:
     """:meth:`PreprocessReport.as_dict` of the raw log ``folder`` as the summary table
     printed by ``armrl preprocess``."""
+    goals = [",".join(f"{g:g}" for g in np.atleast_1d(row["goal"])) for row in d["tasks"]]
+    w = max([7, *map(len, goals)])  # a goal point: its coordinates, x first
     lines = [f"{folder}: {d['trials_read']} trials read, {d['trials_kept']} kept, "
              f"{len(d['skipped'])} skipped",
-             f"{'resistance':>10} {'goal':>7} {'trials':>6} {'steps (min-max)':>17} "
+             f"{'resistance':>10} {'goal':>{w}} {'trials':>6} {'steps (min-max)':>17} "
              f"{'to goal s':>9} {'peak m/s':>8}"]
-    for row in d["tasks"]:
+    for row, goal in zip(d["tasks"], goals, strict=True):
         to_goal = f"{'-':>9}" if row["to_goal_s"] is None else f"{row['to_goal_s']:9.2f}"
         steps = f"{row['median_steps']:.0f} ({row['min_steps']}-{row['max_steps']})"
-        lines.append(f"{row['resistance']:10g} {row['goal']:7g} {row['trials']:6d} "
+        lines.append(f"{row['resistance']:10g} {goal:>{w}} {row['trials']:6d} "
                      f"{steps:>17} {to_goal} {row['peak_m_s']:8.3f}")
     lines.extend(f"skipped {s['file']}: {s['reason']}" for s in d["skipped"])
     return "\n".join(lines)
 
 
-def _task_row(k: float, g: float, group: list[TrialSummary]) -> dict:
+def _task_row(k: float, g: float | tuple[float, ...], group: list[TrialSummary]) -> dict:
     steps = np.array([s.steps for s in group])
     reach = np.array([s.time_to_goal for s in group])
-    return {"resistance": k, "goal": g, "trials": len(group),
+    return {"resistance": k, "goal": g if isinstance(g, float) else list(g),
+            "trials": len(group),
             "median_steps": float(np.median(steps)), "min_steps": int(steps.min()),
             "max_steps": int(steps.max()),
             "to_goal_s": float(np.nanmedian(reach)) if np.isfinite(reach).any() else None,
@@ -201,37 +221,53 @@ def preprocess(raw_dir: str | os.PathLike, params: PreprocessParams = Preprocess
         also a trial that ends before the dropped prefix), or no good trial.
     """
     checks = LogChecks(sample_rate=params.sample_rate, t_tolerance=params.t_tolerance,
-                       max_joint_speed=params.max_joint_speed, goal_range=ARM_WORKSPACE)
+                       max_joint_speed=params.max_joint_speed, goal_range=ARM_WORKSPACE,
+                       side_range=REACH_WORKSPACE[1])
     logs = read_raw_logs(raw_dir, params.on_error, checks)
+    axes = _axes(raw_dir, params.axes, logs.trials)
     geometry = PhantomGeometry(params.l1, params.l2)
     report = PreprocessReport(Path(raw_dir), skipped=list(logs.skipped))
     parts = []
     for trial in logs.trials:
         try:
-            part = trial_transitions(trial, params, geometry)
+            part = trial_transitions(trial, params, geometry, axes)
         except InputDataError as exc:
             if params.on_error == "fail":
                 raise
             report.skipped.append(SkippedTrial(trial.entry.file, str(exc)))
             continue
         parts.append((trial.entry, part))
-        report.trials.append(_summarize(trial, part, params))
+        report.trials.append(_summarize(trial, part, params, len(axes)))
     if not parts:
         raise InputDataError(f"{raw_dir}: no good trial to preprocess "
                              f"({len(report.skipped)} skipped: {report.skipped[0].reason})")
-    return _concatenate(parts), report
+    return _concatenate(parts, len(axes)), report
 
 
-def pen_states(trial: RawTrial, params: PreprocessParams,
-               geometry: PhantomGeometry) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pen time, position and velocity at ``rate``, from the log start to the button press.
+def _axes(raw_dir: str | os.PathLike, word: str, trials: list[RawTrial]) -> tuple[int, ...]:
+    """The pen axes (0 = x, 1 = y, 2 = z) that ``axes`` keeps; ``"auto"``: the goals'."""
+    dims = {len(trial.entry.goal_point) for trial in trials}
+    d = len(word) if word != "auto" else max(dims, default=1)
+    if dims and max(dims) > d:
+        warnings.warn(f"{raw_dir}: axes {AXES_WORDS[d]}: the goals have {max(dims)} "
+                      f"coordinates; the demonstrations are their projection on "
+                      f"{', '.join(AXES[:d])}", ArmrlWarning, stacklevel=3)
+    return tuple(range(d))
+
+
+def pen_states(trial: RawTrial, params: PreprocessParams, geometry: PhantomGeometry,
+               axes: tuple[int, ...] = (0,)
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pen time, position and velocity on ``axes`` at ``rate``, from the log start to the
+    button press.
 
     docs/design.md §4.2 steps: Jacobian at the joint angles, centred moving average,
-    trapezoidal integration from x = 0 (home), downsampling.
+    trapezoidal integration from home (0), downsampling; on each axis alike.
 
     Returns
     -------
-    t, x, xdot : (K,) arrays, K = samples up to and including the press / factor.
+    t : (K,); x, xdot : (K, len(axes)), K = samples up to and including the press /
+    factor.
 
     Raises
     ------
@@ -250,76 +286,98 @@ def pen_states(trial: RawTrial, params: PreprocessParams,
     q = data.q
     if q is None:
         q = np.asarray(params.home) + cumulative_trapezoid(data.dq, data.t, axis=0, initial=0.0)
-    xdot = cartesian_velocity(q, data.dq, geometry)[:, 0]
+    xdot = cartesian_velocity(q, data.dq, geometry)[:, list(axes)]
     # centred: for an even window the average covers i - w/2 .. i + w/2 - 1
-    xdot = uniform_filter1d(xdot, size=params.window, mode="nearest")
-    x = cumulative_trapezoid(xdot, data.t, initial=0.0)
+    xdot = uniform_filter1d(xdot, size=params.window, mode="nearest", axis=0)
+    x = cumulative_trapezoid(xdot, data.t, initial=0.0, axis=0)
     keep = np.arange(0, pressed[0] + 1, params.factor)
     return data.t[keep], x[keep], xdot[keep]
 
 
-def trial_transitions(trial: RawTrial, params: PreprocessParams,
-                      geometry: PhantomGeometry) -> dict[str, np.ndarray]:
-    """One trial's transitions as arrays ``t, s, a, s2`` (after the drop and the cut).
+def trial_transitions(trial: RawTrial, params: PreprocessParams, geometry: PhantomGeometry,
+                      axes: tuple[int, ...] = (0,)) -> dict[str, np.ndarray]:
+    """One trial's transitions on ``axes`` as arrays ``t, s, a, s2`` (after the drop and
+    the cut): states (positions, then velocities), one applied force per axis.
 
     Raises
     ------
     InputDataError
         If the trial ends (button press) before the dropped prefix is over.
     """
-    t, x, xdot = pen_states(trial, params, geometry)
+    t, x, xdot = pen_states(trial, params, geometry, axes)
     if len(t) < params.drop + 2:
         press = int(np.flatnonzero(trial.data.button == 1)[0])
         raise InputDataError(
             f"{trial.path}: row {press}, column 'button': the trial ends {len(t) - 1} steps "
             f"after its start ({params.rate:g} Hz), not after the {params.drop} dropped steps")
     dt = 1.0 / params.rate
-    xddot = np.diff(xdot) / dt
+    xddot = np.diff(xdot, axis=0) / dt
     f = params.mass * xddot
     if params.action == "applied":
         f = f + trial.entry.resistance * xdot[:-1]
     s = np.column_stack([x, xdot])
     first = params.drop
-    return {"t": t[first:-1], "s": s[first:-1], "a": f[first:, None], "s2": s[first + 1:]}
+    return {"t": t[first:-1], "s": s[first:-1], "a": f[first:], "s2": s[first + 1:]}
 
 
-def task_params(resistance: np.ndarray, goal: np.ndarray) -> dict:
-    """Environment params of rows with these resistances and goals.
+def task_params(resistance: np.ndarray, goal: np.ndarray, *sides: np.ndarray) -> dict:
+    """Environment params of rows with these resistances and goals (``sides``: a goal
+    point's y and z columns, for the ``reach`` task: its goal is the list of them).
 
     ``{"resistance": k, "goal": g}`` for one task; otherwise the constant one
     (if any) plus ``"tasks": [{"resistance": k, "goal": g}, ...]`` in sorted order.
     """
-    unique = np.unique(np.column_stack([resistance, goal]).astype(np.float64), axis=0)
-    pairs = [(float(k), float(g)) for k, g in unique]
+    unique = np.unique(np.column_stack([resistance, goal, *sides]).astype(np.float64), axis=0)
+    pairs = [(float(row[0]), float(row[1]) if not sides else [float(g) for g in row[1:]])
+             for row in unique]
     if len(pairs) == 1:
         return {"resistance": pairs[0][0], "goal": pairs[0][1]}
     params: dict = {}
     for j, name in enumerate(("resistance", "goal")):
-        values = {p[j] for p in pairs}
+        values = {json_key(p[j]) for p in pairs}
         if len(values) == 1:
-            params[name] = values.pop()
+            params[name] = pairs[0][j]
     params["tasks"] = [{"resistance": k, "goal": g} for k, g in pairs]
     return params
 
 
-def _summarize(trial: RawTrial, part: dict[str, np.ndarray],
-               params: PreprocessParams) -> TrialSummary:
+def _summarize(trial: RawTrial, part: dict[str, np.ndarray], params: PreprocessParams,
+               d: int) -> TrialSummary:
+    """The trial's summary row: distances and speeds Euclidean over its ``d`` axes (the
+    arm's and the reach task's goal region are alike: 0.0054 m, 0.01 m/s)."""
     from armrl.envs.arm import ArmEnv  # here: the simulator's import costs preprocess --help
 
     s = np.vstack([part["s"], part["s2"][-1:]])
-    goal = trial.entry.goal
-    inside = ((np.abs(s[:, 0] - goal) <= ArmEnv.goal_tolerance)
-              & (np.abs(s[:, 1]) <= ArmEnv.velocity_tolerance))
-    first = np.flatnonzero(inside)
     e = trial.entry
-    return TrialSummary(file=e.file, subject=e.subject, resistance=e.resistance, goal=e.goal,
-                        trial=e.trial, steps=len(part["t"]),
+    goal = goal_on_axes(e, d)
+    speed = np.linalg.norm(s[:, d:], axis=1)  # |xdot| exactly on one axis
+    inside = ((np.linalg.norm(s[:, :d] - goal, axis=1) <= ArmEnv.goal_tolerance)
+              & (speed <= ArmEnv.velocity_tolerance))
+    first = np.flatnonzero(inside)
+    return TrialSummary(file=e.file, subject=e.subject, resistance=e.resistance,
+                        goal=e.goal if d == 1 else tuple(goal), trial=e.trial,
+                        steps=len(part["t"]),
                         time_to_goal=first[0] / params.rate if first.size else float("nan"),
-                        peak_velocity=float(np.abs(s[:, 1]).max()))
+                        peak_velocity=float(speed.max()))
 
 
-def _concatenate(parts: list[tuple[TrialEntry, dict[str, np.ndarray]]]) -> Transitions:
-    """Kept trials as consecutive episodes, with their index values as per-row columns."""
+def goal_on_axes(entry: TrialEntry, d: int) -> np.ndarray:
+    """The entry's goal on the first ``d`` axes: its coordinates, 0 where it has none."""
+    point = np.zeros(d)
+    given = entry.goal_point[:d]
+    point[:len(given)] = given
+    return point
+
+
+def json_key(value: float | list[float]) -> float | tuple[float, ...]:
+    """A task param as a set member (a goal point is a list)."""
+    return tuple(value) if isinstance(value, list) else value
+
+
+def _concatenate(parts: list[tuple[TrialEntry, dict[str, np.ndarray]]],
+                 d: int = 1) -> Transitions:
+    """Kept trials as consecutive episodes on ``d`` axes (1: the arm task, 2 or 3: the
+    reach task), with their index values as per-row columns."""
     sizes = np.array([len(p["t"]) for _, p in parts])
     n = int(sizes.sum())
     episode = np.repeat(np.arange(len(parts)), sizes)
@@ -328,27 +386,32 @@ def _concatenate(parts: list[tuple[TrialEntry, dict[str, np.ndarray]]]) -> Trans
     terminated = np.zeros(n, dtype=bool)
     terminated[starts + sizes - 1] = True  # the button press ends the episode
     entries = [e for e, _ in parts]
+    goals = np.array([goal_on_axes(e, d) for e in entries])
     extra = {
         "subject": np.repeat(np.array([e.subject for e in entries], dtype=object), sizes),
         "resistance": np.repeat([e.resistance for e in entries], sizes).astype(np.float64),
-        "goal": np.repeat([e.goal for e in entries], sizes).astype(np.float64),
+        **{col: np.repeat(goals[:, j], sizes) for j, col in enumerate(GOAL_COLUMNS[:d])},
         "trial": np.repeat([e.trial for e in entries], sizes).astype(np.int64),
         "t": np.concatenate([p["t"] for _, p in parts]),
     }
+    names = (STATE_NAMES, ACTION_NAMES, "arm") if d == 1 else (
+        AXES[:d] + tuple(f"{a}dot" for a in AXES[:d]), tuple(f"f{a}" for a in AXES[:d]),
+        "reach")
     return Transitions(
         episode=episode, step=step,
         s=np.concatenate([p["s"] for _, p in parts]), a=np.concatenate([p["a"] for _, p in parts]),
         s2=np.concatenate([p["s2"] for _, p in parts]), r=np.full(n, np.nan),
         terminated=terminated, truncated=np.zeros(n, dtype=bool),
-        state_names=STATE_NAMES, action_names=ACTION_NAMES, domain="arm",
-        params=task_params(extra["resistance"], extra["goal"]), extra=extra)
+        state_names=names[0], action_names=names[1], domain=names[2],
+        params=task_params(*(extra[c] for c in ("resistance", *GOAL_COLUMNS[:d]))),
+        extra=extra)
 
 
 def take_rows(tr: Transitions, rows: np.ndarray) -> Transitions:
     """The transitions ``rows`` of ``tr``, with their own task params."""
     extra = {name: values[rows] for name, values in tr.extra.items()}
-    params = task_params(extra["resistance"], extra["goal"]) if {"resistance", "goal"} <= set(
-        extra) else dict(tr.params)
+    params = task_params(*(extra[c] for c in ("resistance", *GOAL_COLUMNS) if c in extra)) \
+        if {"resistance", "goal"} <= set(extra) else dict(tr.params)
     return Transitions(episode=tr.episode[rows], step=tr.step[rows], s=tr.s[rows], a=tr.a[rows],
                        s2=tr.s2[rows], r=tr.r[rows], terminated=tr.terminated[rows],
                        truncated=tr.truncated[rows], state_names=tr.state_names,
@@ -356,7 +419,8 @@ def take_rows(tr: Transitions, rows: np.ndarray) -> Transitions:
                        extra=extra)
 
 
-def _by_task(trials: list[TrialSummary]) -> dict[tuple[float, float], list[TrialSummary]]:
+def _by_task(trials: list[TrialSummary]
+             ) -> dict[tuple[float, float | tuple[float, ...]], list[TrialSummary]]:
     groups: dict[tuple[float, float], list[TrialSummary]] = {}
     for s in sorted(trials, key=lambda s: (s.resistance, s.goal)):
         groups.setdefault((s.resistance, s.goal), []).append(s)

@@ -31,7 +31,16 @@ One trial, in order:
 
 The applied force is ``f = m*xddot + k*xdot`` (it compensates the resistance).
 The pen's y and z wobble against the device's walls (smooth noise of
-``wall_noise`` m, faded in with the primary reach).  Joint angles come from the
+``wall_noise`` m, faded in with the primary reach).
+
+A goal point of 2 or 3 coordinates (x, y[, z]; the ``reach`` task) makes every
+sub-movement a straight minimum-jerk path in the plane or in space: its
+duration from Fitts' law on the Euclidean distance, its force and speed limits
+on the norms, its endpoint scattered on every axis, the motor noise drawn
+independently per axis, and a correction follows while the endpoint lies
+farther than 0.0054 m from the goal.  Only the axes the goal leaves free wobble
+against a wall (z in the plane, none in space).  A goal of one coordinate is
+the 1-D task, with the same random draws in the same order as a float goal.  Joint angles come from the
 inverse kinematics and the log holds what the slot-timing sensors report
 (:mod:`armrl.haptics.sensors`).  Every random draw comes from the generator
 passed in.
@@ -39,6 +48,7 @@ passed in.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -60,6 +70,7 @@ from armrl.haptics.noise import smooth_noise
 from armrl.haptics.sensors import DEFAULT_ENCODER, SlotEncoder, sense_joint_velocities
 from armrl.params import Interval, Items, validate_fields
 
+AXES = ("x", "y", "z")
 PEN_MASS = 0.0843  # kg (thesis §3.3.4)
 GOAL_HALF_WIDTH = 0.0054  # m (thesis §3.3.5)
 SAMPLE_RATE = 1000.0  # Hz, the data card's read rate (thesis §3.3.3)
@@ -184,7 +195,8 @@ class _Plan:
     corrections: int = 0
 
 
-def simulate_trial(goal: float, resistance: float, person: Person, rng: np.random.Generator,
+def simulate_trial(goal: float | Sequence[float], resistance: float, person: Person,
+                   rng: np.random.Generator,
                    model: SubjectModel = SubjectModel(),
                    geometry: PhantomGeometry = DEFAULT_GEOMETRY, mass: float = PEN_MASS,
                    sample_rate: float = SAMPLE_RATE, encoder: SlotEncoder = DEFAULT_ENCODER,
@@ -193,7 +205,8 @@ def simulate_trial(goal: float, resistance: float, person: Person, rng: np.rando
 
     Parameters
     ----------
-    goal : target position on x (m from home); resistance : k (N s/m).
+    goal : target position on x (m from home), or a goal point (x, y[, z]) (m);
+        resistance : k (N s/m).
     person : who moves; rng : every random draw of the trial.
     model, geometry, mass, sample_rate, encoder : the person's model, the device.
     oversample : fine-grid points per logged sample (the continuous trajectory
@@ -203,6 +216,8 @@ def simulate_trial(goal: float, resistance: float, person: Person, rng: np.rando
     -------
     SimulatedTrial
     """
+    goal = np.atleast_1d(np.asarray(goal, dtype=np.float64))
+    d = len(goal)
     fs = sample_rate * oversample
     onset = _lognormal(rng, person.reaction_median, model.reaction_sigma)
     plan, x_end, t_last = _plan_reach(goal, resistance, onset, person, model, mass, fs, rng)
@@ -215,7 +230,7 @@ def simulate_trial(goal: float, resistance: float, person: Person, rng: np.rando
     n_log = int(np.ceil((t_button + model.tail) * sample_rate)) + 1
     n_fine = (n_log - 1) * oversample + 1
     t_fine = np.arange(n_fine) / fs
-    xdot = np.zeros(n_fine)
+    xdot = np.zeros((n_fine, d))  # the goal's axes
     for start, v in zip(plan.starts, plan.velocities, strict=True):
         stop = min(start + len(v), n_fine)
         if stop > start:
@@ -223,14 +238,14 @@ def simulate_trial(goal: float, resistance: float, person: Person, rng: np.rando
     # imported here, not at the top: every armrl command imports this module
     from scipy.integrate import cumulative_trapezoid
 
-    x = cumulative_trapezoid(xdot, dx=1.0 / fs, initial=0.0)
-    xddot = np.gradient(xdot, 1.0 / fs)
+    x = cumulative_trapezoid(xdot, dx=1.0 / fs, initial=0.0, axis=0)
+    xddot = np.gradient(xdot, 1.0 / fs, axis=0)
 
     fade = minimum_jerk_shape((t_fine - onset) / plan.primary_duration)[0]
     walls = [model.wall_noise * fade * smooth_noise(n_fine, 1.0 / fs, model.wall_taus, rng)
-             for _ in range(2)]
-    p = np.column_stack([x, walls[0], walls[1]])
-    pdot = np.column_stack([xdot] + [np.gradient(w, 1.0 / fs) for w in walls])
+             for _ in range(3 - d)]  # the axes the goal leaves free, against the walls
+    p = np.column_stack([x, *walls])
+    pdot = np.column_stack([xdot, *(np.gradient(w, 1.0 / fs) for w in walls)])
     q = inverse_kinematics(p, geometry)
     dq_true = joint_velocity(q, pdot, geometry)
 
@@ -241,9 +256,11 @@ def simulate_trial(goal: float, resistance: float, person: Person, rng: np.rando
     dq = sense_joint_velocities(t_fine, q, read_times, encoder)
 
     log = slice(None, None, oversample)
-    truth = {"t": t, "x": x[log], "y": p[log, 1], "z": p[log, 2], "xdot": xdot[log],
-             "ydot": pdot[log, 1], "zdot": pdot[log, 2], "xddot": xddot[log],
-             "f": mass * xddot[log] + resistance * xdot[log]}
+    f = mass * xddot[log] + resistance * xdot[log]
+    truth = {"t": t, "x": p[log, 0], "y": p[log, 1], "z": p[log, 2], "xdot": pdot[log, 0],
+             "ydot": pdot[log, 1], "zdot": pdot[log, 2], "xddot": xddot[log, 0], "f": f[:, 0]}
+    for i, axis in enumerate(AXES[1:d], start=1):  # the goal's other axes
+        truth.update({f"{axis}ddot": xddot[log, i], f"f{axis}": f[:, i]})
     truth.update({f"q{j + 1}": q[log, j] for j in range(3)})
     truth.update({f"dq{j + 1}": dq_true[log, j] for j in range(3)})
     events = {"onset": onset, "button_time": t_button, "corrections": plan.corrections}
@@ -251,12 +268,13 @@ def simulate_trial(goal: float, resistance: float, person: Person, rng: np.rando
                           truth=truth, events=events)
 
 
-def _plan_reach(goal: float, resistance: float, onset: float, person: Person,
+def _plan_reach(goal: np.ndarray, resistance: float, onset: float, person: Person,
                 model: SubjectModel, mass: float, fs: float,
-                rng: np.random.Generator) -> tuple[_Plan, float, float]:
-    """Primary and corrective sub-movements; returns the plan, end position and end time."""
+                rng: np.random.Generator) -> tuple[_Plan, np.ndarray, float]:
+    """Primary and corrective sub-movements toward ``goal`` (d,); returns the plan, end
+    position (d,) and end time."""
     plan = _Plan()
-    x, t0 = 0.0, onset
+    x, t0 = np.zeros_like(goal), onset
     for i in range(1 + model.max_corrections):
         remaining = goal - x
         duration, v, disp = _submovement(remaining, remaining * (1.0 - model.undershoot),
@@ -267,7 +285,7 @@ def _plan_reach(goal: float, resistance: float, onset: float, person: Person,
             plan.primary_duration = duration
         x += disp
         t0 = (plan.starts[-1] + len(v) - 1) / fs
-        if abs(x - goal) <= GOAL_HALF_WIDTH:
+        if _length(x - goal) <= GOAL_HALF_WIDTH:
             break
         if i < model.max_corrections:
             plan.corrections += 1
@@ -275,32 +293,41 @@ def _plan_reach(goal: float, resistance: float, onset: float, person: Person,
     return plan, x, t0
 
 
-def _submovement(distance: float, aim: float, resistance: float, person: Person,
+def _submovement(distance: np.ndarray, aim: np.ndarray, resistance: float, person: Person,
                  model: SubjectModel, mass: float, fs: float,
-                 rng: np.random.Generator) -> tuple[float, np.ndarray, float]:
-    """One noisy minimum-jerk sub-movement toward ``aim`` (m) for a target ``distance`` away.
+                 rng: np.random.Generator) -> tuple[float, np.ndarray, np.ndarray]:
+    """One noisy minimum-jerk sub-movement toward ``aim`` (d,) (m) for a target
+    ``distance`` (d,) away, along the straight line.
 
-    Returns its duration (s), executed velocity on the fine grid (from rest
-    to rest) and the displacement it actually makes (m).
+    Returns its duration (s), executed velocity (n, d) on the fine grid (from rest
+    to rest) and the displacement (d,) it actually makes (m).
     """
-    d = abs(distance)
+    d = _length(distance)
     fitts = fitts_duration(d, model.target_width, person.fitts_a, person.fitts_b)
     factor = np.exp(np.clip(model.duration_sigma * rng.standard_normal(), -2 * model.duration_sigma,
                             2 * model.duration_sigma))
     duration = fitts * (1.0 + model.load_slowing * resistance) * factor
     scatter = model.scatter_base + model.scatter_slope * d / duration
-    amplitude = aim + scatter * rng.standard_normal()
+    amplitude = aim + scatter * rng.standard_normal(len(aim))
+    reach = _length(amplitude)
     # never plan more force than peak_force, nor more speed than peak_speed
-    duration = max(duration, effort_duration(amplitude, resistance, mass, model.peak_force),
-                   PEAK_SPEED_SHAPE * abs(amplitude) / model.peak_speed)
+    duration = max(duration, effort_duration(reach, resistance, mass, model.peak_force),
+                   PEAK_SPEED_SHAPE * reach / model.peak_speed)
     n = max(int(np.ceil(duration * fs)), 2)  # rounded up: the limits hold on the grid
     duration = n / fs
     _, ds, _ = minimum_jerk_shape(np.arange(n + 1) / n)
-    eps = model.motor_noise * smooth_noise(n + 1, 1.0 / fs, model.muscle_taus, rng)
-    v = amplitude / duration * ds * (1.0 + eps)
+    eps = np.column_stack([model.motor_noise * smooth_noise(n + 1, 1.0 / fs, model.muscle_taus,
+                                                             rng) for _ in aim])
+    v = amplitude / duration * ds[:, None] * (1.0 + eps)
     from scipy.integrate import trapezoid  # imported here: see simulate_trial
 
-    return duration, v, float(trapezoid(v, dx=1.0 / fs))
+    return duration, v, trapezoid(v, dx=1.0 / fs, axis=0)
+
+
+def _length(v: np.ndarray) -> float:
+    """The Euclidean length of ``v``: ``|v|`` exactly for one coordinate (sqrt(x*x) is |x|
+    in binary floating point)."""
+    return float(np.sqrt(np.dot(v, v)))
 
 
 def _lognormal(rng: np.random.Generator, median: float, sigma: float) -> float:

@@ -7,6 +7,10 @@ Layout::
       s01_k0.5_g0.0528_t01.csv
       ...
 
+A collection of reaches to goal points (the ``reach`` task) adds the goal's other
+coordinates as index columns ``goal_y`` (the plane) and ``goal_z`` (space); ``goal``
+is then the point's x.  Every row of such an index gives them.
+
 Each trial file (CSV or Parquet, by its suffix) has columns ``t`` (s),
 ``dq1, dq2, dq3`` (joint angular velocities, rad/s) and ``button`` (0/1; 1
 from the sample where the subject signalled the end), sampled at 1 kHz, and
@@ -42,6 +46,7 @@ pacsv = Deferred("pyarrow.csv")
 
 INDEX_NAME = "trials.csv"
 INDEX_COLUMNS = ("file", "subject", "resistance", "goal", "trial")
+GOAL_AXIS_COLUMNS = ("goal_y", "goal_z")  # a goal point's other coordinates, when given
 VELOCITY_COLUMNS = ("dq1", "dq2", "dq3")
 ANGLE_COLUMNS = ("q1", "q2", "q3")
 TRIAL_COLUMNS = ("t", *VELOCITY_COLUMNS, "button")
@@ -55,8 +60,9 @@ class TrialEntry:
     Attributes
     ----------
     file : trial file name, relative to the folder.
-    subject : subject id (text); resistance : k (N s/m); goal : m from home;
-    trial : trial number; row : 0-based data row in the index (-1 if unknown).
+    subject : subject id (text); resistance : k (N s/m); goal : m from home (a goal
+    point's x); trial : trial number; row : 0-based data row in the index (-1 if
+    unknown); goal_yz : a goal point's y (and z), m; empty for the 1-D task.
     """
 
     file: str
@@ -65,6 +71,12 @@ class TrialEntry:
     goal: float
     trial: int
     row: int = -1
+    goal_yz: tuple[float, ...] = ()
+
+    @property
+    def goal_point(self) -> tuple[float, ...]:
+        """The goal's coordinates, x first: one for the 1-D task, 2 or 3 for a point."""
+        return (self.goal, *self.goal_yz)
 
 
 @dataclass
@@ -114,6 +126,8 @@ class LogChecks:
     max_joint_angle : largest plausible |q| (rad).
     goal_range : where a trial's goal may lie (m from home; ``preprocess``: the arm's
         workspace); a goal outside is a bad index row.
+    side_range : where a goal point's y and z may lie (m; ``preprocess``: the
+        reaching workspace).
     """
 
     sample_rate: float = 1000.0
@@ -121,6 +135,7 @@ class LogChecks:
     max_joint_speed: float = 10.0
     max_joint_angle: float = float(np.pi)
     goal_range: tuple[float, float] = (-float(np.inf), float(np.inf))
+    side_range: tuple[float, float] = (-float(np.inf), float(np.inf))
 
 
 @dataclass
@@ -148,13 +163,20 @@ def write_trial(path: str | os.PathLike, data: TrialData) -> None:
 
 
 def write_index(folder: str | os.PathLike, entries: Sequence[TrialEntry]) -> Path:
-    """Write ``trials.csv`` for ``entries`` into ``folder`` atomically; return its path."""
+    """Write ``trials.csv`` for ``entries`` into ``folder`` atomically; return its path.
+    Entries of goal points (all of one dimension) add ``goal_y`` (and ``goal_z``)."""
+    sides = {len(e.goal_yz) for e in entries}
+    if len(sides) > 1:
+        raise InputDataError(f"{folder}: the trials' goals have different numbers of "
+                             "coordinates; write one folder per dimension")
     table = pa.table({
         "file": pa.array([e.file for e in entries], pa.string()),
         "subject": pa.array([e.subject for e in entries], pa.string()),
         "resistance": pa.array([e.resistance for e in entries], pa.float64()),
         "goal": pa.array([e.goal for e in entries], pa.float64()),
         "trial": pa.array([e.trial for e in entries], pa.int64()),
+        **{col: pa.array([e.goal_yz[j] for e in entries], pa.float64())
+           for j, col in enumerate(GOAL_AXIS_COLUMNS[:max(sides, default=0)])},
     })
     path = Path(folder) / INDEX_NAME
     _write_table(path, table)
@@ -217,14 +239,14 @@ def read_index(folder: str | os.PathLike, on_error: str = "fail",
         what = "empty folder" if not any(folder.iterdir()) else "no index"
         raise InputDataError(f"{path}: {what}: a raw log folder needs "
                              f"{INDEX_NAME} with columns {', '.join(INDEX_COLUMNS)}")
-    table = _read_csv(path, {c: pa.string() for c in INDEX_COLUMNS})
+    table = _read_csv(path, {c: pa.string() for c in INDEX_COLUMNS + GOAL_AXIS_COLUMNS})
     _require(path, table, INDEX_COLUMNS, "the index lists no trial")
-    cols = {c: table.column(c).to_pylist() for c in INDEX_COLUMNS}
+    sides = _goal_axis_columns(path, table)
+    cols = {c: table.column(c).to_pylist() for c in INDEX_COLUMNS + sides}
     entries, skipped, seen = [], [], {}
     for row in range(table.num_rows):  # index rows: a few hundred at most
         try:
-            entry = _index_entry(folder, path, row, {c: cols[c][row] for c in INDEX_COLUMNS},
-                                 checks)
+            entry = _index_entry(folder, path, row, {c: cols[c][row] for c in cols}, checks)
             if entry.file in seen:
                 raise InputDataError(f"{_where(path, row, 'file')}: '{entry.file}' is already "
                                      f"listed in row {seen[entry.file]}")
@@ -235,6 +257,15 @@ def read_index(folder: str | os.PathLike, on_error: str = "fail",
                 raise
             skipped.append(SkippedTrial(str(cols["file"][row]), str(exc)))
     return entries, skipped
+
+
+def _goal_axis_columns(path: Path, table: pa.Table) -> tuple[str, ...]:
+    """The goal-point columns the index has: none, ``goal_y`` or both (z needs y)."""
+    have = tuple(c for c in GOAL_AXIS_COLUMNS if c in table.column_names)
+    if have == ("goal_z",):
+        raise InputDataError(f"{_where(path, None, 'goal_y')}: missing column (a goal "
+                             "point's goal_z needs its goal_y)")
+    return have
 
 
 def _index_entry(folder: Path, path: Path, row: int, values: dict, checks: LogChecks
@@ -248,7 +279,8 @@ def _index_entry(folder: Path, path: Path, row: int, values: dict, checks: LogCh
     if not trial_path(folder, name, _where(path, row, "file")).is_file():
         raise InputDataError(f"{_where(path, row, 'file')}: '{name}' not found in {folder}")
     numbers = {}
-    for col in ("resistance", "goal"):
+    sides = tuple(c for c in GOAL_AXIS_COLUMNS if c in values)
+    for col in ("resistance", "goal", *sides):
         text = (values[col] or "").strip()
         try:
             numbers[col] = float(text)
@@ -263,6 +295,11 @@ def _index_entry(folder: Path, path: Path, row: int, values: dict, checks: LogCh
     if not low <= numbers["goal"] <= high:
         raise InputDataError(f"{_where(path, row, 'goal')}: goal {numbers['goal']:g} m lies "
                              f"outside [{low:g}, {high:g}] m (the task's workspace)")
+    low, high = checks.side_range
+    for col in sides:
+        if not low <= numbers[col] <= high:
+            raise InputDataError(f"{_where(path, row, col)}: {col} {numbers[col]:g} m lies "
+                                 f"outside [{low:g}, {high:g}] m (the task's workspace)")
     try:
         trial = float((values["trial"] or "").strip())
     except ValueError:
@@ -272,7 +309,7 @@ def _index_entry(folder: Path, path: Path, row: int, values: dict, checks: LogCh
                              f"integer")
     return TrialEntry(file=name, subject=(values["subject"] or "").strip(),
                       resistance=numbers["resistance"], goal=numbers["goal"], trial=int(trial),
-                      row=row)
+                      row=row, goal_yz=tuple(numbers[c] for c in sides))
 
 
 def read_trial(folder: str | os.PathLike, entry: TrialEntry,

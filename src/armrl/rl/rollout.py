@@ -185,7 +185,7 @@ def evaluate(env: ArmrlEnv, act: ActFn | None, n_episodes: int, rng: np.random.G
     """
     if n_episodes < 1:
         raise ParameterError(f"episodes: need at least one, got {n_episodes}")
-    width = width or min(n_episodes, 1000)
+    width = width or min(n_episodes, 1000, env.max_batch or n_episodes)
     firsts = range(0, n_episodes, width)
     if keep is not None:
         batches = [run_episodes(env, act, min(width, n_episodes - f), rng, start=start)
@@ -204,15 +204,37 @@ def evaluate_starts(env: ArmrlEnv, act_rows: Callable[[np.ndarray, np.ndarray], 
     one batch: what one :func:`evaluate` (``act_rows``, one batch) per group, in turn,
     gives, for the per-step cost of one batch (episodes of a batch do not interact, and
     the starts are drawn group after group, as those calls draw them).  ``act_rows(s,
-    rows)`` numbers the episodes 0.. across the groups, in order."""
+    rows)`` numbers the episodes 0.. across the groups, in order.  An environment with a
+    :attr:`~armrl.envs.core.ArmrlEnv.max_batch` runs them in batches of at most that many,
+    one after the other: the same starts, drawn in the same order."""
     counts = [int(n) for n, _ in groups]
     if min(counts, default=0) < 1:
         raise ParameterError(f"episodes: need at least one per start, got {counts}")
-    returns, success, steps = _outcomes(env, act_rows, 0, sum(counts), rng, groups)
+    parts = [_outcomes(env, act_rows, first, sum(n for n, _ in chunk), rng, chunk)
+             for first, chunk in batch_groups(groups, env.max_batch or sum(counts))]
+    returns, success, steps = (np.concatenate(x) for x in zip(*parts, strict=True))
     cuts = np.cumsum(counts)[:-1]
     return [Evaluation(*parts) for parts in zip(np.split(returns, cuts),
                                                 np.split(success, cuts),
                                                 np.split(steps, cuts), strict=True)]
+
+
+def batch_groups(groups: Sequence[tuple[int, str]], size: int
+                 ) -> list[tuple[int, list[tuple[int, str]]]]:
+    """``(episodes, start)`` groups cut into batches of at most ``size`` episodes, in
+    order: ``(first episode, the batch's groups)`` pairs."""
+    out, first, batch, room = [], 0, [], size
+    for n, start in groups:
+        while n > 0:
+            take = min(n, room)
+            batch.append((take, start))
+            n, room = n - take, room - take
+            if room == 0:
+                out.append((first, batch))
+                first, batch, room = first + size, [], size
+    if batch:
+        out.append((first, batch))
+    return out
 
 
 def _outcomes(env: ArmrlEnv, act_rows, first: int, width: int, rng: np.random.Generator,

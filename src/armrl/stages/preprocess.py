@@ -12,6 +12,7 @@ import numpy as np
 
 from armrl.errors import InputDataError, ParameterError
 from armrl.haptics.demonstrations import (
+    GOAL_COLUMNS,
     PreprocessParams,
     PreprocessReport,
     preprocess,
@@ -123,14 +124,24 @@ def run(ctx: StageContext) -> dict:
 
 
 def _task_trials(tr: Transitions, ctx: StageContext) -> Transitions:
-    """The trials of the manifest task's resistance and goal."""
+    """The trials of the manifest task's resistance and goal (every coordinate of a goal
+    point)."""
     if ctx.task is None:
         raise ParameterError("preprocess: parameter 'select': 'task' needs a manifest task")
-    k, g = ctx.env_params["resistance"], ctx.env_params["goal"]
-    rows = np.flatnonzero(np.isclose(tr.extra["resistance"], k) & np.isclose(tr.extra["goal"], g))
+    k, g = ctx.env_params["resistance"], np.atleast_1d(ctx.env_params["goal"])
+    columns = GOAL_COLUMNS[:len(g)]
+    if any(c not in tr.extra for c in columns):
+        raise InputDataError(f"{ctx.inputs['raw']}: the task's goal has {len(g)} coordinates, "
+                             f"the demonstrations' {tr.s.shape[1] // 2} (task {ctx.task}; "
+                             "parameter 'axes')")
+    match = np.isclose(tr.extra["resistance"], k)
+    for c, value in zip(columns, g, strict=True):
+        match &= np.isclose(tr.extra[c], value)
+    rows = np.flatnonzero(match)
     if not rows.size:
+        goal = ",".join(f"{v:g}" for v in g)
         raise InputDataError(f"{ctx.inputs['raw']}: no trial with resistance {k:g} and "
-                             f"goal {g:g} (task {ctx.task})")
+                             f"goal {goal} (task {ctx.task})")
     return take_rows(tr, rows)
 
 
@@ -144,7 +155,7 @@ def _render(summary: dict, ctx: StageContext) -> str:
 
 STAGE = StageSpec(
     name="preprocess",
-    domains=("arm",),
+    domains=("arm", "reach"),
     help="Turn raw haptic logs (joint velocities at 1 kHz) into demonstration transitions.",
     params=PreprocessParams,
     run=run,
@@ -157,5 +168,6 @@ STAGE = StageSpec(
         examples="""\
   armrl preprocess raw/ -o demos.parquet
   armrl preprocess raw/ -o demos/ --split-by resistance,goal --on-error skip
-  armrl preprocess raw/ -o demos.parquet --action net --window 10 --rate 200 --drop 30"""),
+  armrl preprocess raw/ -o demos.parquet --action net --window 10 --rate 200 --drop 30
+  armrl preprocess raw3d/ -o reach.parquet       # goal points: the reach task's axes"""),
 )

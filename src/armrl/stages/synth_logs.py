@@ -23,7 +23,7 @@ import numpy as np
 from armrl import __version__
 from armrl.errors import ParameterError
 from armrl.haptics.kinematics import PhantomGeometry
-from armrl.haptics.subject import PEN_MASS, SubjectModel, draw_person, simulate_trial
+from armrl.haptics.subject import AXES, PEN_MASS, SubjectModel, draw_person, simulate_trial
 from armrl.io.atomic import atomic_dir, atomic_write_text, check_replaceable
 from armrl.io.rawlogs import TrialData, TrialEntry, write_index, write_trial
 from armrl.lazy import Deferred
@@ -46,7 +46,10 @@ class SynthLogsParams:
 
     Attributes
     ----------
-    goals : goal positions (m from home); default the thesis's five.
+    goals : goal positions (m from home); default the thesis's five.  With ``goal_y``,
+        each goal point's x.
+    goal_y, goal_z : each goal point's y (and z), m, one per goal: reaches in the plane
+        (the ``reach`` task's 2-D goals) or in space; empty (the default): the 1-D task.
     resistances : resistance constants k (N s/m); default the thesis's five.
     trials : trials per subject, goal and resistance.
     subjects : number of simulated people (ids s01, s02, ...).
@@ -60,6 +63,8 @@ class SynthLogsParams:
     """
 
     goals: tuple[float, ...] = GOALS
+    goal_y: tuple[float, ...] = ()
+    goal_z: tuple[float, ...] = ()
     resistances: tuple[float, ...] = RESISTANCES
     trials: int = 10
     subjects: int = 1
@@ -74,7 +79,8 @@ class SynthLogsParams:
 
     constraints: ClassVar = {
         "collection": Choice(("task", "all")),
-        "goals": Items(Interval(0.005, 0.14)), "resistances": Items(Interval(0.0, 10.0)),
+        "goals": Items(Interval(0.005, 0.14)), "goal_y": Items(Interval(-0.07, 0.07), 0),
+        "goal_z": Items(Interval(-0.07, 0.07), 0), "resistances": Items(Interval(0.0, 10.0)),
         "trials": Interval(1, 10_000), "subjects": Interval(1, 99),
         "format": Choice(("csv", "parquet")), "sample_rate": Interval(100.0, 100_000.0),
         "mass": Interval(1e-4, 10.0), "l1": Interval(0.01, 2.0), "l2": Interval(0.01, 2.0),
@@ -82,6 +88,29 @@ class SynthLogsParams:
 
     def __post_init__(self) -> None:
         validate_fields(self, "synth_logs")
+        for name in ("goal_y", "goal_z"):
+            given = getattr(self, name)
+            if given and len(given) != len(self.goals):
+                raise ParameterError(f"synth_logs: parameter '{name}': one per goal "
+                                     f"({len(self.goals)}), got {len(given)}")
+        if self.goal_z and not self.goal_y:
+            raise ParameterError("synth_logs: parameter 'goal_z': a goal in space needs its "
+                                 "goal_y too")
+
+    @property
+    def points(self) -> list[tuple[float, ...]]:
+        """Each goal's coordinates, x first (one coordinate for the 1-D task)."""
+        return list(zip(self.goals, *(c for c in (self.goal_y, self.goal_z) if c),
+                        strict=True))
+
+    def label(self) -> dict:
+        """The parameters as ``synthetic.json`` records them (a 1-D collection's without
+        the empty goal-point fields: its label is the one written before they existed)."""
+        out = asdict(self)
+        for name in ("goal_y", "goal_z"):
+            if not out[name]:
+                del out[name]
+        return out
 
 
 @dataclass
@@ -127,7 +156,7 @@ def render_summary(d: dict, folder: str | os.PathLike) -> str:
     return (f"wrote {d['trials']} synthetic trials ({d['samples']} samples) to {folder}\n"
             f"button press after {d['median_button_time_s']:.2f} s (median); "
             f"{d['corrected_trials']} trials with a corrective sub-movement; "
-            f"max |f| {d['max_force_n']:.2f} N, max |xdot| {d['max_speed_m_s']:.2f} m/s")
+            f"max |f| {d['max_force_n']:.2f} N, max speed {d['max_speed_m_s']:.2f} m/s")
 
 
 def synth_logs(out_dir: str | os.PathLike, params: SynthLogsParams = SynthLogsParams(),
@@ -150,24 +179,34 @@ def synth_logs(out_dir: str | os.PathLike, params: SynthLogsParams = SynthLogsPa
     with atomic_dir(out_dir) as tmp:
         for si in range(params.subjects):
             person = draw_person(params.model, _rng(seed, si))
-            for k, goal, ti in itertools.product(params.resistances, params.goals,
+            for k, goal, ti in itertools.product(params.resistances, params.points,
                                                  range(params.trials)):
-                rng = _rng(seed, si, _micro(k), _micro(goal), ti)
+                rng = _rng(seed, si, _micro(k), *(_micro(g) for g in goal), ti)
                 trial = simulate_trial(goal, k, person, rng, params.model, geometry,
                                        params.mass, params.sample_rate)
+                name = "_".join(f"{g:g}" for g in goal)
                 entries.append(_write(tmp, trial, params, TrialEntry(
-                    f"s{si + 1:02d}_k{k:g}_g{goal:g}_t{ti + 1:02d}.{params.format}",
-                    f"s{si + 1:02d}", float(k), float(goal), ti + 1, row=len(entries))))
+                    f"s{si + 1:02d}_k{k:g}_g{name}_t{ti + 1:02d}.{params.format}",
+                    f"s{si + 1:02d}", float(k), float(goal[0]), ti + 1, row=len(entries),
+                    goal_yz=tuple(float(g) for g in goal[1:]))))
                 stats.append((len(trial.t), trial.events["button_time"],
-                              trial.events["corrections"], np.abs(trial.truth["f"]).max(),
-                              np.abs(trial.truth["xdot"]).max()))
+                              trial.events["corrections"],
+                              *_peaks(trial.truth, AXES[:len(goal)])))
         write_index(tmp, entries)
         label = {"synthetic": True, "generator": "armrl synth-logs",
-                 "armrl_version": __version__, "params": asdict(params), "seed": seed}
+                 "armrl_version": __version__, "params": params.label(), "seed": seed}
         atomic_write_text(tmp / LABEL_NAME, json.dumps(label, indent=2, sort_keys=True) + "\n")
     columns = np.array(stats, dtype=np.float64).T
     return SynthLogsSummary(Path(out_dir), entries, columns[0].astype(np.int64), columns[1],
                             columns[2].astype(np.int64), columns[3], columns[4])
+
+
+def _peaks(truth: dict[str, np.ndarray], axes: tuple[str, ...]) -> tuple[float, float]:
+    """The largest |applied force| (N) and |pen velocity| (m/s) on any of the goal's axes
+    (each axis has its own bound in the simulators)."""
+    forces = ["f"] + [f"f{a}" for a in axes[1:]]
+    return (max(float(np.abs(truth[c]).max()) for c in forces),
+            max(float(np.abs(truth[f"{a}dot"]).max()) for a in axes))
 
 
 def read_truth(path: str | os.PathLike) -> dict[str, np.ndarray]:
@@ -196,8 +235,9 @@ def _write_truth(path: Path, truth: dict[str, np.ndarray]) -> None:
 
 
 def _micro(value: float) -> int:
-    """A goal (m) or resistance (N s/m) as a whole number of micro-units, for stream keys."""
-    return round(value * 1e6)
+    """A goal coordinate (m) or resistance (N s/m) as a whole number of micro-units, for
+    stream keys (which take no negative number: a negative y or z wraps past 2**32)."""
+    return round(value * 1e6) % 2**32
 
 
 def _rng(seed: int, *key: int) -> np.random.Generator:
@@ -210,15 +250,16 @@ def run(ctx: StageContext) -> dict:
         if ctx.task is None:
             raise ParameterError("synth_logs: parameter 'collection': 'task' needs a manifest "
                                  "task; give 'all' with goals and resistances")
-        params = replace(params, goals=(ctx.env_params["goal"],),
-                         resistances=(ctx.env_params["resistance"],))
+        goal = np.atleast_1d(ctx.env_params["goal"])  # a reach task's goal is a point
+        params = replace(params, goals=(goal[0],), goal_y=tuple(goal[1:2]),
+                         goal_z=tuple(goal[2:3]), resistances=(ctx.env_params["resistance"],))
     summary = synth_logs(ctx.outputs["raw"], params, ctx.seed)
     return {k: v for k, v in summary.as_dict().items() if not isinstance(v, list)}
 
 
 STAGE = StageSpec(
     name="synth_logs",
-    domains=("arm",),
+    domains=("arm", "reach"),
     help="Write raw haptic logs of simulated people reaching for goals (synthetic).",
     params=SynthLogsParams,
     run=run,
@@ -229,5 +270,6 @@ STAGE = StageSpec(
         output_help="Raw log folder to write (replaced whole; refused if it holds other data).",
         examples="""\
   armrl synth-logs -o raw/                       # the thesis's 5 goals x 5 resistances x 10
-  armrl synth-logs -o raw/ --goals 0.0528,0.1081 --resistances 3.0 --trials 5 --seed 1"""),
+  armrl synth-logs -o raw/ --goals 0.0528,0.1081 --resistances 3.0 --trials 5 --seed 1
+  armrl synth-logs -o raw3d/ --goals 0.06,0.08 --goal-y 0.03,0 --goal-z -0.02,0.04"""),
 )
