@@ -17,7 +17,9 @@ Timed, each the median of ``--repeats`` runs:
 It then prints the acceptance figures on the whole collection (round trip
 against the ground truth per resistance, replay in the arm simulator, steps
 per trial, peak velocities) and draws position and velocity of one trial per
-goal (resistance 0 and 3) into ``<out>/preprocess_trials.png``.
+goal (resistance 0 and 3) into ``<out>/preprocess_trials.png``.  With ``--reach``
+the same figures follow for the reach task's collections in space and in the plane
+(``REACH_GOALS`` x resistances 0 and 3 x 10 trials), worst axis first.
 """
 
 from __future__ import annotations
@@ -35,7 +37,13 @@ import pyarrow.parquet as pq
 from armrl.envs import make_env
 from armrl.haptics.demonstrations import preprocess
 from armrl.io.rawlogs import read_index, read_raw_logs
-from armrl.stages.synth_logs import SynthLogsParams, read_truth, synth_logs, truth_path
+from armrl.stages.synth_logs import (
+    REACH_GOALS,
+    SynthLogsParams,
+    read_truth,
+    synth_logs,
+    truth_path,
+)
 
 
 def median_time(fn, repeats: int) -> tuple[float, object]:
@@ -58,7 +66,12 @@ def read_only(raw: Path) -> int:
 
 
 def acceptance(raw: Path, tr, report) -> None:
-    print("\nacceptance figures on the whole collection")
+    """Round trip against the ground truth per resistance, on each of the task's axes
+    (x: the arm; x, y[, z]: the reach task), and the replay in its simulator."""
+    d = len(tr.state_names) // 2
+    axes = "xyz"[:d]
+    forces = ["f"] + [f"f{a}" for a in axes[1:]]  # the ground truth's force columns
+    print(f"\nacceptance figures on the whole collection ({tr.domain}, axes {axes})")
     pooled: dict[float, dict[str, list]] = {}
     replay = []
     for ep, summary in enumerate(report.trials):
@@ -66,32 +79,59 @@ def acceptance(raw: Path, tr, report) -> None:
         truth = read_truth(truth_path(raw / summary.file))
         rows = np.rint(tr.extra["t"][m] * 1000).astype(int)
         p = pooled.setdefault(summary.resistance, {"x": [], "v": [], "f": [], "ft": []})
-        p["x"].append(tr.s[m, 0] - truth["x"][rows])
-        p["v"].append(tr.s[m, 1] - truth["xdot"][rows])
-        p["f"].append(tr.a[m, 0] - truth["f"][rows])
-        p["ft"].append(truth["f"][rows])
-        env = make_env("arm", resistance=summary.resistance, goal=summary.goal, start="zero")
+        p["x"].append(tr.s[m, :d] - np.column_stack([truth[a][rows] for a in axes]))
+        p["v"].append(tr.s[m, d:] - np.column_stack([truth[a + "dot"][rows] for a in axes]))
+        p["f"].append(tr.a[m] - np.column_stack([truth[f][rows] for f in forces]))
+        p["ft"].append(np.column_stack([truth[f][rows] for f in forces]))
+        env = make_env(tr.domain, resistance=summary.resistance, goal=summary.goal,
+                       start="zero")
         obs, _ = env.reset(options={"state": tr.s[m][0]})
         for a in tr.a[m][:50]:
             obs, *_ = env.step(a)
-        replay.append(abs(obs[0] - tr.s2[m][49, 0]))
-    print(f"{'resistance':>10} {'x RMS mm':>9} {'xdot RMS mm/s':>13} {'f RMS / range':>13}"
-          "   (targets 1 mm, 5 mm/s, 10 %)")
+        replay.append(np.abs(obs[:d] - tr.s2[m][49, :d]).max())
+    print(f"{'resistance':>10} {'pos RMS mm':>10} {'vel RMS mm/s':>12} {'f RMS / range':>13}"
+          "   (worst axis; targets 1 mm (0.5 mm in 2-D / 3-D), 5 mm/s, 10 %)")
     for k in sorted(pooled):
         p = {name: np.concatenate(v) for name, v in pooled[k].items()}
-        rms = {name: float(np.sqrt(np.mean(p[name] ** 2))) for name in ("x", "v", "f")}
-        print(f"{k:10g} {rms['x'] * 1e3:9.3f} {rms['v'] * 1e3:13.3f} "
-              f"{100 * rms['f'] / (p['ft'].max() - p['ft'].min()):12.2f}%")
+        rms = {name: np.sqrt(np.mean(p[name] ** 2, axis=0)) for name in ("x", "v", "f")}
+        span = p["ft"].max(axis=0) - p["ft"].min(axis=0)
+        print(f"{k:10g} {rms['x'].max() * 1e3:10.3f} {rms['v'].max() * 1e3:12.3f} "
+              f"{100 * (rms['f'] / span).max():12.2f}%")
     replay = np.array(replay)
-    print(f"replay in the arm simulator, |x error| after 50 steps: median "
-          f"{np.median(replay) * 1e3:.2f} mm, max {replay.max() * 1e3:.2f} mm (target < 2 mm)")
-    print(f"max |f| {np.abs(tr.a).max():.3f} N (bound 1), max |xdot| "
-          f"{np.abs(tr.s[:, 1]).max():.3f} m/s (bound 0.5)")
+    print(f"replay in the {tr.domain} simulator, largest |position error| after 50 steps: "
+          f"median {np.median(replay) * 1e3:.2f} mm, max {replay.max() * 1e3:.2f} mm "
+          "(target < 2 mm)")
+    print(f"max |f| {np.abs(tr.a).max():.3f} N per axis (bound 1), max |velocity| "
+          f"{np.abs(tr.s[:, d:]).max():.3f} m/s per axis (bound 0.5)")
     steps = np.array([s.steps for s in report.trials])
     pct = np.percentile(steps, [0, 10, 50, 90, 100])
     print(f"steps per trial: min {pct[0]:.0f}, 10% {pct[1]:.0f}, median {pct[2]:.0f}, "
           f"90% {pct[3]:.0f}, max {pct[4]:.0f}; "
           f"{100 * np.mean((steps >= 150) & (steps <= 300)):.0f}% in 150-300")
+
+
+def reach_collections(seed: int, trials: int) -> None:
+    """The reach protocol's collections (REACH_GOALS in space and their first two
+    coordinates in the plane, resistances 0 and 3): preprocess time and figures."""
+    for d in (3, 2):
+        goals = [g[:d] for g in REACH_GOALS]
+        params = SynthLogsParams(goals=tuple(g[0] for g in goals),
+                                 goal_y=tuple(g[1] for g in goals),
+                                 goal_z=tuple(g[2] for g in goals) if d == 3 else (),
+                                 resistances=(0.0, 3.0), trials=trials)
+        with tempfile.TemporaryDirectory() as tmp:
+            raw = Path(tmp) / f"RAW{d}D"
+            t0 = time.perf_counter()
+            synth_logs(raw, params, seed)
+            t_synth = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            tr, report = preprocess(raw)
+            t_pre = time.perf_counter() - t0
+            print(f"\n== reach in {d}-D: {len(report.trials)} trials (5 goal points x "
+                  f"resistances 0, 3 x {trials}), synth_logs {t_synth:.2f} s, preprocess "
+                  f"{t_pre:.3f} s -> {len(tr)} transitions")
+            print(report.render().split("\n", 1)[1].split("\nskipped", 1)[0])
+            acceptance(raw, tr, report)
 
 
 def draw(tr, report, out: Path) -> Path:
@@ -130,6 +170,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--raw", type=Path, default=None, help="existing raw log folder")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--reach", action="store_true",
+                        help="also the reach task's 3-D and 2-D collections, after the 1-D")
     args = parser.parse_args()
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -154,6 +196,8 @@ def main() -> None:
         print("\n" + report.render().split("\n", 1)[1].split("\nskipped", 1)[0])
         acceptance(raw, tr, report)
         print(f"\nfigure: {draw(tr, report, args.out)}")
+    if args.reach:
+        reach_collections(args.seed, trials=10)
 
 
 if __name__ == "__main__":

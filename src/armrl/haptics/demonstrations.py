@@ -28,11 +28,10 @@ trailing one would delay the velocity by ``(window-1)/2`` samples).
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import ClassVar
-
-import warnings
 
 import numpy as np
 
@@ -96,7 +95,8 @@ class PreprocessParams:
 
     constraints: ClassVar = {
         "select": Choice(("task", "all")),
-        "action": Choice(("applied", "net")), "axes": Choice(AXES_WORDS), "window": Interval(1, 1000),
+        "action": Choice(("applied", "net")), "axes": Choice(AXES_WORDS),
+        "window": Interval(1, 1000),
         "rate": Interval(1.0, 100_000.0), "drop": Interval(0), "on_error": Choice(("fail", "skip")),
         "split_by": Items(Choice(SPLIT_KEYS), 0, str), "sample_rate": Interval(1.0, 1_000_000.0),
         "mass": Interval(1e-4, 10.0), "l1": Interval(0.01, 2.0), "l2": Interval(0.01, 2.0),

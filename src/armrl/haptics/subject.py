@@ -31,7 +31,10 @@ One trial, in order:
 
 The applied force is ``f = m*xddot + k*xdot`` (it compensates the resistance).
 The pen's y and z wobble against the device's walls (smooth noise of
-``wall_noise`` m, faded in with the primary reach).
+``wall_noise`` m, faded in with the primary reach).  Joint angles come from the
+inverse kinematics and the log holds what the slot-timing sensors report
+(:mod:`armrl.haptics.sensors`).  Every random draw comes from the generator
+passed in.
 
 A goal point of 2 or 3 coordinates (x, y[, z]; the ``reach`` task) makes every
 sub-movement a straight minimum-jerk path in the plane or in space: its
@@ -40,10 +43,7 @@ on the norms, its endpoint scattered on every axis, the motor noise drawn
 independently per axis, and a correction follows while the endpoint lies
 farther than 0.0054 m from the goal.  Only the axes the goal leaves free wobble
 against a wall (z in the plane, none in space).  A goal of one coordinate is
-the 1-D task, with the same random draws in the same order as a float goal.  Joint angles come from the
-inverse kinematics and the log holds what the slot-timing sensors report
-(:mod:`armrl.haptics.sensors`).  Every random draw comes from the generator
-passed in.
+the 1-D task, with the same random draws in the same order as a float goal.
 """
 
 from __future__ import annotations

@@ -36,6 +36,11 @@ pq = Deferred("pyarrow.parquet")
 
 GOALS = (0.0528, 0.0726, 0.0792, 0.1017, 0.1081)  # m (thesis §3.3.6)
 RESISTANCES = (0.0, 0.5, 1.5, 2.5, 3.0)  # N s/m (thesis §3.3.6)
+REACH_GOALS = ((0.05, 0.02, 0.0), (0.06, -0.03, 0.02), (0.07, 0.03, -0.03),
+               (0.09, -0.04, -0.03), (0.1, 0.03, 0.03))
+"""Five goal points in space (m, x first) 0.054-0.109 m from home, about the thesis's
+goal distances in five directions: the reach benchmarks' protocol (``bench/reach.py``,
+``bench/preprocess.py --reach``); their first two coordinates are its goals in the plane."""
 TRUTH_SUFFIX = ".truth.parquet"
 LABEL_NAME = "synthetic.json"
 
@@ -48,8 +53,9 @@ class SynthLogsParams:
     ----------
     goals : goal positions (m from home); default the thesis's five.  With ``goal_y``,
         each goal point's x.
-    goal_y, goal_z : each goal point's y (and z), m, one per goal: reaches in the plane
-        (the ``reach`` task's 2-D goals) or in space; empty (the default): the 1-D task.
+    goal_y : each goal point's y (m), one per goal: reaches in the plane (the ``reach``
+        task's goals); empty (the default): the 1-D task.
+    goal_z : each goal point's z (m), one per goal, with ``goal_y``: reaches in space.
     resistances : resistance constants k (N s/m); default the thesis's five.
     trials : trials per subject, goal and resistance.
     subjects : number of simulated people (ids s01, s02, ...).
