@@ -212,3 +212,17 @@ def test_a_reach_manifest_synthesises_and_preprocesses_each_tasks_point(tmp_path
         assert tr.domain == "reach" and tr.n_episodes == 2
         assert tr.params == {"resistance": k, "goal": goal}
         assert len(tr.state_names) == 2 * len(goal)
+
+
+def test_split_by_goal_splits_by_the_whole_point(tmp_path):
+    """Two points that share their x are two tasks."""
+    synth_logs(tmp_path / "raw", SynthLogsParams(goals=(0.06, 0.06), goal_y=(0.03, -0.03),
+                                                 resistances=(1.5,), trials=1))
+    tr, _ = preprocess(tmp_path / "raw")
+    from armrl.stages.preprocess import split_transitions
+
+    groups = split_transitions(tr, ("resistance", "goal"))
+    assert list(groups) == ["resistance=1.5_goal=0.06,0.03", "resistance=1.5_goal=0.06,-0.03"]
+    assert groups["resistance=1.5_goal=0.06,0.03"].params == {"resistance": 1.5,
+                                                              "goal": [0.06, 0.03]}
+    assert list(split_transitions(tr, ("subject",))) == ["subject=s01"]

@@ -35,7 +35,8 @@ def split_transitions(tr: Transitions, by: tuple[str, ...]) -> dict[str, Transit
     Returns
     -------
     ``{name: Transitions}`` in order of first appearance, ``name`` like
-    ``"resistance=0.5_goal=0.0528"``; each group keeps its episode ids and gets
+    ``"resistance=0.5_goal=0.0528"`` (a goal point: ``"goal=0.06,0.03,-0.02"``, ``goal``
+    naming all its coordinates); each group keeps its episode ids and gets
     the task params of its rows (see :func:`task_params`).
 
     Raises
@@ -51,9 +52,11 @@ def split_transitions(tr: Transitions, by: tuple[str, ...]) -> dict[str, Transit
         return {"all": tr}
     codes, labels = [], []
     for col in by:
-        uniq, inverse = np.unique(np.asarray(tr.extra[col]), return_inverse=True)
+        values = _split_column(tr, col)
+        uniq, inverse = np.unique(values, axis=0 if values.ndim > 1 else None,
+                                  return_inverse=True)
         codes.append(inverse.reshape(-1))
-        labels.append([_label(u) for u in uniq])
+        labels.append([",".join(map(_label, np.atleast_1d(u))) for u in uniq])
     combos, first, group = np.unique(np.column_stack(codes), axis=0, return_index=True,
                                      return_inverse=True)
     group = group.reshape(-1)
@@ -99,6 +102,14 @@ def run_preprocess(raw_dir: str | os.PathLike, out: str | os.PathLike,
     tr, report = preprocess(raw_dir, params)
     report.outputs = write_demonstrations(tr, out, params.split_by)
     return report
+
+
+def _split_column(tr: Transitions, col: str) -> np.ndarray:
+    """The per-row values ``col`` splits by: for ``goal`` on the reach task, the whole
+    goal point (rows of its coordinates)."""
+    if col == "goal" and "goal_y" in tr.extra:
+        return np.column_stack([tr.extra[c] for c in GOAL_COLUMNS if c in tr.extra])
+    return np.asarray(tr.extra[col])
 
 
 def _label(value: object) -> str:
