@@ -6,7 +6,7 @@ from armrl.envs import make_env
 from armrl.errors import InputDataError
 from armrl.io.transitions import write_transitions
 from armrl.pipeline import run
-from armrl.report import curve_stats, make_report, plot_trajectories
+from armrl.report import curve_stats, make_report, plot_paths, plot_trajectories
 from armrl.rl.rollout import sample_random
 
 
@@ -58,6 +58,32 @@ def test_trajectory_time_axes_use_the_declared_time_step(tmp_path, domain, param
     x = np.concatenate([line.get_xdata() for line in ax.get_lines()])
     assert ax.get_xlabel() == ("step" if dt is None else "time (s)")
     np.testing.assert_allclose(x.max(), 19 * (1.0 if dt is None else dt))
+
+
+@pytest.mark.parametrize("goal", [(0.06, 0.03), (0.06, 0.03, -0.02)])
+def test_a_reach_path_is_drawn_in_the_plane_or_as_three_projections(tmp_path, goal):
+    env = make_env("reach", goal=goal)
+    path = tmp_path / "trajectories.parquet"
+    tr = sample_random(env, 60, np.random.default_rng(0), episode_steps=20)
+    write_transitions(path, tr)
+    demos = tmp_path / "demos.parquet"
+    write_transitions(demos, sample_random(env, 40, np.random.default_rng(1), episode_steps=20))
+    fig = plot_paths(path, demos, "reach")
+    pairs = [("x", "y")] if len(goal) == 2 else [("x", "y"), ("x", "z"), ("y", "z")]
+    assert [(ax.get_xlabel(), ax.get_ylabel()) for ax in fig.axes] == [
+        (f"{a} (m)", f"{b} (m)") for a, b in pairs]
+    for ax, (a, b) in zip(fig.axes, pairs, strict=True):
+        i, j = tr.state_names.index(a), tr.state_names.index(b)
+        lines = ax.get_lines()[:-1]  # the last is home's marker
+        assert len(lines) == 2 + 3  # two demonstrations, three episodes
+        drawn = np.concatenate([line.get_xdata() for line in lines[2:]])
+        np.testing.assert_array_equal(drawn, tr.s[:, i])  # the states, episode by episode
+        np.testing.assert_array_equal(lines[-1].get_ydata(), tr.s[tr.episode == 2, j])
+        circle = ax.patches[0]
+        assert circle.center == (goal[i], goal[j]) and circle.radius == 0.0054
+    arm = tmp_path / "arm.parquet"
+    write_transitions(arm, sample_random(make_env("arm"), 20, np.random.default_rng(0)))
+    assert plot_paths(arm, None, "arm") is None  # one axis: the time plot says it all
 
 
 def test_the_evidence_lines_say_which_list_accepted_or_rejected_each_source(tmp_path):

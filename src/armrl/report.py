@@ -21,7 +21,7 @@ import numpy as np
 from armrl.errors import ArmrlError, InputDataError
 from armrl.io.atomic import atomic_path, atomic_write_text, check_replaceable
 from armrl.io.tables import read_table
-from armrl.io.transitions import read_transitions
+from armrl.io.transitions import Transitions, read_transitions
 from armrl.models.model import REJECT_SLACK
 from armrl.pipeline.store import RUN_INDEX
 
@@ -114,6 +114,9 @@ def make_report(run_dir: str | os.PathLike, out_dir: str | os.PathLike | None = 
         for stage, path in runs.trajectories.items():
             fig = plot_trajectories(path, runs.demos, f"{runs.task} / {stage}")
             pictures.append(_save(fig, out / f"{runs.task}_{stage}_trajectories.png"))
+            fig = plot_paths(path, runs.demos, f"{runs.task} / {stage}")
+            if fig is not None:  # a task in the plane or in space: the path itself
+                pictures.append(_save(fig, out / f"{runs.task}_{stage}_paths.png"))
         for stage, path in runs.bias.items():
             pictures.append(_save(plot_biasing(path, f"{runs.task} / {stage}"),
                                   out / f"{runs.task}_{stage}_biasing.png"))
@@ -167,27 +170,61 @@ def plot_trajectories(path: Path, demos: Path | None, title: str):
     fig, axes = plt.subplots(1, d, figsize=(5.5 * d, 4), squeeze=False)
     dt = _step_seconds(tr.domain, tr.params)
     seconds = 1.0 if dt is None else dt
-    if demos is not None and Path(demos).is_file():
-        demo = read_transitions(demos)
-        for i, ep in enumerate(np.unique(demo.episode)[:10]):
-            rows = demo.episode == ep
-            for j, ax in enumerate(axes[0]):
-                ax.plot(demo.step[rows] * seconds, demo.s[rows, j], color="0.6", lw=0.8,
-                        label="demonstrations" if i == 0 else None)
-    labels = tr.extra.get("label", np.full(len(tr), "policy"))
-    for ep in np.unique(tr.episode):
-        rows = tr.episode == ep
-        label = str(labels[rows][0]).replace("_", " ")
-        if "cycle" in tr.extra:
-            label += f" (cycle {int(tr.extra['cycle'][rows][0]) + 1})"
+    for episode, rows, style in episode_lines(tr, demos):
         for j, ax in enumerate(axes[0]):
-            ax.plot(tr.step[rows] * seconds, tr.s[rows, j], lw=1.6, label=label)
+            ax.plot(episode.step[rows] * seconds, episode.s[rows, j], **style)
     for j, ax in enumerate(axes[0]):
         ax.set(xlabel="step" if dt is None else "time (s)", ylabel=tr.state_names[j],
                title=title)
     axes[0][0].legend(fontsize=8)
     fig.tight_layout()
     return fig
+
+
+def plot_paths(path: Path, demos: Path | None, title: str):
+    """The pen's path of a reach task, beside the demonstrations' and around the goal
+    (its 0.0054 m region): in the plane, y against x; in space, the three projections.
+    None for any other domain."""
+    import matplotlib.pyplot as plt
+
+    tr = read_transitions(path)
+    if tr.domain != "reach":
+        return None
+    d = len(tr.state_names) // 2
+    pairs = [(0, 1)] if d == 2 else [(0, 1), (0, 2), (1, 2)]
+    fig, axes = plt.subplots(1, len(pairs), figsize=(5 * len(pairs), 4.6), squeeze=False)
+    goal = np.atleast_1d(tr.params.get("goal", np.full(d, np.nan)))
+    for episode, rows, style in episode_lines(tr, demos):
+        for (i, j), ax in zip(pairs, axes[0], strict=True):
+            ax.plot(episode.s[rows, i], episode.s[rows, j], **style)
+    for (i, j), ax in zip(pairs, axes[0], strict=True):
+        if len(goal) == d:
+            ax.add_patch(plt.Circle((goal[i], goal[j]), 0.0054, fill=False, color="k",
+                                    lw=1.0, label="goal region"))
+        ax.plot(0.0, 0.0, "k+", label="home")
+        ax.set(xlabel=f"{tr.state_names[i]} (m)", ylabel=f"{tr.state_names[j]} (m)",
+               title=title, aspect="equal")
+    axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def episode_lines(tr: Transitions, demos: Path | None):
+    """What a trajectory picture draws, in order: up to 10 demonstrations (grey, one
+    legend entry), then each of ``tr``'s episodes with its label and cycle; as
+    ``(transitions, rows, line style)``."""
+    if demos is not None and Path(demos).is_file():
+        demo = read_transitions(demos)
+        for i, ep in enumerate(np.unique(demo.episode)[:10]):
+            yield demo, demo.episode == ep, {"color": "0.6", "lw": 0.8,
+                                             "label": "demonstrations" if i == 0 else None}
+    labels = tr.extra.get("label", np.full(len(tr), "policy"))
+    for ep in np.unique(tr.episode):
+        rows = tr.episode == ep
+        label = str(labels[rows][0]).replace("_", " ")
+        if "cycle" in tr.extra:
+            label += f" (cycle {int(tr.extra['cycle'][rows][0]) + 1})"
+        yield tr, rows, {"lw": 1.6, "label": label}
 
 
 def plot_biasing(path: Path, title: str):
