@@ -7,10 +7,13 @@ from hypothesis.extra import numpy as hnp
 from armrl.errors import ParameterError
 from armrl.rl.basis import (
     BASES,
+    GroupTileBasis,
     TabularBasis,
     TileBasis,
     basis_from_data,
     cell_means,
+    linear_values,
+    make_basis,
     ridge_fit,
 )
 from armrl.rl.policies import LinearPolicy, linearize_policy, load_policy, save_policy
@@ -158,8 +161,10 @@ def test_bases_round_trip_through_their_data_and_compare_by_value():
     tab = TabularBasis((0.0, -1.0), (1.0, 1.0), (3, 4))
     tiles = TileBasis((0.0, -1.0), (1.0, 1.0), (3, 4), 4)
     linear = BASES["linear"]((0.0, -1.0), (1.0, 1.0))
-    assert set(BASES) == {"tabular", "tiles", "linear"}
-    for basis in (tab, tiles, linear):
+    groups = BASES["group_tiles"]((0.0, -1.0, 0.0), (1.0, 1.0, 2.0), (3, 4, 2), 4,
+                                  ((0, 2), (1,)))
+    assert set(BASES) == {"tabular", "tiles", "linear", "group_tiles"}
+    for basis in (tab, tiles, linear, groups):
         back = basis_from_data(basis.to_data())
         assert back == basis and type(back) is type(basis)
     assert tiles != TileBasis((0.0, -1.0), (1.0, 1.0), (3, 4), 8) and tab != tiles
@@ -263,3 +268,64 @@ def test_a_linear_policy_linearised_onto_the_linear_basis_is_recovered():
     actions = 0.3 + 0.2 * basis.features(states)[:, 1:2] - 0.1 * basis.features(states)[:, 2:]
     theta = linearize_policy(basis, states, actions)
     np.testing.assert_allclose(theta[:, 0], [0.3, 0.2, -0.1], atol=1e-4)
+
+
+# -- tile coding over groups of dimensions -------------------------------------------------
+
+def test_group_tiles_by_hand():
+    """Group (x, z) has 3 x 3 tiles (2 bins + 1, one tiling), group (y,) 3 more after them:
+    (0.3, 0.6) is tile (0, 1) = 1, y = 0.8 is tile 1 of its group: 9 + 1."""
+    basis = GroupTileBasis((0, 0, 0), (1, 1, 1), (2, 2, 2), tilings=1, groups=((0, 2), (1,)))
+    idx, weight = basis.active(np.array([[0.3, 0.8, 0.6]]))
+    assert idx.tolist() == [[1, 10]] and weight.tolist() == [[1.0, 1.0]]
+    assert basis.n_features == 12 and basis.n_active == 2 and basis.clamp_divisor == 1
+
+
+@pytest.mark.parametrize("groups", [((0, 1, 2),), ((0, 2), (1,)), ()])
+def test_each_group_is_the_tile_coding_of_its_dimensions(groups):
+    low, high, bins = (0.0, -1.0, -2.0), (1.0, 1.0, 2.0), (3, 4, 5)
+    basis = GroupTileBasis(low, high, bins, 4, groups)
+    s = np.random.default_rng(0).uniform(-2.5, 2.5, (50, 3))  # outside the box too
+    idx, _ = basis.active(s)
+    first = 0
+    for j, g in enumerate(basis.groups or [(i,) for i in range(3)]):
+        part = TileBasis(tuple(low[i] for i in g), tuple(high[i] for i in g),
+                         tuple(bins[i] for i in g), 4)
+        np.testing.assert_array_equal(idx[:, 4 * j:4 * j + 4], part.active(s[:, list(g)])[0]
+                                      + first)
+        first += part.n_features
+    assert first == basis.n_features
+    if len(basis.groups) == 1:  # one group of every dimension: the tile basis itself
+        assert basis.n_features == TileBasis(low, high, bins, 4).n_features
+
+
+def test_group_tiles_values_are_the_sum_over_their_active_rows():
+    basis = GroupTileBasis((0.0,) * 4, (1.0,) * 4, (4,) * 4, 3, ((0, 2), (1, 3)))
+    rng = np.random.default_rng(1)
+    table = rng.standard_normal((2 * basis.n_features, 3))
+    s = rng.uniform(0, 1, (20, 4))
+    offset = rng.integers(0, 2, 20) * basis.n_features
+    idx, _ = basis.active(s)
+    want = table[offset[:, None] + idx].sum(axis=1)
+    np.testing.assert_allclose(linear_values(basis, table, s, offset), want, rtol=1e-12)
+    assert basis.features(s).sum(axis=1).tolist() == [6.0] * 20
+
+
+@pytest.mark.parametrize("groups", [((0,), (0, 1)), ((0,),), ((0, 1), (2,))])
+def test_groups_that_are_not_a_partition_are_refused(groups):
+    with pytest.raises(ParameterError, match="exactly one group") as err:
+        GroupTileBasis((0.0, 0.0), (1.0, 1.0), (2, 2), 2, groups)
+    assert "\n" not in str(err.value)
+
+
+def test_the_reach_task_learns_on_its_axes_groups():
+    from armrl.envs import make_env
+    from armrl.rl.params import DPGParams
+
+    env = make_env("reach", goal=(0.06, 0.03, -0.02))
+    cfg = DPGParams().resolve(env)
+    basis = make_basis(cfg)
+    assert cfg["basis"] == "group_tiles" and cfg["shaping"] == "potential"
+    assert basis.groups == ((0, 3), (1, 4), (2, 5)) and basis.n_features == 3 * 8 * 81
+    arm = DPGParams().resolve(make_env("arm"))
+    assert "shaping" not in arm and "basis_groups" not in arm  # the arm's settings as before

@@ -117,3 +117,35 @@ def test_snapshots_keep_the_strictly_best_and_the_first_success_only():
     assert kept.first_success_cycle.tolist() == [1, 0]
     assert kept.theta_first_success[1].max() == 1.0
     assert kept.theta_first.max() == 1.0  # a copy, not the agent's changing weights
+
+
+def test_potential_shaping_adds_gamma_phi_next_minus_phi_to_the_reward():
+    """Ng et al. 1999: the learner learns on r + gamma Phi(s') - Phi(s), Phi(s') 0 at a
+    terminal state; Phi the reach task's minus the steps to the goal at 0.1 m/s."""
+    from armrl.envs.core import steps_to_goal
+
+    env = make_env("reach", goal=(0.06, 0.03), start="random")
+    rec = Recorder("a", [])
+    params = LearnParams(**SHAPE, basis="group_tiles", shaping="potential")
+    res = learn(env, params, np.random.default_rng(2), hooks=(rec,))
+    assert res.settings["shaping"] == "potential"
+    gamma = res.settings["gamma"]
+    for step, _ in rec.steps[:50]:
+        true_r, terminated = env.outcome(step.s, step.a, step.s2)
+        phi = steps_to_goal(np.linalg.norm(step.s[:, :2] - env.goal, axis=1), env.dt)
+        phi2 = steps_to_goal(np.linalg.norm(step.s2[:, :2] - env.goal, axis=1), env.dt)
+        np.testing.assert_allclose(step.r, true_r + gamma * np.where(terminated, 0, phi2) - phi,
+                                   rtol=1e-12)
+    plain = Recorder("b", [])
+    learn(env, LearnParams(**SHAPE, basis="group_tiles", shaping="none"),
+          np.random.default_rng(2), hooks=(plain,))
+    assert all(set(step.r.tolist()) <= {-1.0, 0.0} for step, _ in plain.steps)
+
+
+def test_shaping_a_task_without_a_potential_is_refused_before_learning():
+    from armrl.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="cartpole declares no potential") as err:
+        learn(make_env("cartpole"), LearnParams(**SHAPE, shaping="potential"),
+              np.random.default_rng(0))
+    assert "\n" not in str(err.value)

@@ -8,7 +8,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from armrl.envs.core import STEP_SIGNATURE, ArmrlEnv, StepKernel, verified
+from armrl.envs.core import STEP_SIGNATURE, ArmrlEnv, StepKernel, steps_to_goal, verified
 from armrl.envs.spaces import Box
 
 
@@ -107,6 +107,11 @@ class ArmEnv(ArmrlEnv):
                 "basis_high": (self.x_max, self.xdot_max),
                 "basis": "tiles",
                 "bases": {"tiles": {"bins": (8, 8), "tilings": 8, "trace_decay": 0.7}}}
+
+    def potential(self, s: np.ndarray) -> np.ndarray:
+        """Minus the steps to the goal at 0.1 m/s (:func:`steps_to_goal`); the arm learns
+        without it by default (the thesis's reward), ``shaping: potential`` uses it."""
+        return steps_to_goal(np.abs(np.asarray(s)[:, 0] - self.goal), self.dt)
 
     def dynamics(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
         """Eq. 3.1-3.4, then the state bounds (compiled: this is the learners' hot loop)."""

@@ -57,6 +57,9 @@ class ArmrlEnv:
     max_batch : the most copies an evaluation steps at once (None: all its
         episodes in one batch); it bounds the memory of an environment whose
         copies are heavy (a wrapped simulator each), not its results.
+    state_groups : groups of state dimensions that belong together (a position
+        and its velocity), which the ``group_tiles`` basis tiles each on its own;
+        None: each dimension alone.
     observation_space : Box of the state bounds (states are kept inside it).
     action_space : Box of the action bounds (actions are clipped to it).
     start_space : Box the ``"eval"`` starts are drawn from (uniformly).
@@ -91,6 +94,7 @@ class ArmrlEnv:
     discrete_actions: tuple[float, ...] | None = None
     has_success: bool = True
     max_batch: int | None = None
+    state_groups: tuple[tuple[int, ...], ...] | None = None
     observation_space: Box
     action_space: Box
     start_space: Box
@@ -114,6 +118,13 @@ class ArmrlEnv:
     def is_success(self, terminated: np.ndarray, truncated: np.ndarray) -> np.ndarray:
         """``(n,)`` bool: an episode that ended so counts as a success."""
         raise NotImplementedError
+
+    def potential(self, s: np.ndarray) -> np.ndarray | None:
+        """Phi(s) ``(n,)`` of potential-based shaping (Ng, Harada & Russell 1999): a
+        learner told to shape (``shaping: potential``) learns on ``r + gamma Phi(s') -
+        Phi(s)`` (Phi(s') 0 at a terminal state), which leaves the optimal policies as they
+        are; None: the task declares no potential (the default)."""
+        return None
 
     @property
     def params(self) -> dict[str, Any]:
@@ -392,3 +403,15 @@ def step_rows(step, s, a, constants, s2, reward, terminated):  # pragma: no cove
     for i in range(s.shape[0]):
         terminated[i] = step(s[i], a[i], constants, s2[i], r)
         reward[i] = r[0]
+
+
+SHAPING_SPEED = 0.1
+"""m/s: the reaching tasks' potential is minus the steps to the goal at this speed, a
+fifth of the speed bound (about the demonstrations' mean speed): Phi(s) = -distance /
+(SHAPING_SPEED * dt), -200 at 0.1 m (docs/learner.md)."""
+
+
+def steps_to_goal(distance: np.ndarray, dt: float) -> np.ndarray:
+    """Minus the steps to cover ``distance`` (m) at :data:`SHAPING_SPEED`: the reaching
+    tasks' potential (:meth:`ArmrlEnv.potential`)."""
+    return -np.asarray(distance) / (SHAPING_SPEED * dt)

@@ -8,7 +8,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from armrl.envs.core import STEP_SIGNATURE, ArmrlEnv, StepKernel, verified
+from armrl.envs.core import STEP_SIGNATURE, ArmrlEnv, StepKernel, steps_to_goal, verified
 from armrl.envs.registry import REACH_WORKSPACE
 from armrl.envs.spaces import Box
 
@@ -88,18 +88,33 @@ class ReachEnv(ArmrlEnv):
     def params(self) -> dict[str, Any]:
         return {"resistance": self.resistance, "goal": self.goal, "start": self.start}
 
+    @property
+    def state_groups(self) -> tuple[tuple[int, ...], ...]:
+        """Each axis's position and velocity: ``(x, xdot), (y, ydot)[, (z, zdot)]``."""
+        d = len(self.goal)
+        return tuple((i, i + d) for i in range(d))
+
+    def potential(self, s: np.ndarray) -> np.ndarray:
+        """Minus the steps to the goal at 0.1 m/s (:func:`steps_to_goal`), by the
+        Euclidean distance of the pen to the goal point."""
+        d = len(self.goal)
+        return steps_to_goal(np.linalg.norm(np.asarray(s)[:, :d] - self.goal, axis=1), self.dt)
+
     def dpg_defaults(self) -> dict[str, Any]:
-        """The linear basis over the state bounds (the one that scales with the
-        dimension, docs/learner.md) with its step sizes; the one-hot grid of 12 bins
-        per dimension (``basis: tabular``) as the generic choice."""
+        """Tile coding of each axis's (position, velocity) on its own (8 x 8 tiles, 8
+        tilings: ``group_tiles``) with the potential-based shaping of the distance to the
+        goal, measured to learn where the linear basis and the one-hot grid never
+        reached the goal (docs/learner.md); the one-hot grid of 12 bins per dimension
+        (``basis: tabular``) as the generic choice."""
         from armrl.envs.gym_adapter import LINEAR_STEPS
 
-        box = self.observation_space
+        box, n = self.observation_space, len(self.state_names)
         return {"alpha_theta": 0.003, "alpha_w": 0.1, "alpha_v": 0.5, "sigma": 1.0,
-                "bins": (12,) * len(self.state_names),
-                "basis_low": tuple(map(float, box.low)),
-                "basis_high": tuple(map(float, box.high)),
-                "basis": "linear", "bases": {"linear": dict(LINEAR_STEPS)}}
+                "bins": (12,) * n, "basis_low": tuple(map(float, box.low)),
+                "basis_high": tuple(map(float, box.high)), "basis": "group_tiles",
+                "shaping": "potential",
+                "bases": {"linear": dict(LINEAR_STEPS),
+                          "group_tiles": {"bins": (8,) * n, "tilings": 8}}}
 
     def dynamics(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
         """The arm's equations on every axis, then the bounds (compiled)."""

@@ -7,8 +7,11 @@ features, each with a weight, and
 
 The thesis's basis is the one-hot grid (:class:`TabularBasis`: one cell,
 weight 1); beyond the thesis, :class:`TileBasis` is tile coding (one tile of
-each of T offset grids, weight 1; Sutton & Barto 2018 §9.5.4).  A basis
-kind is one class plus one line of :data:`BASES`.
+each of T offset grids, weight 1; Sutton & Barto 2018 §9.5.4),
+:class:`GroupTileBasis` tile coding over groups of the state's dimensions (each
+group tiled on its own, the features of all groups side by side), and
+:class:`LinearBasis` features linear in the normalised state.  A basis kind is
+one class plus one line of :data:`BASES`.
 
 On tiles the learners' hot path (20 to 200 states a call, every environment
 step) runs in compiled loops, where numpy paid its per-call overhead on every
@@ -187,7 +190,7 @@ def linear_values(basis: Basis, table: np.ndarray, s: np.ndarray,
     """
     if isinstance(basis, TabularBasis):
         return table.take(offset + basis.index(s), axis=0)
-    if isinstance(basis, TileBasis):
+    if isinstance(basis, (TileBasis, GroupTileBasis)):
         return basis.values(table, s, offset)
     idx, weight = basis.active(s)
     rows = table.take(np.asarray(offset)[..., None] + idx, axis=0)  # (n, n_active, ...)
@@ -349,6 +352,125 @@ class TileBasis:
                    int(data["tilings"]))
 
 
+@dataclass(frozen=True)
+class GroupTileBasis:
+    """Tile coding over groups of the state's dimensions: each group (a position and its
+    velocity, say) has its own ``tilings`` offset grids over its dimensions alone
+    (:class:`TileBasis`), and a state activates one tile per tiling of every group, weight
+    1; the groups' features lie side by side (Sutton & Barto 2018 §9.5.4: tilings over
+    subsets of the dimensions).  Memory and time per step grow with the number of groups,
+    not as ``bins ** d_s``: the reach task in space, three groups (x, xdot), (y, ydot),
+    (z, zdot) of 8 x 8 tiles and 8 tilings, has 1,944 features where one grid over its
+    six dimensions would have 8 * 9 ** 6 = 4.3 million (docs/learner.md).
+
+    theta is clamped per group (``clamp_divisor`` = ``tilings``): each group's part of
+    mu(s) may span the action bounds, as one tiling set's does on :class:`TileBasis`
+    (clamped by ``tilings`` * groups, each axis of the reach task in space could push at
+    most a third of the bounds); the environment clips the sum.
+
+    Parameters
+    ----------
+    low, high : (d_s,) corners of the box; bins : (d_s,) tile widths per dimension.
+    tilings : T, offset grids per group.
+    groups : the groups, tuples of dimension indices, every dimension in exactly one;
+        empty: each dimension alone (a one-dimensional tile coding per dimension).
+        The environment declares its own (:attr:`armrl.envs.core.ArmrlEnv.state_groups`).
+
+    Examples
+    --------
+    >>> basis = GroupTileBasis((0, 0, 0), (1, 1, 1), (2, 2, 2), tilings=1, groups=((0, 2), (1,)))
+    >>> basis.active(np.array([[0.3, 0.8, 0.6]]))[0].tolist()
+    [[1, 10]]
+    """
+
+    low: tuple[float, ...]
+    high: tuple[float, ...]
+    bins: tuple[int, ...]
+    tilings: int = 8
+    groups: tuple[tuple[int, ...], ...] = ()
+
+    kind = "group_tiles"
+
+    def __post_init__(self) -> None:
+        low, high, bins = _checked_box(self.low, self.high, self.bins)
+        d = len(bins)
+        groups = tuple(tuple(int(i) for i in g) for g in self.groups) or tuple(
+            (i,) for i in range(d))
+        flat = sorted(i for g in groups for i in g)
+        if flat != list(range(d)) or not all(groups):
+            raise ParameterError(f"basis groups: every state dimension 0..{d - 1} in exactly "
+                                 f"one group, got {[list(g) for g in groups]}")
+        parts = tuple(TileBasis(tuple(low[i] for i in g), tuple(high[i] for i in g),
+                                tuple(bins[i] for i in g), self.tilings) for g in groups)
+        for name, value in (("low", low), ("high", high), ("bins", bins),
+                            ("tilings", int(self.tilings)), ("groups", groups)):
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "_parts", parts)
+        object.__setattr__(self, "_columns", tuple(np.array(g) for g in groups))
+        object.__setattr__(self, "_first", np.cumsum([0, *(p.n_features for p in parts)]))
+
+    @property
+    def n_features(self) -> int:
+        """The groups' tiles: sum over groups of T * prod(bins + 1)."""
+        return int(self._first[-1])
+
+    @property
+    def n_active(self) -> int:
+        """One tile per tiling of every group."""
+        return self.tilings * len(self.groups)
+
+    @property
+    def clamp_divisor(self) -> int:
+        """``tilings``: each group's part of mu(s) stays inside the bounds."""
+        return self.tilings
+
+    def active(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each group's tiles ``(n, T)`` side by side (group order), weight 1 each."""
+        s = np.asarray(s, dtype=np.float64)
+        idx = np.concatenate([part.active(s[:, cols])[0] + first for part, cols, first in
+                              zip(self._parts, self._columns, self._first, strict=False)],
+                             axis=1)
+        return idx, np.ones(idx.shape)
+
+    def values(self, table: np.ndarray, s: np.ndarray, offset: np.ndarray | int = 0
+               ) -> np.ndarray:
+        """:func:`linear_values`: each group's compiled tile sum
+        (:meth:`TileBasis.values`), added in group order."""
+        s, offset = np.asarray(s, dtype=np.float64), np.asarray(offset, dtype=np.int64)
+        out = None
+        for part, cols, first in zip(self._parts, self._columns, self._first, strict=False):
+            value = part.values(table, s[:, cols], offset + first)
+            out = value if out is None else out + value
+        return out
+
+    def features(self, s: np.ndarray) -> np.ndarray:
+        """``(n, n_features)`` binary phi(s), T ones per group and row."""
+        return _dense(self, s)
+
+    def centers(self) -> np.ndarray:
+        """:func:`spread_states` over the box: where a policy is least-squares fitted onto
+        the basis (Alg. 6.5); every tile of every group is some state's (the groups' own
+        lattices have at most (bins * T) ** |group| cells, far fewer than 32 per feature)."""
+        return spread_states(self.low, self.high, 32 * self.n_features)
+
+    def to_data(self) -> dict:
+        """Plain data for an artifact."""
+        return {"kind": self.kind, "low": list(self.low), "high": list(self.high),
+                "bins": list(self.bins), "tilings": self.tilings,
+                "groups": [list(g) for g in self.groups]}
+
+    @classmethod
+    def from_data(cls, data: dict) -> GroupTileBasis:
+        """Inverse of :meth:`to_data`."""
+        return cls(tuple(data["low"]), tuple(data["high"]), tuple(data["bins"]),
+                   int(data["tilings"]), tuple(tuple(g) for g in data["groups"]))
+
+
+def spread_states(low: tuple[float, ...], high: tuple[float, ...], n: int) -> np.ndarray:
+    """``(n, d_s)`` states uniform over the box, from a fixed seed (the same every call)."""
+    return np.random.default_rng(0).uniform(low, high, (n, len(low)))
+
+
 @numba.njit(cache=True, nogil=True, inline="always")
 def _tiles_of(s, i, low, scale, shift, top, strides, first, tile, r):  # pragma: no cover
     """The tile of each tiling of state ``s[i]`` into ``tile[r]`` (T,): in tile widths of
@@ -460,8 +582,7 @@ class LinearBasis:
     def centers(self) -> np.ndarray:
         """``(32 (d_s + 1), d_s)`` states spread over the box (a fixed-seed uniform draw):
         where a policy is least-squares fitted onto the basis (Alg. 6.5)."""
-        rng = np.random.default_rng(0)
-        return rng.uniform(self.low, self.high, (32 * self.n_features, len(self.low)))
+        return spread_states(self.low, self.high, 32 * self.n_features)
 
     def to_data(self) -> dict:
         """Plain data for an artifact."""
@@ -481,9 +602,11 @@ def grid_tables(basis: Basis) -> tuple | None:
 
 
 # every basis kind, by the name saved with it (DPGParams.basis chooses one)
-BASES: dict[str, type] = {"tabular": TabularBasis, "tiles": TileBasis, "linear": LinearBasis}
-BOX = ("low", "high", "bins")
-"""The fields every basis is built from (the domain's box and its bins per dimension)."""
+BASES: dict[str, type] = {"tabular": TabularBasis, "tiles": TileBasis, "linear": LinearBasis,
+                          "group_tiles": GroupTileBasis}
+BOX = ("low", "high", "bins", "groups")
+"""The fields a basis is built from that come with the domain (its box, its bins per
+dimension and, for the group tiles, its groups of dimensions), not from a setting."""
 
 
 def settings_of(kind: str) -> dict[str, Any]:
@@ -503,7 +626,8 @@ def make_basis(cfg: dict[str, Any]) -> Basis:
     """The basis of resolved settings (:meth:`armrl.rl.params.DPGParams.resolve`): its kind,
     ``basis_low`` / ``basis_high``, ``bins`` and the kind's own settings."""
     cls = BASES[cfg["basis"]]
-    box = {"low": cfg["basis_low"], "high": cfg["basis_high"], "bins": cfg["bins"]}
+    box = {"low": cfg["basis_low"], "high": cfg["basis_high"], "bins": cfg["bins"],
+           "groups": cfg.get("basis_groups", ())}
     fields = {f.name for f in dataclasses.fields(cls)}  # (the linear basis has no bins)
     return cls(**{k: v for k, v in box.items() if k in fields},
                **{name: cfg[name] for name in settings_of(cfg["basis"])})

@@ -179,7 +179,8 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
     zero_success = np.zeros((C, L), dtype=bool)
     kept = Snapshots.empty(agent)
     batch = env.vector(L, rng=rng)
-    fast = _compiled(env, basis, reward, hooks)
+    shaping = env.potential if cfg.get("shaping") == "potential" else None
+    fast = None if shaping else _compiled(env, basis, reward, hooks)
     for hook in hooks:
         hook.on_start(agent)
     learn_time = eval_time = 0.0
@@ -191,7 +192,7 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
         alive = diverged < 0
         if fast is None:
             curves["learn_steps"][c] = _learning_episode(env, batch, agent, cfg["sigma"], rng,
-                                                         reward, start, hooks, alive)
+                                                         reward, start, hooks, alive, shaping)
         else:
             curves["learn_steps"][c] = fused.learning_episode(*fast, batch, agent,
                                                               cfg["sigma"], rng, start, alive)
@@ -296,9 +297,13 @@ def _compiled(env: ArmrlEnv, basis: Basis, reward: RewardFn | None, hooks: Seque
 
 def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
                       rng: np.random.Generator, reward: RewardFn | None, start: str,
-                      hooks: Sequence[Hook], alive: np.ndarray) -> np.ndarray:
+                      hooks: Sequence[Hook], alive: np.ndarray,
+                      potential: Callable[[np.ndarray], np.ndarray] | None = None
+                      ) -> np.ndarray:
     """One exploratory episode per learner with COPDAC-Q updates; returns steps taken.
-    Only the ``alive`` learners learn (a stopped learner's copy steps, unused)."""
+    Only the ``alive`` learners learn (a stopped learner's copy steps, unused).  With a
+    ``potential`` the learning reward is shaped: ``r + gamma Phi(s') - Phi(s)``, Phi(s') 0
+    where the bootstrap ends (Ng et al. 1999)."""
     s = batch.reset(start=start)
     agent.start_episode()
     cells = agent.encode(s)
@@ -317,6 +322,8 @@ def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
         # (the rows are looked at only if there is one: a reduction per row costs)
         end = terminated if np.isfinite(s2).all() else \
             terminated | ~np.isfinite(s2).all(axis=1)
+        if potential is not None:
+            r = r + agent.gamma * np.where(end, 0.0, potential(s2)) - potential(s)
         agent.update(cells, a, r, cells2, end, active)
         if hooks:
             step = LearnStep(s, applied, r, s2, terminated, active)

@@ -16,8 +16,11 @@ if TYPE_CHECKING:
 
     from armrl.envs.core import ArmrlEnv
 
-BASIS_KINDS = ("tabular", "tiles", "linear")
+BASIS_KINDS = ("tabular", "tiles", "linear", "group_tiles")
 """The learner bases, the keys of :data:`armrl.rl.basis.BASES` (a test checks they agree)."""
+
+SHAPINGS = ("none", "potential")
+"""How the learner's reward is shaped (``DPGParams.shaping``)."""
 
 BASIS_DEFAULTS = {"basis": "tabular", "trace_decay": 0.0}
 """What a domain gets when its ``dpg_defaults`` names none: the thesis's one-hot grid and
@@ -46,10 +49,17 @@ class DPGParams:
     clamp_theta : keep theta inside the action bounds (divided by the number of active
         features, so that mu(s) stays inside them); the linear basis is never clamped.
     basis : the state basis: ``tabular`` (the thesis's one-hot grid), ``tiles`` (tile
-        coding, beyond the thesis; step sizes are divided by the number of tilings) or
+        coding, beyond the thesis; step sizes are divided by the number of tilings),
         ``linear`` (features linear in the normalised state, for many state dimensions;
-        step sizes divided by d_s + 1) (default: the domain's).
-    tilings : the number of offset tilings of the tiles basis (default: the domain's).
+        step sizes divided by d_s + 1) or ``group_tiles`` (tile coding of each of the
+        domain's groups of state dimensions on its own, for many state dimensions; step
+        sizes divided by the active tiles) (default: the domain's).
+    tilings : the number of offset tilings of the tiles and group tiles bases (default:
+        the domain's).
+    shaping : ``"potential"``: learn on the reward plus gamma * Phi(s') - Phi(s), the
+        domain's potential (Ng, Harada & Russell 1999: the same optimal policies; the reach
+        task's, minus the steps to the goal at 0.1 m/s), evaluated on the true reward as
+        always; ``"none"``: the reward alone (the thesis's) (default: the domain's).
     trace_decay : lambda of the critic's eligibility traces (TD(lambda) for w and v,
         beyond the thesis's TD(0); docs/learner.md) (default: the domain's; 0: none).
     box_low, box_high : the basis's box, one value per state dimension (default: the
@@ -66,6 +76,7 @@ class DPGParams:
     basis: str | None = None
     tilings: int | None = None
     trace_decay: float | None = None
+    shaping: str | None = None
     box_low: tuple[float, ...] | None = field(default=None, metadata=IF_SET)
     box_high: tuple[float, ...] | None = field(default=None, metadata=IF_SET)
 
@@ -74,6 +85,7 @@ class DPGParams:
                              "sigma": Interval(0.0), "bins": Items(Interval(1), kind=int),
                              "basis": Choice(BASIS_KINDS),
                              "tilings": Interval(1), "trace_decay": Interval(0.0, 1.0),
+                             "shaping": Choice(SHAPINGS),
                              "box_low": Items(kind=float), "box_high": Items(kind=float)}
 
     def resolve(self, env: ArmrlEnv, states: np.ndarray | None = None,
@@ -100,12 +112,18 @@ class DPGParams:
                                  f"{env.state_names}, got {list(out['bins'])}")
         out["bins"] = tuple(int(b) for b in out["bins"])
         out["clamp_theta"] = self.clamp_theta
+        shaping = self._shaping(env, out.pop("shaping", None))
+        if shaping is not None:
+            out["shaping"] = shaping
+        if basis == "group_tiles":  # the domain's groups of dimensions (each alone: none)
+            out["basis_groups"] = tuple(env.state_groups or ())
         for key in SETTINGS:
             if key in own:
                 out[key] = type(own[key])(out[key])
             elif getattr(self, key) is not None:  # asked for, it would be silently dropped
                 kinds = [kind for kind in BASES if key in settings_of(kind)]
-                raise ParameterError(f"{key}: only the {' and '.join(kinds)} basis has {key} "
+                has = "basis has" if len(kinds) == 1 else "bases have"
+                raise ParameterError(f"{key}: only the {' and '.join(kinds)} {has} {key} "
                                      f"(basis {basis!r}); leave {key} out or use basis "
                                      f"{kinds[0]}")
             else:
@@ -113,6 +131,20 @@ class DPGParams:
         out.update(self._box(env, out, states, where))
         make_basis(out)  # a bad basis fails here, before any learning
         return out
+
+    def _shaping(self, env: ArmrlEnv, default: str | None) -> str | None:
+        """``"potential"`` where the learner's reward is shaped (the option, else the
+        domain's default), else None: the settings of a run without shaping hold no
+        ``shaping`` (they are those recorded before it existed)."""
+        import numpy as np
+
+        shaping = self.shaping or default or "none"
+        if shaping == "none":
+            return None
+        if env.potential(np.zeros((1, len(env.state_names)))) is None:
+            raise ParameterError(f"shaping: {env.name} declares no potential to shape "
+                                 "its reward with; use shaping 'none'")
+        return shaping
 
     def _box(self, env: ArmrlEnv, cfg: dict[str, Any], states: np.ndarray | None,
              where: str) -> dict[str, Any]:
