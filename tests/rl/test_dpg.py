@@ -253,6 +253,7 @@ def test_a_tile_coded_learner_improves_on_the_arm():
 def test_tilings_on_a_basis_without_tilings_is_refused_not_ignored():
     env = make_env("arm", resistance=3.0, goal=0.0726)
     with pytest.raises(ParameterError,
-                       match=r"tilings: only the tiles and group_tiles bases have tilings \(basis .tabular.\)"):
+                       match=r"tilings: only the tiles and group_tiles bases have tilings "
+                             r"\(basis .tabular.\)"):
         DPGParams(basis="tabular", tilings=4).resolve(env)
     assert "tilings" not in DPGParams(basis="tabular").resolve(env)
