@@ -226,3 +226,33 @@ def test_split_by_goal_splits_by_the_whole_point(tmp_path):
     assert groups["resistance=1.5_goal=0.06,0.03"].params == {"resistance": 1.5,
                                                               "goal": [0.06, 0.03]}
     assert list(split_transitions(tr, ("subject",))) == ["subject=s01"]
+
+
+@pytest.mark.slow
+def test_the_reach_manifest_runs_its_task_sequence(tmp_path):
+    """configs/reach.yaml, shrunk (2 trials, 2 cycles, few transitions): four reaches in
+    space, each learner biased by the library of the tasks before."""
+    from pathlib import Path
+
+    from armrl.models import open_library
+
+    repo = Path(__file__).resolve().parents[2]
+    doc = yaml.safe_load((repo / "configs" / "reach.yaml").read_text())
+    doc["artifacts"] = str(tmp_path / "artifacts")
+    doc["tasks"] = doc["tasks"][:2]
+    for stage in doc["stages"]:
+        params = stage.setdefault("params", {})
+        params.update({k: v for k, v in {"trials": 2, "cycles": 2, "learners": 2,
+                                          "eval_episodes": 1, "n": 300}.items()
+                       if k in params})
+        params["final_episodes"] = 1 if stage.get("uses", stage["name"]) == "learn" else None
+        if params["final_episodes"] is None:
+            del params["final_episodes"]
+    path = tmp_path / "m.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    report = run(path)
+    assert report.exit_code == 0, report.failed
+    runs = tmp_path / "artifacts" / "reach"
+    library = open_library(runs / "near_b" / "models" / "library")
+    assert len(library.entries["transition"]) == 2  # near_a's and near_b's
+    assert (runs / "near_b" / "learn" / "bias.parquet").exists()

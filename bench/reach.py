@@ -1,0 +1,179 @@
+"""Reaching in the plane and in space (issue 25's protocol; docs/learner.md), beside the
+1-D arm.
+
+Per task (goal point x resistance) and seed, on the domain's defaults (the reach task:
+``group_tiles`` with potential shaping; the arm: tiles), from random starts:
+
+- ``true``: 20 learners x 300 cycles x 10 evaluation episodes on the true reward;
+- ``irl``: the same learners on a CT-CSIRL reward (depth 20) from 10 synthetic
+  demonstrations (``synth-logs`` + ``preprocess`` of the task's point) and 3,000
+  random transitions;
+- ``fqi``: one-tree FQI (N_init 5, N_FQI 3) on 20,000 random transitions, its pi_tree
+  on 100 episodes, and how many of those transitions reach the goal (a sparse reward
+  needs some);
+- ``plain``: ``true`` with the thesis's reward alone (``shaping: none``), to show
+  what the shaping does (``--parts plain``).
+
+Printed per task: success and mean return over the last 50 cycles and the mean return
+over cycles 1-100, the learning steps/s; then per part the mean +- sd over the seeds of
+the tasks' means.  Targets (issue 25): in space, true-reward learners >= 95% success over
+the last 50 cycles, CT-CSIRL learners within 10% of their return, FQI pi_tree >= 90%
+success; 20 learners >= 100,000 learning steps/s.
+
+    python bench/reach.py [--dims 3 2 1] [--seeds 0 1 2] [--parts true irl fqi]
+                          [--goals 5] [--resistances 0 3] [--cycles 300] [--jobs 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import tempfile
+import time
+
+import numpy as np
+from joblib import Parallel, delayed
+
+from armrl.envs import make_env
+from armrl.haptics.demonstrations import preprocess
+from armrl.irl import IRLParams, fit_irl
+from armrl.pipeline.workers import stop_workers_on_signals
+from armrl.rl.fqi import FQIParams, fitted_q_iteration
+from armrl.rl.learn import learn
+from armrl.rl.params import LearnParams
+from armrl.rl.rollout import evaluate, sample_random
+from armrl.stages.synth_logs import REACH_GOALS, SynthLogsParams, synth_logs
+
+ARM_GOALS = (0.0528, 0.0726, 0.0792, 0.1017, 0.1081)  # the thesis's, for the 1-D rows
+
+
+def task_env(goal: tuple[float, ...], k: float):
+    if len(goal) == 1:
+        return make_env("arm", resistance=k, goal=goal[0], start="random")
+    return make_env("reach", resistance=k, goal=goal, start="random")
+
+
+def demonstrations(goal: tuple[float, ...], k: float, seed: int):
+    params = SynthLogsParams(goals=(goal[0],), goal_y=tuple(goal[1:2]),
+                             goal_z=tuple(goal[2:3]), resistances=(k,), trials=10)
+    with tempfile.TemporaryDirectory() as tmp:
+        synth_logs(f"{tmp}/raw", params, seed)
+        demos, _ = preprocess(f"{tmp}/raw")
+    return demos
+
+
+def summary(res, cycles: int) -> dict:
+    window, early = min(50, cycles), min(100, cycles)
+    return {"success": float(np.nanmean(res.success_rate[-window:])),
+            "return": float(np.nanmean(res.mean_return[-window:])),
+            "early": float(np.nanmean(res.mean_return[:early])),
+            "steps_s": float(np.nansum(res.learn_steps) / max(res.learn_time_s, 1e-9))}
+
+
+def one_task(goal: tuple[float, ...], k: float, seed: int, parts: list[str],
+             cycles: int) -> dict:
+    env = task_env(goal, k)
+    rngs = [np.random.default_rng(s) for s in
+            np.random.SeedSequence([seed, round(k * 10), *(round(g * 1e4) % 2**32
+                                                           for g in goal)]).spawn(6)]
+    out: dict = {"goal": goal, "k": k, "seed": seed}
+    params = LearnParams(learners=20, cycles=cycles, eval_episodes=10)
+    t0 = time.perf_counter()
+    if "true" in parts:
+        out["true"] = summary(learn(env, params, rngs[0]), cycles)
+    if "plain" in parts:
+        out["plain"] = summary(learn(env, LearnParams(learners=20, cycles=cycles,
+                                                      eval_episodes=10, shaping="none"),
+                                     rngs[0]), cycles)
+    if "irl" in parts:
+        demos = demonstrations(goal, k, seed)
+        random = sample_random(env, 3000, rngs[1])
+        reward = fit_irl(demos, random, env, IRLParams(algorithm="ct-csirl", max_depth=20),
+                         rngs[2]).reward
+        out["irl"] = summary(learn(env, params, rngs[3], reward=reward), cycles)
+    if "fqi" in parts:
+        samples = sample_random(env, 20_000, rngs[4])
+        result = fitted_q_iteration(samples, env, FQIParams(n_init=5, n_fqi=3), rngs[5])
+        ev = evaluate(env, result.pi_tree.act, 100, np.random.default_rng(7))
+        out["fqi"] = {"success": float(ev.success.mean()), "return": float(ev.returns.mean()),
+                      "terminal": int(samples.terminated.sum())}
+    out["seconds"] = time.perf_counter() - t0
+    return out
+
+
+def tasks(dims: list[int], n_goals: int, resistances: list[float]) -> list[tuple]:
+    out = []
+    for d in dims:
+        goals = [(g,) for g in ARM_GOALS] if d == 1 else [g[:d] for g in REACH_GOALS]
+        out += list(itertools.product(goals[:n_goals], resistances))
+    return out
+
+
+def print_row(r: dict, parts: list[str]) -> None:
+    goal = ",".join(f"{g:g}" for g in r["goal"])
+    cells = []
+    for part in parts:
+        v = r[part]
+        if part == "fqi":
+            cells.append(f"fqi {v['success']:4.0%} {v['return']:7.1f} "
+                         f"({v['terminal']} terminal)")
+        else:
+            cells.append(f"{part} {v['success']:4.0%} {v['return']:7.1f} / {v['early']:7.1f} "
+                         f"{v['steps_s'] / 1e3:5.0f}k/s")
+    print(f"  {len(r['goal'])}-D goal {goal:>16} k {r['k']:g} seed {r['seed']}: "
+          + "; ".join(cells) + f"  ({r['seconds']:.0f} s)", flush=True)
+
+
+def report(rows: list[dict], parts: list[str], dims: list[int]) -> None:
+    print("\nmean +- sd over seeds of the tasks' means (success, return over the last 50 "
+          "cycles; return over cycles 1-100)")
+    for d in dims:
+        mine = [r for r in rows if len(r["goal"]) == d]
+        seeds = sorted({r["seed"] for r in mine})
+        for part in parts:
+            per_seed = {key: [np.mean([r[part][key] for r in mine if r["seed"] == s])
+                              for s in seeds]
+                        for key in mine[0][part]}
+            text = ", ".join(f"{key} {np.mean(v):.3g} +- {np.std(v):.2g}"
+                             for key, v in per_seed.items())
+            worst = min(r[part]["success"] for r in mine)
+            print(f"  {d}-D {part:5s} ({len(mine) // len(seeds)} tasks x {len(seeds)} seeds): "
+                  f"{text}; worst task's success {worst:.0%}")
+        if {"true", "irl"} <= set(parts):
+            gap = [abs(r["irl"]["return"] - r["true"]["return"]) / abs(r["true"]["return"])
+                   for r in mine]
+            print(f"  {d}-D CT-CSIRL within 10% of the true-reward return: "
+                  f"{np.mean(np.array(gap) <= 0.1):.0%} of the tasks (mean gap {np.mean(gap):.0%})")
+
+
+def main() -> None:
+    stop_workers_on_signals()  # a killed run leaves no worker processes
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dims", type=int, nargs="+", default=[3, 2, 1])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--parts", nargs="+", default=["true", "irl", "fqi"],
+                        choices=["true", "plain", "irl", "fqi"])
+    parser.add_argument("--goals", type=int, default=5, help="the first N goals")
+    parser.add_argument("--resistances", type=float, nargs="+", default=[0.0, 3.0])
+    parser.add_argument("--cycles", type=int, default=300)
+    parser.add_argument("--jobs", type=int, default=2)
+    args = parser.parse_args()
+    jobs = [(goal, k, seed) for goal, k in tasks(args.dims, args.goals, args.resistances)
+            for seed in args.seeds]
+    print(f"{len(jobs)} runs: dims {args.dims}, {args.goals} goals x resistances "
+          f"{args.resistances} x seeds {args.seeds}; parts {args.parts}; 20 learners x "
+          f"{args.cycles} cycles; per part: success and return over the last 50 cycles / "
+          "return over cycles 1-100, learning steps/s", flush=True)
+    t0 = time.perf_counter()
+    rows = []
+    for r in Parallel(n_jobs=args.jobs, return_as="generator_unordered")(
+            delayed(one_task)(goal, k, seed, args.parts, args.cycles)
+            for goal, k, seed in jobs):
+        print_row(r, args.parts)
+        rows.append(r)
+    report(rows, args.parts, args.dims)
+    print(f"\nwall time {time.perf_counter() - t0:.0f} s on {args.jobs} jobs")
+
+
+if __name__ == "__main__":
+    main()
