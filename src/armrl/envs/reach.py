@@ -98,7 +98,8 @@ class ReachEnv(ArmrlEnv):
         """Minus the steps to the goal at 0.1 m/s (:func:`steps_to_goal`), by the
         Euclidean distance of the pen to the goal point."""
         d = len(self.goal)
-        return steps_to_goal(np.linalg.norm(np.asarray(s)[:, :d] - self.goal, axis=1), self.dt)
+        offset = np.asarray(s)[:, :d] - self.goal
+        return steps_to_goal(np.sqrt(np.einsum("ij,ij->i", offset, offset)), self.dt)
 
     def dpg_defaults(self) -> dict[str, Any]:
         """Tile coding of each axis's (position, velocity) on its own (8 x 8 tiles, 8
@@ -139,10 +140,15 @@ class ReachEnv(ArmrlEnv):
 
     def _constants(self) -> np.ndarray:
         """What the compiled rows read: d, k, m, dt, dt^2 / 2, the speed bound, the
-        tolerances, then the d lower and d upper position bounds and the goal."""
-        return np.array([len(self.goal), self.resistance, self.mass, self.dt,
-                         self.dt * self.dt / 2, self.speed_max, self.goal_tolerance,
-                         self.velocity_tolerance, *self._low, *self._high, *self.goal])
+        tolerances, then the d lower and d upper position bounds and the goal (built once
+        per task and parameters: every step reads them)."""
+        key = (self.resistance, self.goal)
+        if getattr(self, "_constants_of", (None,))[0] != key:
+            self._constants_of = key, np.array(
+                [len(self.goal), self.resistance, self.mass, self.dt, self.dt * self.dt / 2,
+                 self.speed_max, self.goal_tolerance, self.velocity_tolerance, *self._low,
+                 *self._high, *self.goal])
+        return self._constants_of[1]
 
 
 @numba.njit(cache=True, nogil=True, inline="always")

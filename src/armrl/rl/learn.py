@@ -307,6 +307,7 @@ def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
     s = batch.reset(start=start)
     agent.start_episode()
     cells = agent.encode(s)
+    phi = None if potential is None else potential(s)  # Phi(s), then each step's Phi(s')
     active = alive.copy()
     steps = np.zeros(batch.n)
     noise_shape = (batch.n, len(env.action_names))
@@ -323,7 +324,9 @@ def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,
         end = terminated if np.isfinite(s2).all() else \
             terminated | ~np.isfinite(s2).all(axis=1)
         if potential is not None:
-            r = r + agent.gamma * np.where(end, 0.0, potential(s2)) - potential(s)
+            phi2 = potential(s2)
+            r = r + agent.gamma * np.where(end, 0.0, phi2) - phi
+            phi = phi2
         agent.update(cells, a, r, cells2, end, active)
         if hooks:
             step = LearnStep(s, applied, r, s2, terminated, active)
