@@ -12,7 +12,13 @@ Per task (goal point x resistance) and seed, on the domain's defaults (the reach
   on 100 episodes, and how many of those transitions reach the goal (a sparse reward
   needs some);
 - ``plain``: ``true`` with the thesis's reward alone (``shaping: none``), to show
-  what the shaping does (``--parts plain``).
+  what the shaping does (``--parts plain``);
+- ``transfer``: ``configs/reach.yaml`` (four reaches in space, each task's learners
+  biased by the library of the tasks before, beside paired plain learners) run once per
+  seed: per task, the library and plain learners' mean return over cycles 1-100 and the
+  last 20, the gain over cycles 1-100, and the share of matching decisions that biased
+  (target: the near source gives >= 25% over cycles 1-100; a far source is never
+  matched and never costs more than 5%).
 
 Printed per task: success and mean return over the last 50 cycles and the mean return
 over cycles 1-100, the learning steps/s; then per part the mean +- sd over the seeds of
@@ -20,7 +26,7 @@ the tasks' means.  Targets (issue 25): in space, true-reward learners >= 95% suc
 the last 50 cycles, CT-CSIRL learners within 10% of their return, FQI pi_tree >= 90%
 success; 20 learners >= 100,000 learning steps/s.
 
-    python bench/reach.py [--dims 3 2 1] [--seeds 0 1 2] [--parts true irl fqi]
+    python bench/reach.py [--dims 3 2 1] [--seeds 0 1 2] [--parts true irl fqi transfer]
                           [--goals 5] [--resistances 0 3] [--cycles 300] [--jobs 2]
 """
 
@@ -30,6 +36,7 @@ import argparse
 import itertools
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 from joblib import Parallel, delayed
@@ -44,6 +51,7 @@ from armrl.rl.params import LearnParams
 from armrl.rl.rollout import evaluate, sample_random
 from armrl.stages.synth_logs import REACH_GOALS, SynthLogsParams, synth_logs
 
+REPO = Path(__file__).resolve().parents[1]
 ARM_GOALS = (0.0528, 0.0726, 0.0792, 0.1017, 0.1081)  # the thesis's, for the 1-D rows
 
 
@@ -101,6 +109,56 @@ def one_task(goal: tuple[float, ...], k: float, seed: int, parts: list[str],
     return out
 
 
+def transfer(seed: int, jobs: int) -> dict[str, dict]:
+    """configs/reach.yaml on ``seed`` in a temporary folder: per task, library against
+    plain over cycles 1-100 and the last 20, and the share of decisions that biased."""
+    import pyarrow.parquet as pq
+    import yaml
+
+    from armrl.io.tables import read_table
+    from armrl.pipeline import run
+
+    doc = yaml.safe_load((REPO / "configs" / "reach.yaml").read_text())
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        doc.update(seed=seed, artifacts=f"{tmp}/artifacts")
+        path = Path(tmp) / "reach.yaml"
+        path.write_text(yaml.safe_dump(doc, sort_keys=False))
+        report = run(path, jobs=jobs)
+        if report.exit_code:
+            raise SystemExit(f"configs/reach.yaml failed: {report.failed}")
+        for task in (t["name"] for t in doc["tasks"]):
+            folder = Path(tmp) / "artifacts" / doc["run"] / task
+            curves = {}
+            for stage in ("learn", "learn_plain"):
+                cols = pq.read_table(folder / stage / "curve.parquet").to_pydict()
+                cycle, value = np.array(cols["cycle"]), np.array(cols["mean_return"])
+                per = np.array([np.nanmean(value[cycle == c]) for c in np.unique(cycle)])
+                curves[stage] = (per[:100].mean(), per[-20:].mean())
+            bias = folder / "learn" / "bias.parquet"
+            share = float(np.mean(read_table(bias)[0]["biasing"])) if bias.exists() else 0.0
+            (lib, lib_last), (plain, plain_last) = curves["learn"], curves["learn_plain"]
+            out[task] = {"library": lib, "plain": plain, "library_last": lib_last,
+                         "plain_last": plain_last, "gain": (lib - plain) / abs(plain),
+                         "biased": share}
+    return out
+
+
+def report_transfer(runs: dict[int, dict[str, dict]]) -> None:
+    print("\nconfigs/reach.yaml, library learners against paired plain ones (mean return "
+          "over cycles 1-100 / the last 20; gain over cycles 1-100; decisions that biased)")
+    for seed, tasks_ in runs.items():
+        for task, v in tasks_.items():
+            print(f"  seed {seed} {task:10s} library {v['library']:7.1f} / "
+                  f"{v['library_last']:7.1f}  plain {v['plain']:7.1f} / {v['plain_last']:7.1f}"
+                  f"  gain {v['gain']:+6.1%}  biased {v['biased']:4.0%}")
+    for task in next(iter(runs.values())):
+        gains = [runs[s][task]["gain"] for s in runs]
+        biased = [runs[s][task]["biased"] for s in runs]
+        print(f"  {task:10s} gain over cycles 1-100 {np.mean(gains):+.1%} +- {np.std(gains):.1%} "
+              f"over seeds {list(runs)}; biased {np.mean(biased):.0%}")
+
+
 def tasks(dims: list[int], n_goals: int, resistances: list[float]) -> list[tuple]:
     out = []
     for d in dims:
@@ -152,12 +210,19 @@ def main() -> None:
     parser.add_argument("--dims", type=int, nargs="+", default=[3, 2, 1])
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--parts", nargs="+", default=["true", "irl", "fqi"],
-                        choices=["true", "plain", "irl", "fqi"])
+                        choices=["true", "plain", "irl", "fqi", "transfer"])
     parser.add_argument("--goals", type=int, default=5, help="the first N goals")
     parser.add_argument("--resistances", type=float, nargs="+", default=[0.0, 3.0])
     parser.add_argument("--cycles", type=int, default=300)
     parser.add_argument("--jobs", type=int, default=2)
     args = parser.parse_args()
+    if "transfer" in args.parts:
+        t0 = time.perf_counter()
+        report_transfer({seed: transfer(seed, args.jobs) for seed in args.seeds})
+        print(f"wall time {time.perf_counter() - t0:.0f} s on {args.jobs} jobs")
+        args.parts = [p for p in args.parts if p != "transfer"]
+        if not args.parts:
+            return
     jobs = [(goal, k, seed) for goal, k in tasks(args.dims, args.goals, args.resistances)
             for seed in args.seeds]
     print(f"{len(jobs)} runs: dims {args.dims}, {args.goals} goals x resistances "
