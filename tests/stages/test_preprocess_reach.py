@@ -256,3 +256,55 @@ def test_the_reach_manifest_runs_its_task_sequence(tmp_path):
     library = open_library(runs / "near_b" / "models" / "library")
     assert len(library.entries["transition"]) == 2  # near_a's and near_b's
     assert (runs / "near_b" / "learn" / "bias.parquet").exists()
+
+
+@pytest.mark.parametrize(("goal", "params", "message"), [
+    ([0.06, 0.03, -0.02], {"axes": "xy"}, "task t moves on xyz, not xy"),
+    ([0.06, 0.03], {}, "its goals have 3 coordinates, task t moves on xy"),
+])
+def test_a_manifest_task_and_its_demonstrations_move_on_the_same_axes(raw3d, tmp_path, goal,
+                                                                       params, message):
+    doc = {"run": "r", "seed": 0, "domain": "reach", "artifacts": "artifacts",
+           "tasks": [{"name": "t", "params": {"resistance": 0.0, "goal": goal},
+                      "inputs": {"raw": str(raw3d)}}],
+           "stages": [{"name": "demos", "uses": "preprocess", "params": params,
+                       "inputs": {"raw": "input:raw"}}]}
+    (tmp_path / "m.yaml").write_text(yaml.safe_dump(doc))
+    report = run(tmp_path / "m.yaml")
+    assert message in report.failed["t/demos"] and "\n" not in report.failed["t/demos"]
+    assert not (tmp_path / "artifacts/r/t/demos/transitions.parquet").exists()
+
+
+@pytest.mark.slow
+def test_the_quickstart_stage_list_runs_unchanged_on_reach_tasks(tmp_path):
+    """configs/quickstart.yaml with domain reach and goals in space (shrunk): the IRL
+    reward's learners, the library and its models, as on the arm."""
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[2]
+    doc = yaml.safe_load((repo / "configs" / "quickstart.yaml").read_text())
+    doc.update(domain="reach", artifacts=str(tmp_path / "artifacts"),
+               tasks=[{"name": "a", "params": {"resistance": 3.0, "goal": [0.06, 0.03, -0.02]}},
+                      {"name": "b", "params": {"resistance": 3.0, "goal": [0.065, 0.03, -0.02]}}])
+    for stage in doc["stages"]:
+        params = stage.setdefault("params", {})
+        params.update({k: v for k, v in {"trials": 2, "cycles": 2, "learners": 2,
+                                          "eval_episodes": 1, "n": 300}.items()
+                       if k in params})
+    path = tmp_path / "m.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    report = run(path)
+    assert report.exit_code == 0, report.failed
+    assert (tmp_path / "artifacts/quickstart/b/learn/bias.parquet").exists()
+
+
+def test_a_1d_library_is_refused_by_a_task_in_space(tmp_path):
+    arm = ["--env", "arm", "--param", "goal=0.06"]
+    assert invoke("sample", *arm, "--n", 300, "-o", tmp_path / "s1.parquet").exit_code == 0
+    assert invoke("models", "add", tmp_path / "lib", "--samples", tmp_path / "s1.parquet",
+                  "--name", "a1").exit_code == 0
+    reach = ["--env", "reach", "--param", "goal=0.06,0.03,-0.02"]
+    result = invoke("learn", *reach, "--models", tmp_path / "lib", "--learners", 2,
+                    "--cycles", 2, "-o", tmp_path / "out")
+    one_line_error(result, "made on domain 'arm'; this command's domain is 'reach'")
+    assert not (tmp_path / "out").exists()

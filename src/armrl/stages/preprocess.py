@@ -126,12 +126,28 @@ def run(ctx: StageContext) -> dict:
                              "file; give each task its own stage instead")
     if params.split_by and ctx.outputs.get("transitions"):
         check_split_folder(ctx.outputs["transitions"])  # before the computation
+    axes = _task_axes(ctx)
+    if axes is not None and params.axes not in ("auto", axes):
+        raise ParameterError(f"preprocess: parameter 'axes': task {ctx.task} moves on "
+                             f"{axes}, not {params.axes}")
     tr, report = preprocess(ctx.inputs["raw"], params)
+    if axes is not None and len(tr.state_names) != 2 * len(axes):
+        raise InputDataError(f"{ctx.inputs['raw']}: its goals have "
+                             f"{len(tr.state_names) // 2} coordinates, task {ctx.task} moves "
+                             f"on {axes} (parameter 'axes': {axes})")
     if params.select == "task":
         tr = _task_trials(tr, ctx)
     written = write_demonstrations(tr, ctx.outputs["transitions"], params.split_by)
     return {**report.as_dict(), "episodes_written": tr.n_episodes,
             "transitions_written": len(tr), "files_written": len(written)}
+
+
+def _task_axes(ctx: StageContext) -> str | None:
+    """The axes a manifest task moves on: ``"x"`` for the arm, ``"xy"`` / ``"xyz"`` for a
+    reach by its goal's length; None outside a manifest."""
+    if ctx.task is None:
+        return None
+    return "xyz"[:len(np.atleast_1d(ctx.env_params["goal"]))]
 
 
 def _task_trials(tr: Transitions, ctx: StageContext) -> Transitions:
@@ -140,13 +156,8 @@ def _task_trials(tr: Transitions, ctx: StageContext) -> Transitions:
     if ctx.task is None:
         raise ParameterError("preprocess: parameter 'select': 'task' needs a manifest task")
     k, g = ctx.env_params["resistance"], np.atleast_1d(ctx.env_params["goal"])
-    columns = GOAL_COLUMNS[:len(g)]
-    if any(c not in tr.extra for c in columns):
-        raise InputDataError(f"{ctx.inputs['raw']}: the task's goal has {len(g)} coordinates, "
-                             f"the demonstrations' {tr.s.shape[1] // 2} (task {ctx.task}; "
-                             "parameter 'axes')")
     match = np.isclose(tr.extra["resistance"], k)
-    for c, value in zip(columns, g, strict=True):
+    for c, value in zip(GOAL_COLUMNS[:len(g)], g, strict=True):  # run() matched the axes
         match &= np.isclose(tr.extra[c], value)
     rows = np.flatnonzero(match)
     if not rows.size:
