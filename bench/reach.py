@@ -136,7 +136,8 @@ def transfer(seed: int, jobs: int) -> dict[str, dict]:
                 per = np.array([np.nanmean(value[cycle == c]) for c in np.unique(cycle)])
                 curves[stage] = (per[:100].mean(), per[-20:].mean())
             bias = folder / "learn" / "bias.parquet"
-            share = float(np.mean(read_table(bias)[0]["biasing"])) if bias.exists() else 0.0
+            decisions = read_table(bias)[0]["biasing"] if bias.exists() else []
+            share = float(np.mean(decisions)) if len(decisions) else 0.0  # no library yet
             (lib, lib_last), (plain, plain_last) = curves["learn"], curves["learn_plain"]
             out[task] = {"library": lib, "plain": plain, "library_last": lib_last,
                          "plain_last": plain_last, "gain": (lib - plain) / abs(plain),
