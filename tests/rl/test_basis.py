@@ -329,3 +329,30 @@ def test_the_reach_task_learns_on_its_axes_groups():
     assert basis.groups == ((0, 3), (1, 4), (2, 5)) and basis.n_features == 3 * 8 * 81
     arm = DPGParams().resolve(make_env("arm"))
     assert "shaping" not in arm and "basis_groups" not in arm  # the arm's settings as before
+
+
+def test_an_action_reads_only_its_groups_tiles_and_learns_nothing_elsewhere():
+    basis = GroupTileBasis((0.0,) * 4, (1.0,) * 4, (2,) * 4, 2, ((0, 2), (1, 3)), (0, 1))
+    mask = basis.action_mask(2)
+    half = basis.n_features // 2  # two groups of 2 x 3 x 3 tiles each
+    assert mask[:half, 0].all() and not mask[half:, 0].any()
+    assert mask[half:, 1].all() and not mask[:half, 1].any()
+    assert basis_from_data(basis.to_data()) == basis
+    assert GroupTileBasis((0.0,) * 2, (1.0,) * 2, (2, 2), 2).action_mask(2) is None
+    with pytest.raises(ParameterError, match="one per action"):
+        basis.action_mask(3)
+    with pytest.raises(ParameterError, match="action_groups"):
+        GroupTileBasis((0.0,) * 2, (1.0,) * 2, (2, 2), 2, ((0,), (1,)), (0, 2))
+
+
+def test_reach_learners_keep_theta_zero_outside_each_axis_group():
+    from armrl.envs import make_env
+    from armrl.rl.learn import learn
+    from armrl.rl.params import LearnParams
+
+    env = make_env("reach", goal=(0.06, 0.03, -0.02))
+    res = learn(env, LearnParams(learners=3, cycles=3, eval_episodes=1, final_episodes=1),
+                np.random.default_rng(0))
+    mask = res.basis.action_mask(3)
+    assert res.basis.action_groups == (0, 1, 2)
+    assert np.all(res.theta_final[:, ~mask] == 0.0) and np.any(res.theta_final[:, mask] != 0)

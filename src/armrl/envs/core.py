@@ -60,6 +60,9 @@ class ArmrlEnv:
     state_groups : groups of state dimensions that belong together (a position
         and its velocity), which the ``group_tiles`` basis tiles each on its own;
         None: each dimension alone.
+    action_groups : with ``state_groups``, the group each action depends on (the
+        force on an axis, that axis's); the ``group_tiles`` learner's action then
+        reads only that group's tiles.  None: every action reads every group.
     observation_space : Box of the state bounds (states are kept inside it).
     action_space : Box of the action bounds (actions are clipped to it).
     start_space : Box the ``"eval"`` starts are drawn from (uniformly).
@@ -95,6 +98,7 @@ class ArmrlEnv:
     has_success: bool = True
     max_batch: int | None = None
     state_groups: tuple[tuple[int, ...], ...] | None = None
+    action_groups: tuple[int, ...] | None = None
     observation_space: Box
     action_space: Box
     start_space: Box

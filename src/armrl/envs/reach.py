@@ -94,6 +94,12 @@ class ReachEnv(ArmrlEnv):
         d = len(self.goal)
         return tuple((i, i + d) for i in range(d))
 
+    @property
+    def action_groups(self) -> tuple[int, ...]:
+        """The force on an axis depends on that axis's position and velocity alone (the
+        axes' dynamics are independent)."""
+        return tuple(range(len(self.goal)))
+
     def potential(self, s: np.ndarray) -> np.ndarray:
         """Minus the steps to the goal at 0.1 m/s (:func:`steps_to_goal`), by the
         Euclidean distance of the pen to the goal point."""

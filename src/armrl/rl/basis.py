@@ -375,6 +375,10 @@ class GroupTileBasis:
     groups : the groups, tuples of dimension indices, every dimension in exactly one;
         empty: each dimension alone (a one-dimensional tile coding per dimension).
         The environment declares its own (:attr:`armrl.envs.core.ArmrlEnv.state_groups`).
+    action_groups : for each action, the one group whose tiles it reads (the reach task:
+        each axis's force its own axis's); empty: every action reads every group.  The
+        learner keeps theta at 0 elsewhere (:meth:`action_mask`).  The environment
+        declares it (:attr:`armrl.envs.core.ArmrlEnv.action_groups`).
 
     Examples
     --------
@@ -388,6 +392,7 @@ class GroupTileBasis:
     bins: tuple[int, ...]
     tilings: int = 8
     groups: tuple[tuple[int, ...], ...] = ()
+    action_groups: tuple[int, ...] = ()
 
     kind = "group_tiles"
 
@@ -402,8 +407,13 @@ class GroupTileBasis:
                                  f"one group, got {[list(g) for g in groups]}")
         parts = tuple(TileBasis(tuple(low[i] for i in g), tuple(high[i] for i in g),
                                 tuple(bins[i] for i in g), self.tilings) for g in groups)
+        action_groups = tuple(int(g) for g in self.action_groups)
+        if not all(0 <= g < len(groups) for g in action_groups):
+            raise ParameterError(f"basis action_groups: each a group 0..{len(groups) - 1}, "
+                                 f"got {list(action_groups)}")
         for name, value in (("low", low), ("high", high), ("bins", bins),
-                            ("tilings", int(self.tilings)), ("groups", groups)):
+                            ("tilings", int(self.tilings)), ("groups", groups),
+                            ("action_groups", action_groups)):
             object.__setattr__(self, name, value)
         object.__setattr__(self, "_parts", parts)
         object.__setattr__(self, "_columns", tuple(np.array(g) for g in groups))
@@ -447,6 +457,19 @@ class GroupTileBasis:
         """``(n, n_features)`` binary phi(s), T ones per group and row."""
         return _dense(self, s)
 
+    def action_mask(self, d_a: int) -> np.ndarray | None:
+        """``(F, d_a)`` True where action k reads feature f (its group's tiles), or None:
+        every action reads every feature (no ``action_groups``)."""
+        if not self.action_groups:
+            return None
+        if len(self.action_groups) != d_a:
+            raise ParameterError(f"basis action_groups: one per action ({d_a}), got "
+                                 f"{list(self.action_groups)}")
+        mask = np.zeros((self.n_features, d_a), dtype=bool)
+        for k, g in enumerate(self.action_groups):
+            mask[self._first[g]:self._first[g + 1], k] = True
+        return mask
+
     def centers(self) -> np.ndarray:
         """:func:`spread_states` over the box: where a policy is least-squares fitted onto
         the basis (Alg. 6.5); every tile of every group is some state's (the groups' own
@@ -457,13 +480,15 @@ class GroupTileBasis:
         """Plain data for an artifact."""
         return {"kind": self.kind, "low": list(self.low), "high": list(self.high),
                 "bins": list(self.bins), "tilings": self.tilings,
-                "groups": [list(g) for g in self.groups]}
+                "groups": [list(g) for g in self.groups],
+                "action_groups": list(self.action_groups)}
 
     @classmethod
     def from_data(cls, data: dict) -> GroupTileBasis:
         """Inverse of :meth:`to_data`."""
         return cls(tuple(data["low"]), tuple(data["high"]), tuple(data["bins"]),
-                   int(data["tilings"]), tuple(tuple(g) for g in data["groups"]))
+                   int(data["tilings"]), tuple(tuple(g) for g in data["groups"]),
+                   tuple(data["action_groups"]))
 
 
 def spread_states(low: tuple[float, ...], high: tuple[float, ...], n: int) -> np.ndarray:
@@ -604,9 +629,10 @@ def grid_tables(basis: Basis) -> tuple | None:
 # every basis kind, by the name saved with it (DPGParams.basis chooses one)
 BASES: dict[str, type] = {"tabular": TabularBasis, "tiles": TileBasis, "linear": LinearBasis,
                           "group_tiles": GroupTileBasis}
-BOX = ("low", "high", "bins", "groups")
+BOX = ("low", "high", "bins", "groups", "action_groups")
 """The fields a basis is built from that come with the domain (its box, its bins per
-dimension and, for the group tiles, its groups of dimensions), not from a setting."""
+dimension and, for the group tiles, its groups of dimensions and the group each action
+reads), not from a setting."""
 
 
 def settings_of(kind: str) -> dict[str, Any]:
@@ -627,7 +653,8 @@ def make_basis(cfg: dict[str, Any]) -> Basis:
     ``basis_low`` / ``basis_high``, ``bins`` and the kind's own settings."""
     cls = BASES[cfg["basis"]]
     box = {"low": cfg["basis_low"], "high": cfg["basis_high"], "bins": cfg["bins"],
-           "groups": cfg.get("basis_groups", ())}
+           "groups": cfg.get("basis_groups", ()),
+           "action_groups": cfg.get("basis_action_groups", ())}
     fields = {f.name for f in dataclasses.fields(cls)}  # (the linear basis has no bins)
     return cls(**{k: v for k, v in box.items() if k in fields},
                **{name: cfg[name] for name in settings_of(cfg["basis"])})

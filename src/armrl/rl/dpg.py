@@ -85,6 +85,11 @@ class CopdacQ:
         # weight-1 entries, stays inside the bounds; the linear basis has none
         self.clamp_theta = clamp_theta and basis.clamp_divisor is not None
         self._bounds = np.stack([self.low, self.high]) / (basis.clamp_divisor or 1)
+        # the features each action reads (a basis with action groups); theta stays 0
+        # elsewhere: the actor step skips those entries and a biasing target has none
+        mask = getattr(basis, "action_mask", lambda d: None)(d_a)
+        self._masked = mask is not None
+        self._reads = mask if self._masked else np.ones((1, d_a), dtype=bool)
 
     def start_episode(self) -> None:
         """A new learning episode: the eligibility traces start at zero."""
@@ -105,8 +110,10 @@ class CopdacQ:
     def feasible(self, theta: np.ndarray) -> np.ndarray:
         """``theta`` (..., F, d_a) inside the set the update keeps theta in: clamped to the
         action bounds / ``basis.clamp_divisor`` (if clamping; a biasing target, eq. 6.6, then pulls
-        theta along a segment that stays inside it)."""
-        return np.clip(theta, *self._bounds) if self.clamp_theta else theta
+        theta along a segment that stays inside it), and 0 where an action reads no feature
+        (:meth:`GroupTileBasis.action_mask`)."""
+        theta = np.clip(theta, *self._bounds) if self.clamp_theta else theta
+        return np.where(self._reads, theta, 0.0) if self._masked else theta
 
     def encode(self, s: np.ndarray) -> Any:
         """The features of states ``(L, d_s)``, one row per learner, as :meth:`update`
@@ -178,7 +185,8 @@ class CopdacQ:
         themselves: the kernel updates them in place)."""
         return (self._theta, self._w, self._v, self._traces, self._offset, self.updates,
                 self._bounds, self.gamma, self.trace_decay, self.alpha_theta / m,
-                self.alpha_w / m, self.alpha_v / m, self.actor_warmup, self.clamp_theta)
+                self.alpha_w / m, self.alpha_v / m, self.actor_warmup, self.clamp_theta,
+                self._reads, self._masked)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -192,7 +200,7 @@ def sparse_step(learners, idx, weight, idx2, weight2, a, r, terminated, active, 
     its eligibility ``traces`` (:func:`_empty_traces`) instead of phi(s) alone.
     ``learners``: :meth:`CopdacQ.kernel_args`."""
     (theta, w, v, traces, offset, updates, bounds, gamma, trace_decay, alpha_theta, alpha_w,
-     alpha_v, warmup, clamp) = learners
+     alpha_v, warmup, clamp, reads, masked) = learners
     n_features = len(theta) // len(offset)
     d_a = theta.shape[1]
     mu, w_phi = np.empty(d_a), np.empty(d_a)
@@ -204,7 +212,8 @@ def sparse_step(learners, idx, weight, idx2, weight2, a, r, terminated, active, 
         delta[i] = td if active[i] else 0.0
         updates[i] += active[i]
         _actor_step(theta, o, idx[i], weight[i], w_phi,
-                    alpha_theta * (active[i] and updates[i] > warmup), bounds, clamp)
+                    alpha_theta * (active[i] and updates[i] > warmup), bounds, clamp, reads,
+                    masked)
         if trace_decay > 0.0:
             if active[i]:
                 _trace_critic_step(w, v, traces, i, o, idx[i], weight[i], a[i], mu,
@@ -267,11 +276,15 @@ def _td_error(theta, w, v, o, idx, weight, idx2, weight2, a, r, terminated, gamm
 
 
 @numba.njit(cache=True, nogil=True)
-def _actor_step(theta, o, idx, weight, w_phi, actor, bounds, clamp):  # pragma: no cover
-    """Eq. 2.13: theta += alpha_theta phi(s) phi(s)^T w (w before its update), clamped."""
+def _actor_step(theta, o, idx, weight, w_phi, actor, bounds, clamp, reads, masked
+                ):  # pragma: no cover
+    """Eq. 2.13: theta += alpha_theta phi(s) phi(s)^T w (w before its update), clamped;
+    ``masked``: only where action k reads feature f (``reads[f, k]``)."""
     for k in range(theta.shape[1]):
         step = actor * w_phi[k]
         for j in range(len(idx)):
+            if masked and not reads[idx[j], k]:
+                continue
             theta[o + idx[j], k] += weight[j] * step
         if clamp:  # np.clip's: NaN stays NaN
             for j in range(len(idx)):

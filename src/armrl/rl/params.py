@@ -117,6 +117,7 @@ class DPGParams:
             out["shaping"] = shaping
         if basis == "group_tiles":  # the domain's groups of dimensions (each alone: none)
             out["basis_groups"] = tuple(env.state_groups or ())
+            out["basis_action_groups"] = tuple(env.action_groups or ())
         for key in SETTINGS:
             if key in own:
                 out[key] = type(own[key])(out[key])
