@@ -2,7 +2,6 @@
 that used to refuse them.  Skipped without ``mujoco`` (``pip install 'armrl[mujoco]'``)."""
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,7 +12,6 @@ from tests.reliability.helpers import invoke
 pytest.importorskip("mujoco", reason="needs mujoco: pip install 'armrl[mujoco]'")
 
 TASKS = ["InvertedPendulum-v5", "Reacher-v5", "HalfCheetah-v5"]
-REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(autouse=True)
@@ -137,19 +135,11 @@ def test_a_minari_mujoco_dataset_imports_and_fqi_runs_on_it(tmp_path):
 def test_the_mujoco_manifest_runs_its_chain(tmp_path):
     """configs/gym_mujoco.yaml, shrunk (2 cycles, few transitions): expert -> random ->
     CT-CSIRL -> learners on the learned and the true reward, on InvertedPendulum-v5."""
-    import yaml
-
     from armrl.pipeline import run
+    from tests.io.helpers import shrunk_manifest
 
-    doc = yaml.safe_load((REPO / "configs" / "gym_mujoco.yaml").read_text())
-    doc["artifacts"] = str(tmp_path / "artifacts")
-    for stage in doc["stages"]:
-        params = stage.setdefault("params", {})
-        params.update({k: v for k, v in {"cycles": 2, "learners": 2, "final_episodes": 1,
-                                          "eval_episodes": 1, "n": 200}.items()
-                       if k in params})
-    path = tmp_path / "m.yaml"
-    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    path = shrunk_manifest("gym_mujoco.yaml", tmp_path, {
+        "cycles": 2, "learners": 2, "final_episodes": 1, "eval_episodes": 1, "n": 200})
     report = run(path)
     assert report.exit_code == 0, report.lines(False)
     assert (tmp_path / "artifacts/gym_mujoco/inverted_pendulum/learn/policy_best.joblib").exists()

@@ -1,6 +1,7 @@
 """Helpers shared by the dataset tests (Minari, imitation)."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
@@ -79,3 +80,19 @@ def trajectories(rews=True):
             t["rews"] = rng.normal(size=n)
         out.append(t)
     return out
+
+
+def shrunk_manifest(name: str, tmp_path, sizes: dict, **top) -> Path:
+    """configs/<name> written into ``tmp_path`` with its artifacts there, the top-level
+    keys ``top`` replaced and every stage parameter named in ``sizes`` that the stage
+    sets replaced by its (small) value; returns the manifest's path."""
+    import yaml
+
+    doc = yaml.safe_load((Path(__file__).resolve().parents[2] / "configs" / name).read_text())
+    doc.update(artifacts=str(tmp_path / "artifacts"), **top)
+    for stage in doc["stages"]:
+        params = stage.setdefault("params", {})
+        params.update({k: v for k, v in sizes.items() if k in params})
+    path = tmp_path / "m.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path

@@ -20,9 +20,10 @@ from armrl.stages.synth_logs import (
     synth_logs,
     truth_path,
 )
-from tests.io.helpers import invoke, one_line_error
+from tests.io.helpers import invoke, one_line_error, shrunk_manifest
 
 L1, M = 0.215, 0.0843
+SMALL = {"trials": 2, "cycles": 2, "learners": 2, "eval_episodes": 1, "n": 300}
 POINTS = dict(goals=(0.06, 0.1), goal_y=(0.03, -0.05), goal_z=(-0.02, 0.04))
 
 
@@ -232,24 +233,11 @@ def test_split_by_goal_splits_by_the_whole_point(tmp_path):
 def test_the_reach_manifest_runs_its_task_sequence(tmp_path):
     """configs/reach.yaml, shrunk (2 trials, 2 cycles, few transitions): four reaches in
     space, each learner biased by the library of the tasks before."""
-    from pathlib import Path
-
     from armrl.models import open_library
 
-    repo = Path(__file__).resolve().parents[2]
-    doc = yaml.safe_load((repo / "configs" / "reach.yaml").read_text())
-    doc["artifacts"] = str(tmp_path / "artifacts")
-    doc["tasks"] = doc["tasks"][:2]
-    for stage in doc["stages"]:
-        params = stage.setdefault("params", {})
-        params.update({k: v for k, v in {"trials": 2, "cycles": 2, "learners": 2,
-                                          "eval_episodes": 1, "n": 300}.items()
-                       if k in params})
-        params["final_episodes"] = 1 if stage.get("uses", stage["name"]) == "learn" else None
-        if params["final_episodes"] is None:
-            del params["final_episodes"]
-    path = tmp_path / "m.yaml"
-    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    tasks = [{"name": "near_a", "params": {"resistance": 3.0, "goal": [0.06, 0.03, -0.02]}},
+             {"name": "near_b", "params": {"resistance": 3.0, "goal": [0.065, 0.033, -0.017]}}]
+    path = shrunk_manifest("reach.yaml", tmp_path, SMALL, tasks=tasks)
     report = run(path)
     assert report.exit_code == 0, report.failed
     runs = tmp_path / "artifacts" / "reach"
@@ -279,20 +267,9 @@ def test_a_manifest_task_and_its_demonstrations_move_on_the_same_axes(raw3d, tmp
 def test_the_quickstart_stage_list_runs_unchanged_on_reach_tasks(tmp_path):
     """configs/quickstart.yaml with domain reach and goals in space (shrunk): the IRL
     reward's learners, the library and its models, as on the arm."""
-    from pathlib import Path
-
-    repo = Path(__file__).resolve().parents[2]
-    doc = yaml.safe_load((repo / "configs" / "quickstart.yaml").read_text())
-    doc.update(domain="reach", artifacts=str(tmp_path / "artifacts"),
-               tasks=[{"name": "a", "params": {"resistance": 3.0, "goal": [0.06, 0.03, -0.02]}},
-                      {"name": "b", "params": {"resistance": 3.0, "goal": [0.065, 0.03, -0.02]}}])
-    for stage in doc["stages"]:
-        params = stage.setdefault("params", {})
-        params.update({k: v for k, v in {"trials": 2, "cycles": 2, "learners": 2,
-                                          "eval_episodes": 1, "n": 300}.items()
-                       if k in params})
-    path = tmp_path / "m.yaml"
-    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    tasks = [{"name": "a", "params": {"resistance": 3.0, "goal": [0.06, 0.03, -0.02]}},
+             {"name": "b", "params": {"resistance": 3.0, "goal": [0.065, 0.03, -0.02]}}]
+    path = shrunk_manifest("quickstart.yaml", tmp_path, SMALL, domain="reach", tasks=tasks)
     report = run(path)
     assert report.exit_code == 0, report.failed
     assert (tmp_path / "artifacts/quickstart/b/learn/bias.parquet").exists()
