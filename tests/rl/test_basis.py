@@ -356,3 +356,21 @@ def test_reach_learners_keep_theta_zero_outside_each_axis_group():
     mask = res.basis.action_mask(3)
     assert res.basis.action_groups == (0, 1, 2)
     assert np.all(res.theta_final[:, ~mask] == 0.0) and np.any(res.theta_final[:, mask] != 0)
+
+
+def test_linearizing_onto_action_groups_fits_each_action_on_its_own_tiles():
+    """Alg. 6.5 on the group tiles: action k's weights are the ridge fit of its group's
+    tiles alone, 0 on the others' (as the learner keeps them)."""
+    basis = GroupTileBasis((0.0,) * 4, (1.0,) * 4, (3,) * 4, 2, ((0, 2), (1, 3)), (0, 1))
+    rng = np.random.default_rng(3)
+    s = rng.uniform(0, 1, (400, 4))
+    a = np.column_stack([np.sin(3 * s[:, 0]) + s[:, 2], s[:, 1] * s[:, 3]])
+    theta = linearize_policy(basis, s, a)
+    mask = basis.action_mask(2)
+    assert np.all(theta[~mask] == 0.0)
+    half = basis.n_features // 2
+    for k, (g, rows) in enumerate((((0, 2), slice(0, half)), ((1, 3), slice(half, None)))):
+        part = TileBasis((0.0, 0.0), (1.0, 1.0), (3, 3), 2)
+        np.testing.assert_array_equal(theta[rows, k], ridge_fit(part, s[:, list(g)], a[:, k]))
+    plain = GroupTileBasis((0.0,) * 4, (1.0,) * 4, (3,) * 4, 2, ((0, 2), (1, 3)))
+    np.testing.assert_array_equal(linearize_policy(plain, s, a), ridge_fit(plain, s, a))

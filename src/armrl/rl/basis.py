@@ -457,6 +457,20 @@ class GroupTileBasis:
         """``(n, n_features)`` binary phi(s), T ones per group and row."""
         return _dense(self, s)
 
+    def fit_actions(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        """Alg. 6.5 on this basis, ``(F, d_a)``: each action's least squares
+        (:func:`ridge_fit`) on the tiles it reads, 0 elsewhere (as the learner keeps its
+        theta); without ``action_groups``, one fit on every feature."""
+        actions = np.asarray(actions, dtype=np.float64)
+        if not self.action_groups:
+            return ridge_fit(self, states, actions)
+        theta = np.zeros((self.n_features, actions.shape[1]))
+        states = np.asarray(states, dtype=np.float64)
+        for k, g in enumerate(self.action_groups):
+            theta[self._first[g]:self._first[g + 1], k] = ridge_fit(
+                self._parts[g], states[:, self._columns[g]], actions[:, k])
+        return theta
+
     def action_mask(self, d_a: int) -> np.ndarray | None:
         """``(F, d_a)`` True where action k reads feature f (its group's tiles), or None:
         every action reads every feature (no ``action_groups``)."""

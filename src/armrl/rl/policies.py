@@ -19,6 +19,7 @@ from armrl.io.artifacts import load_typed, save_artifact
 from armrl.rl.basis import (
     BASES,
     Basis,
+    GroupTileBasis,
     TabularBasis,
     basis_from_data,
     cell_means,
@@ -80,9 +81,12 @@ def linearize_policy(basis: Basis, states: np.ndarray, actions: np.ndarray) -> n
     On the tabular basis phi is one-hot, so each cell's weight is the mean action of its
     states; a cell without states gets 0 (the minimum-norm solution).  On any other basis:
     :func:`armrl.rl.basis.ridge_fit`, least squares with a small ridge penalty that picks
-    the smallest weights where the states leave them free (a tile no state hits: 0)."""
+    the smallest weights where the states leave them free (a tile no state hits: 0); on
+    the group tiles, each action on the tiles it reads (:meth:`GroupTileBasis.fit_actions`)."""
     if isinstance(basis, TabularBasis):
         return cell_means(basis.index(states), actions, basis.n_features)
+    if isinstance(basis, GroupTileBasis):
+        return basis.fit_actions(states, actions)
     return ridge_fit(basis, states, actions)
 
 
