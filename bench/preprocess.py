@@ -124,12 +124,13 @@ def reach_collections(seed: int, trials: int) -> None:
             t0 = time.perf_counter()
             synth_logs(raw, params, seed)
             t_synth = time.perf_counter() - t0
-            t0 = time.perf_counter()
-            tr, report = preprocess(raw)
-            t_pre = time.perf_counter() - t0
+            t_read, _ = median_time(lambda raw=raw: read_only(raw), 3)
+            t_pre, (tr, report) = median_time(lambda raw=raw: preprocess(raw), 3)
             print(f"\n== reach in {d}-D: {len(report.trials)} trials (5 goal points x "
                   f"resistances 0, 3 x {trials}), synth_logs {t_synth:.2f} s, preprocess "
-                  f"{t_pre:.3f} s -> {len(tr)} transitions")
+                  f"{t_pre:.3f} s (median of 3; x{t_pre / t_read:.2f} the reference, a "
+                  f"pyarrow read of every trial file: {t_read:.3f} s) -> {len(tr)} "
+                  "transitions")
             print(report.render().split("\n", 1)[1].split("\nskipped", 1)[0])
             acceptance(raw, tr, report)
 

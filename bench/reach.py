@@ -13,6 +13,9 @@ Per task (goal point x resistance) and seed, on the domain's defaults (the reach
   needs some);
 - ``plain``: ``true`` with the thesis's reward alone (``shaping: none``), to show
   what the shaping does (``--parts plain``);
+- ``speed``: 20 learners x 100 cycles on the true reward, one process, the reach task in
+  space and in the plane against the 1-D arm (its compiled episodes) measured in the
+  same run: learning steps/s and the ratio to the arm's;
 - ``transfer``: ``configs/reach.yaml`` (four reaches in space, each task's learners
   biased by the library of the tasks before, beside paired plain learners) run once per
   seed: per task, the library and plain learners' mean return over cycles 1-100 and the
@@ -26,7 +29,7 @@ the tasks' means.  Targets (issue 25): in space, true-reward learners >= 95% suc
 the last 50 cycles, CT-CSIRL learners within 10% of their return, FQI pi_tree >= 90%
 success; 20 learners >= 100,000 learning steps/s.
 
-    python bench/reach.py [--dims 3 2 1] [--seeds 0 1 2] [--parts true irl fqi transfer]
+    python bench/reach.py [--dims 3 2 1] [--seeds 0 1 2] [--parts true irl fqi transfer speed]
                           [--goals 5] [--resistances 0 3] [--cycles 300] [--jobs 2]
 """
 
@@ -145,6 +148,23 @@ def transfer(seed: int, jobs: int) -> dict[str, dict]:
     return out
 
 
+def speed(seed: int) -> None:
+    """Learning steps/s of 20 learners on the arm (the reference) and the reach task in
+    the plane and in space, one after the other in this process."""
+    rows = {}
+    for name, goal in (("arm, 1-D (reference)", (0.0792,)), ("reach in the plane", (0.06, 0.03)),
+                       ("reach in space", (0.06, 0.03, -0.02))):
+        res = learn(task_env(goal, 0.0), LearnParams(learners=20, cycles=100, eval_episodes=1,
+                                                     final_episodes=1),
+                    np.random.default_rng(seed))
+        rows[name] = (float(np.nansum(res.learn_steps) / res.learn_time_s), res.learn_time_s)
+    reference = rows["arm, 1-D (reference)"][0]
+    print("\n20 learners x 100 cycles, true reward, k 0: learning steps/s (learning time), "
+          "ratio to the arm's")
+    for name, (rate, seconds) in rows.items():
+        print(f"  {name:22s} {rate:10,.0f} steps/s ({seconds:5.1f} s)  x{rate / reference:.3f}")
+
+
 def report_transfer(runs: dict[int, dict[str, dict]]) -> None:
     print("\nconfigs/reach.yaml, library learners against paired plain ones (mean return "
           "over cycles 1-100 / the last 20; gain over cycles 1-100; decisions that biased)")
@@ -211,12 +231,17 @@ def main() -> None:
     parser.add_argument("--dims", type=int, nargs="+", default=[3, 2, 1])
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--parts", nargs="+", default=["true", "irl", "fqi"],
-                        choices=["true", "plain", "irl", "fqi", "transfer"])
+                        choices=["true", "plain", "irl", "fqi", "transfer", "speed"])
     parser.add_argument("--goals", type=int, default=5, help="the first N goals")
     parser.add_argument("--resistances", type=float, nargs="+", default=[0.0, 3.0])
     parser.add_argument("--cycles", type=int, default=300)
     parser.add_argument("--jobs", type=int, default=2)
     args = parser.parse_args()
+    if "speed" in args.parts:
+        speed(args.seeds[0])
+        args.parts = [p for p in args.parts if p != "speed"]
+        if not args.parts:
+            return
     if "transfer" in args.parts:
         t0 = time.perf_counter()
         report_transfer({seed: transfer(seed, args.jobs) for seed in args.seeds})

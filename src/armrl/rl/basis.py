@@ -485,9 +485,9 @@ class GroupTileBasis:
         return mask
 
     def centers(self) -> np.ndarray:
-        """:func:`spread_states` over the box: where a policy is least-squares fitted onto
-        the basis (Alg. 6.5); every tile of every group is some state's (the groups' own
-        lattices have at most (bins * T) ** |group| cells, far fewer than 32 per feature)."""
+        """:func:`spread_states` over the box, 32 per feature: where a policy is
+        least-squares fitted onto the basis (Alg. 6.5); a tile no state hits gets weight 0
+        from :func:`ridge_fit`'s penalty."""
         return spread_states(self.low, self.high, 32 * self.n_features)
 
     def to_data(self) -> dict:
