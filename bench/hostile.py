@@ -36,6 +36,7 @@ from __future__ import annotations
 import argparse
 import csv
 import hashlib
+import importlib.util
 import io
 import json
 import os
@@ -75,7 +76,7 @@ class Case:
     prep: Prep | None = None
     expect: str = "refuse"
     check: Callable[[Path], str | None] | None = None  # extra check: None, or what failed
-    needs: str = ""  # "non-root" (a permission case), "tmpfs" (disk full)
+    needs: str = ""  # "non-root" (a permission case), "tmpfs" (disk full), a package
     runner: Callable[[Case, Path, dict], tuple[int, str]] | None = None
 
 
@@ -385,6 +386,27 @@ def run_kill_then_rerun(case: Case, folder: Path, env: dict) -> tuple[int, str]:
         diff = sorted(set(mine.items()) ^ set(theirs.items()))
         return 1, f"differs from an uninterrupted run in {len(diff)} entries, e.g. {diff[0]}"
     return 0, ""
+
+
+def run_garbage_scheduler(case: Case, folder: Path, env: dict) -> tuple[int, str]:
+    """``armrl run --backend dask --scheduler`` a TCP server that writes first (a proxy, a
+    web server's banner): Dask reads its bytes as a frame length of exabytes."""
+    import socketserver
+    import threading
+
+    class Greeter(socketserver.BaseRequestHandler):
+        def handle(self):
+            self.request.sendall(b"HTTP/1.1 400 Bad Request\r\n\r\n" * 4)
+
+    (folder / "m.yaml").write_text(yaml.safe_dump(tiny_manifest(), sort_keys=False))
+    with socketserver.ThreadingTCPServer(("127.0.0.1", 0), Greeter) as server:
+        threading.Thread(target=server.serve_forever, daemon=True).start()
+        try:
+            return run_armrl(["run", "m.yaml", "--jobs", "2", "--backend", "dask",
+                              "--scheduler", f"tcp://127.0.0.1:{server.server_address[1]}"],
+                             {**env, "ARMRL_DASK_TIMEOUT": "2s"}, folder)
+        finally:
+            server.shutdown()
 
 
 def run_disk_full(case: Case, folder: Path, env: dict) -> tuple[int, str]:
@@ -746,6 +768,11 @@ def output_cases() -> list[Case]:
         Case("fqi --samples mode 000", ["fqi", "--samples", "{case}/a.parquet", "-o",
                                         "{out}"], ("a.parquet",),
              prep=chmod("a.parquet", 0, "arm.parquet"), needs="non-root"),
+        Case("export --root a regular file", ["export", "{arm.parquet}", "--dataset-id",
+                                               "ab/x-v0", "--root", "{case}/f.txt"],
+             ("f.txt", "not a folder"), prep=write("f.txt", "x"), needs="minari"),
+        Case("run --scheduler a server that is not Dask's", [], ("Dask's protocol",),
+             needs="distributed", runner=run_garbage_scheduler),
         Case("sample on a full disk", ["sample", *ARM, "--n", "20000", "-o", "{out}"],
              ("no space left",), needs="tmpfs", runner=run_disk_full),
         Case("learn -o on a full disk", ["learn", *ARM, *TINY, "-o", "{out}"],
@@ -897,6 +924,8 @@ def run_case(case: Case, index: int, sweep: Sweep, work: Path) -> Outcome:
     if case.needs == "/dev/full" and not Path("/dev/full").is_char_device():
         # (without the device, -o /dev/full is an ordinary new file in /dev)
         return Outcome(case, "not shown (no /dev/full)")
+    if case.needs in ("minari", "distributed") and importlib.util.find_spec(case.needs) is None:
+        return Outcome(case, f"not shown (no {case.needs})")
     folder = work / f"case{index:03d}"
     folder.mkdir()
     try:

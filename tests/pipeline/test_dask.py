@@ -68,3 +68,27 @@ def test_a_scheduler_address_that_is_no_dask_scheduler_fails_within_the_timeout(
         assert time.monotonic() - start < 20
     finally:
         server.shutdown()
+
+
+def test_a_server_that_answers_garbage_is_named_not_reported_as_out_of_memory(
+        tmp_path, monkeypatch):
+    """A proxy or web server that writes first: Dask's handshake read its bytes as a frame
+    length of exabytes and failed to allocate it, which armrl reported as "out of memory"."""
+    import socketserver
+    import threading
+
+    class Greeter(socketserver.BaseRequestHandler):
+        def handle(self):
+            self.request.sendall(b"HTTP/1.1 400 Bad Request\r\n\r\n" * 4)
+
+    server = socketserver.ThreadingTCPServer(("127.0.0.1", 0), Greeter)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        monkeypatch.setenv("ARMRL_DASK_TIMEOUT", "2s")
+        m = write_manifest(tmp_path, QUICK)
+        with pytest.raises(ParameterError, match="does not speak Dask's protocol"):
+            run(m, jobs=2, backend="dask",
+                scheduler=f"tcp://127.0.0.1:{server.server_address[1]}")
+    finally:
+        server.shutdown()
+        server.server_close()

@@ -221,6 +221,26 @@ def test_a_one_letter_namespace_is_refused_in_one_line_not_by_minari(tmp_path):
     assert not (tmp_path / "ds").exists()
 
 
+@pytest.mark.parametrize("blocked", ["root", "namespace"])
+def test_export_under_a_regular_file_names_it(tmp_path, blocked):
+    """`--root` on a regular file (or a file where the namespace folder goes) was a
+    NotADirectoryError traceback."""
+    pytest.importorskip("minari")
+    samples = tmp_path / "t.parquet"
+    assert invoke("sample", "--env", "arm", "--n", 20, "-o", samples).exit_code == 0
+    root = tmp_path / "ds"
+    if blocked == "root":
+        root.write_text("mine")
+        file = root
+    else:
+        root.mkdir()
+        file = root / "ab"
+        file.write_text("mine")
+    result = invoke("export", samples, "--dataset-id", "ab/t-v0", "--root", root)
+    assert_refused(result, f"{file}: not a folder", "--root")
+    assert file.read_text() == "mine"
+
+
 @pytest.mark.slow
 def test_a_fifo_where_a_minari_episode_file_should_be_is_refused_not_waited_on(tmp_path):
     """Before, `armrl import` blocked forever opening the FIFO (run in a subprocess with a

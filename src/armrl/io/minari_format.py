@@ -437,6 +437,10 @@ def write_minari(tr: Transitions, dataset_id: str, root: Path, data_format: str,
         raise InputDataError(f"{where}: column '{next(iter(tr.extra))}': extra columns cannot "
                              "be exported to Minari")
     target = root / check_dataset_id(dataset_id)
+    blocker = next((p for p in target.parents if p.exists() and not p.is_dir()), None)
+    if blocker is not None:
+        raise InputDataError(f"{blocker}: not a folder, so the dataset {dataset_id} cannot "
+                             f"be written under {root}; give a datasets folder (--root)")
     if target.exists():
         raise InputDataError(f"{target}: exists; give another --dataset-id or remove it")
     ids = [int(tr.episode[rows[0]]) for rows in groups]

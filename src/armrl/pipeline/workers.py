@@ -139,6 +139,11 @@ def _dask_client(scheduler: str | None, n_jobs: int, timeout: str) -> Iterator:
                              lambda: Client(scheduler, timeout=seconds))
         except OSError as exc:
             raise ParameterError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+        except MemoryError:
+            # A server that is not Dask's answers bytes that Dask's handshake reads as a
+            # frame length of exabytes: the allocation fails, not the machine.
+            raise ParameterError(f"--scheduler {scheduler}: what answered there does not "
+                                 f"speak Dask's protocol; is it a Dask scheduler?") from None
         with client:
             yield client
         return
