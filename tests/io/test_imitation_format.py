@@ -2,6 +2,7 @@
 files, one row per trajectory) as demonstrations (issue 14 item 1)."""
 
 import json
+import shutil
 
 import numpy as np
 import pyarrow as pa
@@ -147,3 +148,18 @@ def test_a_real_datasets_folder_saved_as_imitation_saves_it_imports(tmp_path, sh
     assert tr.episode.tolist() == [0] * 3 + [1] * 5 + [2] * 2
     assert np.flatnonzero(tr.terminated).tolist() == [7]
     assert np.flatnonzero(tr.truncated).tolist() == [2, 9]
+
+
+@pytest.mark.parametrize("listed", ["outside", "../outside", "{abs}"])
+def test_a_data_file_listed_outside_the_folder_is_looked_up_inside_it(tmp_path, listed):
+    """state.json names its data files; a name leading out of the folder (absolute, or
+    with '..') is reduced to its last part, so a file outside is never opened."""
+    save_trajectories(tmp_path / "t", trajectories(), files=1)
+    state = tmp_path / "t/state.json"
+    name = json.loads(state.read_text())["_data_files"][0]["filename"]
+    shutil.copyfile(tmp_path / "t" / name, tmp_path / "outside")  # readable, outside
+    listed = listed.format(abs=tmp_path / "outside")
+    state.write_text(json.dumps({"_data_files": [{"filename": listed}]}))
+    _refused(invoke("import", tmp_path / "t", "--domain", "gym:Pendulum-v1", "-o",
+                    tmp_path / "d.parquet"), "outside: not found")
+    assert not (tmp_path / "d.parquet").exists()
