@@ -280,17 +280,21 @@ def forest_q_max(repeats):
     tree = TreeParams(splitter="random", split="binary", max_depth=30, min_samples_leaf=5)
     forest = fit_forest(X, y, ForestParams(50, tree), roles=roles, seed=0)
     S, bounds = X[:, :2], [(-1.0, 1.0)]
-    q_max(forest, S[:10], bounds)  # compile
-    ours, q = median_time(lambda: q_max(forest, S, bounds), max(1, repeats // 2))
     grid = np.linspace(-1, 1, 11)
     X11 = np.column_stack([np.repeat(S, 11, axis=0), np.tile(grid, len(S))])
-    ours11, q11 = median_time(lambda: forest.predict(X11).reshape(-1, 11).max(axis=1), repeats)
     et = ExtraTreesRegressor(50, min_samples_leaf=5, random_state=0).fit(X, y)
-    ernst, _ = median_time(lambda: et.predict(X11).reshape(-1, 11).max(axis=1), repeats)
-    gain = np.mean(q - q11)
-    row("exact q_max (merged boxes)", ours, ernst, "Ernst: sklearn max of 11", "",
-        f"exact minus 11-action max of the same forest: {gain:.4f} on average")
-    row("our forest, max over 11 actions", ours11, ernst, "Ernst: sklearn max of 11", "")
+    q_max(forest, S[:10], bounds)  # compile
+    for jobs in (1, 2):
+        et.set_params(n_jobs=jobs)
+        ernst, _ = median_time(lambda: et.predict(X11).reshape(-1, 11).max(axis=1), repeats)
+        ours, q = median_time(lambda: q_max(forest, S, bounds, n_jobs=jobs),  # noqa: B023
+                              max(1, repeats // 2))
+        ours11, q11 = median_time(lambda: forest.predict(X11, jobs).reshape(-1, 11)  # noqa: B023
+                                  .max(axis=1), repeats)
+        ref = f"Ernst: sklearn max of 11, {jobs} job{'s' if jobs > 1 else ''}"
+        row(f"exact q_max (merged boxes), {jobs} job(s)", ours, ernst, ref, "<= 1.0",
+            f"exact minus 11-action max of the same forest: {np.mean(q - q11):.4f} on average")
+        row(f"our forest, max over 11 actions, {jobs} job(s)", ours11, ernst, ref, "<= 0.5")
 
 
 def lingauss_exact(repeats):

@@ -59,3 +59,33 @@ def test_same_seed_same_tree(seed, criterion):
     a, b = fit_tree(X, y, params, rng=seed), fit_tree(X, y, params, rng=seed)
     np.testing.assert_array_equal(a.threshold, b.threshold)
     np.testing.assert_array_equal(a.predict(X), b.predict(X))
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31), n_trees=st.integers(1, 5),
+       split=st.sampled_from(["binary", "ternary"]), n_jobs=st.integers(1, 3))
+def test_compiled_predict_is_the_sum_of_the_trees_in_order_bit_for_bit(seed, n_trees, split,
+                                                                       n_jobs):
+    """The level-by-level walk of constant leaves (threads sharing the rows) gives the
+    per-tree path's sum, in tree order, over the number of trees: the same bits, rows on
+    a threshold (the '=' child) included."""
+    rng = np.random.default_rng(seed)
+    X = np.round(rng.uniform(-1, 1, size=(200, 3)), 1)  # repeated values: '=' children
+    y = rng.normal(size=200)
+    forest = fit_forest(X, y, ForestParams(n_trees, TreeParams(splitter="random", split=split,
+                                                               min_samples_leaf=2)), seed=seed)
+    Xq = np.vstack([X, rng.uniform(-2, 2, size=(9000, 3))])  # 9,200 rows: three blocks
+    total = forest.trees[0].predict(Xq)
+    for tree in forest.trees[1:]:
+        total = total + tree.predict(Xq)
+    got = forest.predict(Xq, n_jobs=n_jobs)
+    np.testing.assert_array_equal(got.view(np.int64), (total / n_trees).view(np.int64))
+
+
+def test_a_forest_of_linear_leaves_predicts_through_its_trees():
+    X, y = data(3)
+    forest = fit_forest(X, y, ForestParams(2, TreeParams(criterion="r2", min_samples_leaf=20,
+                                                         max_depth=3)), seed=0)
+    assert forest.levels is None
+    np.testing.assert_array_equal(forest.predict(X), (forest.trees[0].predict(X)
+                                                      + forest.trees[1].predict(X)) / 2)

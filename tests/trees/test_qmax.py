@@ -252,3 +252,64 @@ def test_forest_ties_go_to_the_smallest_action():
 def test_an_empty_batch_of_states_gives_empty_answers():
     q, a = max_and_argmax(TREE, np.zeros((0, 1)), [(-1, 1)])
     assert q.shape == (0,) and a.shape == (0, 1)
+
+
+@pytest.mark.parametrize("split", ["binary", "ternary"])
+@pytest.mark.parametrize("bounds", [(-1.0, 1.0), (-0.3, 0.45), (0.2, 0.2), (-5.0, 5.0)])
+def test_the_forest_line_walk_agrees_with_the_box_walk_of_each_tree(split, bounds):
+    """A forest of one tree goes through the one-action-dimension walk
+    (armrl.trees.line); the tree alone through the general box walk: the same maximum
+    (actions on thresholds and point bounds included)."""
+    rng = np.random.default_rng(5)
+    X = np.round(rng.uniform(-1, 1, size=(400, 3)), 1)
+    y = np.sin(3 * X[:, 0]) + X[:, 1] * X[:, 2] + 0.1 * rng.normal(size=400)
+    tree = fit_tree(X, y, TreeParams(split=split, min_samples_leaf=3), roles=ROLES, rng=1)
+    S = np.vstack([X[:, :2], rng.uniform(-1.2, 1.2, size=(300, 2))])
+    np.testing.assert_array_equal(q_max(Forest([tree]), S, [bounds]), q_max(tree, S, [bounds]))
+
+
+@pytest.mark.parametrize("n_jobs", [2, 3])
+def test_forest_q_max_and_argmax_are_the_same_for_any_number_of_threads(n_jobs):
+    rng = np.random.default_rng(2)
+    X = rng.uniform(-1, 1, size=(600, 3))
+    y = np.sin(3 * X[:, 0]) + X[:, 1] * X[:, 2]
+    forest = fit_forest(X, y, ForestParams(n_estimators=4, tree=TreeParams(
+        splitter="random", split="binary", min_samples_leaf=3)), roles=ROLES, seed=0)
+    S = rng.uniform(-1, 1, size=(1100, 2))  # five chunks of rows
+    one = max_and_argmax(forest, S, [(-1.0, 1.0)])
+    many = max_and_argmax(forest, S, [(-1.0, 1.0)], n_jobs=n_jobs)
+    for a, b in zip(one, many, strict=True):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(q_max(forest, S, [(-1.0, 1.0)], n_jobs=n_jobs), one[0])
+
+
+def random_hand_tree(rng, depth=4):
+    """A hand-built tree on (s, a) whose thresholds repeat along paths (-0.5, 0, 0.5),
+    binary and ternary nodes mixed: every tie between a threshold and a box end."""
+    nodes = []
+
+    def grow(d):
+        i = len(nodes)
+        nodes.append(None)
+        if d == 0 or rng.random() < 0.2:
+            nodes[i] = (-2, np.nan, L, L, L, int(rng.integers(0, 9)))
+            return i
+        f, t = int(rng.integers(0, 2)), float(rng.choice([-0.5, 0.0, 0.5]))
+        lt, eq = grow(d - 1), grow(d - 1)
+        gt = grow(d - 1) if rng.random() < 0.5 else eq  # eq == gt: a binary node
+        nodes[i] = (f, t, lt, eq, gt, 0)
+        return i
+
+    grow(depth)
+    return hand_tree(nodes)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_the_line_walk_agrees_with_the_box_walk_on_ties_at_box_ends(seed):
+    rng = np.random.default_rng(seed)
+    tree = random_hand_tree(rng)
+    S = np.array([[-0.5], [-0.2], [0.0], [0.5], [0.7]])
+    for bounds in [(-1.0, 1.0), (-0.5, 0.5), (0.0, 0.0), (-0.5, 0.0), (0.5, 0.5)]:
+        want = max_and_argmax(tree, S, [bounds])
+        got = max_and_argmax(Forest([tree]), S, [bounds])
+        np.testing.assert_array_equal(got[0], want[0])

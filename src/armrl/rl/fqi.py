@@ -94,8 +94,8 @@ def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
     for k in range(params.n_init):  # Alg. 5.3: the sampling policy's Q, states only
         y = r + gamma * np.where(not_end, q_next, 0.0)
         model = fit(s, y, with_actions=False)
-        q_next = model.predict(s2)
-        _record(log, "init", k, model, y, model.predict(s), np.nan)
+        q_next = _predict(model, s2, params.n_jobs)
+        _record(log, "init", k, model, y, _predict(model, s, params.n_jobs), np.nan)
         if progress:
             progress(k + 1, total)
     sa = np.column_stack([s, a])
@@ -103,11 +103,13 @@ def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
     for k in range(params.n_fqi + 1):  # Alg. 5.4 (gamma restored, no terminal bootstrap)
         y = r + gamma * np.where(not_end, q_next, 0.0)
         model = fit(sa, y, with_actions=True)
-        q_next, new_greedy = max_and_argmax(model, s2, bounds)  # one walk for both
+        q_next, new_greedy = max_and_argmax(model, s2, bounds,  # one walk for both
+                                            n_jobs=params.n_jobs)
         changed = np.nan if greedy is None else changed_share(new_greedy, greedy, bounds)
         greedy = new_greedy
         residual_target = r + gamma * np.where(not_end, q_next, 0.0)
-        _record(log, "fqi", k, model, residual_target, model.predict(sa), changed)
+        _record(log, "fqi", k, model, residual_target, _predict(model, sa, params.n_jobs),
+                changed)
         if progress:
             progress(params.n_init + k + 1, total)
         if k > 0 and changed <= params.tol_changed and \
@@ -123,6 +125,11 @@ def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
                      {"gamma": gamma, **basis_settings(basis), **box,
                       "iterations": len(log["phase"])},
                      time_s=time.perf_counter() - start)
+
+
+def _predict(model, X: np.ndarray, n_jobs: int) -> np.ndarray:
+    """The Q-model's predictions, a forest's rows shared by ``n_jobs`` threads."""
+    return model.predict(X, n_jobs) if isinstance(model, Forest) else model.predict(X)
 
 
 def basis_settings(basis: Basis) -> dict[str, Any]:

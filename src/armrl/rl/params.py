@@ -309,7 +309,8 @@ class FQIParams:
         the domain's learner basis, so that a learner reads pi_linear on its own basis).
     tilings : the number of offset tilings of a tiles basis (default: the domain's).
     bins : bins per state dimension of pi_linear's basis (default: the domain's).
-    n_jobs : workers fitting an ensemble's trees (same result for any value).
+    n_jobs : threads fitting an ensemble's trees and sharing the rows of its predictions
+        and Q-MAX (the same result for any value).
     split_search : how the single tree finds its splits: ``"exact"`` (default: every
         threshold between two sample values) or ``"hist"`` (at most 255 global quantile
         edges per feature, compiled, :mod:`armrl.trees.hist`; docs/fqi.md).

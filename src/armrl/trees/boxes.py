@@ -5,10 +5,9 @@ explicit stack of (node, action box) entries: a state split follows one
 child, an action split at ``t`` pushes every child whose part of the box is
 non-empty ("<" gets ``[lo, t)``, "=" ``{t}``, ">" ``(t, hi]``, a binary
 node's ">=" child ``[t, hi]``).  Open and closed ends are tracked per action
-dimension.  :func:`tree_pieces` collects the pieces of all rows of one tree;
-:func:`forest_cells` merges, per row, the pieces of all trees of a forest on
-one action dimension (a sweep over the points where some tree changes piece,
-sorted) and returns the best cell of the forest's mean.
+dimension.  :func:`tree_pieces` collects the pieces of all rows of one tree.
+A forest on one action dimension has its own, lighter walk and the merge of its
+trees' pieces (:mod:`~armrl.trees.line`).
 """
 
 from __future__ import annotations
@@ -143,113 +142,3 @@ def tree_pieces(tree, state_col, act_col, S, blo, bhi):
         tree.feature, tree.threshold, tree.children_lt, tree.children_eq, tree.children_gt,
         state_col, act_col, S, blo, bhi, tree.n_leaves, *_stack(tree.node_count, len(blo)))
     return np.repeat(np.arange(len(S)), count), node, box
-
-
-TIE_TOL = 1e-12
-"""A later cell must beat the best so far by this relative margin (the running level's
-rounding differs from the forest's own mean)."""
-
-CHUNK = 256
-"""Rows walked through every tree before their pieces are merged: a tree's arrays stay in
-cache for a chunk of rows, and the chunk's pieces stay small."""
-
-
-@numba.njit(cache=True, nogil=True)
-def _forest_cells(feature, threshold, lt, eq, gt, value, roots, n_leaves, state_col, act_col,
-                  S, blo, bhi, n_nodes, cell):  # pragma: no cover - compiled
-    n_trees, n_chunks = len(roots), (len(S) + CHUNK - 1) // CHUNK
-    for c in range(n_chunks):
-        c0 = c * CHUNK
-        rows = min(CHUNK, len(S) - c0)
-        scratch = (np.empty(n_nodes, dtype=np.int64), np.empty((n_nodes, 4, 1)),
-                   np.empty(3, dtype=np.int64), np.empty((3, 4)))
-        node, box = np.empty(1024, dtype=np.int64), np.empty((1024, 4, 1))
-        start = np.empty((n_trees, rows + 1), dtype=np.int64)
-        pos = 0
-        for j in range(n_trees):
-            for r in range(rows):
-                start[j, r] = pos
-                node, box = _room(node, box, pos + n_leaves[j])
-                pos = row_pieces(feature, threshold, lt, eq, gt, state_col, act_col, roots[j],
-                                 S[c0 + r], blo, bhi, node, box, pos, *scratch)
-            start[j, rows] = pos
-        longest = 0
-        for r in range(rows):
-            longest = max(longest, (start[:, r + 1] - start[:, r]).sum())
-        coord = np.empty(longest)
-        sub, delta = np.empty(longest, dtype=np.bool_), np.empty(longest)
-        for r in range(rows):
-            _best_cell(node, box, start, r, value, n_trees, blo[0], bhi[0], coord, sub, delta,
-                       cell[c0 + r])
-
-
-@numba.njit(cache=True, nogil=True)
-def _best_cell(node, box, start, r, value, n_trees, lo, hi, coord, sub, delta,
-               out):  # pragma: no cover - compiled
-    """Sweep one row's pieces of every tree; ``out`` = (lo, hi) of the best cell.
-
-    One tree's pieces tile the bounds in increasing order: the forest's mean changes only
-    where a tree goes from one piece to the next, at the next piece's lower end (x,
-    closed): at the point x, or (x, open) just above it.
-    """
-    m, level = 0, 0.0
-    for j in range(n_trees):
-        first = start[j, r]
-        level += value[node[first]] / n_trees
-        for p in range(first + 1, start[j, r + 1]):
-            coord[m], sub[m] = box[p, 0, 0], box[p, 2, 0] == 0.0
-            delta[m] = (value[node[p]] - value[node[p - 1]]) / n_trees
-            m += 1
-    order = np.argsort(coord[:m])
-    best, out[0] = level, lo
-    out[1] = coord[order[0]] if m else hi
-    q = 0
-    while q < m:  # groups of equal x: the point x first, then just above it
-        x, e = coord[order[q]], q
-        while e < m and coord[order[e]] == x:
-            e += 1
-        after = coord[order[e]] if e < m else hi
-        n_above = 0
-        for u in range(q, e):
-            n_above += sub[order[u]]
-        for above in (False, True):
-            for u in range(q, e):
-                if sub[order[u]] == above:
-                    level += delta[order[u]]
-            changed = n_above if above else e - q - n_above
-            # Ties (up to the rounding of the running sum) keep the smallest action.
-            if changed and level > best + TIE_TOL * abs(best):
-                best, out[0] = level, x
-                out[1] = x if not above and n_above else after
-        q = e
-
-
-def flatten_forest(trees) -> tuple:
-    """One set of node arrays for all trees (child ids shifted), with each tree's root,
-    leaf count and the largest node count: what :func:`forest_cells` walks."""
-    sizes = np.array([t.node_count for t in trees])
-    offset = np.r_[0, np.cumsum(sizes)[:-1]]
-
-    def joined(key, shift):
-        parts = [getattr(t, key) + (o if shift else 0) for t, o in zip(trees, offset, strict=True)]
-        return np.concatenate(parts)
-
-    # Children of leaves are LEAF (-1); shifted, they are never read (a leaf stops the walk).
-    arrays = [joined(k, k.startswith("children")) for k in
-              ("feature", "threshold", "children_lt", "children_eq", "children_gt")]
-    value = np.concatenate([t.node_values["value"][:, 0] for t in trees])
-    n_leaves = np.array([t.n_leaves for t in trees])
-    return (*arrays, value, offset, n_leaves, int(sizes.max()))
-
-
-def forest_cells(flat: tuple, state_col, act_col, S, blo, bhi) -> np.ndarray:
-    """Per row of ``S``, the cell ``(lo, hi)`` of the action line where the forest's mean Q
-    is largest (``lo == hi``: the point; ties: the smallest action), (n, 2).
-
-    ``flat`` is :func:`flatten_forest` of the trees (computed once per forest).
-    """
-    *arrays, value, offset, n_leaves, n_nodes = flat
-    cell = np.empty((len(S), 2))
-    _forest_cells(*arrays, value, offset, n_leaves, state_col, act_col, S, blo, bhi, n_nodes,
-                  cell)
-    return cell

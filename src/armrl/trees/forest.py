@@ -16,9 +16,10 @@ import numpy as np
 from joblib import Parallel, delayed
 
 from armrl.errors import ArtifactError
-from armrl.trees.boxes import flatten_forest
 from armrl.trees.builder import fit_tree
+from armrl.trees.line import flatten_forest
 from armrl.trees.params import ForestParams
+from armrl.trees.route import forest_levels, forest_sum
 from armrl.trees.tree import Tree
 
 
@@ -43,9 +44,24 @@ class Forest:
         policy acting with the forest walks it at every step)."""
         return flatten_forest(self.trees)
 
-    def predict(self, X: np.ndarray) -> np.ndarray:
-        """Mean prediction of the trees, shaped like one tree's."""
-        total = self.trees[0].predict(X)
+    @cached_property
+    def levels(self) -> tuple | None:
+        """The trees' node arrays for the compiled predict of constant one-output leaves
+        (:func:`~armrl.trees.route.forest_levels`), or None for other leaves."""
+        if any(t.leaf_kind != "constant" or t.n_outputs != 1 for t in self.trees):
+            return None
+        return forest_levels(self.trees)
+
+    def predict(self, X: np.ndarray, n_jobs: int = 1) -> np.ndarray:
+        """Mean prediction of the trees, shaped like one tree's: the sum in tree order
+        over the number of trees (the same bits on either path and for any ``n_jobs``,
+        the threads sharing the rows of the compiled path)."""
+        first = self.trees[0]
+        if self.levels is not None:
+            X = np.ascontiguousarray(first.check_X(X))
+            total = forest_sum(self.levels, X, n_jobs) / len(self.trees)
+            return total if first.output_1d else total[:, None]
+        total = first.predict(X)
         for tree in self.trees[1:]:
             total = total + tree.predict(X)
         return total / len(self.trees)

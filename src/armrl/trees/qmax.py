@@ -30,7 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from armrl.errors import InputDataError, ParameterError
-from armrl.trees.boxes import forest_cells, tree_pieces
+from armrl.trees.boxes import tree_pieces
+from armrl.trees.line import forest_cells
 from armrl.trees.tree import Tree
 
 RULES = ("midpoint", "uniform")
@@ -132,14 +133,15 @@ def _best_piece(pieces: Pieces, values: np.ndarray) -> np.ndarray:
     return order[np.r_[True, row[1:] != row[:-1]][: len(row)]]
 
 
-def q_max(model, S: np.ndarray, bounds=None) -> np.ndarray:
+def q_max(model, S: np.ndarray, bounds=None, *, n_jobs: int = 1) -> np.ndarray:
     """max over actions of Q(s, a) for each state row (Alg. 5.2), (n,).
 
     ``model`` is a constant-leaf :class:`Tree` or a :class:`~armrl.trees.Forest`;
-    ``bounds`` (n_action, 2) restricts the actions (closed interval), ``None``: all.
+    ``bounds`` (n_action, 2) restricts the actions (closed interval), ``None``: all;
+    ``n_jobs`` threads share a forest's rows (the result does not depend on it).
     """
     if not isinstance(model, Tree):
-        return _forest_best(model, S, bounds, "midpoint", None)[0]
+        return _forest_best(model, S, bounds, "midpoint", None, n_jobs=n_jobs)[0]
     _check_q_tree(model)
     S = _check_states(model, S)
     pieces = reachable_leaves(model, S, bounds)
@@ -162,12 +164,13 @@ def argmax_action(model, S: np.ndarray, bounds, rule: str = "midpoint", rng=None
     return max_and_argmax(model, S, bounds, rule, rng)[1]
 
 
-def max_and_argmax(model, S: np.ndarray, bounds, rule: str = "midpoint",
-                   rng=None) -> tuple[np.ndarray, np.ndarray]:
+def max_and_argmax(model, S: np.ndarray, bounds, rule: str = "midpoint", rng=None, *,
+                   n_jobs: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Q-MAX (Alg. 5.2) and the greedy action (§5.2.1) of each state row from one walk,
-    ``(n,)`` and ``(n, n_action)``; arguments as for :func:`argmax_action`."""
+    ``(n,)`` and ``(n, n_action)``; arguments as for :func:`argmax_action`, and
+    ``n_jobs`` as for :func:`q_max`."""
     if not isinstance(model, Tree):
-        return _forest_best(model, S, bounds, rule, rng, required=True)
+        return _forest_best(model, S, bounds, rule, rng, required=True, n_jobs=n_jobs)
     _check_q_tree(model)
     if len(model.action_features) == 0:
         raise ParameterError("argmax_action needs a tree with at least one action feature")
@@ -188,7 +191,7 @@ def join_features(tree: Tree, S: np.ndarray, A: np.ndarray) -> np.ndarray:
     return X
 
 
-def _forest_best(forest, S, bounds, rule, rng, required: bool = False):
+def _forest_best(forest, S, bounds, rule, rng, required: bool = False, n_jobs: int = 1):
     """Exact max and argmax of a forest's mean over one action dimension (merged sweep)."""
     trees = forest.trees
     for tree in trees:
@@ -199,7 +202,7 @@ def _forest_best(forest, S, bounds, rule, rng, required: bool = False):
     blo, bhi = _check_bounds(bounds, 1, required=required)
     if any(t.feature_roles != trees[0].feature_roles for t in trees):
         raise ParameterError("the trees of a forest must share their feature roles")
-    cell = forest_cells(forest.flat, *_roles_map(trees[0]), S, blo, bhi)
+    cell = forest_cells(forest.flat, _roles_map(trees[0])[0], S, blo[0], bhi[0], n_jobs)
     lo, hi = cell[:, 0], cell[:, 1]
     gap = hi > lo
     with np.errstate(invalid="ignore"):  # unbounded cells: a finite stand-in end
@@ -207,4 +210,4 @@ def _forest_best(forest, S, bounds, rule, rng, required: bool = False):
         hi_f = np.where(np.isfinite(hi), hi, lo_f + 1 + np.abs(lo_f))
     open_ = np.zeros(len(S), dtype=bool)
     action = np.where(gap, choose_action(lo_f, hi_f, open_, open_, rule, rng), lo)[:, None]
-    return forest.predict(join_features(trees[0], S, action)), action
+    return forest.predict(join_features(trees[0], S, action), n_jobs), action

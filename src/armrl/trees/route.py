@@ -22,6 +22,8 @@ import functools
 import numba
 import numpy as np
 
+from armrl.trees.threads import over_rows
+
 MAX_EINSUM_INPUTS = 4
 """Linear leaves with at most this many inputs get their value compiled (see
 :func:`_einsum_dot`); wider ones go through numpy's einsum."""
@@ -192,3 +194,63 @@ def walk_split(feature: np.ndarray, threshold: np.ndarray, children_lt: np.ndarr
                    nodes) >= 0:
         return None
     return nodes
+
+
+# A forest's mean of constant leaves, one compiled pass per tree over a block of rows.
+# The rows of a block descend one level at a time together (leaves loop to themselves,
+# so a row that has arrived stays put): the loads of different rows overlap instead of
+# waiting on each other, and the three-way choice is arithmetic, not a branch.  On
+# bench/trees.py's 50 extra-trees and 165,000 rows: 0.78 s against 1.34 s for the
+# one-row-at-a-time walk of :func:`_walk_rows` (x1.7, one run; blocks of 16 rows beat 64
+# and 256), the same leaves.
+
+LEVEL_BLOCK = 16
+"""Rows that descend a tree together in :func:`_forest_sum`."""
+
+
+@numba.njit(cache=True, nogil=True)
+def _forest_sum(feature, threshold, kids, roots, value, X, out, r0, r1):  # pragma: no cover
+    """``out[r0:r1]`` = the sum over trees, in tree order, of each row's leaf value."""
+    nodes = np.empty(LEVEL_BLOCK, np.int64)
+    for j in range(len(roots)):
+        for b0 in range(r0, r1, LEVEL_BLOCK):
+            m = min(LEVEL_BLOCK, r1 - b0)
+            nodes[:m] = roots[j]
+            moved = 1
+            while moved:
+                moved = 0
+                for r in range(m):
+                    node = nodes[r]
+                    x, t = X[b0 + r, feature[node]], threshold[node]
+                    child = kids[node, 2 - (x == t) - 2 * (x < t)]
+                    moved += child != node
+                    nodes[r] = child
+            for r in range(m):
+                v = value[nodes[r]]
+                out[b0 + r] = v if j == 0 else out[b0 + r] + v
+
+
+def forest_levels(trees) -> tuple:
+    """The node arrays :func:`forest_sum` walks: all trees' nodes joined, leaves made to
+    loop to themselves on feature 0, children in one (n_nodes, 3) array (<, =, >)."""
+    sizes = np.array([t.node_count for t in trees])
+    offset = np.r_[0, np.cumsum(sizes)[:-1]]
+    leaf = np.concatenate([t.feature < 0 for t in trees])
+    ids = np.arange(len(leaf))
+    kids = np.column_stack([np.concatenate([getattr(t, k) + o for t, o in
+                                            zip(trees, offset, strict=True)])
+                            for k in ("children_lt", "children_eq", "children_gt")])
+    kids[leaf] = ids[leaf, None]
+    feature = np.where(leaf, 0, np.concatenate([t.feature for t in trees]))
+    threshold = np.concatenate([t.threshold for t in trees])
+    value = np.concatenate([t.node_values["value"][:, 0] for t in trees])
+    return feature, threshold, np.ascontiguousarray(kids), offset, value
+
+
+def forest_sum(levels: tuple, X: np.ndarray, n_jobs: int = 1) -> np.ndarray:
+    """The sum over trees (in tree order) of each row's leaf value, (n,): ``levels`` from
+    :func:`forest_levels`, ``X`` a checked C-contiguous float64 array; the rows are
+    shared by ``n_jobs`` threads (the sums do not depend on it)."""
+    out = np.empty(len(X))
+    over_rows(lambda a, b: _forest_sum(*levels, X, out, a, b), len(X), n_jobs, 4096)
+    return out
