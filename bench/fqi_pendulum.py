@@ -2,7 +2,8 @@
 
 Run by hand, not in CI (one core; each variant about 1-5 minutes at --n 20000):
 
-    python bench/fqi_pendulum.py [--env pendulum] [--n 20000] [--sets 1] [--variants ...]
+    python bench/fqi_pendulum.py [--env pendulum] [--n 20000] [--sets 1] [--jobs 1]
+                                 [--variants ...]
 
 On each sample set (``--n`` uniform-random transitions from the sampling starts, 10-step
 episodes, seed k, as bench/gym_tasks.py), every variant is scored on 100 evaluation
@@ -71,14 +72,15 @@ def armrl_11(env, samples, r, iterations: int, ensemble: int, seed: int):
     return ForestPolicy11(forest, actions), float(np.mean(forest.predict(X)))
 
 
-def run_variant(spec: str, env, samples, r, seed: int):
+def run_variant(spec: str, env, samples, r, seed: int, jobs: int = 1):
     """(policy, mean Q of the last model at the samples' (s, a)) of one variant."""
     kind, _, args = spec.partition(":")
     values = [int(v) for v in args.split("/")]
     if kind == "armrl":
         n_init, n_fqi, ensemble, leaf = values
         res = fitted_q_iteration(samples, env, FQIParams(n_init=n_init, n_fqi=n_fqi,
-                                                         ensemble=ensemble, min_leaf=leaf),
+                                                         ensemble=ensemble, min_leaf=leaf,
+                                                         n_jobs=jobs),
                                  np.random.default_rng(seed), reward=r)
         return res.pi_tree, res.log["mean_q"][-1]
     if kind == "armrl11":
@@ -86,7 +88,7 @@ def run_variant(spec: str, env, samples, r, seed: int):
     if kind == "ernst":
         iterations, trees = values
         pol = ernst_fqi(samples, r, env.gamma, iterations, float(env.action_space.low[0]),
-                        float(env.action_space.high[0]), seed, n_trees=trees)
+                        float(env.action_space.high[0]), seed, n_trees=trees, n_jobs=jobs)
         q = pol.model.predict(np.column_stack([samples.s, samples.a]))
         return pol, float(np.mean(q))
     raise SystemExit(f"unknown variant {spec!r}")
@@ -103,6 +105,9 @@ def main() -> None:
     parser.add_argument("--variants", nargs="+",
                         default=["armrl:100/5/10/1", "armrl:0/50/10/1", "armrl11:50/10",
                                  "ernst:50/50"])
+    parser.add_argument("--jobs", type=int, default=1,
+                        help="threads of armrl's ensemble and of scikit-learn's forests "
+                             "(armrl11 stays on one)")
     args = parser.parse_args()
     env = make_env(args.env)
     rows: dict[str, list[tuple[float, float, float]]] = {}
@@ -114,13 +119,13 @@ def main() -> None:
              np.nan, 0.0))
         for spec in args.variants:
             t0 = time.perf_counter()
-            policy, mean_q = run_variant(spec, env, samples, r, k)
+            policy, mean_q = run_variant(spec, env, samples, r, k, args.jobs)
             ret = score(env, policy, EPISODES, 100 + k)
             rows.setdefault(spec, []).append((ret, mean_q, time.perf_counter() - t0))
             print(f"  set {k} {spec:22s} {ret:8.1f}  mean Q {mean_q:8.1f}  "
                   f"{time.perf_counter() - t0:6.1f} s", file=sys.stderr, flush=True)
     print(f"\n{args.env}: {args.sets} sets of {args.n} random transitions; mean return over "
-          f"{EPISODES} episodes (mean +- std over sets), mean Q, time")
+          f"{EPISODES} episodes (mean +- std over sets), mean Q, time ({args.jobs} jobs)")
     for spec, vals in rows.items():
         v = np.asarray(vals)
         print(f"  {spec:22s} {v[:, 0].mean():8.1f} +- {v[:, 0].std():6.1f}  mean Q "

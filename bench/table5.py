@@ -92,9 +92,9 @@ def _with_actions(s: np.ndarray, actions: np.ndarray) -> np.ndarray:
 
 
 def ernst_fqi(samples, r: np.ndarray, gamma: float, iterations: int, low: float, high: float,
-              seed: int, n_actions: int = 11, n_trees: int = 50) -> ErnstPolicy:
+              seed: int, n_actions: int = 11, n_trees: int = 50, n_jobs: int = 1) -> ErnstPolicy:
     """Ernst et al. (2005) FQI with extremely randomised trees (``n_trees``, their 50) and
-    ``n_actions`` discretised actions."""
+    ``n_actions`` discretised actions; scikit-learn's ``n_jobs`` for fit and predict."""
     actions = np.linspace(low, high, n_actions)
     X, X2 = np.column_stack([samples.s, samples.a]), _with_actions(samples.s2, actions)
     not_end = ~samples.terminated
@@ -102,7 +102,7 @@ def ernst_fqi(samples, r: np.ndarray, gamma: float, iterations: int, low: float,
     for k in range(iterations):
         y = r + gamma * np.where(not_end, q2, 0.0)
         model = ExtraTreesRegressor(n_estimators=n_trees, min_samples_split=2,
-                                    random_state=seed + k).fit(X, y)
+                                    random_state=seed + k, n_jobs=n_jobs).fit(X, y)
         q2 = model.predict(X2).reshape(len(r), n_actions).max(axis=1)
     return ErnstPolicy(model, actions)
 

@@ -252,5 +252,5 @@ def forest_sum(levels: tuple, X: np.ndarray, n_jobs: int = 1) -> np.ndarray:
     :func:`forest_levels`, ``X`` a checked C-contiguous float64 array; the rows are
     shared by ``n_jobs`` threads (the sums do not depend on it)."""
     out = np.empty(len(X))
-    over_rows(lambda a, b: _forest_sum(*levels, X, out, a, b), len(X), n_jobs, 4096)
+    over_rows(lambda a, b: _forest_sum(*levels, X, out, a, b), len(X), n_jobs, 256)
     return out
