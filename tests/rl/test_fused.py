@@ -19,6 +19,7 @@ from armrl.rl.learn import _compiled, learn
 from armrl.rl.params import LearnParams
 from armrl.rl.reward import LinearReward
 from armrl.rl.rollout import rollout_policy, sample_random
+from armrl.transfer.biasing import Biasing
 
 
 class NumpyLoopArm(ArmEnv):
@@ -183,7 +184,16 @@ def test_what_runs_compiled_and_what_runs_the_numpy_loop(tree_reward):
                   np.random.default_rng(0)).basis
     assert _compiled(env, basis, None, ()) is not None
     assert _compiled(env, basis, tree_reward, ()) is not None
-    assert _compiled(env, basis, tree_reward, (Hook(),)) is None  # a hook watches the steps
+    assert _compiled(env, basis, tree_reward, (Hook(),)) is not None  # watches no step
+
+    class Watcher(Hook):
+        def on_step(self, step, agent):
+            pass
+
+    assert _compiled(env, basis, tree_reward, (Watcher(),)) is None  # no compiled form
+    bias = Biasing(1, 0.1, 0.01)
+    assert _compiled(env, basis, None, (bias,))[2:] == (None, bias)
+    assert _compiled(env, basis, None, (bias, bias)) is None  # two pulls: no compiled form
     assert _compiled(env, basis, lambda s, a: tree_reward(s, a), ()) is None  # any callable
     linear = LinearReward("raw", np.zeros(4))
     assert _compiled(env, basis, linear, ()) is None  # no compiled form

@@ -116,3 +116,51 @@ def test_biasing_and_the_library_work_on_the_linear_basis(env, library):
     assert np.isfinite(res.theta_final).all()
     assert not np.array_equal(res.theta_final, learn(
         env, LearnParams(**SHAPE, basis="linear"), np.random.default_rng(3)).theta_final)
+
+
+def _numpy_loop(monkeypatch):
+    """The transfer hooks without their compiled forms: the learner's numpy loop."""
+    from armrl.transfer.augmented import Augmentation
+    from armrl.transfer.biasing import Biasing
+
+    monkeypatch.setattr(Augmentation, "compiled_step", lambda self: None)
+    monkeypatch.setattr(Biasing, "compiled_step", lambda self: None)
+
+
+@pytest.mark.parametrize("how", ["bias", "library", "library every:3", "bias critic"])
+def test_the_compiled_transfer_learners_give_the_numpy_loops_bytes(env, library, how,
+                                                                   monkeypatch):
+    """The compiled episodes record, pause where matching is due, and pull (eq. 6.6) as
+    the hooks do in the numpy loop: the same weights, curves and decisions, bit for bit."""
+    from armrl.rl.learn import _compiled
+
+    p = LearnParams(**{**SHAPE, "cycles": 4}, fqi_n_init=2, fqi_n_fqi=1, w_input=0.05,
+                    schedule="every:3" if "every" in how else "pow2",
+                    bias_critic="critic" in how)
+    policy = target(env)
+    if "critic" in how:
+        policy = LinearPolicy(policy.basis, policy.theta,
+                              {"w": np.full(policy.theta.shape, 0.1),
+                               "v": np.full(policy.theta.shape[0], -0.2)})
+    kwargs = {"bias": policy} if how.startswith("bias") else {"library": library}
+
+    def run():
+        return learn_with_transfer(env, p, np.random.default_rng(4), **kwargs)
+
+    from armrl.transfer.biasing import Biasing
+
+    assert _compiled(env, make_basis(p.resolve(env)), None, (Biasing(1, 0.1, 0.0),))
+    fast = run()
+    _numpy_loop(monkeypatch)
+    slow = run()
+    for key in (*ARRAYS, "critic_final", "critic_best"):
+        a, b = getattr(fast, key), getattr(slow, key)
+        for x, y in (zip(a.values(), b.values(), strict=True) if isinstance(a, dict)
+                     else [(a, b)]):
+            np.testing.assert_array_equal(x, y)
+    assert fast.champion == slow.champion
+    if "library" in how:
+        for key in BIAS_COLUMNS:
+            np.testing.assert_array_equal(np.asarray(fast.bias_log[key]),
+                                          np.asarray(slow.bias_log[key]))
+        assert any(fast.bias_log["biasing"])

@@ -32,11 +32,18 @@ from armrl.envs.core import ArmrlEnv, VectorEnv, advance, control_row
 from armrl.errors import InputDataError
 from armrl.rl.basis import Basis, _tile_index, _tile_value, grid_tables, linear_values
 from armrl.rl.dpg import CopdacQ, mu_rows, sparse_step
+from armrl.rl.hooks import Pull, Recording
 from armrl.trees.route import _predict_linear
 
 _NO_TREE = (False, np.zeros(1, np.int64), np.zeros(1), np.zeros(1, np.int64),
             np.zeros(1, np.int64), np.zeros(1, np.int64), np.zeros((1, 1, 1)), np.zeros((1, 1)))
 """The reward tables of the environment's own reward (no tree to query)."""
+
+_NO_RECORD = (np.zeros((0, 0, 0)), np.zeros((0, 0, 0)), np.zeros((0, 0, 0)), np.zeros((0, 0)),
+              np.zeros((0, 0), np.bool_), np.zeros(0, np.int64), 0, 1)
+_NO_PULL = (np.zeros(0, np.bool_), np.zeros(0), np.zeros((0, 0)), np.zeros((0, 0)),
+            np.zeros(0, np.bool_), np.zeros((0, 0)), np.zeros(0))
+"""No compiled hook: empty tables (no learner records or is pulled)."""
 
 
 @dataclass(frozen=True)
@@ -76,18 +83,30 @@ def reward_tables(reward: Any) -> tuple | None:
 
 
 def learning_episode(found: Kernels, rewards: tuple, batch: VectorEnv, agent: CopdacQ,
-                     sigma: float, rng: np.random.Generator, start: str, alive: np.ndarray
-                     ) -> np.ndarray:
-    """:func:`armrl.rl.learn._learning_episode` (without hooks) in one compiled call, on
-    :func:`kernels` and :func:`reward_tables`; returns the steps each learner took."""
+                     sigma: float, rng: np.random.Generator, start: str, alive: np.ndarray,
+                     record: Recording | None = None, pull: Pull | None = None) -> np.ndarray:
+    """:func:`armrl.rl.learn._learning_episode` in compiled calls, on :func:`kernels` and
+    :func:`reward_tables`, with the compiled forms of the hooks that watch the steps
+    (back in Python where ``record`` is due); returns the steps each learner took."""
     s = batch.reset(start=start)
     agent.start_episode()
-    steps = np.zeros(batch.n)
-    bad = _learning_episode(rng, found.step, found.env, rewards, found.grid,
-                            agent.kernel_args(agent.basis.n_active), s, batch.elapsed,
-                            batch.done, alive, float(sigma), steps, batch.state)
-    if bad >= 0:  # what the numpy path's reward query says of a non-finite row
-        raise InputDataError(f"row {bad}: non-finite")
+    steps, n, m = np.zeros(batch.n), batch.n, len(found.grid[-1])
+    work = (s.copy(), np.empty_like(s), np.empty((n, m), np.int64), np.empty((n, m)),
+            np.empty((n, m), np.int64), np.empty((n, m)), alive.copy(), np.zeros(n, bool))
+    horizon, resume = int(batch.env.max_episode_steps), False
+    while True:
+        code = _learning_episode(
+            rng, found.step, found.env, rewards, found.grid,
+            agent.kernel_args(agent.basis.n_active), work, batch.elapsed, batch.done, alive,
+            float(sigma), steps, _NO_RECORD if record is None else record.tables(horizon),
+            _NO_PULL if pull is None else pull.tables(horizon), resume)
+        if code != PAUSED:
+            break
+        record.due(np.flatnonzero(work[-1]))
+        resume = True
+    batch.state[:] = work[0]
+    if code >= 0:  # what the numpy path's reward query says of a non-finite row
+        raise InputDataError(f"row {code}: non-finite")
     return steps
 
 
@@ -124,53 +143,107 @@ class LinearRows:
         return returns, self.env.is_success(terminated, truncated), steps
 
 
+PAUSED = -2
+""":func:`_learning_episode`'s return where a :class:`~armrl.rl.hooks.Recording` is due."""
+
+
 @numba.njit(cache=True, nogil=True)
-def _learning_episode(rng, step, env, rewards, grid, learners, s, elapsed, done, alive, sigma,
-                      steps, state):  # pragma: no cover - compiled
-    """The exploratory episode of every learner, from states ``s`` (reset), with COPDAC-Q
-    updates (:func:`armrl.rl.dpg.sparse_step`) of the ``alive`` ones; ``steps`` += the
-    steps each took, ``state`` = the last states.  Returns -1, or the row of a
-    non-finite reward query (the episode stops there)."""
+def _learning_episode(rng, step, env, rewards, grid, learners, work, elapsed, done, alive,
+                      sigma, steps, rec, pull, resume):  # pragma: no cover - compiled
+    """The exploratory episode of every learner, with COPDAC-Q updates
+    (:func:`armrl.rl.dpg.sparse_step`) of the ``alive`` ones, then the compiled hooks
+    ``rec`` and ``pull`` (:mod:`armrl.rl.hooks`; empty tables: none); ``steps`` += the
+    steps each took.  ``work`` = (s, s', their features, active, due) holds the episode
+    between calls: from the reset states ``s``, or (``resume``) from the step paused at.
+    Returns -1 (the episode is over, its last states in ``s``), :data:`PAUSED` (after a
+    step's recording, ``due`` marks the learners whose count is on the schedule: call
+    again with ``resume``), or the row of a non-finite reward query (the episode stops
+    there)."""
     constants, low, high, values, max_steps = env
     use_tree, feature, threshold, lt, eq, gt, coef, intercept = rewards
     g_low, g_scale, g_shift, g_top, g_strides, g_first = grid
     theta, offset = learners[0], learners[4]
-    n, d_s, d_a, m = s.shape[0], s.shape[1], len(low), len(g_first)
+    s, s2, idx, weight, idx2, weight2, active, due = work
+    n, d_a = s.shape[0], len(low)
     n_features = len(theta) // len(offset)
-    idx, weight = np.empty((n, m), np.int64), np.empty((n, m))
-    idx2, weight2 = np.empty((n, m), np.int64), np.empty((n, m))
     a, applied, mu = np.empty((n, d_a)), np.empty((n, d_a)), np.empty((n, d_a))
-    s2, r, r_env, delta = np.empty((n, d_s)), np.empty(n), np.empty(1), np.empty(n)
+    r, r_env, delta = np.empty(n), np.empty(1), np.empty(n)
     terminated, truncated = np.empty(n, np.bool_), np.empty(n, np.bool_)
-    end, active = np.empty(n, np.bool_), alive.copy()
-    _tile_index(s, g_low, g_scale, g_shift, g_top, g_strides, g_first, idx, weight)
-    while active.any():
-        for i in range(n):  # numpy's standard_normal((n, d_a)) order, every row
-            for k in range(d_a):
-                a[i, k] = rng.standard_normal() * sigma
-        mu_rows(theta, n_features, offset, idx, weight, mu)
-        for i in range(n):
-            for k in range(d_a):
-                a[i, k] += mu[i, k]
-            control_row(a[i], low, high, values, applied[i])
-            terminated[i] = step(s[i], applied[i], constants, s2[i], r_env)
-            r[i] = r_env[0]
-        advance(elapsed, terminated, max_steps, done, truncated)
-        if use_tree:  # the learning reward sees the action actually applied
-            bad = _predict_linear(feature, threshold, lt, eq, gt, coef, intercept, s, applied, r)
-            if bad >= 0:
-                state[:] = s
-                return bad
-        _tile_index(s2, g_low, g_scale, g_shift, g_top, g_strides, g_first, idx2, weight2)
-        for i in range(n):  # a non-finite next state ends the bootstrap like a terminal
-            end[i] = terminated[i] or not np.isfinite(s2[i]).all()
-        sparse_step(learners, idx, weight, idx2, weight2, a, r, end, active, delta)
+    end, pulled = np.empty(n, np.bool_), np.zeros(n, np.int64)
+    if not resume:
+        _tile_index(s, g_low, g_scale, g_shift, g_top, g_strides, g_first, idx, weight)
+    while resume or active.any():
+        if not resume:
+            for i in range(n):  # numpy's standard_normal((n, d_a)) order, every row
+                for k in range(d_a):
+                    a[i, k] = rng.standard_normal() * sigma
+            mu_rows(theta, n_features, offset, idx, weight, mu)
+            for i in range(n):
+                for k in range(d_a):
+                    a[i, k] += mu[i, k]
+                control_row(a[i], low, high, values, applied[i])
+                terminated[i] = step(s[i], applied[i], constants, s2[i], r_env)
+                r[i] = r_env[0]
+            advance(elapsed, terminated, max_steps, done, truncated)
+            if use_tree:  # the learning reward sees the action actually applied
+                bad = _predict_linear(feature, threshold, lt, eq, gt, coef, intercept, s,
+                                      applied, r)
+                if bad >= 0:
+                    return bad
+            _tile_index(s2, g_low, g_scale, g_shift, g_top, g_strides, g_first, idx2, weight2)
+            for i in range(n):  # a non-finite next state ends the bootstrap like a terminal
+                end[i] = terminated[i] or not np.isfinite(s2[i]).all()
+            sparse_step(learners, idx, weight, idx2, weight2, a, r, end, active, delta)
+            if _record(rec, s, applied, s2, r, terminated, active, due):
+                return PAUSED
+        resume = False
+        _pull(pull, learners, n_features, active, pulled)
         for i in range(n):
             steps[i] += active[i]
             active[i] = alive[i] and not done[i]
-        s, s2, idx, idx2, weight, weight2 = s2, s, idx2, idx, weight2, weight
-    state[:] = s
+        s[:], idx[:], weight[:] = s2, idx2, weight2
     return -1
+
+
+@numba.njit(cache=True, nogil=True)
+def _record(rec, s, applied, s2, r, terminated, active, due):  # pragma: no cover - compiled
+    """:class:`~armrl.rl.hooks.Recording`'s step: each active learner's transition at its
+    count; returns whether any count is now on the schedule (marked in ``due``)."""
+    s_buf, a_buf, s2_buf, r_buf, t_buf, counts, kind, every = rec
+    any_due = False
+    for i in range(len(counts)):
+        due[i] = False
+        if active[i]:
+            c = counts[i]
+            s_buf[i, c] = s[i]
+            a_buf[i, c] = applied[i]
+            s2_buf[i, c] = s2[i]
+            r_buf[i, c], t_buf[i, c] = r[i], terminated[i]
+            counts[i] = c = c + 1
+            due[i] = (c & (c - 1)) == 0 if kind == 0 else c % every == 0
+            any_due |= due[i]
+    return any_due
+
+
+@numba.njit(cache=True, nogil=True)
+def _pull(pull, learners, n_features, active, pulled):  # pragma: no cover - compiled
+    """:class:`~armrl.rl.hooks.Pull`'s step (eq. 6.6) on the active learners with a
+    target, ``x + lambda (x_M - x)`` entry by entry, as numpy computes it."""
+    on, k, theta_m, lam, critic_on, w_m, v_m = pull
+    theta, w, v = learners[0], learners[1], learners[2]
+    for i in range(len(on)):
+        if not (active[i] and on[i]):
+            continue
+        k[i] += 1
+        rate = lam[i, pulled[i]]
+        pulled[i] += 1
+        for f in range(i * n_features, (i + 1) * n_features):
+            for d in range(theta.shape[1]):
+                theta[f, d] = theta[f, d] + rate * (theta_m[f, d] - theta[f, d])
+            if critic_on[i]:
+                for d in range(w.shape[1]):
+                    w[f, d] = w[f, d] + rate * (w_m[f, d] - w[f, d])
+                v[f] = v[f] + rate * (v_m[f] - v[f])
 
 
 @numba.njit(cache=True, nogil=True)

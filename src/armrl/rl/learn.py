@@ -36,7 +36,7 @@ from armrl.errors import ArmrlWarning, ParameterError
 from armrl.rl import fused
 from armrl.rl.basis import Basis, make_basis
 from armrl.rl.dpg import CopdacQ
-from armrl.rl.hooks import Hook, LearnStep
+from armrl.rl.hooks import Hook, LearnStep, Pull, Recording, watches_steps
 from armrl.rl.params import DPGParams, LearnParams
 from armrl.rl.policies import LinearPolicy
 from armrl.rl.rollout import Evaluation, evaluate_starts
@@ -194,8 +194,9 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
             curves["learn_steps"][c] = _learning_episode(env, batch, agent, cfg["sigma"], rng,
                                                          reward, start, hooks, alive, shaping)
         else:
-            curves["learn_steps"][c] = fused.learning_episode(*fast, batch, agent,
-                                                              cfg["sigma"], rng, start, alive)
+            found, rewards, record, pull = fast
+            curves["learn_steps"][c] = fused.learning_episode(
+                found, rewards, batch, agent, cfg["sigma"], rng, start, alive, record, pull)
         alive = _stop_diverged(env, params, cfg, agent, diverged, c)
         if c == 0:
             kept.first_episode(agent)
@@ -286,13 +287,18 @@ def _agent(env: ArmrlEnv, params: LearnParams, cfg: dict[str, Any]) -> CopdacQ:
                    actor_warmup=params.actor_warmup, trace_decay=cfg["trace_decay"])
 
 def _compiled(env: ArmrlEnv, basis: Basis, reward: RewardFn | None, hooks: Sequence[Hook]
-              ) -> tuple[fused.Kernels, tuple] | None:
-    """The compiled forms a learning episode runs on (:mod:`armrl.rl.fused`), or None:
-    the numpy loop (a hook watches the steps, or a piece has no compiled form)."""
+              ) -> tuple | None:
+    """The compiled forms a learning episode runs on (:mod:`armrl.rl.fused`): the kernels,
+    the reward's tables and the step hooks' forms (a Recording, then a Pull, each
+    optional); or None: the numpy loop (a piece has no compiled form, or the hooks that
+    watch the steps are not at most one Recording followed by at most one Pull)."""
     found, rewards = fused.kernels(env, basis), fused.reward_tables(reward)
-    if hooks or found is None or rewards is None:
+    forms = [hook.compiled_step() for hook in hooks if watches_steps(hook)]
+    record = forms.pop(0) if forms and isinstance(forms[0], Recording) else None
+    pull = forms.pop(0) if forms and isinstance(forms[0], Pull) else None
+    if forms or found is None or rewards is None:
         return None
-    return found, rewards
+    return found, rewards, record, pull
 
 
 def _learning_episode(env: ArmrlEnv, batch, agent: CopdacQ, sigma: float,

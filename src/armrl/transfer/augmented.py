@@ -58,7 +58,7 @@ from armrl.models import (
 )
 from armrl.rl.dpg import CopdacQ
 from armrl.rl.fqi import fitted_q_iteration
-from armrl.rl.hooks import Hook, LearnStep
+from armrl.rl.hooks import SCHEDULES, Hook, LearnStep, Recording
 from armrl.rl.params import FQIParams
 from armrl.transfer.biasing import Biasing, lambda_schedule, policy_critic, policy_weights
 from armrl.transfer.world import stored_policy, world_samples
@@ -116,8 +116,7 @@ class Recorded:
 
     def add(self, step: LearnStep, rows: np.ndarray) -> None:
         """Alg. 6.1 step 5 for the learners ``rows``: T <- T u {transition_k}."""
-        if self.steps.max() + 1 > self.capacity:
-            self._grow()
+        self.reserve(1)
         at = self.steps[rows]
         for key in self.FIELDS:
             self._buf[key][rows, at] = getattr(step, key)[rows]
@@ -131,6 +130,15 @@ class Recorded:
                            state_names=self.env.state_names,
                            action_names=self.env.action_names, **buf)
 
+    def reserve(self, room: int) -> None:
+        """Room for ``room`` more transitions per learner (doubling the capacity)."""
+        while self.steps.max() + room > self.capacity:
+            self._grow()
+
+    def buffers(self) -> tuple:
+        """The buffers, in :attr:`FIELDS` order (written in place by compiled episodes)."""
+        return tuple(self._buf[key] for key in self.FIELDS)
+
     def _grow(self) -> None:
         self.capacity *= 2
         for key, arr in self._buf.items():
@@ -139,8 +147,10 @@ class Recorded:
             self._buf[key] = new
 
 
-class Augmentation(Hook):
+class Augmentation(Hook, Recording):
     """The model-augmented procedure for lockstep learners (a hook; see the module).
+    The compiled episodes record the transitions and call back where matching is due
+    (:class:`~armrl.rl.hooks.Recording`).
 
     Parameters
     ----------
@@ -202,6 +212,20 @@ class Augmentation(Hook):
             return
         self.recorded.add(step, rows)
         for i in rows[on_schedule(self.recorded.steps[rows], self.schedule)]:
+            self._match(int(i))
+
+    def compiled_step(self) -> Recording:
+        return self
+
+    def tables(self, room: int) -> tuple:
+        """:meth:`armrl.rl.hooks.Recording.tables` of the recorded transitions."""
+        self.recorded.reserve(room)
+        kind, every = self.schedule
+        return (*self.recorded.buffers(), self.recorded.steps, SCHEDULES[kind], max(every, 1))
+
+    def due(self, learners: np.ndarray) -> None:
+        """Alg. 6.1 steps 8-10 for ``learners``, as :meth:`on_step` runs them."""
+        for i in learners:
             self._match(int(i))
 
     def _match(self, i: int) -> None:

@@ -23,7 +23,7 @@ import numpy as np
 
 from armrl.rl.basis import Basis
 from armrl.rl.dpg import CopdacQ
-from armrl.rl.hooks import Hook, LearnStep
+from armrl.rl.hooks import Hook, LearnStep, Pull
 from armrl.rl.policies import LinearPolicy, Policy, linearize_policy
 
 
@@ -55,11 +55,12 @@ def policy_critic(policy: Policy, basis: Basis) -> dict | None:
     return getattr(policy, "critic", None) if same else None
 
 
-class Biasing(Hook):
+class Biasing(Hook, Pull):
     """Per-learner gradient biasing toward ``theta_M`` (one per learner, or none).
 
     As a hook, after each COPDAC-Q update: Alg. 6.1 step 6 (``lambda_k``) and step 11
-    (the pull of eq. 6.6) for the learners that took the step.
+    (the pull of eq. 6.6) for the learners that took the step; the compiled episodes
+    run the same pull (:class:`~armrl.rl.hooks.Pull`).
     """
 
     def __init__(self, n_learners: int, w_input: float, w_decay: float) -> None:
@@ -112,6 +113,20 @@ class Biasing(Hook):
     def on_step(self, step: LearnStep, agent: CopdacQ) -> None:
         """The pull, in place on the agent's weights, after its own update."""
         self.apply(agent.theta, step.active, agent.w, agent.v)
+
+    def compiled_step(self) -> Pull:
+        return self
+
+    def tables(self, horizon: int) -> tuple:
+        """:meth:`armrl.rl.hooks.Pull.tables`: lambda from :func:`lambda_schedule` (numpy's
+        exp, as :meth:`apply` computes it)."""
+        ahead = self.k[:, None] + np.arange(1, horizon + 1)
+        lam = lambda_schedule(np.maximum(ahead, 1), self.w_input, self.w_decay)
+        theta_m = np.zeros((0, 0)) if self.theta_m is None else \
+            self.theta_m.reshape(-1, self.theta_m.shape[-1])
+        critic = self.critic_m or {"w": np.zeros((0, 1)), "v": np.zeros(0)}
+        return (self.on, self.k, theta_m, lam, self.critic_on,
+                critic["w"].reshape(-1, critic["w"].shape[-1]), critic["v"].reshape(-1))
 
 
 class FixedTarget(Hook):
