@@ -12,8 +12,10 @@ has a compiled form, an episode runs here in one call instead:
 * a grid basis (:func:`armrl.rl.basis.grid_tables`: tiles and the one-hot grid);
 * the learning reward: the environment's own, or a reward tree of one-output linear
   leaves (:meth:`armrl.rl.reward.TreeReward.kernel`);
-* no hook watching the steps (gradient biasing and the model-augmented learner watch
-  them: those learners run the numpy loop).
+* hooks that watch no step, or offer a compiled form of theirs
+  (:class:`~armrl.rl.hooks.Recording`, :class:`~armrl.rl.hooks.Pull`: gradient biasing
+  and the model-augmented learner); the episode pauses, back in Python, where a
+  recording is due, and resumes from the same step.
 
 The arithmetic is the numpy loop's, in its order, on the same rows (finished episodes'
 rows step on, unused, as the batch steps them), and the generator draws the same numbers
