@@ -232,20 +232,25 @@ def _pull(pull, learners, n_features, active, pulled):  # pragma: no cover - com
     """:class:`~armrl.rl.hooks.Pull`'s step (eq. 6.6) on the active learners with a
     target, ``x + lambda (x_M - x)`` entry by entry, as numpy computes it."""
     on, k, theta_m, lam, critic_on, w_m, v_m = pull
-    theta, w, v = learners[0], learners[1], learners[2]
+    theta, w, v = learners[0].reshape(-1), learners[1].reshape(-1), learners[2]
+    size = n_features * learners[0].shape[1]  # one learner's theta (and w) entries
     for i in range(len(on)):
         if not (active[i] and on[i]):
             continue
         k[i] += 1
         rate = lam[i, pulled[i]]
         pulled[i] += 1
-        for f in range(i * n_features, (i + 1) * n_features):
-            for d in range(theta.shape[1]):
-                theta[f, d] = theta[f, d] + rate * (theta_m[f, d] - theta[f, d])
-            if critic_on[i]:
-                for d in range(w.shape[1]):
-                    w[f, d] = w[f, d] + rate * (w_m[f, d] - w[f, d])
-                v[f] = v[f] + rate * (v_m[f] - v[f])
+        _toward(theta, theta_m.reshape(-1), i * size, size, rate)
+        if critic_on[i]:
+            _toward(w, w_m.reshape(-1), i * size, size, rate)
+            _toward(v, v_m, i * n_features, n_features, rate)
+
+
+@numba.njit(cache=True, nogil=True)
+def _toward(x, target, start, count, rate):  # pragma: no cover - compiled
+    """``x = x + rate * (target - x)`` in place on ``x[start:start + count]``."""
+    for j in range(start, start + count):
+        x[j] = x[j] + rate * (target[j] - x[j])
 
 
 @numba.njit(cache=True, nogil=True)
