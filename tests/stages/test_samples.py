@@ -64,3 +64,34 @@ def test_irl_takes_the_task_parameters_an_unsplit_expert_file_shares():
     random = Transitions(**{**expert.__dict__, "domain": "", "params": {}})
     env = _env_of(expert, random, "demos.parquet", "random.parquet")
     assert env.params == {"resistance": 0.0, "goal": 0.0792, "start": "random"}
+
+
+def _arm_samples(path, **params):
+    args = [f"--param={k}={v}" for k, v in params.items()]
+    assert invoke("sample", "--env", "arm", *args, "--n", 40, "-o", path).exit_code == 0
+    return path
+
+
+@pytest.mark.parametrize("command", ["fqi", "models"])
+def test_transitions_of_two_tasks_are_not_joined(tmp_path, command):
+    """Before, `fqi --samples A --samples B` of two goals kept A's task for both files,
+    so B's true rewards were recomputed at A's goal (exit 0)."""
+    near = _arm_samples(tmp_path / "near.parquet", goal=0.0792)
+    far = _arm_samples(tmp_path / "far.parquet", goal=0.05)
+    out = tmp_path / "out"
+    args = (["fqi", "--samples", near, "--samples", far, "--n-init", 1, "--n-fqi", 1, "-o", out]
+            if command == "fqi" else
+            ["models", "add", out, "--samples", near, "--samples", far])
+    assert_refused(invoke(*args), "far.parquet: a task with goal = 0.05", "near.parquet",
+                   "goal = 0.0792", "cannot be joined")
+    assert not out.exists()
+
+
+def test_transitions_that_differ_only_in_evaluation_starts_are_one_task(tmp_path):
+    """`start` says where evaluation episodes begin, not what a transition means; a file
+    that omits it (demonstrations) takes its default."""
+    a = _arm_samples(tmp_path / "a.parquet", goal=0.0792, start="zero")
+    b = _arm_samples(tmp_path / "b.parquet", goal=0.0792)
+    result = invoke("fqi", "--samples", a, "--samples", b, "--n-init", 1, "--n-fqi", 1, "-o",
+                    tmp_path / "out")
+    assert result.exit_code == 0, result.output

@@ -29,6 +29,8 @@ class EnvParam:
     default: Any
     help: str
     constraint: Interval | Choice | None = None
+    task: bool = True
+    """Part of the task (its dynamics or reward); False: only where evaluation starts."""
 
     def coerce(self, env: str, value: Any) -> Any:
         """``value`` (a CLI string or a YAML value) converted and checked, or ParameterError."""
@@ -83,7 +85,7 @@ ENVS: dict[str, EnvEntry] = {
         EnvParam("goal", float, 0.0792, "goal position (m from home)",
                  Interval(*ARM_WORKSPACE)),
         EnvParam("start", str, "random", "evaluation starts (what the reset start 'eval' draws): "
-                 "uniform over the bounds or (0, 0)", Choice(("random", "zero"))),
+                 "uniform over the bounds or (0, 0)", Choice(("random", "zero")), task=False),
     ), "pen moved to a goal against a resistance (thesis §3.3.5)"),
     "reach": EnvEntry("armrl.envs.reach:ReachEnv", (
         EnvParam("resistance", float, 0.0, "resistance constant k (N s/m), on every axis",
@@ -92,7 +94,7 @@ ENVS: dict[str, EnvEntry] = {
                  "2 coordinates: the plane, 3: space), e.g. goal=0.06,0.03,-0.02",
                  GoalPoint()),
         EnvParam("start", str, "random", "evaluation starts: uniform over the bounds or home "
-                 "at rest", Choice(("random", "zero"))),
+                 "at rest", Choice(("random", "zero")), task=False),
     ), "pen moved to a goal point in the plane or in space against a resistance"),
     "cartpole": EnvEntry("armrl.envs.cartpole:CartPoleEnv", (
         EnvParam("pole_mass", float, 1.0, "pole mass (kg)", Interval(1e-6)),
@@ -142,6 +144,16 @@ def resolve_params(name: str, params: dict[str, Any], *, trusted: bool = False
         known = ", ".join(declared) or "none"
         raise ParameterError(f"{name}: unknown parameter '{unknown[0]}' (known: {known})")
     return {p.name: p.coerce(name, params.get(p.name, p.default)) for p in entry.params}
+
+
+def task_params(name: str, params: dict[str, Any]) -> dict[str, Any]:
+    """What makes transitions of ``name`` with ``params`` a task (their dynamics and true
+    reward): the declared task parameters with defaults filled in (a Gymnasium domain:
+    every parameter given)."""
+    resolved = resolve_params(name, params)
+    if name.startswith(GYM_PREFIX):
+        return resolved
+    return {p.name: resolved[p.name] for p in ENVS[_known(name)].params if p.task}
 
 
 def check_domain(name: str, trusted: bool = False) -> str:

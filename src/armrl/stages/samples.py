@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from armrl.envs.registry import make_env
+from armrl.envs.registry import make_env, task_params
 from armrl.errors import ArmrlWarning, InputDataError, ParameterError
 from armrl.io.provenance import of_env
 from armrl.io.transitions import Transitions, concat_transitions, read_transitions
@@ -40,12 +40,32 @@ def read_samples(paths: Sequence[str | os.PathLike]) -> Transitions:
     and hold at least one row between them."""
     if not paths:
         raise InputDataError("no transitions given (--samples)")
-    tr = concat_transitions([checked_transitions(p) for p in paths], [str(p) for p in paths])
+    parts = [checked_transitions(p) for p in paths]
+    for path, part in zip(paths[1:], parts[1:], strict=True):
+        _same_task(parts[0], part, str(paths[0]), str(path))
+    tr = concat_transitions(parts, [str(p) for p in paths])
     if not tr.domain:
         raise InputDataError(f"{paths[0]}: metadata names no domain")
     if not len(tr):
         raise InputDataError(f"{paths[0]}: no transitions (0 rows)")
     return tr
+
+
+def _same_task(first: Transitions, other: Transitions, first_name: str, name: str) -> None:
+    """Refuse joining transitions of two tasks of one domain: the joined file keeps the
+    first's parameters, so the other's true rewards would be recomputed on the wrong task.
+    (Files of several tasks carry per-row task columns: :func:`true_rewards` judges them.)"""
+    if not (first.domain and first.domain == other.domain) or \
+            "tasks" in first.params or "tasks" in other.params:
+        return
+    mine = task_params(first.domain, first.params)
+    theirs = task_params(other.domain, other.params)
+    for key in sorted(set(mine) | set(theirs)):
+        if mine.get(key) != theirs.get(key):
+            raise InputDataError(
+                f"{name}: a task with {key} = {theirs.get(key)!r}, {first_name} one with "
+                f"{key} = {mine.get(key)!r}: transitions of two tasks cannot be joined (the "
+                "joined file has one task's rewards and ends); give one task's files")
 
 
 def read_demonstrations(paths: Sequence[str | os.PathLike], states: Sequence[str]
