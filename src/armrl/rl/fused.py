@@ -94,7 +94,8 @@ def learning_episode(found: Kernels, rewards: tuple, batch: VectorEnv, agent: Co
     agent.start_episode()
     steps, n, m = np.zeros(batch.n), batch.n, len(found.grid[-1])
     work = (s.copy(), np.empty_like(s), np.empty((n, m), np.int64), np.empty((n, m)),
-            np.empty((n, m), np.int64), np.empty((n, m)), alive.copy(), np.zeros(n, bool))
+            np.empty((n, m), np.int64), np.empty((n, m)), alive.copy(), np.zeros(n, bool),
+            np.zeros(1, bool))
     horizon, resume = int(batch.env.max_episode_steps), False
     while True:
         code = _learning_episode(
@@ -104,9 +105,9 @@ def learning_episode(found: Kernels, rewards: tuple, batch: VectorEnv, agent: Co
             _NO_PULL if pull is None else pull.tables(horizon), resume)
         if code != PAUSED:
             break
-        record.due(np.flatnonzero(work[-1]))
+        record.due(np.flatnonzero(work[7]))
         resume = True
-    batch.state[:] = work[0]
+    batch.state[:] = work[1] if work[8][0] else work[0]
     if code >= 0:  # what the numpy path's reward query says of a non-finite row
         raise InputDataError(f"row {code}: non-finite")
     return steps
@@ -155,9 +156,10 @@ def _learning_episode(rng, step, env, rewards, grid, learners, work, elapsed, do
     """The exploratory episode of every learner, with COPDAC-Q updates
     (:func:`armrl.rl.dpg.sparse_step`) of the ``alive`` ones, then the compiled hooks
     ``rec`` and ``pull`` (:mod:`armrl.rl.hooks`; empty tables: none); ``steps`` += the
-    steps each took.  ``work`` = (s, s', their features, active, due) holds the episode
-    between calls: from the reset states ``s``, or (``resume``) from the step paused at.
-    Returns -1 (the episode is over, its last states in ``s``), :data:`PAUSED` (after a
+    steps each took.  ``work`` = (s, s', their features, active, due, flipped) holds the
+    episode between calls: from the reset states ``s``, or (``resume``) from the step
+    paused at; the state buffers swap roles each step (``flipped``: the current states
+    are in the second).  Returns -1 (the episode is over), :data:`PAUSED` (after a
     step's recording, ``due`` marks the learners whose count is on the schedule: call
     again with ``resume``), or the row of a non-finite reward query (the episode stops
     there)."""
@@ -165,7 +167,9 @@ def _learning_episode(rng, step, env, rewards, grid, learners, work, elapsed, do
     use_tree, feature, threshold, lt, eq, gt, coef, intercept = rewards
     g_low, g_scale, g_shift, g_top, g_strides, g_first = grid
     theta, offset = learners[0], learners[4]
-    s, s2, idx, weight, idx2, weight2, active, due = work
+    s, s2, idx, weight, idx2, weight2, active, due, flipped = work
+    if flipped[0]:  # the buffers swap roles each step (no copy): this step's s is in s2's
+        s, s2, idx, idx2, weight, weight2 = s2, s, idx2, idx, weight2, weight
     n, d_a = s.shape[0], len(low)
     n_features = len(theta) // len(offset)
     a, applied, mu = np.empty((n, d_a)), np.empty((n, d_a)), np.empty((n, d_a))
@@ -203,7 +207,8 @@ def _learning_episode(rng, step, env, rewards, grid, learners, work, elapsed, do
         for i in range(n):
             steps[i] += active[i]
             active[i] = alive[i] and not done[i]
-        s[:], idx[:], weight[:] = s2, idx2, weight2
+        s, s2, idx, idx2, weight, weight2 = s2, s, idx2, idx, weight2, weight
+        flipped[0] = not flipped[0]
     return -1
 
 
