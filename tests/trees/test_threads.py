@@ -30,3 +30,24 @@ def test_over_rows_fills_every_block(n_jobs):
 
     over_rows(fill, 1000, n_jobs, 100)
     assert out == list(range(1000))
+
+
+@pytest.mark.parametrize("backend", ["loky", "threading"])
+def test_threads_share_the_callers_arrays_under_any_active_joblib_backend(backend):
+    """A pipeline runs its stages under joblib's Dask (or loky) backend, which nested
+    Parallel calls inherit: the blocks must still run here, writing into the caller's
+    arrays (they ran in other processes, and the forest's predictions came back as the
+    uninitialised buffer)."""
+    import joblib
+    import numpy as np
+
+    from armrl.trees import ForestParams, TreeParams, fit_forest, q_max
+
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1, 1, size=(2000, 3))
+    forest = fit_forest(X, X[:, 0] * X[:, 2], ForestParams(3, TreeParams(splitter="random")),
+                        roles=("state", "state", "action"), seed=0)
+    one, q1 = forest.predict(X, 1), q_max(forest, X[:, :2], [(-1.0, 1.0)])
+    with joblib.parallel_config(backend=backend):
+        np.testing.assert_array_equal(forest.predict(X, 2), one)
+        np.testing.assert_array_equal(q_max(forest, X[:, :2], [(-1.0, 1.0)], n_jobs=2), q1)

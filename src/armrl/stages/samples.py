@@ -58,8 +58,11 @@ def _same_task(first: Transitions, other: Transitions, first_name: str, name: st
     if not (first.domain and first.domain == other.domain) or \
             "tasks" in first.params or "tasks" in other.params:
         return
-    mine = task_params(first.domain, first.params)
-    theirs = task_params(other.domain, other.params)
+    try:
+        mine = task_params(first.domain, first.params)
+        theirs = task_params(other.domain, other.params)
+    except ParameterError as exc:  # an empty file's metadata is not checked on reading
+        raise InputDataError(f"{first_name} or {name}: metadata: {exc}") from None
     for key in sorted(set(mine) | set(theirs)):
         if mine.get(key) != theirs.get(key):
             raise InputDataError(

@@ -47,8 +47,11 @@ class Forest:
     @cached_property
     def levels(self) -> tuple | None:
         """The trees' node arrays for the compiled predict of constant one-output leaves
-        (:func:`~armrl.trees.route.forest_levels`), or None for other leaves."""
-        if any(t.leaf_kind != "constant" or t.n_outputs != 1 for t in self.trees):
+        on one feature count (:func:`~armrl.trees.route.forest_levels`), or None: the
+        trees' own predict (other leaves, or trees that disagree on their features)."""
+        first = self.trees[0]
+        if any(t.leaf_kind != "constant" or t.n_outputs != 1 or t.n_features != first.n_features
+               for t in self.trees):
             return None
         return forest_levels(self.trees)
 

@@ -26,4 +26,7 @@ def over_rows(fill: Callable[[int, int], None], n: int, n_jobs: int, unit: int) 
     if len(blocks) == 1:
         fill(*blocks[0])
     elif blocks:
-        Parallel(n_jobs=len(blocks), prefer="threads")(delayed(fill)(*b) for b in blocks)
+        # threads of this process whatever joblib backend is active (a pipeline's Dask or
+        # loky one would run ``fill`` elsewhere, and its writes into the caller's arrays
+        # would be lost)
+        Parallel(n_jobs=len(blocks), require="sharedmem")(delayed(fill)(*b) for b in blocks)
