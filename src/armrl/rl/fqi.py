@@ -91,11 +91,15 @@ def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
                            "mean_q", "changed")}
     total = params.n_init + params.n_fqi + 1
     q_next = np.zeros(len(s))
+    seen = np.r_[False, (s[1:] == s2[:-1]).all(axis=1)]  # s is the row before's s'
     for k in range(params.n_init):  # Alg. 5.3: the sampling policy's Q, states only
         y = r + gamma * np.where(not_end, q_next, 0.0)
         model = fit(s, y, with_actions=False)
         q_next = _predict(model, s2, params.n_jobs)
-        _record(log, "init", k, model, y, _predict(model, s, params.n_jobs), np.nan)
+        fitted = np.empty(len(s))  # the fit at s, predicted only where not already at s'
+        fitted[seen] = q_next[:-1][seen[1:]]
+        fitted[~seen] = _predict(model, s[~seen], params.n_jobs)
+        _record(log, "init", k, model, y, fitted, np.nan)
         if progress:
             progress(k + 1, total)
     sa = np.column_stack([s, a])
