@@ -46,6 +46,7 @@ def fit_tree(
     feature_names: Sequence[str] | None = None,
     rng: np.random.Generator | int | None = None,
     codes: np.ndarray | None = None,
+    order: np.ndarray | None = None,
 ) -> Tree:
     """Grow one tree on ``X`` (n, d) and labels ``y`` (n,) or (n, k).
 
@@ -61,6 +62,9 @@ def fit_tree(
     codes : with ``split_search="hist"``, ``X``'s bin codes
         (:func:`armrl.trees.hist.feature_codes` of ``X`` and ``params.max_candidates``),
         when many trees are grown on the same ``X`` (FQI's iterations): binned once.
+    order : ``np.argsort(X[:, 0], kind="stable")``, where the compiled growth uses it
+        (random splits, histogram splits), when many trees are grown on the same ``X``
+        (a forest): sorted once.
 
     Returns
     -------
@@ -84,8 +88,8 @@ def fit_tree(
     rng = np.random.default_rng(rng)
     compiled = params.criterion == "sse" and (params.splitter == "random"
                                               or params.split_search == "hist")
-    nodes = grow_compiled_sse(X, Y, params, rng, TIE_TOL, codes) if compiled else _grow(
-        X, crit, params, rng)
+    nodes = grow_compiled_sse(X, Y, params, rng, TIE_TOL, codes, order) if compiled else \
+        _grow(X, crit, params, rng)
     return Tree(
         **nodes,
         leaf_info=crit.leaf_info(),

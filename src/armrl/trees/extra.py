@@ -133,11 +133,12 @@ def _partition(Xs, Ys, seg_start, feat, thr, size_lt):  # pragma: no cover - com
 
 @numba.njit(cache=True, nogil=True)
 def _grow(X, Y, rng, min_split, min_leaf, max_depth, max_features, tie_tol,
-          n_codes):  # pragma: no cover - compiled
+          n_codes, order):  # pragma: no cover - compiled
     """The level loop: node arrays numbered breadth first, as the generic builder's.
 
     ``n_codes`` 0: random splits on the features ``X``; else histogram splits
-    (:func:`~armrl.trees.hist.hist_splits`), ``X`` the features then their codes."""
+    (:func:`~armrl.trees.hist.hist_splits`), ``X`` the features then their codes.
+    ``order``: the rows sorted (stably) by the first feature, the root's row order."""
     n, d = X.shape[0], X.shape[1] // 2 if n_codes else X.shape[1]
     k = Y.shape[1]
     cap = 2 * n  # a binary split needs two samples: at most 2n - 1 nodes
@@ -145,7 +146,6 @@ def _grow(X, Y, rng, min_split, min_leaf, max_depth, max_features, tie_tol,
     feature, threshold = np.full(cap, -2, dtype=np.int64), np.full(cap, np.nan)
     size, depth_of = np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64)
     value = np.empty((cap, k))
-    order = np.argsort(X[:, 0], kind="mergesort")
     Xs, Ys = X[order], Y[order]  # the active rows, grouped by node
     seg_start = np.array([0, n], dtype=np.int64)
     first, depth = 0, 0
@@ -191,10 +191,12 @@ def _grow(X, Y, rng, min_split, min_leaf, max_depth, max_features, tie_tol,
 
 def grow_compiled_sse(X: np.ndarray, Y: np.ndarray, params: TreeParams,
                       rng: np.random.Generator, tie_tol: float,
-                      codes: np.ndarray | None = None) -> dict:
+                      codes: np.ndarray | None = None,
+                      order: np.ndarray | None = None) -> dict:
     """Node arrays of a constant-leaf tree (:class:`~armrl.trees.Tree` fields) with random
     splits (``splitter="random"``) or histogram splits (``split_search="hist"``); ``rng``
-    is drawn from exactly as the generic builder draws."""
+    is drawn from exactly as the generic builder draws.  ``order``: ``X``'s rows sorted
+    stably by its first feature (computed here if not given)."""
     big = np.iinfo(np.int64).max
     max_depth = big if params.max_depth is None else params.max_depth
     max_features = big if params.max_features is None else params.max_features
@@ -205,9 +207,13 @@ def grow_compiled_sse(X: np.ndarray, Y: np.ndarray, params: TreeParams,
         if codes.shape != X.shape:
             raise InputDataError(f"codes must have X's shape {X.shape}, got {codes.shape}")
         X, n_codes = np.ascontiguousarray(np.hstack([X, codes])), int(codes.max()) + 1
+    order = np.argsort(X[:, 0], kind="stable") if order is None else order
+    if order.shape != (len(X),):
+        raise InputDataError(f"order must have one entry per row of X, got {order.shape}")
     lt, gt, feature, threshold, size, depth, value = _grow(
         X, np.ascontiguousarray(Y, dtype=np.float64), rng, params.min_samples_split,
-        params.min_samples_leaf, max_depth, max_features, tie_tol, n_codes)
+        params.min_samples_leaf, max_depth, max_features, tie_tol, n_codes,
+        np.ascontiguousarray(order, dtype=np.int64))
     return {"children_lt": lt, "children_eq": gt.copy(), "children_gt": gt, "feature": feature,
             "threshold": threshold, "n_node_samples": size, "node_depth": depth,
             "node_values": {"value": value}}

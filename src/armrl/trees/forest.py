@@ -114,7 +114,10 @@ def fit_forest(
     params = ForestParams() if params is None else params
     seeds = np.random.SeedSequence(seed).spawn(params.n_estimators)
     job = delayed(fit_tree)
-    kwargs = {"roles": roles, "feature_names": feature_names}
+    # the root's row order, the same for every tree: sorted once (the compiled growth's)
+    order = np.argsort(X[:, 0], kind="stable") if isinstance(X, np.ndarray) and \
+        X.ndim == 2 and X.shape[1] else None  # (a malformed X: fit_tree says why)
+    kwargs = {"roles": roles, "feature_names": feature_names, "order": order}
     trees = Parallel(n_jobs=n_jobs, prefer="threads")(
         job(X, y, params.tree, rng=np.random.default_rng(s), **kwargs) for s in seeds
     )
