@@ -153,6 +153,8 @@ def test_bad_input_raises_library_errors():
     X, y = data(8)
     with pytest.raises(InputDataError, match="row 3"):
         fit_tree(np.where(np.arange(60)[:, None] == 3, np.nan, X), y)
+    with pytest.raises(InputDataError, match="row 7: non-finite feature or label"):
+        fit_tree(X, np.where(np.arange(60) == 7, np.inf, y))
     with pytest.raises(InputDataError, match="shape"):
         fit_tree(X, y[:-1])
     with pytest.raises(ParameterError, match="roles"):

@@ -117,12 +117,12 @@ def _check_data(X, y, classify: bool) -> tuple[np.ndarray, np.ndarray]:
     Y = y.reshape(len(y), -1)
     if not classify:
         Y = Y.astype(float)
+    if np.isfinite(X).all() and (classify or np.isfinite(Y).all()):
+        return X, Y  # (one reduction each; the rows are looked at only if one is bad)
     bad = ~np.isfinite(X).all(axis=1)
     if not classify:
         bad |= ~np.isfinite(Y).all(axis=1)
-    if bad.any():
-        raise InputDataError(f"row {int(np.flatnonzero(bad)[0])}: non-finite feature or label")
-    return X, Y
+    raise InputDataError(f"row {int(np.flatnonzero(bad)[0])}: non-finite feature or label")
 
 
 def _check_names(values, d: int, what: str, default: str | None) -> list[str]:
