@@ -230,21 +230,38 @@ def _forest_sum(feature, threshold, kids, roots, value, X, out, r0, r1):  # prag
                 out[b0 + r] = v if j == 0 else out[b0 + r] + v
 
 
+@numba.njit(cache=True, nogil=True)
+def _levels(feature, lt, eq, gt, offset, kids):  # pragma: no cover - compiled
+    """In place on the joined node arrays: leaves on feature 0, looping to themselves;
+    the other nodes' children shifted by their tree's offset into ``kids`` (n, 3)."""
+    tree = 0
+    for i in range(len(feature)):
+        while tree + 1 < len(offset) and i >= offset[tree + 1]:
+            tree += 1
+        if feature[i] < 0:
+            feature[i] = 0
+            kids[i, 0] = kids[i, 1] = kids[i, 2] = i
+        else:
+            o = offset[tree]
+            kids[i, 0], kids[i, 1], kids[i, 2] = lt[i] + o, eq[i] + o, gt[i] + o
+
+
 def forest_levels(trees) -> tuple:
     """The node arrays :func:`forest_sum` walks: all trees' nodes joined, leaves made to
     loop to themselves on feature 0, children in one (n_nodes, 3) array (<, =, >)."""
     sizes = np.array([t.node_count for t in trees])
     offset = np.r_[0, np.cumsum(sizes)[:-1]]
-    leaf = np.concatenate([t.feature < 0 for t in trees])
-    ids = np.arange(len(leaf))
-    kids = np.column_stack([np.concatenate([getattr(t, k) + o for t, o in
-                                            zip(trees, offset, strict=True)])
-                            for k in ("children_lt", "children_eq", "children_gt")])
-    kids[leaf] = ids[leaf, None]
-    feature = np.where(leaf, 0, np.concatenate([t.feature for t in trees]))
+
+    def joined(key: str) -> np.ndarray:
+        return np.concatenate([getattr(t, key) for t in trees]).astype(np.int64)
+
+    feature = joined("feature")
+    kids = np.empty((len(feature), 3), dtype=np.int64)
+    _levels(feature, joined("children_lt"), joined("children_eq"), joined("children_gt"),
+            offset, kids)
     threshold = np.concatenate([t.threshold for t in trees])
     value = np.concatenate([t.node_values["value"][:, 0] for t in trees])
-    return feature, threshold, np.ascontiguousarray(kids), offset, value
+    return feature, threshold, kids, offset, value
 
 
 def forest_sum(levels: tuple, X: np.ndarray, n_jobs: int = 1) -> np.ndarray:
