@@ -12,7 +12,9 @@ Rows are independent: :func:`forest_cells` splits them over threads (the
 kernels release the GIL), and the cells do not depend on the number of threads.
 On ``bench/trees.py``'s forest of 50 extra-trees and 15,000 states, this walk took
 1.19 s against 1.56 s for the general box walk it replaced, and 0.55 s on two
-threads (one run each, the same cells bit for bit).
+threads (one run each, in a scratch script that was not kept; the same cells bit for
+bit).  ``python bench/trees.py --only q-max`` prints today's Q-MAX time, final predict
+included, against scikit-learn's 11-action max.
 """
 
 from __future__ import annotations

@@ -201,8 +201,9 @@ def walk_split(feature: np.ndarray, threshold: np.ndarray, children_lt: np.ndarr
 # so a row that has arrived stays put): the loads of different rows overlap instead of
 # waiting on each other, and the three-way choice is arithmetic, not a branch.  On
 # bench/trees.py's 50 extra-trees and 165,000 rows: 0.78 s against 1.34 s for the
-# one-row-at-a-time walk of :func:`_walk_rows` (x1.7, one run; blocks of 16 rows beat 64
-# and 256), the same leaves.
+# one-row-at-a-time walk of :func:`_walk_rows` (x1.7, one run of a scratch script that
+# was not kept; blocks of 16 rows beat 64 and 256), the same leaves.  `python
+# bench/trees.py --only q-max` prints the forest's predict against scikit-learn's.
 
 LEVEL_BLOCK = 16
 """Rows that descend a tree together in :func:`_forest_sum`."""
@@ -253,7 +254,7 @@ def forest_levels(trees) -> tuple:
     offset = np.r_[0, np.cumsum(sizes)[:-1]]
 
     def joined(key: str) -> np.ndarray:
-        return np.concatenate([getattr(t, key) for t in trees]).astype(np.int64)
+        return np.concatenate([getattr(t, key) for t in trees], dtype=np.int64)
 
     feature = joined("feature")
     kids = np.empty((len(feature), 3), dtype=np.int64)
