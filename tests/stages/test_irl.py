@@ -39,3 +39,23 @@ def test_irl_refuses_mismatched_files(tmp_path):
     result = invoke("learn", "--env", "arm", "--reward", tmp_path / "arm.parquet", "-o",
                     tmp_path / "l")
     assert result.exit_code == 2 and "sidecar" in result.stderr
+
+
+def test_irl_screen_is_one_option_away_and_checked(tmp_path):
+    """``--screen 0`` is the thesis's search over every candidate (recorded only when set);
+    a negative screen is one line, nothing written."""
+    assert invoke("sample", "--env", "arm", "--n", 400, "-o", tmp_path / "r.parquet").exit_code == 0
+    assert invoke("sample", "--env", "arm", "--n", 400, "--seed", 3,
+                  "-o", tmp_path / "e.parquet").exit_code == 0
+    files = ["--expert", tmp_path / "e.parquet", "--random", tmp_path / "r.parquet",
+             "--max-depth", 4]
+    for screen, out in ((None, "default.joblib"), (0, "every.joblib")):
+        extra = [] if screen is None else ["--screen", screen]
+        result = invoke("irl", *files, *extra, "-o", tmp_path / out)
+        assert result.exit_code == 0, result.output
+        params = load_artifact(tmp_path / out, kind="reward").params
+        assert params.get("screen") == screen and ("screen" in params) == (screen is not None)
+    result = invoke("irl", *files, "--screen", -1, "-o", tmp_path / "bad.joblib")
+    assert result.exit_code == 2 and "--screen" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "bad.joblib").exists()

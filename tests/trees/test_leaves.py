@@ -68,8 +68,10 @@ def test_exact_fit_leaves_use_the_variance_floor():
 
 
 def root_scores(X, y, delta):
-    """log_cdf score (eq. 4.9) of every 20th root cut on each feature, through the criterion."""
-    crit = CRITERIA["log_cdf"](X, y[:, None], TreeParams(criterion="log_cdf", delta=delta))
+    """log_cdf score (eq. 4.9) of every 20th root cut on each feature, through the criterion
+    (every candidate scored: no screen)."""
+    crit = CRITERIA["log_cdf"](X, y[:, None], TreeParams(criterion="log_cdf", delta=delta,
+                                                          screen=0))
     scores = []
     for f in range(X.shape[1]):
         order = np.argsort(X[:, f], kind="stable")

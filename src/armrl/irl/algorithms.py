@@ -65,8 +65,9 @@ def _d_reward(ctx: Context, s: np.ndarray, a: np.ndarray, r_hat: np.ndarray):
 
 
 def _tree_params(ctx: Context, criterion: str, tree: str) -> TreeParams:
+    screen = {} if ctx.params.screen is None else {"screen": ctx.params.screen}
     return TreeParams(criterion=criterion, max_depth=ctx.params.max_depth,
-                      min_samples_leaf=ctx.params.leaf(tree))
+                      min_samples_leaf=ctx.params.leaf(tree), **screen)
 
 
 def _t_score(ctx: Context, s: np.ndarray, a: np.ndarray):

@@ -3,10 +3,10 @@ builds its options without importing the tree engine; docs/design.md §14, "Star
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import ClassVar
 
-from armrl.params import Choice, Interval
+from armrl.params import IF_SET, Choice, Interval
 
 IRL_ALGORITHMS = ("d-csirl", "t-csirl", "ct-csirl")
 """The CSIRL variants, the keys of :data:`armrl.irl.algorithms.IRL` (a test checks they
@@ -42,6 +42,10 @@ class IRLParams:
         actions only); default on for D- and T-CSIRL, off for CT-CSIRL.
     held_out : fraction of expert episodes held out to report the score's
         log-likelihood (the final score is then fitted on all of them).
+    screen : CT-CSIRL's linear-Gaussian score tree: eq. 4.9 is evaluated on this many
+        candidate splits per node and feature, those the Gram statistics rank first
+        (default: the tree engine's, 64); 0: on every candidate, the thesis's search
+        (docs/design.md §6.2).
     """
 
     algorithm: str = "ct-csirl"
@@ -51,11 +55,13 @@ class IRLParams:
     features: str = "raw"
     preference: bool | None = None
     held_out: float = 0.2
+    screen: int | None = field(default=None, metadata=IF_SET)
 
     constraints: ClassVar = {
         "algorithm": Choice(IRL_ALGORITHMS), "gamma": Interval(0.0, 1.0),
         "max_depth": Interval(1), "min_samples_leaf": Interval(1),
-        "features": Choice(("raw", "tabular")), "held_out": Interval(0.0, 0.5)}
+        "features": Choice(("raw", "tabular")), "held_out": Interval(0.0, 0.5),
+        "screen": Interval(0)}
 
     def leaf(self, tree: str) -> int:
         """The smallest leaf size in force for the ``"score"`` or ``"reward"`` tree."""

@@ -146,8 +146,9 @@ def fit_model(tr: Transitions, kind: str, params: ModelParams,
     if k > n_inputs:
         raise ParameterError(f"inputs: at most {n_inputs} ({', '.join(names)}), got {k}")
     depth = params.max_depth if params.model == "lg-tree" else 0
+    screen = {} if params.screen is None else {"screen": params.screen}
     tree_params = TreeParams(criterion="log_cdf", max_depth=depth,
-                             min_samples_leaf=params.min_leaf)
+                             min_samples_leaf=params.min_leaf, **screen)
     sd = Y.std(axis=0)
     sigma_min = tuple(float(v) for v in params.density_floor * np.where(sd > 0, sd, 1.0))
     best = None

@@ -4,10 +4,10 @@ docs/design.md §14, "Start-up")."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import ClassVar
 
-from armrl.params import Choice, Interval
+from armrl.params import IF_SET, Choice, Interval
 
 SCORES = ("gaussian", "f_cdf")
 """How a model scores a batch (:mod:`armrl.models.model`)."""
@@ -36,6 +36,9 @@ class ModelParams:
         its end-state standard deviations are floored at ``end_floor`` times each state
         dimension's range over the demonstrations, and a batch whose median end state
         is more than ``end_radius`` floored standard deviations away is rejected.
+    screen : an ``lg-tree``'s split search evaluates eq. 4.9 on this many candidates per
+        node and feature, those the Gram statistics rank first (default: the tree
+        engine's, 64); 0: on every candidate, the thesis's search (docs/design.md §6.2).
     """
 
     model: str = "lg-tree"
@@ -47,6 +50,7 @@ class ModelParams:
     density_floor: float = 0.01
     end_floor: float = 0.1
     end_radius: float = 2.0
+    screen: int | None = field(default=None, metadata=IF_SET)
 
     constraints: ClassVar = {"model": Choice(("lg-tree", "lg")), "max_depth": Interval(0),
                              "inputs": Interval(1), "min_leaf": Interval(1),
@@ -54,4 +58,5 @@ class ModelParams:
                              "score": Choice(SCORES),
                              "density_floor": Interval(0.0, open_low=True),
                              "end_floor": Interval(0.0, open_low=True),
-                             "end_radius": Interval(0.0, open_low=True)}
+                             "end_radius": Interval(0.0, open_low=True),
+                             "screen": Interval(0)}

@@ -13,7 +13,9 @@ leaves, minus the node's mean), which keeps prefix sums small and the
 subtractions accurate.  ``log_cdf`` has no sufficient statistics for its
 score (eq. 4.9): it fits the children's linear-Gaussian models from the Gram
 statistics and then evaluates log f_CDF on every sample of the node, so it is
-used with a bounded candidate set by default.
+used with a bounded candidate set by default, and evaluates it only on the few
+candidates of each node whose score the Gram statistics predict best
+(``TreeParams.screen``, :meth:`LogCDF.score`).
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ import numpy as np
 
 from armrl.errors import ParameterError
 from armrl.trees import gram
-from armrl.trees.leaves import log_f_cdf
+from armrl.trees.leaves import expected_log_f_cdf, log_f_cdf
 from armrl.trees.params import TreeParams
 
 MAX_PAIRS = 1 << 21
@@ -302,7 +304,32 @@ class LogCDF(_LinearStats):
         return beta, np.maximum(sigma, self.sigma_min[:, None])
 
     def score(self, kids: list[np.ndarray], ctx: SplitContext) -> np.ndarray:
+        """Eq. 4.9 of each candidate; with ``params.screen`` = K > 0 only on the K
+        candidates of each node (of this feature and split shape) that :meth:`predicted`
+        ranks first, the others -inf (never chosen).  The default K = 64 grew the tree of
+        every candidate on 27 of 28 demonstration sets (held-out log-likelihood +0.01% +-
+        0.05% of its), 2-4x faster (bench/screen.py, docs/design.md §6.2)."""
         fits = [self.fit(kid) for kid in kids]
+        keep = top_per_node(self.predicted(kids, fits), ctx.start, self.params.screen)
+        if keep is None:
+            return self._log_likelihood(fits, ctx)
+        out = np.full(len(ctx.start), -np.inf)
+        out[keep] = self._log_likelihood(
+            [(beta[..., keep], sigma[:, keep]) for beta, sigma in fits],
+            SplitContext(ctx.phi_sorted, ctx.start[keep], ctx.end[keep],
+                         tuple(c[keep] for c in ctx.cuts)))
+        return out
+
+    def predicted(self, kids: list[np.ndarray], fits: list[tuple]) -> np.ndarray:
+        """Eq. 4.9 predicted from the children's statistics alone (N,): each child's count
+        times the mean log f_CDF of Gaussian residuals of its own sigma,
+        :func:`~armrl.trees.leaves.expected_log_f_cdf` (exact in expectation when the
+        child's residuals are Gaussian)."""
+        return sum((kid[0] * expected_log_f_cdf(self.delta[:, None] / sigma)).sum(axis=0)
+                   for kid, (_, sigma) in zip(kids, fits, strict=True))
+
+    def _log_likelihood(self, fits: list[tuple], ctx: SplitContext) -> np.ndarray:
+        """Eq. 4.9, log f_CDF summed over every sample of each candidate's children (N,)."""
         z = ctx.phi_sorted[: self.p]  # vech entries (0, j) are z_j since z_0 = 1
         y = ctx.phi_sorted[self.q : self.q + self.k]  # z_0 * y
         edges = (ctx.start, *ctx.cuts, ctx.end)
@@ -336,6 +363,19 @@ class LogCDF(_LinearStats):
     def node_values(self, totals: np.ndarray, level: Level) -> dict:
         beta, sigma = self.fit(totals)
         return {**self.raw_coefficients(beta, level), "sigma": sigma.T}
+
+
+def top_per_node(values: np.ndarray, node: np.ndarray, k: int) -> np.ndarray | None:
+    """Sorted indices of the ``k`` largest ``values`` of each node (ties: the first),
+    ``node`` non-decreasing; None when that is every index (``k`` 0: no limit)."""
+    if k == 0 or len(node) <= k:
+        return None
+    order = np.lexsort((-values, node))
+    first = np.flatnonzero(np.r_[True, node[order][1:] != node[order][:-1]])
+    rank = np.arange(len(order)) - np.repeat(first, np.diff(np.r_[first, len(order)]))
+    if rank.max() < k:
+        return None
+    return np.sort(order[rank < k])
 
 
 def _chunks(lengths: np.ndarray, budget: int) -> np.ndarray:

@@ -8,6 +8,7 @@ tree-wide arrays (``leaf_info``) written by the criterion of the same kind
 
 from __future__ import annotations
 
+from functools import cache
 from typing import ClassVar
 
 import numpy as np
@@ -32,6 +33,26 @@ def log_f_cdf(residual: np.ndarray, sigma: np.ndarray, delta: np.ndarray) -> np.
     a = np.abs(residual)
     box = ndtr((delta - a) / sigma) - ndtr((-delta - a) / sigma)
     return np.log(np.maximum(box, F_CDF_FLOOR))
+
+
+@cache
+def _expected_table() -> tuple[np.ndarray, np.ndarray]:
+    """``E[log f_CDF(z; 1, t)]``, z ~ N(0, 1), on a grid of ``log t`` (Gauss-Hermite, 120
+    nodes: the integrand is smooth in z)."""
+    z, w = np.polynomial.hermite_e.hermegauss(120)
+    log_t = np.linspace(-12.0, 12.0, 961)
+    values = log_f_cdf(z[None, :], np.ones((1, 1)), np.exp(log_t)[:, None]) @ (w / w.sum())
+    return log_t, values
+
+
+def expected_log_f_cdf(ratio: np.ndarray) -> np.ndarray:
+    """Mean log f_CDF (eq. 4.6) of residuals that are Gaussian with the model's own sigma,
+    as a function of ``ratio = delta / sigma`` alone (f_CDF of r with (sigma, delta) is
+    that of r / sigma with (1, delta / sigma)): 0 as the ratio grows (the box holds every
+    residual), ``log(2 ratio) - 1/2 - log(2 pi) / 2`` as it shrinks (the density's
+    expected log).  Interpolated in ``log ratio``, clamped to [e^-12, e^12]."""
+    log_t, values = _expected_table()
+    return np.interp(np.log(ratio), log_t, values)
 
 
 def gaussian_log_pdf(residual: np.ndarray, sigma: np.ndarray) -> np.ndarray:

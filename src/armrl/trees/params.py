@@ -71,6 +71,13 @@ class TreeParams:
     per-bin sums of the features quantised once at ``max_candidates`` global quantiles
     (:mod:`armrl.trees.hist`; the candidates of ``thresholds="bins"``, compiled; ``sse``,
     binary splits)."""
+    screen: int = 64
+    """``log_cdf`` only: per node, feature and split shape, eq. 4.9 is evaluated on the
+    ``screen`` candidates whose score the children's Gram statistics predict best (their
+    counts times the mean log f_CDF of Gaussian residuals of their sigmas), not on every
+    candidate; 0: on every candidate (the thesis's search).  64: the tree of every
+    candidate on 27 of 28 demonstration sets, 32 on 21, 8 on 6 (bench/screen.py;
+    docs/design.md §6.2)."""
     delta: float | tuple[float, ...] | None = None
     """Half-width of the f_CDF box (eq. 4.6), one per output (or one for all);
     ``None``: ``delta_scale`` times each output's standard deviation in the training data."""
@@ -90,6 +97,7 @@ class TreeParams:
         "max_candidates": Interval(1),
         "max_features": Interval(1),
         "split_search": Choice(("exact", "hist")),
+        "screen": Interval(0),
         "delta": PositiveFloats(),
         "delta_scale": Interval(0.0, open_low=True),
         "sigma_floor": Interval(0.0, open_low=True),
@@ -111,11 +119,14 @@ class TreeParams:
                 f"thresholds {self.thresholds!r}")
 
     def to_dict(self) -> dict:
-        """JSON-able dict of the fields (``split_search`` only when not ``"exact"``: the
-        trees saved before it existed keep their bytes)."""
+        """JSON-able dict of the fields (``split_search`` only when not ``"exact"``, ``screen``
+        only for ``log_cdf``, where it acts: the other trees saved before they existed keep
+        their bytes)."""
         out = asdict(self)
         if out["split_search"] == "exact":
             del out["split_search"]
+        if out["criterion"] != "log_cdf":
+            del out["screen"]
         if isinstance(out["delta"], tuple | list):
             out["delta"] = [float(v) for v in out["delta"]]
         return out
