@@ -10,7 +10,8 @@ closed ends are tracked per action dimension, so a box is empty exactly when
 it contains no action.
 
 A forest's Q is the average of its trees; for one action dimension its
-maximum is exact: one tree's boxes tile the bounds, so the forest's mean
+maximum is exact (over several, :func:`coordinate_ascent` repeats that exact
+search along one dimension at a time): one tree's boxes tile the bounds, so the forest's mean
 changes only where some tree goes from one box to the next; a sweep over
 those points, sorted, finds the best elementary cell, and the forest itself
 is evaluated again at the chosen action.  (A forest of 50 extra-trees on
@@ -192,16 +193,25 @@ def join_features(tree: Tree, S: np.ndarray, A: np.ndarray) -> np.ndarray:
 
 
 def _forest_best(forest, S, bounds, rule, rng, required: bool = False, n_jobs: int = 1):
-    """Exact max and argmax of a forest's mean over one action dimension (merged sweep)."""
+    """Max and argmax of a forest's mean: exact over one action dimension (merged sweep),
+    by :func:`coordinate_ascent` over several."""
     trees = forest.trees
     for tree in trees:
         _check_q_tree(tree)
-    if len(trees[0].action_features) != 1:
-        raise ParameterError("forest q_max / argmax_action support exactly one action feature")
-    S = _check_states(trees[0], S)
-    blo, bhi = _check_bounds(bounds, 1, required=required)
     if any(t.feature_roles != trees[0].feature_roles for t in trees):
         raise ParameterError("the trees of a forest must share their feature roles")
+    S = _check_states(trees[0], S)
+    n_act = len(trees[0].action_features)
+    if n_act == 0:
+        raise ParameterError("forest q_max / argmax_action need at least one action feature")
+    if n_act > 1:
+        if rule != "midpoint":
+            raise ParameterError(f"rule {rule!r}: a forest over {n_act} action dimensions "
+                                 "chooses the midpoint of each dimension's best interval")
+        blo, bhi = _check_bounds(bounds, n_act, required=True)
+        action = coordinate_ascent(forest, S, blo, bhi, n_jobs)
+        return forest.predict(join_features(trees[0], S, action), n_jobs), action
+    blo, bhi = _check_bounds(bounds, 1, required=required)
     cell = forest_cells(forest.flat, _roles_map(trees[0])[0], S, blo[0], bhi[0], n_jobs)
     lo, hi = cell[:, 0], cell[:, 1]
     gap = hi > lo
@@ -211,3 +221,47 @@ def _forest_best(forest, S, bounds, rule, rng, required: bool = False, n_jobs: i
     open_ = np.zeros(len(S), dtype=bool)
     action = np.where(gap, choose_action(lo_f, hi_f, open_, open_, rule, rng), lo)[:, None]
     return forest.predict(join_features(trees[0], S, action), n_jobs), action
+
+
+MAX_SWEEPS = 10
+"""Sweeps over the action dimensions of :func:`coordinate_ascent` at most (a row whose
+sweep moves no action has stopped before)."""
+
+
+def coordinate_ascent(forest, S: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                      n_jobs: int = 1) -> np.ndarray:
+    """Greedy actions (n, n_action) of a forest over a box of several action dimensions.
+
+    Cyclic coordinate ascent from the box's centre: each step is the exact maximum along
+    one action dimension with the others fixed (the one-dimension sweep,
+    :func:`~armrl.trees.line.forest_cells`, with the fixed actions read as states), the
+    action moved to the midpoint of the best interval (ties: the smallest action), so the
+    forest's value never decreases; a row stops when a sweep moves none of its actions
+    (:data:`MAX_SWEEPS` at most).  The result is a coordinate-wise maximum: the global one
+    where the forest's mean is a sum of functions of one action each (a test checks it
+    against a brute force), otherwise a diagonal improvement can remain (docs/design.md
+    §6.5).
+    """
+    tree = forest.trees[0]
+    n_state, n_act = len(tree.state_features), len(lo)
+    state_col = _roles_map(tree)[0]
+    act_col = _roles_map(tree)[1]
+    cols = []  # per action dimension j: each feature's column in [S, A], -1 for a_j
+    for j in range(n_act):
+        col = np.where(act_col >= 0, n_state + act_col, state_col)
+        col[act_col == j] = -1
+        cols.append(col)
+    A = np.tile(lo / 2 + hi / 2, (len(S), 1))
+    rows = np.arange(len(S))
+    for _ in range(MAX_SWEEPS):
+        moved = np.zeros(len(rows), dtype=bool)
+        for j in range(n_act):
+            cell = forest_cells(forest.flat, cols[j], np.column_stack([S[rows], A[rows]]),
+                                lo[j], hi[j], n_jobs)
+            new = cell[:, 0] / 2 + cell[:, 1] / 2
+            moved |= new != A[rows, j]
+            A[rows, j] = new
+        rows = rows[moved]
+        if not len(rows):
+            break
+    return A
