@@ -168,3 +168,20 @@ def test_fqi_with_histogram_split_search_is_the_bins_tree_and_refuses_what_it_ca
                      "-o", tmp_path / "bad")
         assert bad.exit_code == 2 and message in bad.stderr and "Traceback" not in bad.output
         assert not (tmp_path / "bad").exists()
+
+
+def test_an_ensemble_over_several_action_dimensions_runs_and_refuses_the_uniform_rule(tmp_path):
+    """A reach in the plane has two forces: the ensemble's greedy action is a coordinate-wise
+    maximum (docs/design.md §6.5), which needs the midpoint rule, refused before any fit."""
+    env = ["--env", "reach", "--param", "goal=0.06,0.03"]
+    assert invoke("sample", *env, "--n", 300, "-o", tmp_path / "r.parquet").exit_code == 0
+    fqi = ["fqi", "--samples", tmp_path / "r.parquet", "--ensemble", 3, "--n-init", 1,
+           "--n-fqi", 2]
+    result = invoke(*fqi, "-o", tmp_path / "fqi")
+    assert result.exit_code == 0, result.output
+    ev = invoke("evaluate", *env, "--policy", tmp_path / "fqi/pi_tree.joblib", "--episodes", 2,
+                "--json")
+    assert ev.exit_code == 0 and "mean_return" in json.loads(ev.output)
+    refused = invoke(*fqi, "--rule", "uniform", "-o", tmp_path / "fqi_uniform")
+    assert refused.exit_code == 2 and "--rule uniform" in refused.stderr
+    assert not (tmp_path / "fqi_uniform").exists()

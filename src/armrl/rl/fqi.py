@@ -160,6 +160,10 @@ def _fitter(env: ArmrlEnv, params: FQIParams, rng: np.random.Generator):
     if search == "hist" and params.split != "binary":
         raise ParameterError("--split-search hist: needs --split binary (its cuts are binary "
                              "cuts between bins)")
+    if params.ensemble > 1 and params.rule == "uniform" and len(names_a) > 1:
+        raise ParameterError(f"--rule uniform: an ensemble over {len(names_a)} action "
+                             "dimensions chooses each dimension's midpoint (docs/design.md "
+                             "§6.5); give --rule midpoint or data")
     if params.ensemble == 1:
         tree = TreeParams(criterion="sse", split=params.split, max_depth=params.max_depth,
                           min_samples_leaf=params.leaf_size, split_search=search)
