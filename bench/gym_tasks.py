@@ -18,8 +18,9 @@ ensemble had 10 trees (bench/fqi_pendulum.py, docs/fqi.md).
 Printed beside them: a random policy, the scripted expert (Pendulum: energy pumping,
 then a PD hold near upright, on (theta, thetadot)), the DPG learner on the true reward
 (20 learners, the domain's defaults, its champion), and with ``--irl`` the whole Alg. 3.1
-path: the expert's demonstrations -> CT-CSIRL -> DPG on the learned reward.  Every
-number is a mean +- std over the sets.
+path: the expert's demonstrations -> CT-CSIRL -> DPG on the learned reward, once with
+the thesis's Q of the score (its probability, eq. 4.6) and once with its log
+(``IRLParams.score_q``, docs/irl.md).  Every number is a mean +- std over the sets.
 
 ``--io-steps``: ``armrl export`` and ``armrl import`` (in process) of that many pendulum
 steps in 200-step episodes, beside a bare pyarrow read of the same episode files.
@@ -105,15 +106,15 @@ def learner(env, cycles: int, seed: int, reward=None) -> float:
     return score(env, res.best_policy(), EPISODES, seed + 7)
 
 
-def irl_path(env, cycles: int, seed: int) -> float:
+def irl_path(env, cycles: int, seed: int, score_q: str | None = None) -> float:
     """Alg. 3.1: the expert's demonstrations -> CT-CSIRL -> DPG on the learned reward."""
     from armrl.irl import IRLParams, fit_irl
 
     rng = np.random.default_rng([seed, 4])
     demos = rollout_policy(env, expert_of(env), 3000, rng)
     random = sample_random(env, 3000, rng)
-    reward = fit_irl(demos, random, env, IRLParams(algorithm="ct-csirl", max_depth=20),
-                     rng).reward
+    reward = fit_irl(demos, random, env, IRLParams(algorithm="ct-csirl", max_depth=20,
+                                                   score_q=score_q), rng).reward
     return learner(env, cycles, seed, reward=reward.reward)
 
 
@@ -136,9 +137,10 @@ def run_task(name: str, args) -> None:
         if args.learn_cycles:
             rows.setdefault(f"DPG, true reward ({args.learn_cycles} cycles)", []).append(
                 learner(env, args.learn_cycles, k))
-        if args.irl:
-            rows.setdefault("expert -> CT-CSIRL -> DPG", []).append(
-                irl_path(env, args.learn_cycles or 100, k))
+        if args.irl:  # both Qs of the score (docs/irl.md, "The score's Q")
+            for score_q in ("probability", "log"):
+                rows.setdefault(f"expert -> CT-CSIRL ({score_q} Q) -> DPG", []).append(
+                    irl_path(env, args.learn_cycles or 100, k, score_q))
         print(f"  {name} set {k}: " + ", ".join(f"{label} {v[-1]:.1f}"
                                                 for label, v in rows.items()),
               file=sys.stderr, flush=True)

@@ -10,7 +10,10 @@ Per task (goal point x resistance) and seed, on the domain's defaults (the reach
   random transitions;
 - ``fqi``: one-tree FQI (N_init 5, N_FQI 3) on 20,000 random transitions, its pi_tree
   on 100 episodes, and how many of those transitions reach the goal (a sparse reward
-  needs some);
+  needs some), and the median over episodes of the pen's closest approach to the goal;
+  ``--fqi-ensemble N`` makes it an ensemble of N extra-trees (greedy actions by
+  coordinate ascent, docs/design.md §6.5), ``--fqi-shaping`` relabels the rewards with
+  the task's potential-based shaping (r + gamma Phi(s') - Phi(s), as its learners learn);
 - ``plain``: ``true`` with the thesis's reward alone (``shaping: none``), to show
   what the shaping does (``--parts plain``);
 - ``speed``: 20 learners x 100 cycles on the true reward, one process, the reach task in
@@ -31,6 +34,7 @@ success; 20 learners >= 100,000 learning steps/s.
 
     python bench/reach.py [--dims 3 2 1] [--seeds 0 1 2] [--parts true irl fqi transfer speed]
                           [--goals 5] [--resistances 0 3] [--cycles 300] [--jobs 2]
+                          [--fqi-ensemble 1] [--fqi-n-fqi 3] [--fqi-shaping]
 """
 
 from __future__ import annotations
@@ -82,7 +86,7 @@ def summary(res, cycles: int) -> dict:
 
 
 def one_task(goal: tuple[float, ...], k: float, seed: int, parts: list[str],
-             cycles: int) -> dict:
+             cycles: int, fqi: dict) -> dict:
     env = task_env(goal, k)
     rngs = [np.random.default_rng(s) for s in
             np.random.SeedSequence([seed, round(k * 10), *(round(g * 1e4) % 2**32
@@ -104,10 +108,20 @@ def one_task(goal: tuple[float, ...], k: float, seed: int, parts: list[str],
         out["irl"] = summary(learn(env, params, rngs[3], reward=reward), cycles)
     if "fqi" in parts:
         samples = sample_random(env, 20_000, rngs[4])
-        result = fitted_q_iteration(samples, env, FQIParams(n_init=5, n_fqi=3), rngs[5])
-        ev = evaluate(env, result.pi_tree.act, 100, np.random.default_rng(7))
+        reward = samples.r
+        if fqi["shaping"]:
+            reward = reward + env.gamma * np.where(samples.terminated, 0.0, env.potential(
+                samples.s2)) - env.potential(samples.s)
+        result = fitted_q_iteration(samples, env, FQIParams(
+            n_init=5, n_fqi=fqi["n_fqi"], ensemble=fqi["ensemble"]), rngs[5], reward=reward)
+        keep = []
+        ev = evaluate(env, result.pi_tree.act, 100, np.random.default_rng(7), keep=keep)
+        d = len(goal)
+        closest = np.concatenate([np.where(b.alive, np.linalg.norm(
+            b.s2[..., :d] - np.asarray(goal), axis=-1), np.inf).min(axis=1) for b in keep])
         out["fqi"] = {"success": float(ev.success.mean()), "return": float(ev.returns.mean()),
-                      "terminal": int(samples.terminated.sum())}
+                      "terminal": int(samples.terminated.sum()),
+                      "closest_mm": 1000 * float(np.median(closest))}
     out["seconds"] = time.perf_counter() - t0
     return out
 
@@ -195,7 +209,7 @@ def print_row(r: dict, parts: list[str]) -> None:
         v = r[part]
         if part == "fqi":
             cells.append(f"fqi {v['success']:4.0%} {v['return']:7.1f} "
-                         f"({v['terminal']} terminal)")
+                         f"({v['terminal']} terminal, closest {v['closest_mm']:.1f} mm)")
         else:
             cells.append(f"{part} {v['success']:4.0%} {v['return']:7.1f} / {v['early']:7.1f} "
                          f"{v['steps_s'] / 1e3:5.0f}k/s")
@@ -236,7 +250,11 @@ def main() -> None:
     parser.add_argument("--resistances", type=float, nargs="+", default=[0.0, 3.0])
     parser.add_argument("--cycles", type=int, default=300)
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--fqi-ensemble", type=int, default=1)
+    parser.add_argument("--fqi-n-fqi", type=int, default=3)
+    parser.add_argument("--fqi-shaping", action="store_true")
     args = parser.parse_args()
+    fqi = {"ensemble": args.fqi_ensemble, "n_fqi": args.fqi_n_fqi, "shaping": args.fqi_shaping}
     if "speed" in args.parts:
         speed(args.seeds[0])
         args.parts = [p for p in args.parts if p != "speed"]
@@ -258,7 +276,7 @@ def main() -> None:
     t0 = time.perf_counter()
     rows = []
     for r in Parallel(n_jobs=args.jobs, return_as="generator_unordered")(
-            delayed(one_task)(goal, k, seed, args.parts, args.cycles)
+            delayed(one_task)(goal, k, seed, args.parts, args.cycles, fqi)
             for goal, k, seed in jobs):
         print_row(r, args.parts)
         rows.append(r)

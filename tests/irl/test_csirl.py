@@ -7,6 +7,7 @@ from armrl.io.transitions import Transitions
 from armrl.irl import IRLParams, fit_irl, heuristic_expert_preference, inverse_bellman
 from armrl.irl.logistic import fit_logistic
 from armrl.irl.scores import GaussianTreeScore
+from armrl.params import params_dict
 from armrl.rl.reward import LinearReward, load_reward, save_reward
 from armrl.rl.rollout import sample_random
 from armrl.trees import Tree, TreeParams, fit_tree
@@ -224,3 +225,33 @@ def test_tree_reward_gives_the_bytes_and_the_errors_of_tree_predict():
         reward.reward(bad, a)
     with pytest.raises(InputDataError, match=r"X must have shape \(n, 3\), got \(20, 4\)"):
         reward.reward(s, np.column_stack([a, a]))
+
+
+def test_the_log_q_of_a_linear_gaussian_score_is_its_log_f_cdf():
+    """score_q "log": Q = log f_CDF (eq. 4.6), pi_C unchanged; r_hat = log Q(s, a) - gamma
+    log Q(s', pi_C(s')), which differs from the probability form."""
+    rng = np.random.default_rng(1)
+    s = rng.uniform(-1, 1, (300, 1))
+    a = np.where(s < 0, -0.5, 0.5) + 0.1 * rng.normal(size=(300, 1))
+    tree = fit_tree(s, a, TreeParams(criterion="log_cdf", max_depth=2, min_samples_leaf=20))
+    prob, log = GaussianTreeScore(tree), GaussianTreeScore(tree, log_q=True)
+    probe_s, probe_a = np.array([[-0.4], [0.2], [0.9]]), np.array([[-0.5], [0.9], [0.4]])
+    np.testing.assert_array_equal(log.q(probe_s, probe_a), tree.log_prob(probe_s, probe_a))
+    np.testing.assert_allclose(np.exp(log.q(probe_s, probe_a)), prob.q(probe_s, probe_a))
+    np.testing.assert_array_equal(log.q_best(probe_s),
+                                  tree.log_prob(probe_s, tree.predict(probe_s)))
+    s2, done = probe_s[::-1], np.array([False, False, True])
+    r_hat = inverse_bellman(log, probe_s, probe_a, s2, done, gamma=0.9)
+    by_hand = tree.log_prob(probe_s, probe_a) - 0.9 * np.where(done, 0.0, log.q_best(s2))
+    np.testing.assert_array_equal(r_hat, by_hand)
+    assert np.all(log.q(probe_s, probe_a) <= log.q_best(probe_s) + 1e-12)
+
+
+def test_score_q_is_ct_csirl_only_and_recorded_only_when_set():
+    env = make_env("cartpole", discrete=True)
+    rng = np.random.default_rng(0)
+    demos, random = sample_random(env, 200, rng), sample_random(env, 200, rng)
+    with pytest.raises(ParameterError, match="score_q: only CT-CSIRL"):
+        fit_irl(demos, random, env, IRLParams(algorithm="t-csirl", score_q="log"), rng)
+    assert "score_q" not in params_dict(IRLParams())  # no stage key changes unless set
+    assert params_dict(IRLParams(score_q="log"))["score_q"] == "log"

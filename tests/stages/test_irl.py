@@ -59,3 +59,20 @@ def test_irl_screen_is_one_option_away_and_checked(tmp_path):
     assert result.exit_code == 2 and "--screen" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "bad.joblib").exists()
+
+
+def test_irl_score_q_option(tmp_path):
+    for seed, name in ((0, "r"), (3, "e")):
+        assert invoke("sample", "--env", "arm", "--n", 300, "--seed", seed,
+                      "-o", tmp_path / f"{name}.parquet").exit_code == 0
+    files = ["--expert", tmp_path / "e.parquet", "--random", tmp_path / "r.parquet",
+             "--max-depth", 3]
+    result = invoke("irl", *files, "--score-q", "log", "-o", tmp_path / "log.joblib")
+    assert result.exit_code == 0, result.output
+    assert load_artifact(tmp_path / "log.joblib", kind="reward").params["score_q"] == "log"
+    bad = invoke("irl", *files, "--score-q", "logit", "-o", tmp_path / "bad.joblib")
+    assert bad.exit_code == 2 and "--score-q" in bad.stderr
+    assert not (tmp_path / "bad.joblib").exists()
+    other = invoke("irl", *files, "--algorithm", "t-csirl", "--score-q", "log",
+                   "-o", tmp_path / "t.joblib")
+    assert other.exit_code == 2 and "only CT-CSIRL" in other.stderr

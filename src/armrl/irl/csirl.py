@@ -42,6 +42,9 @@ def fit_irl(expert: Transitions, random: Transitions, env: ArmrlEnv, params: IRL
     transitions, (preference,) reward regression.  Returns the reward and a fit report."""
     _check_compatible(expert, random, env)
     variant = IRL[params.algorithm]
+    if params.score_q is not None and params.algorithm != "ct-csirl":
+        raise ParameterError(f"score_q: only CT-CSIRL reads its Q off a linear-Gaussian score "
+                             f"tree, not {params.algorithm}")
     actions = discrete_actions(env, expert, params.algorithm) if variant.discrete else None
     preference = variant.preference if params.preference is None else params.preference
     if preference and actions is None:

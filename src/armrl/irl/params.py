@@ -42,6 +42,9 @@ class IRLParams:
         actions only); default on for D- and T-CSIRL, off for CT-CSIRL.
     held_out : fraction of expert episodes held out to report the score's
         log-likelihood (the final score is then fitted on all of them).
+    score_q : CT-CSIRL's Q read off its score tree: ``"probability"`` (the thesis's
+        eq. 4.6, Q = f_CDF(a; mu(s), sigma)) or ``"log"`` (Q = log f_CDF): docs/irl.md,
+        "The score's Q".
     screen : CT-CSIRL's linear-Gaussian score tree: eq. 4.9 is evaluated on this many
         candidate splits per node and feature, those the Gram statistics rank first
         (default: the tree engine's, 64); 0: on every candidate, the thesis's search
@@ -56,12 +59,13 @@ class IRLParams:
     preference: bool | None = None
     held_out: float = 0.2
     screen: int | None = field(default=None, metadata=IF_SET)
+    score_q: str | None = field(default=None, metadata=IF_SET)
 
     constraints: ClassVar = {
         "algorithm": Choice(IRL_ALGORITHMS), "gamma": Interval(0.0, 1.0),
         "max_depth": Interval(1), "min_samples_leaf": Interval(1),
         "features": Choice(("raw", "tabular")), "held_out": Interval(0.0, 0.5),
-        "screen": Interval(0)}
+        "screen": Interval(0), "score_q": Choice(("probability", "log"))}
 
     def leaf(self, tree: str) -> int:
         """The smallest leaf size in force for the ``"score"`` or ``"reward"`` tree."""

@@ -54,16 +54,18 @@ class ProbabilityScore:
 
 class GaussianTreeScore:
     """CT-CSIRL (§4.4.1): Q(s, a) = f_CDF(a; mu(s), sigma^2) of a linear-Gaussian tree,
-    floored at 1e-20 (eq. 4.6); pi_C(s) = the leaf mean mu(s)."""
+    floored at 1e-20 (eq. 4.6), or with ``log_q`` its log (docs/irl.md, "The score's
+    Q"); pi_C(s) = the leaf mean mu(s)."""
 
-    def __init__(self, tree: Tree) -> None:
-        self.tree = tree
+    def __init__(self, tree: Tree, log_q: bool = False) -> None:
+        self.tree, self.log_q = tree, log_q
 
     def log_likelihood(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
         return self.tree.log_prob(s, a)
 
     def q(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
-        return np.exp(self.tree.log_prob(s, a))
+        log_f = self.tree.log_prob(s, a)
+        return log_f if self.log_q else np.exp(log_f)
 
     def q_best(self, s: np.ndarray) -> np.ndarray:
-        return np.exp(self.tree.log_prob(s, self.tree.predict(s)))
+        return self.q(s, self.tree.predict(s))
