@@ -19,8 +19,9 @@ Printed beside them: a random policy, the scripted expert (Pendulum: energy pump
 then a PD hold near upright, on (theta, thetadot)), the DPG learner on the true reward
 (20 learners, the domain's defaults, its champion), and with ``--irl`` the whole Alg. 3.1
 path: the expert's demonstrations -> CT-CSIRL -> DPG on the learned reward, once with
-the thesis's Q of the score (its probability, eq. 4.6) and once with its log
-(``IRLParams.score_q``, docs/irl.md).  Every number is a mean +- std over the sets.
+the thesis's Q of the score (its probability, eq. 4.6) and once with the leaf's
+floored Gaussian log density (``IRLParams.score_q``, docs/irl.md).  Every number is a
+mean +- std over the sets.
 
 ``--io-steps``: ``armrl export`` and ``armrl import`` (in process) of that many pendulum
 steps in 200-step episodes, beside a bare pyarrow read of the same episode files.
@@ -138,7 +139,7 @@ def run_task(name: str, args) -> None:
             rows.setdefault(f"DPG, true reward ({args.learn_cycles} cycles)", []).append(
                 learner(env, args.learn_cycles, k))
         if args.irl:  # both Qs of the score (docs/irl.md, "The score's Q")
-            for score_q in ("probability", "log"):
+            for score_q in ("probability", "density"):
                 rows.setdefault(f"expert -> CT-CSIRL ({score_q} Q) -> DPG", []).append(
                     irl_path(env, args.learn_cycles or 100, k, score_q))
         print(f"  {name} set {k}: " + ", ".join(f"{label} {v[-1]:.1f}"

@@ -227,24 +227,32 @@ def test_tree_reward_gives_the_bytes_and_the_errors_of_tree_predict():
         reward.reward(s, np.column_stack([a, a]))
 
 
-def test_the_log_q_of_a_linear_gaussian_score_is_its_log_f_cdf():
-    """score_q "log": Q = log f_CDF (eq. 4.6), pi_C unchanged; r_hat = log Q(s, a) - gamma
-    log Q(s', pi_C(s')), which differs from the probability form."""
+def test_the_density_q_of_a_linear_gaussian_score_by_hand():
+    """score_q "density": Q = log N(a; clip(mu(s)), max(sigma(s), delta)^2), pi_C the
+    clipped mean; r_hat = Q(s, a) - gamma Q(s', pi_C(s')) with no bootstrap at an end."""
     rng = np.random.default_rng(1)
     s = rng.uniform(-1, 1, (300, 1))
-    a = np.where(s < 0, -0.5, 0.5) + 0.1 * rng.normal(size=(300, 1))
+    a = np.where(s < 0, -0.5, 3.0 * s) + np.where(s < 0, 0.001, 0.1) * rng.normal(size=(300, 1))
     tree = fit_tree(s, a, TreeParams(criterion="log_cdf", max_depth=2, min_samples_leaf=20))
-    prob, log = GaussianTreeScore(tree), GaussianTreeScore(tree, log_q=True)
+    bounds = np.array([[-1.0, 1.0]])
+    score = GaussianTreeScore(tree, bounds)
     probe_s, probe_a = np.array([[-0.4], [0.2], [0.9]]), np.array([[-0.5], [0.9], [0.4]])
-    np.testing.assert_array_equal(log.q(probe_s, probe_a), tree.log_prob(probe_s, probe_a))
-    np.testing.assert_allclose(np.exp(log.q(probe_s, probe_a)), prob.q(probe_s, probe_a))
-    np.testing.assert_array_equal(log.q_best(probe_s),
-                                  tree.log_prob(probe_s, tree.predict(probe_s)))
+    raw = tree.predict(probe_s).reshape(3, 1)
+    mu = np.clip(raw, -1, 1)
+    assert mu[2, 0] == 1.0 and raw[2, 0] > 1.5  # the mean is clipped
+    sigma = np.maximum(tree.node_values["sigma"][tree.apply(probe_s)], tree.leaf_info["delta"])
+    assert sigma[0, 0] == tree.leaf_info["delta"][0]  # the precise leaf's sigma is floored
+    z = (probe_a - mu) / sigma
+    by_hand = (-0.5 * z**2 - np.log(sigma) - 0.5 * np.log(2 * np.pi))[:, 0]
+    np.testing.assert_allclose(score.q(probe_s, probe_a), by_hand, rtol=1e-12)
+    np.testing.assert_array_equal(score.pi_c(probe_s), mu)
+    assert np.all(score.q(probe_s, probe_a) <= score.q_best(probe_s))
     s2, done = probe_s[::-1], np.array([False, False, True])
-    r_hat = inverse_bellman(log, probe_s, probe_a, s2, done, gamma=0.9)
-    by_hand = tree.log_prob(probe_s, probe_a) - 0.9 * np.where(done, 0.0, log.q_best(s2))
-    np.testing.assert_array_equal(r_hat, by_hand)
-    assert np.all(log.q(probe_s, probe_a) <= log.q_best(probe_s) + 1e-12)
+    r_hat = inverse_bellman(score, probe_s, probe_a, s2, done, gamma=0.9)
+    np.testing.assert_allclose(r_hat, by_hand - 0.9 * np.where(done, 0.0, score.q_best(s2)))
+    thesis = GaussianTreeScore(tree)  # no bounds: the thesis's probability, unclipped mean
+    np.testing.assert_allclose(thesis.q(probe_s, probe_a),
+                               np.exp(tree.log_prob(probe_s, probe_a)))
 
 
 def test_score_q_is_ct_csirl_only_and_recorded_only_when_set():
@@ -252,6 +260,6 @@ def test_score_q_is_ct_csirl_only_and_recorded_only_when_set():
     rng = np.random.default_rng(0)
     demos, random = sample_random(env, 200, rng), sample_random(env, 200, rng)
     with pytest.raises(ParameterError, match="score_q: only CT-CSIRL"):
-        fit_irl(demos, random, env, IRLParams(algorithm="t-csirl", score_q="log"), rng)
+        fit_irl(demos, random, env, IRLParams(algorithm="t-csirl", score_q="density"), rng)
     assert "score_q" not in params_dict(IRLParams())  # no stage key changes unless set
-    assert params_dict(IRLParams(score_q="log"))["score_q"] == "log"
+    assert params_dict(IRLParams(score_q="density"))["score_q"] == "density"

@@ -67,12 +67,12 @@ def test_irl_score_q_option(tmp_path):
                       "-o", tmp_path / f"{name}.parquet").exit_code == 0
     files = ["--expert", tmp_path / "e.parquet", "--random", tmp_path / "r.parquet",
              "--max-depth", 3]
-    result = invoke("irl", *files, "--score-q", "log", "-o", tmp_path / "log.joblib")
+    result = invoke("irl", *files, "--score-q", "density", "-o", tmp_path / "density.joblib")
     assert result.exit_code == 0, result.output
-    assert load_artifact(tmp_path / "log.joblib", kind="reward").params["score_q"] == "log"
+    assert load_artifact(tmp_path / "density.joblib", kind="reward").params["score_q"] == "density"
     bad = invoke("irl", *files, "--score-q", "logit", "-o", tmp_path / "bad.joblib")
     assert bad.exit_code == 2 and "--score-q" in bad.stderr
     assert not (tmp_path / "bad.joblib").exists()
-    other = invoke("irl", *files, "--algorithm", "t-csirl", "--score-q", "log",
+    other = invoke("irl", *files, "--algorithm", "t-csirl", "--score-q", "density",
                    "-o", tmp_path / "t.joblib")
     assert other.exit_code == 2 and "only CT-CSIRL" in other.stderr

@@ -80,7 +80,9 @@ def _t_score(ctx: Context, s: np.ndarray, a: np.ndarray):
 def _ct_score(ctx: Context, s: np.ndarray, a: np.ndarray):
     tree = fit_tree(s, a, _tree_params(ctx, "log_cdf", "score"),
                     feature_names=ctx.env.state_names, rng=ctx.rng)
-    return GaussianTreeScore(tree, log_q=ctx.params.score_q == "log")
+    box = ctx.env.action_space
+    bounds = np.column_stack([box.low, box.high]) if ctx.params.score_q == "density" else None
+    return GaussianTreeScore(tree, bounds)
 
 
 def _tree_reward(ctx: Context, s: np.ndarray, a: np.ndarray, r_hat: np.ndarray):

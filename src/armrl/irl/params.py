@@ -43,8 +43,9 @@ class IRLParams:
     held_out : fraction of expert episodes held out to report the score's
         log-likelihood (the final score is then fitted on all of them).
     score_q : CT-CSIRL's Q read off its score tree: ``"probability"`` (the thesis's
-        eq. 4.6, Q = f_CDF(a; mu(s), sigma)) or ``"log"`` (Q = log f_CDF): docs/irl.md,
-        "The score's Q".
+        eq. 4.6, Q = f_CDF(a; mu(s), sigma)) or ``"density"`` (the leaf's Gaussian log
+        density, sigma floored at delta, the mean clipped to the action bounds):
+        docs/irl.md, "The score's Q".
     screen : CT-CSIRL's linear-Gaussian score tree: eq. 4.9 is evaluated on this many
         candidate splits per node and feature, those the Gram statistics rank first
         (default: the tree engine's, 64); 0: on every candidate, the thesis's search
@@ -65,7 +66,7 @@ class IRLParams:
         "algorithm": Choice(IRL_ALGORITHMS), "gamma": Interval(0.0, 1.0),
         "max_depth": Interval(1), "min_samples_leaf": Interval(1),
         "features": Choice(("raw", "tabular")), "held_out": Interval(0.0, 0.5),
-        "screen": Interval(0), "score_q": Choice(("probability", "log"))}
+        "screen": Interval(0), "score_q": Choice(("probability", "density"))}
 
     def leaf(self, tree: str) -> int:
         """The smallest leaf size in force for the ``"score"`` or ``"reward"`` tree."""

@@ -12,6 +12,7 @@ import numpy as np
 from armrl.irl.logistic import LogisticRegression
 from armrl.rl.basis import TabularBasis
 from armrl.trees import Tree
+from armrl.trees.leaves import gaussian_log_pdf
 
 
 def action_index(classes: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -54,18 +55,32 @@ class ProbabilityScore:
 
 class GaussianTreeScore:
     """CT-CSIRL (§4.4.1): Q(s, a) = f_CDF(a; mu(s), sigma^2) of a linear-Gaussian tree,
-    floored at 1e-20 (eq. 4.6), or with ``log_q`` its log (docs/irl.md, "The score's
-    Q"); pi_C(s) = the leaf mean mu(s)."""
+    floored at 1e-20 (eq. 4.6); pi_C(s) = the leaf mean mu(s).
 
-    def __init__(self, tree: Tree, log_q: bool = False) -> None:
-        self.tree, self.log_q = tree, log_q
+    With ``bounds`` (``IRLParams.score_q="density"``, docs/irl.md, "The score's Q"):
+    Q(s, a) = log N(a; pi_C(s), max(sigma(s), delta)^2) summed over actions, pi_C(s) the
+    leaf mean clipped to ``bounds`` (n_action, 2): a slope toward the expert's action
+    wherever the learner acts, where f_CDF saturates at 1 and at its floor."""
+
+    def __init__(self, tree: Tree, bounds: np.ndarray | None = None) -> None:
+        self.tree = tree
+        self.bounds = None if bounds is None else np.asarray(bounds, dtype=float)
 
     def log_likelihood(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
         return self.tree.log_prob(s, a)
 
+    def pi_c(self, s: np.ndarray) -> np.ndarray:
+        """The score's action (n, n_action): the leaf mean (clipped with ``bounds``)."""
+        mu = self.tree.predict(s).reshape(len(s), -1)
+        return mu if self.bounds is None else np.clip(mu, self.bounds[:, 0], self.bounds[:, 1])
+
     def q(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
-        log_f = self.tree.log_prob(s, a)
-        return log_f if self.log_q else np.exp(log_f)
+        if self.bounds is None:
+            return np.exp(self.tree.log_prob(s, a))
+        sigma = np.maximum(self.tree.node_values["sigma"][self.tree.apply(s)],
+                           self.tree.leaf_info["delta"])
+        residual = np.asarray(a, dtype=float).reshape(len(s), -1) - self.pi_c(s)
+        return gaussian_log_pdf(residual, sigma).sum(axis=1)
 
     def q_best(self, s: np.ndarray) -> np.ndarray:
-        return self.q(s, self.tree.predict(s))
+        return self.q(s, self.pi_c(s))
