@@ -15,9 +15,10 @@ candidate (same features and thresholds node for node).  Data sets:
 - ``arm transitions``: 3,000 random arm transitions, (s, a) -> s': the models stage's
   lg-tree (depth 3, leaves of 20);
 - ``bench n``: bench/trees.py's data (sin(3 x0) + x1 x2 + noise), depth 20, leaves of 5:
-  issue 26's linear-Gaussian tree (target at n 50,000: at most 5 s).
+  issue 26's linear-Gaussian tree (target at n 50,000: at most 5 s); 80% of the rows
+  are the training rows (40,035 of 50,000).
 
-    python bench/screen.py [--screens 4 8 16 32] [--sizes 15000 50000] [--demo-seeds 4]
+    python bench/screen.py [--screens 8 16 32 64] [--sizes 15000 50000] [--demo-seeds 4]
                            [--repeats 1]
 """
 
@@ -104,7 +105,7 @@ def demo_gaps(screens: list[int], seeds: int) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--screens", type=int, nargs="+", default=[4, 8, 16, 32])
+    parser.add_argument("--screens", type=int, nargs="+", default=[8, 16, 32, 64])
     parser.add_argument("--sizes", type=int, nargs="+", default=[15000, 50000])
     parser.add_argument("--demo-seeds", type=int, default=4)
     parser.add_argument("--repeats", type=int, default=1)

@@ -243,12 +243,19 @@ runs were recorded: at its default it is left out of :func:`params_dict`, so tha
 changes no stage key, record, lock or artifact sidecar of a run that does not use it."""
 
 
+RUNTIME = {"recorded": "never"}
+"""Field metadata of a parameter that changes how fast a result comes and never the
+result (threads): never in :func:`params_dict`, so that no stage key, record, lock or
+sidecar depends on the machine it ran on."""
+
+
 def params_dict(params: Any) -> dict[str, Any]:
     """A params dataclass as a plain dict (for hashing and stage records), without the
-    :data:`IF_SET` fields left at their default."""
+    :data:`IF_SET` fields left at their default and without the :data:`RUNTIME` ones."""
     out = dataclasses.asdict(params)
     for f in dataclasses.fields(params):
-        if f.metadata.get("recorded") == "if set" and out[f.name] == f.default:
+        recorded = f.metadata.get("recorded")
+        if recorded == "never" or (recorded == "if set" and out[f.name] == f.default):
             del out[f.name]
     return out
 

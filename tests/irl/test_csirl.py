@@ -5,6 +5,7 @@ from armrl.envs import make_env
 from armrl.errors import ParameterError
 from armrl.io.transitions import Transitions
 from armrl.irl import IRLParams, fit_irl, heuristic_expert_preference, inverse_bellman
+from armrl.irl.algorithms import Context, _tree_params
 from armrl.irl.logistic import fit_logistic
 from armrl.irl.scores import GaussianTreeScore
 from armrl.params import params_dict
@@ -263,3 +264,20 @@ def test_score_q_is_ct_csirl_only_and_recorded_only_when_set():
         fit_irl(demos, random, env, IRLParams(algorithm="t-csirl", score_q="density"), rng)
     assert "score_q" not in params_dict(IRLParams())  # no stage key changes unless set
     assert params_dict(IRLParams(score_q="density"))["score_q"] == "density"
+
+
+def test_score_q_and_screen_reach_the_fits():
+    """The options change what is fitted, not only what is recorded."""
+    env = make_env("arm", resistance=0.0, goal=0.0792)
+    rng = np.random.default_rng(2)
+    random, demos = sample_random(env, 600, rng), sample_random(env, 600, rng)
+    runs = {q: fit_irl(demos, random, env, IRLParams(max_depth=4, score_q=q),
+                       np.random.default_rng(0)) for q in (None, "density")}
+    assert runs[None].report["r_hat_range"] != runs["density"].report["r_hat_range"]
+    assert runs["density"].report["r_hat_range"][0] < -1  # a log density, not a probability
+    ctx = Context(IRLParams(screen=7), env, None, rng)
+    assert _tree_params(ctx, "log_cdf", "score").screen == 7
+    assert _tree_params(Context(IRLParams(), env, None, rng), "log_cdf", "score").screen == \
+        TreeParams().screen
+    with pytest.raises(ParameterError, match="score_q"):
+        IRLParams(score_q="Density")

@@ -155,3 +155,13 @@ def test_reward_models_need_known_rewards():
     s = rng.normal(size=(50, 2))
     with pytest.raises(InputDataError, match="column 'r'"):
         fit_model(batch(s, s[:, :1], s), "reward", ModelParams())
+
+
+def test_an_lg_tree_models_screen_reaches_its_tree():
+    """ModelParams.screen is the lg-tree's split search (0: every candidate); unset, the
+    tree engine's default, and its trees are recorded with it."""
+    env = make_env("arm", resistance=1.0, goal=0.0792)
+    tr = sample_random(env, 800, np.random.default_rng(0))
+    for screen, recorded in ((None, 64), (0, 0), (3, 3)):
+        model = fit_model(tr, "transition", ModelParams(screen=screen))
+        assert model.tree.params["screen"] == recorded

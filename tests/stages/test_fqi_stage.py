@@ -9,6 +9,7 @@ from click.testing import CliRunner
 from armrl.cli import cli
 from armrl.io.tables import read_table
 from armrl.pipeline import run
+from armrl.rl.params import FQIParams
 
 
 def invoke(*args):
@@ -185,3 +186,19 @@ def test_an_ensemble_over_several_action_dimensions_runs_and_refuses_the_uniform
     refused = invoke(*fqi, "--rule", "uniform", "-o", tmp_path / "fqi_uniform")
     assert refused.exit_code == 2 and "--rule uniform" in refused.stderr
     assert not (tmp_path / "fqi_uniform").exists()
+
+
+def test_fqi_jobs_default_to_the_cores_and_are_recorded_nowhere(tmp_path):
+    """-j changes how fast, never what: the artifacts of -j 1 and of the default are equal
+    byte for byte, and no record names the threads."""
+    env = ["--env", "mountaincar"]
+    assert invoke("sample", *env, "--n", 400, "-o", tmp_path / "r.parquet").exit_code == 0
+    fqi = ["fqi", "--samples", tmp_path / "r.parquet", "--ensemble", 3, "--n-init", 2,
+           "--n-fqi", 2]
+    for name, extra in (("one", ["-j", 1]), ("default", [])):
+        result = invoke(*fqi, *extra, "-o", tmp_path / name)
+        assert result.exit_code == 0, result.output
+    for f in sorted(p.name for p in (tmp_path / "one").iterdir()):
+        assert (tmp_path / "one" / f).read_bytes() == (tmp_path / "default" / f).read_bytes(), f
+    assert "n_jobs" not in (tmp_path / "default/pi_tree.joblib.json").read_text()
+    assert FQIParams().n_jobs is None

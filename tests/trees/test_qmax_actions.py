@@ -10,8 +10,7 @@ from hypothesis import strategies as st
 
 from armrl.errors import ParameterError
 from armrl.trees import Forest, ForestParams, TreeParams, fit_forest, fit_tree, max_and_argmax
-from armrl.trees.line import forest_cells
-from armrl.trees.qmax import _roles_map, coordinate_ascent, join_features
+from armrl.trees.qmax import coordinate_ascent, join_features
 
 ROLES = ["state", "action", "action"]
 BOUNDS = np.array([[-1.0, 1.0], [-2.0, 0.5]])
@@ -58,33 +57,45 @@ def test_a_separable_forest_reaches_the_global_maximum(seed):
     assert np.all((a >= BOUNDS[:, 0]) & (a <= BOUNDS[:, 1]))
 
 
-def noisy_forest(seed: int, n_trees: int = 5) -> Forest:
+def noisy_forest(seed: int, n_trees: int = 5, roles=None) -> Forest:
+    """Extra-trees on a non-separable Q of one state and two actions, in ``roles``' order."""
+    roles = roles or ROLES
     rng = np.random.default_rng(seed)
-    X = np.column_stack([rng.uniform(-1, 1, 300), rng.uniform(-1, 1, 300),
-                         rng.uniform(-2, 0.5, 300)])
-    y = np.sin(3 * X[:, 1] * X[:, 2]) + X[:, 0] * X[:, 1] + 0.1 * rng.normal(size=300)
-    return fit_forest(X, y, ForestParams(n_estimators=n_trees), roles=ROLES, seed=seed)
+    cols = {"state": [rng.uniform(-1, 1, 300)],
+            "action": [rng.uniform(-1, 1, 300), rng.uniform(-2, 0.5, 300)]}
+    s, a1, a2 = cols["state"][0], *cols["action"]
+    y = np.sin(3 * a1 * a2) + s * a1 + 0.1 * rng.normal(size=300)
+    order = iter(cols["action"])
+    X = np.column_stack([s if r == "state" else next(order) for r in roles])
+    return fit_forest(X, y, ForestParams(n_estimators=n_trees), roles=roles, seed=seed)
+
+
+def line_candidates(forest: Forest, j: int) -> np.ndarray:
+    """A point in every cell of action j along any line (its thresholds in every tree, the
+    midpoints between them, the bounds)."""
+    feature = forest.trees[0].action_features[j]
+    t = np.concatenate([tr.threshold[tr.feature == feature] for tr in forest.trees])
+    pts = np.unique(np.r_[BOUNDS[j], t[(t >= BOUNDS[j, 0]) & (t <= BOUNDS[j, 1])]])
+    return np.unique(np.r_[pts, (pts[1:] + pts[:-1]) / 2])
 
 
 @settings(max_examples=15, deadline=None)
-@given(st.integers(0, 10_000))
-def test_no_single_action_can_improve_the_result_and_the_value_is_the_forests(seed):
-    forest = noisy_forest(seed)
+@given(st.integers(0, 10_000), st.sampled_from([ROLES, ["action", "state", "action"]]))
+def test_no_single_action_can_improve_the_result_and_the_value_is_the_forests(seed, roles):
+    forest = noisy_forest(seed, roles=roles)
     S = np.random.default_rng(seed).uniform(-1, 1, (30, 1))
     q, a = max_and_argmax(forest, S, BOUNDS)
     tree = forest.trees[0]
     np.testing.assert_array_equal(q, forest.predict(join_features(tree, S, a)))
     centre = forest.predict(join_features(tree, S, np.tile(BOUNDS.mean(axis=1), (30, 1))))
     assert np.all(q >= centre)  # ascent from the centre never loses value
-    state_col, act_col = _roles_map(tree)
-    for j in range(2):  # the exact max along each action line is the value found
-        col = np.where(act_col >= 0, 1 + act_col, state_col)
-        col[act_col == j] = -1
-        cell = forest_cells(forest.flat, col, np.column_stack([S, a]), *BOUNDS[j])
-        a_j = a.copy()
-        a_j[:, j] = cell.mean(axis=1)
-        best_j = forest.predict(join_features(tree, S, a_j))
-        np.testing.assert_allclose(best_j, q, rtol=1e-12, atol=1e-12)
+    for j in range(2):  # brute force along each action's line, the other action held
+        pts = line_candidates(forest, j)
+        A = np.repeat(a, len(pts), axis=0)
+        A[:, j] = np.tile(pts, len(S))
+        along = forest.predict(join_features(tree, np.repeat(S, len(pts), axis=0), A))
+        best = along.reshape(len(S), len(pts)).max(axis=1)
+        np.testing.assert_allclose(best, q, rtol=1e-12, atol=1e-12)
 
 
 def test_coordinate_ascent_is_the_same_for_any_n_jobs():

@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-from armrl.params import IF_SET, Choice, Interval
+from armrl.params import IF_SET, Choice, Interval, validate_fields
 
 IRL_ALGORITHMS = ("d-csirl", "t-csirl", "ct-csirl")
 """The CSIRL variants, the keys of :data:`armrl.irl.algorithms.IRL` (a test checks they
@@ -67,6 +67,9 @@ class IRLParams:
         "max_depth": Interval(1), "min_samples_leaf": Interval(1),
         "features": Choice(("raw", "tabular")), "held_out": Interval(0.0, 0.5),
         "screen": Interval(0), "score_q": Choice(("probability", "density"))}
+
+    def __post_init__(self) -> None:
+        validate_fields(self, "IRLParams")
 
     def leaf(self, tree: str) -> int:
         """The smallest leaf size in force for the ``"score"`` or ``"reward"`` tree."""

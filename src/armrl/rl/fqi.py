@@ -43,6 +43,7 @@ from armrl.trees import (
 )
 from armrl.trees.hist import feature_codes
 from armrl.trees.params import ForestParams
+from armrl.trees.threads import available_cores
 
 CHANGED = 0.01
 """A greedy action "changed" when it moved by more than this share of the action range (a
@@ -74,6 +75,7 @@ def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
     rewards ``reward`` if given (a relabelling), else the samples' own (which must then
     be known)."""
     r = samples.r if reward is None else np.asarray(reward, dtype=float)
+    jobs = params.n_jobs or available_cores()
     s, a, s2 = samples.s, samples.a, samples.s2
     states = np.concatenate([s, s2])  # Alg. 6.5: pre- and post-transition states
     cfg = params.linear_settings(env, states, where)  # before the fits: a bad box costs none
@@ -85,7 +87,7 @@ def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
     gamma = env.gamma if params.gamma is None else params.gamma
     not_end = ~samples.terminated  # truncation is not termination: it bootstraps
     bounds = np.column_stack([env.action_space.low, env.action_space.high])
-    fit = _fitter(env, params, rng)
+    fit = _fitter(env, params, rng, jobs)
     start = time.perf_counter()
     log = {k: [] for k in ("phase", "iteration", "nodes", "depth", "bellman_residual",
                            "mean_q", "changed")}
@@ -95,10 +97,10 @@ def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
     for k in range(params.n_init):  # Alg. 5.3: the sampling policy's Q, states only
         y = r + gamma * np.where(not_end, q_next, 0.0)
         model = fit(s, y, with_actions=False)
-        q_next = _predict(model, s2, params.n_jobs)
+        q_next = _predict(model, s2, jobs)
         fitted = np.empty(len(s))  # the fit at s, predicted only where not already at s'
         fitted[seen] = q_next[:-1][seen[1:]]
-        fitted[~seen] = _predict(model, s[~seen], params.n_jobs)
+        fitted[~seen] = _predict(model, s[~seen], jobs)
         _record(log, "init", k, model, y, fitted, np.nan)
         if progress:
             progress(k + 1, total)
@@ -108,11 +110,11 @@ def fitted_q_iteration(samples: Transitions, env: ArmrlEnv, params: FQIParams,
         y = r + gamma * np.where(not_end, q_next, 0.0)
         model = fit(sa, y, with_actions=True)
         q_next, new_greedy = max_and_argmax(model, s2, bounds,  # one walk for both
-                                            n_jobs=params.n_jobs)
+                                            n_jobs=jobs)
         changed = np.nan if greedy is None else changed_share(new_greedy, greedy, bounds)
         greedy = new_greedy
         residual_target = r + gamma * np.where(not_end, q_next, 0.0)
-        _record(log, "fqi", k, model, residual_target, _predict(model, sa, params.n_jobs),
+        _record(log, "fqi", k, model, residual_target, _predict(model, sa, jobs),
                 changed)
         if progress:
             progress(params.n_init + k + 1, total)
@@ -149,7 +151,7 @@ def changed_share(new: np.ndarray, old: np.ndarray, bounds: np.ndarray) -> float
     return float(np.mean(np.any(moved, axis=1)))
 
 
-def _fitter(env: ArmrlEnv, params: FQIParams, rng: np.random.Generator):
+def _fitter(env: ArmrlEnv, params: FQIParams, rng: np.random.Generator, jobs: int):
     """fit(X, y, with_actions) -> a constant-leaf Q-model (tree or forest); the trees'
     parameters are checked here, before any fit."""
     names_s, names_a = list(env.state_names), list(env.action_names)
@@ -185,7 +187,7 @@ def _fitter(env: ArmrlEnv, params: FQIParams, rng: np.random.Generator):
             return fit_tree(X, y, tree, roles=roles, feature_names=names, rng=rng, codes=codes)
         return fit_forest(X, y, ForestParams(n_estimators=params.ensemble, tree=tree),
                           roles=roles, feature_names=names, seed=int(rng.integers(2**31)),
-                          n_jobs=params.n_jobs)
+                          n_jobs=jobs)
     return fit
 
 

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 from armrl.envs.spaces import STARTS
 from armrl.errors import ParameterError
-from armrl.params import IF_SET, Choice, Interval, Items, Pattern
+from armrl.params import IF_SET, RUNTIME, Choice, Interval, Items, Pattern
 
 if TYPE_CHECKING:
     import numpy as np
@@ -310,7 +310,8 @@ class FQIParams:
     tilings : the number of offset tilings of a tiles basis (default: the domain's).
     bins : bins per state dimension of pi_linear's basis (default: the domain's).
     n_jobs : threads fitting an ensemble's trees and sharing the rows of its predictions
-        and Q-MAX (the same result for any value).
+        and Q-MAX (default: the cores this process may use).  The same result for any
+        value, so it is never recorded (no stage key or artifact depends on it).
     split_search : how the single tree finds its splits: ``"exact"`` (default: every
         threshold between two sample values) or ``"hist"`` (at most 255 global quantile
         edges per feature, compiled, :mod:`armrl.trees.hist`; docs/fqi.md).
@@ -331,7 +332,7 @@ class FQIParams:
     basis: str | None = None
     tilings: int | None = None
     bins: tuple[int, ...] | None = None
-    n_jobs: int = 1
+    n_jobs: int | None = field(default=None, metadata=RUNTIME)
     split_search: str | None = field(default=None, metadata=IF_SET)
     box_low: tuple[float, ...] | None = field(default=None, metadata=IF_SET)
     box_high: tuple[float, ...] | None = field(default=None, metadata=IF_SET)

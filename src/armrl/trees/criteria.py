@@ -310,7 +310,9 @@ class LogCDF(_LinearStats):
         every candidate on 27 of 28 demonstration sets (held-out log-likelihood +0.01% +-
         0.05% of its), 2-4x faster (bench/screen.py, docs/design.md §6.2)."""
         fits = [self.fit(kid) for kid in kids]
-        keep = top_per_node(self.predicted(kids, fits), ctx.start, self.params.screen)
+        k = self.params.screen
+        keep = None if k == 0 or len(ctx.start) <= k else top_per_node(
+            self.predicted(kids, fits), ctx.start, k)
         if keep is None:
             return self._log_likelihood(fits, ctx)
         out = np.full(len(ctx.start), -np.inf)

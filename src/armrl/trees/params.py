@@ -54,12 +54,12 @@ class TreeParams:
     min_samples_leaf: int = 1
     """Every non-empty child of a split holds at least this many samples."""
     thresholds: str = "auto"
-    """``"exact"`` scores every unique threshold, ``"candidates"`` at most
-    ``max_candidates`` rank-quantile thresholds per feature and node, ``"bins"`` only the
-    binary splits at ``max_candidates`` global quantiles of each feature (fixed before
-    growth, as linear-tree's and LightGBM's bins; ternary splits unrestricted); ``"auto"``
-    is ``"candidates"`` for ``log_cdf`` (no sufficient statistics) and ``"exact"``
-    otherwise."""
+    """``"exact"`` scores every unique threshold (``log_cdf``: those its ``screen`` keeps),
+    ``"candidates"`` at most ``max_candidates`` rank-quantile thresholds per feature and
+    node, ``"bins"`` only the binary splits at ``max_candidates`` global quantiles of each
+    feature (fixed before growth, as linear-tree's and LightGBM's bins; ternary splits
+    unrestricted); ``"auto"`` is ``"candidates"`` for ``log_cdf`` (no sufficient
+    statistics) and ``"exact"`` otherwise."""
     max_candidates: int = 255
     """Size of the candidate threshold set (per feature, node and split shape; with
     ``"bins"``, global quantiles per feature)."""

@@ -138,8 +138,10 @@ def q_max(model, S: np.ndarray, bounds=None, *, n_jobs: int = 1) -> np.ndarray:
     """max over actions of Q(s, a) for each state row (Alg. 5.2), (n,).
 
     ``model`` is a constant-leaf :class:`Tree` or a :class:`~armrl.trees.Forest`;
-    ``bounds`` (n_action, 2) restricts the actions (closed interval), ``None``: all;
-    ``n_jobs`` threads share a forest's rows (the result does not depend on it).
+    ``bounds`` (n_action, 2) restricts the actions (closed interval), ``None``: all (a
+    forest over several action dimensions needs finite bounds: its search starts at their
+    centre, :func:`coordinate_ascent`); ``n_jobs`` threads share a forest's rows (the
+    result does not depend on it).
     """
     if not isinstance(model, Tree):
         return _forest_best(model, S, bounds, "midpoint", None, n_jobs=n_jobs)[0]
@@ -159,7 +161,8 @@ def argmax_action(model, S: np.ndarray, bounds, rule: str = "midpoint", rng=None
     model : constant-leaf :class:`Tree` or :class:`~armrl.trees.Forest`.
     S : (n, n_state) states.
     bounds : (n_action, 2) finite action bounds.
-    rule : ``"midpoint"`` of the best action interval or ``"uniform"`` in it.
+    rule : ``"midpoint"`` of the best action interval or ``"uniform"`` in it (not for a
+        forest over several action dimensions: each dimension's midpoint).
     rng : generator or seed for ``"uniform"``.
     """
     return max_and_argmax(model, S, bounds, rule, rng)[1]

@@ -134,7 +134,8 @@ def neighbours(cands: Candidates, kept: np.ndarray, winner: np.ndarray) -> np.nd
     """Indices in ``cands`` strictly between the kept candidates around each winner.
 
     ``winner`` indexes ``kept`` (one per node, -1: none).  Refining there finds the
-    exact best threshold whenever the score is unimodal between those neighbours.
+    exact best threshold whenever the score is unimodal between those neighbours (for a
+    screened ``log_cdf``, among those its screen keeps: ``TreeParams.screen``).
     """
     winner = winner[winner >= 0]
     seg = cands.seg[kept[winner]]

@@ -5,9 +5,18 @@ result does not depend on the number of threads."""
 from __future__ import annotations
 
 import itertools
+import os
 from collections.abc import Callable
 
 from joblib import Parallel, delayed
+
+
+def available_cores() -> int:
+    """The cores this process may run on (its CPU affinity where the system says)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # no affinity on this system (macOS, Windows)
+        return max(1, os.cpu_count() or 1)
 
 
 def row_blocks(n: int, n_jobs: int, unit: int) -> list[tuple[int, int]]:
