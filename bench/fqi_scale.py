@@ -33,7 +33,7 @@ from armrl.rl.rollout import sample_random
 n, search, n_init, n_fqi = int(sys.argv[1]), sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
 env = make_env("arm", resistance=3.0, goal=0.0792)
 samples = sample_random(env, n, np.random.default_rng(0))
-params = FQIParams(n_init=n_init, n_fqi=n_fqi, split_search=search)
+params = FQIParams(n_init=n_init, n_fqi=n_fqi, split_search=search, n_jobs=1)
 t = time.perf_counter()
 res = fitted_q_iteration(samples, env, params, np.random.default_rng(0))
 took = time.perf_counter() - t

@@ -37,8 +37,8 @@ EPISODES = 100
 
 def settings(name: str, ensemble: int, min_leaf: int) -> FQIParams:
     if name == "defaults":
-        return FQIParams(ensemble=ensemble)
-    return FQIParams(ensemble=ensemble, n_init=0, n_fqi=20, min_leaf=min_leaf)
+        return FQIParams(ensemble=ensemble, n_jobs=1)  # one core per run (runs in parallel)
+    return FQIParams(ensemble=ensemble, n_init=0, n_fqi=20, min_leaf=min_leaf, n_jobs=1)
 
 
 def one_run(task: str, name: str, seed: int, args: argparse.Namespace) -> tuple:

@@ -88,8 +88,8 @@ def expert_of(env):
 def fqi_policies(env, samples, r, ensemble: int, ernst_iterations: int, ernst_trees: int,
                  seed: int) -> dict:
     out = {}
-    for label, params in (("FQI one tree", FQIParams()),
-                          (f"FQI ensemble {ensemble}", FQIParams(ensemble=ensemble))):
+    for label, params in (("FQI one tree", FQIParams(n_jobs=1)),  # one core each
+                          (f"FQI ensemble {ensemble}", FQIParams(ensemble=ensemble, n_jobs=1))):
         t0 = time.perf_counter()
         res = fitted_q_iteration(samples, env, params, np.random.default_rng(seed), reward=r)
         out[label] = (res.pi_tree, time.perf_counter() - t0)

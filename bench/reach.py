@@ -113,7 +113,8 @@ def one_task(goal: tuple[float, ...], k: float, seed: int, parts: list[str],
             reward = reward + env.gamma * np.where(samples.terminated, 0.0, env.potential(
                 samples.s2)) - env.potential(samples.s)
         result = fitted_q_iteration(samples, env, FQIParams(
-            n_init=5, n_fqi=fqi["n_fqi"], ensemble=fqi["ensemble"]), rngs[5], reward=reward)
+            n_init=5, n_fqi=fqi["n_fqi"], ensemble=fqi["ensemble"], n_jobs=1), rngs[5],
+            reward=reward)
         keep = []
         ev = evaluate(env, result.pi_tree.act, 100, np.random.default_rng(7), keep=keep)
         d = len(goal)

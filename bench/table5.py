@@ -177,7 +177,8 @@ def one_set(name: str, k: int, expert, reward, episodes: int, seed: int,
     for label, size, search in variants:
         t0 = time.perf_counter()
         res = fitted_q_iteration(samples, env, FQIParams(n_init=n_init, n_fqi=n_fqi,
-                                                         ensemble=size, split_search=search),
+                                                         ensemble=size, split_search=search,
+                                                         n_jobs=1),
                                  np.random.default_rng(seeds[1]), reward=r)
         out[f"{label}_time"] = time.perf_counter() - t0
         out[f"{label}_iterations"] = len(res.log["phase"])
