@@ -35,6 +35,7 @@ success; 20 learners >= 100,000 learning steps/s.
     python bench/reach.py [--dims 3 2 1] [--seeds 0 1 2] [--parts true irl fqi transfer speed]
                           [--goals 5] [--resistances 0 3] [--cycles 300] [--jobs 2]
                           [--fqi-ensemble 1] [--fqi-n-fqi 3] [--fqi-shaping]
+                          [--transfer-dims 3]
 """
 
 from __future__ import annotations
@@ -127,9 +128,10 @@ def one_task(goal: tuple[float, ...], k: float, seed: int, parts: list[str],
     return out
 
 
-def transfer(seed: int, jobs: int) -> dict[str, dict]:
-    """configs/reach.yaml on ``seed`` in a temporary folder: per task, library against
-    plain over cycles 1-100 and the last 20, and the share of decisions that biased."""
+def transfer(seed: int, jobs: int, dims: int = 3) -> dict[str, dict]:
+    """configs/reach.yaml on ``seed`` in a temporary folder (``dims`` 2: each goal point's
+    first two coordinates, reaches in the plane): per task, library against plain over
+    cycles 1-100 and the last 20, and the share of decisions that biased."""
     import pyarrow.parquet as pq
     import yaml
 
@@ -140,6 +142,8 @@ def transfer(seed: int, jobs: int) -> dict[str, dict]:
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
         doc.update(seed=seed, artifacts=f"{tmp}/artifacts")
+        for task in doc["tasks"]:
+            task["params"]["goal"] = task["params"]["goal"][:dims]
         path = Path(tmp) / "reach.yaml"
         path.write_text(yaml.safe_dump(doc, sort_keys=False))
         report = run(path, jobs=jobs)
@@ -251,6 +255,9 @@ def main() -> None:
     parser.add_argument("--resistances", type=float, nargs="+", default=[0.0, 3.0])
     parser.add_argument("--cycles", type=int, default=300)
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--transfer-dims", type=int, default=3, choices=[2, 3],
+                        help="--parts transfer: configs/reach.yaml in space, or its goals' "
+                             "first two coordinates (the plane)")
     parser.add_argument("--fqi-ensemble", type=int, default=1)
     parser.add_argument("--fqi-n-fqi", type=int, default=3)
     parser.add_argument("--fqi-shaping", action="store_true")
@@ -263,7 +270,8 @@ def main() -> None:
             return
     if "transfer" in args.parts:
         t0 = time.perf_counter()
-        report_transfer({seed: transfer(seed, args.jobs) for seed in args.seeds})
+        report_transfer({seed: transfer(seed, args.jobs, args.transfer_dims)
+                         for seed in args.seeds})
         print(f"wall time {time.perf_counter() - t0:.0f} s on {args.jobs} jobs")
         args.parts = [p for p in args.parts if p != "transfer"]
         if not args.parts:
