@@ -301,22 +301,22 @@ def lingauss_exact(repeats):
     header("linear-Gaussian tree (log_cdf, depth 20, min leaf 5) on 5000 rows")
     X, y = make_data(5000)
     for leaf in (5, 1):
-        params = TreeParams(criterion="log_cdf", max_depth=20, min_samples_leaf=leaf)
-        cand_t, cand = median_time(lambda p=params: fit_tree(X, y, p), max(1, repeats // 2))
-        exact_p = TreeParams(
-            criterion="log_cdf", max_depth=20, min_samples_leaf=leaf, thresholds="exact"
-        )
-        exact_t, exact = median_time(lambda p=exact_p: fit_tree(X, y, p), 1)
-        ll_c, ll_e = cand.log_prob(X, y).sum(), exact.log_prob(X, y).sum()
-        gap = f"{100 * abs(ll_c - ll_e) / abs(ll_e):.2f}%" if abs(ll_e) > 1 else "n/a (~0)"
-        target = "<= 2 s" if leaf == 5 else ""
+        def fit(leaf=leaf, **kw):
+            return fit_tree(X, y, TreeParams(criterion="log_cdf", max_depth=20,
+                                             min_samples_leaf=leaf, **kw))
+        ours_t, ours = median_time(fit, max(1, repeats // 2))
+        full_t, full = median_time(lambda: fit(screen=0), 1)
+        exact = fit(thresholds="exact", screen=0)
+        ll = [t.log_prob(X, y).sum() for t in (ours, full, exact)]
+        gap = f"{100 * abs(ll[0] - ll[2]) / abs(ll[2]):.2f}%" if abs(ll[2]) > 1 else "n/a (~0)"
         row(
-            f"min leaf {leaf}: candidates (255)",
-            cand_t,
-            exact_t,
-            "exact mode (1 run)",
-            target,
-            f"train loglik {ll_c:.1f} vs exact {ll_e:.1f} (gap {gap}, target <= 1%)",
+            f"min leaf {leaf}: 255 candidates, screen 64",
+            ours_t,
+            full_t,
+            "screen 0 (1 run)",
+            "<= 2 s" if leaf == 5 else "",
+            f"train loglik {ll[0]:.1f}, screen 0 {ll[1]:.1f}, every threshold {ll[2]:.1f} "
+            f"(gap {gap}, target <= 1%)",
         )
 
 
