@@ -42,7 +42,7 @@ class IRLParams:
         actions only); default on for D- and T-CSIRL, off for CT-CSIRL.
     held_out : fraction of expert episodes held out to report the score's
         log-likelihood (the final score is then fitted on all of them).
-    score_q : CT-CSIRL's Q read off its score tree: ``"probability"`` (the thesis's
+    score_q : CT-CSIRL's Q read off its score tree: ``"probability"`` (default: the thesis's
         eq. 4.6, Q = f_CDF(a; mu(s), sigma)) or ``"density"`` (the leaf's Gaussian log
         density, sigma floored at delta, the mean clipped to the action bounds):
         docs/irl.md, "The score's Q".
