@@ -247,8 +247,7 @@ def coordinate_ascent(forest, S: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     """
     tree = forest.trees[0]
     n_state, n_act = len(tree.state_features), len(lo)
-    state_col = _roles_map(tree)[0]
-    act_col = _roles_map(tree)[1]
+    state_col, act_col = _roles_map(tree)
     cols = []  # per action dimension j: each feature's column in [S, A], -1 for a_j
     for j in range(n_act):
         col = np.where(act_col >= 0, n_state + act_col, state_col)
