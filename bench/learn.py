@@ -10,7 +10,15 @@ numpy version it replaced (tests/rl/rl_reference.py) and the best numpy version 
 where that is another. Targets for tiles on the CT-CSIRL reward: >= 150,000 learning
 steps/s and >= 1,500,000 evaluation steps/s.
 
-    python bench/learn.py [--cycles 30] [--repeats 3]
+Gymnasium's MuJoCo tasks (``--parts mujoco``, needs ``armrl[mujoco]``): steps/s of one
+environment (Gymnasium's loop, the reference), of 20 copies in that loop and of 20 copies
+stepped as one batch (armrl.envs.mujoco_batch), random actions, with resets; then 20
+learners on the task's defaults, true reward: the environment's time per lockstep step
+(its batch's steps and resets) against the learner's own (the rest of the learning
+episodes).  Targets (issue 24): the batch of 20 >= 3x one environment's steps/s; the
+learner's own time <= the environment's.
+
+    python bench/learn.py [--cycles 30] [--repeats 3] [--parts arm mujoco]
 """
 
 from __future__ import annotations
@@ -143,13 +151,120 @@ def kernel_cases(env, reward) -> dict[str, dict[str, Callable[[], object]]]:
     return cases
 
 
-def main() -> None:
-    import tempfile
+def steps_per_s(batch, rng: np.random.Generator, steps: int) -> float:
+    """Steps/s of ``batch`` under uniform random actions, a copy reset when it ends."""
+    batch.reset(seed=0)
+    actions = batch.env.sample_actions(rng, batch.n * steps).reshape(steps, batch.n, -1)
+    t0 = time.perf_counter()
+    for a in actions:
+        _, _, terminated, truncated, _ = batch.step(a)
+        if (terminated | truncated).any():
+            batch.reset(mask=terminated | truncated)
+    return steps * batch.n / (time.perf_counter() - t0)
 
+
+class Clock:
+    """Seconds spent in ``step`` and ``reset`` of each batch of :data:`LEARNERS` copies,
+    and their steps; the learning batch is the one that stepped most (``learn`` also
+    probes the task's box with random episodes, and evaluates in wider batches)."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[int, float] = {}
+        self.steps: dict[int, int] = {}
+
+    def watch(self, batch):
+        if batch.n == LEARNERS:
+            key = len(self.steps)
+            self.seconds[key], self.steps[key] = 0.0, 0
+            for name in ("step", "reset"):
+                setattr(batch, name, self._timed(getattr(batch, name), key, name == "step"))
+        return batch
+
+    def _timed(self, fn, key: int, counts: bool):
+        def timed(*args, **kwargs):
+            t0 = time.perf_counter()
+            out = fn(*args, **kwargs)
+            self.seconds[key] += time.perf_counter() - t0
+            self.steps[key] += counts
+            return out
+        return timed
+
+    def learning(self) -> tuple[float, int]:
+        """The learning batch's seconds and steps."""
+        key = max(self.steps, key=self.steps.__getitem__)
+        return self.seconds[key], self.steps[key]
+
+
+def mujoco_part(tasks: list[str], cycles: int, repeats: int) -> None:
+    """The MuJoCo section of the module docstring."""
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        print("MuJoCo tasks skipped: mujoco is not installed (pip install 'armrl[mujoco]')")
+        return
+    from armrl.envs.gym_adapter import GymnasiumEnv, LoopVectorEnv
+
+    print(f"\nGymnasium's MuJoCo tasks: env steps/s, random actions, medians of {repeats} "
+          f"alternating repeats")
+    print(f"{'task':22s} {'one env':>9s} {'loop of 20':>11s} {'batch of 20':>12s} {'ratio':>6s}")
+    ones = {}
+    for task in tasks:
+        env = make_env(f"gym:{task}")
+        variants = {"one": lambda e=env: LoopVectorEnv(e, 1, np.random.default_rng(0)),
+                    "loop": lambda e=env: LoopVectorEnv(e, LEARNERS, np.random.default_rng(0)),
+                    "batch": lambda e=env: e.vector(LEARNERS, np.random.default_rng(0))}
+        got = {k: [] for k in variants}
+        for _ in range(repeats):
+            for k, make in variants.items():
+                got[k].append(steps_per_s(make(), np.random.default_rng(1),
+                                          4000 if k == "one" else 300))
+        one, loop, batch = (float(np.median(got[k])) for k in variants)
+        ones[task] = one
+        print(f"{task:22s} {one:9,.0f} {loop:11,.0f} {batch:12,.0f} {batch / one:5.2f}x  "
+              f"(>= 3x {'met' if batch >= 3 * one else 'NOT met'})")
+
+    print(f"\n{LEARNERS} learners x {cycles} cycles on the defaults, true reward: time per "
+          f"lockstep step of the learning episodes, and their env steps/s against one env's")
+    for task in tasks:
+        clock = Clock()
+
+        class Timed(GymnasiumEnv):
+            def vector(self, n, rng=None, clock=clock):
+                return clock.watch(super().vector(n, rng))
+
+        env = Timed(task)
+        res = learn(env, LearnParams(learners=LEARNERS, cycles=cycles),
+                    np.random.default_rng(0))
+        seconds, steps = clock.learning()
+        env_us, own_us = seconds / steps * 1e6, (res.learn_time_s - seconds) / steps * 1e6
+        print(f"{task:22s} {steps:6d} lockstep steps: environment {env_us:7.1f} us, "
+              f"learner {own_us:7.1f} us ({res.settings['basis']} basis); learner <= "
+              f"environment {'met' if own_us <= env_us else 'NOT met'}; wall "
+              f"{res.learn_time_s + res.eval_time_s:.1f} s (learning {res.learn_time_s:.1f} s)")
+        rate = steps * LEARNERS / seconds
+        print(f"{'':22s} learning batch {rate:,.0f} env steps/s = {rate / ones[task]:.2f}x one "
+              f"env (>= 3x {'met' if rate >= 3 * ones[task] else 'NOT met'})")
+
+
+def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cycles", type=int, default=30)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--parts", nargs="+", choices=("arm", "mujoco"),
+                        default=["arm", "mujoco"])
+    parser.add_argument("--mujoco-tasks", nargs="+",
+                        default=["InvertedPendulum-v5", "Reacher-v5", "HalfCheetah-v5"])
     args = parser.parse_args()
+    if "arm" in args.parts:
+        arm_part(args.cycles, args.repeats)
+    if "mujoco" in args.parts:
+        mujoco_part(args.mujoco_tasks, args.cycles, args.repeats)
+
+
+def arm_part(cycles: int, repeats: int) -> None:
+    """The arm's learners and compiled loops (the module docstring's first paragraph)."""
+    import tempfile
+
     with tempfile.TemporaryDirectory() as tmp:
         env, reward = ct_csirl_reward(tmp, 3.0, 0.1017)
     tree = reward.tree
@@ -163,9 +278,9 @@ def main() -> None:
     print(f"one reward query of 20 rows: {t_query:.1f} us; its tree walk {t_walk:.1f} us "
           f"(compiled) vs {t_numpy:.1f} us (numpy reference walk): x{t_numpy / t_walk:.1f}")
 
-    print(f"\ncompiled loops against numpy (us per call, medians of {args.repeats} alternating"
+    print(f"\ncompiled loops against numpy (us per call, medians of {repeats} alternating"
           f" repeats; ratio against the best numpy)")
-    for case, t in alternating(kernel_cases(env, reward), args.repeats).items():
+    for case, t in alternating(kernel_cases(env, reward), repeats).items():
         best = min(v for k, v in t.items() if k != "compiled")
         numpy = "  ".join(f"{k} {v:7.1f}" for k, v in t.items() if k != "compiled")
         print(f"  {case:36s} {numpy:34s} compiled {t['compiled']:6.1f}  "
@@ -182,9 +297,9 @@ def main() -> None:
         learn(task, LearnParams(learners=LEARNERS, cycles=1, eval_episodes=1, final_episodes=1,
                                 **basis), np.random.default_rng(0), reward=fn)
     got: dict[tuple[str, str], list[tuple[float, ...]]] = {k: [] for k in runs}
-    for _ in range(args.repeats):
+    for _ in range(repeats):
         for key, (task, basis, fn) in runs.items():
-            params = LearnParams(learners=LEARNERS, cycles=args.cycles,
+            params = LearnParams(learners=LEARNERS, cycles=cycles,
                                  eval_episodes=EVAL_EPISODES, **basis)
             t0 = time.perf_counter()
             res = learn(task, params, np.random.default_rng(0), reward=fn)
@@ -192,8 +307,8 @@ def main() -> None:
             got[key].append((*rates(res, EVAL_EPISODES), res.learn_time_s, res.eval_time_s,
                              wall))
     med = {k: np.median(np.array(v), axis=0) for k, v in got.items()}
-    print(f"\n{LEARNERS} learners x {args.cycles} cycles x {EVAL_EPISODES} evaluation episodes, "
-          f"arm k=3.0 g=0.1017; medians of {args.repeats} alternating runs")
+    print(f"\n{LEARNERS} learners x {cycles} cycles x {EVAL_EPISODES} evaluation episodes, "
+          f"arm k=3.0 g=0.1017; medians of {repeats} alternating runs")
     print(f"{'basis':8s} {'reward':15s} {'learn steps/s':>14s} {'learn':>7s} "
           f"{'eval steps/s':>14s} {'eval':>7s} {'wall':>7s}")
     for (basis, rew), (lrate, erate, lt, et, wall) in med.items():

@@ -15,6 +15,7 @@ import numpy as np
 
 from armrl.envs.core import ArmrlEnv, VectorEnv
 from armrl.envs.gym_tasks import GYM_TASKS
+from armrl.envs.mujoco_batch import MUJOCO_TASKS, MujocoVectorEnv
 from armrl.envs.spaces import Box
 from armrl.errors import ArmrlWarning, ParameterError
 from armrl.params import Choice, Interval, coerce
@@ -308,6 +309,11 @@ class GymnasiumEnv(ArmrlEnv):
         return np.asarray(flag, dtype=bool)
 
     def vector(self, n: int, rng: np.random.Generator | None = None) -> VectorEnv:
+        """A MuJoCo task of :data:`~armrl.envs.mujoco_batch.MUJOCO_TASKS` as one batched
+        rollout per step (:class:`~armrl.envs.mujoco_batch.MujocoVectorEnv`); any other
+        environment as ``n`` copies in a Python loop."""
+        if self._mujoco and self.env_id in MUJOCO_TASKS:
+            return MujocoVectorEnv(self, n, rng)
         return LoopVectorEnv(self, n, rng)
 
 

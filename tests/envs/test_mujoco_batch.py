@@ -1,0 +1,141 @@
+"""The batched MuJoCo stepping (armrl.envs.mujoco_batch): the same starts, steps and flags
+as Gymnasium's loop, to the solver's tolerance where a constraint is active and bit for
+bit where none is; deterministic for any batch size and thread count.  Skipped without
+``mujoco``."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco", reason="needs mujoco: pip install 'armrl[mujoco]'")
+
+from armrl.envs import make_env  # noqa: E402
+from armrl.envs import mujoco_batch  # noqa: E402
+from armrl.envs.gym_adapter import LoopVectorEnv  # noqa: E402
+from armrl.envs.mujoco_batch import MUJOCO_TASKS, MujocoVectorEnv  # noqa: E402
+from armrl.errors import ParameterError  # noqa: E402
+
+TASKS = list(MUJOCO_TASKS)
+
+
+@pytest.fixture(autouse=True)
+def _mujoco_log_elsewhere(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo's MUJOCO_LOG.TXT stays out of the repository
+
+
+def _pair(task: str, n: int, start: str, seed: int = 3):
+    env = make_env(f"gym:{task}")
+    batch, loop = env.vector(n, np.random.default_rng(seed)), \
+        LoopVectorEnv(env, n, np.random.default_rng(seed))
+    return env, batch, loop, batch.reset(start=start), loop.reset(start=start)
+
+
+def _steps(env, batches, steps: int, scale: float, seed: int = 0):
+    """The outputs of each batch under the same uniform actions of +-``scale`` x the bounds."""
+    rng = np.random.default_rng(seed)
+    high = env.action_space.high
+    outs = [[] for _ in batches]
+    for _ in range(steps):
+        a = rng.uniform(-scale, scale, (batches[0].n, len(high))) * high
+        for out, batch in zip(outs, batches, strict=True):
+            out.append(batch.step(a))
+    return outs
+
+
+@pytest.mark.parametrize("task", TASKS)
+@pytest.mark.parametrize("start", ["eval", "sampling"])
+def test_the_batch_starts_where_the_loop_starts(task, start):
+    env, batch, loop, s_batch, s_loop = _pair(task, 6, start)
+    assert isinstance(batch, MujocoVectorEnv)
+    np.testing.assert_array_equal(s_batch, s_loop)
+    mask = np.arange(6) % 3 == 0
+    again = batch.reset(mask=mask, start=start)
+    np.testing.assert_array_equal(again, loop.reset(mask=mask, start=start))
+    np.testing.assert_array_equal(again[~mask], s_batch[~mask])  # the others untouched
+
+
+def test_without_an_active_constraint_the_batch_is_the_loop_bit_for_bit():
+    """InvertedPendulum-v5, small forces from its reset: no joint limit is reached, so
+    the solver's warmstart plays no part and every output equals Gymnasium's."""
+    env, batch, loop, _, _ = _pair("InvertedPendulum-v5", 6, "eval")
+    got, want = _steps(env, [batch, loop], 20, 0.05)
+    for g, w in zip(got, want, strict=True):
+        for x, y in zip(g, w, strict=True):
+            np.testing.assert_array_equal(x, y)
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_the_batch_steps_as_the_loop_to_the_solvers_tolerance(task):
+    """Full-range actions from the wide starts: joint limits and (HalfCheetah) contacts are
+    active; the simulator states agree to 1e-6 over 20 steps, the flags exactly.  Reacher's
+    last two observations (fingertip - target) are read by the batch at the step's final
+    state, by Gymnasium at the RK4 integrator's last stage: they agree to 5e-3 m."""
+    env, batch, loop, _, _ = _pair(task, 6, "sampling")
+    got, want = _steps(env, [batch, loop], 20, 1.0)
+    body = 2 if task == "Reacher-v5" else 0
+    for (obs, r, term, trunc, applied), (obs_l, r_l, term_l, trunc_l, applied_l) in zip(
+            got, want, strict=True):
+        np.testing.assert_allclose(obs[:, :obs.shape[1] - body],
+                                   obs_l[:, :obs.shape[1] - body], rtol=0, atol=1e-6)
+        np.testing.assert_allclose(obs[:, obs.shape[1] - body:], obs_l[:, obs.shape[1] - body:],
+                                   rtol=0, atol=5e-3)
+        np.testing.assert_allclose(r, r_l, rtol=0, atol=5e-3 if body else 1e-6)
+        np.testing.assert_array_equal(term, term_l)
+        np.testing.assert_array_equal(trunc, trunc_l)
+        np.testing.assert_array_equal(applied, applied_l)
+
+
+def test_reacher_positions_are_the_forward_kinematics_of_the_state():
+    """fingertip - target from the state alone: the two links' lengths (0.1 and 0.11 m in
+    reacher.xml) and the target's slide joints."""
+    env, batch, _, _, _ = _pair("Reacher-v5", 4, "sampling")
+    obs = _steps(env, [batch], 5, 1.0)[0][-1][0]
+    q = batch._sim.qpos(batch.physics)
+    tip = np.c_[0.1 * np.cos(q[:, 0]) + 0.11 * np.cos(q[:, 0] + q[:, 1]),
+                0.1 * np.sin(q[:, 0]) + 0.11 * np.sin(q[:, 0] + q[:, 1])]
+    np.testing.assert_allclose(obs[:, 8:], tip - q[:, 2:4], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_the_same_bytes_for_any_thread_count_and_in_a_subset(task, monkeypatch):
+    env, threaded, _, _, _ = _pair(task, 20, "sampling")
+    monkeypatch.setattr(mujoco_batch, "ROWS_PER_THREAD", 10**6)  # the calling thread only
+    alone = env.vector(20, np.random.default_rng(3))
+    alone.reset(start="sampling")
+    assert threaded._threads == 2 or mujoco_batch.available_cores() < 2
+    assert alone._threads == 0
+    got, want = _steps(env, [threaded, alone], 10, 1.0)
+    for g, w in zip(got, want, strict=True):
+        for x, y in zip(g, w, strict=True):
+            np.testing.assert_array_equal(x, y)
+    keep = np.arange(20) % 4 == 1
+    sub = threaded.subset(keep)
+    a = env.sample_actions(np.random.default_rng(5), 20)
+    np.testing.assert_array_equal(sub.step(a[keep])[0], threaded.step(a)[0][keep])
+
+
+def test_reacher_truncates_at_its_time_limit_and_never_terminates():
+    env, batch, _, _, _ = _pair("Reacher-v5", 3, "eval")
+    outs = _steps(env, [batch], env.max_episode_steps, 1.0)[0]
+    assert not any(o[3].any() for o in outs[:-1])
+    assert outs[-1][3].all() and not any(o[2].any() for o in outs)
+    assert batch.done.all()
+
+
+def test_the_pendulum_terminates_where_the_loop_does_and_earns_nothing_then():
+    env, batch, loop, _, _ = _pair("InvertedPendulum-v5", 8, "eval")
+    got, want = _steps(env, [batch, loop], 30, 1.0)
+    ended = np.zeros(8, dtype=bool)
+    for (_, r, term, _, _), (_, r_l, term_l, _, _) in zip(got, want, strict=True):
+        np.testing.assert_array_equal(term, term_l)
+        np.testing.assert_array_equal(r, r_l)
+        np.testing.assert_array_equal(r, (~term).astype(float))
+        ended |= term
+    assert ended.any()
+
+
+def test_other_tasks_run_gymnasiums_loop_and_given_states_are_refused():
+    assert isinstance(make_env("gym:Pendulum-v1").vector(2), LoopVectorEnv)
+    assert isinstance(make_env("gym:Hopper-v5").vector(2), LoopVectorEnv)  # not in the table
+    batch = make_env("gym:InvertedPendulum-v5").vector(2)
+    with pytest.raises(ParameterError, match="cannot start from a given state"):
+        batch.reset(state=np.zeros(4))
