@@ -6,13 +6,12 @@ bit where none is; deterministic for any batch size and thread count.  Skipped w
 import numpy as np
 import pytest
 
-pytest.importorskip("mujoco", reason="needs mujoco: pip install 'armrl[mujoco]'")
+from armrl.envs import make_env, mujoco_batch
+from armrl.envs.gym_adapter import LoopVectorEnv
+from armrl.envs.mujoco_batch import MUJOCO_TASKS, MujocoVectorEnv
+from armrl.errors import ParameterError
 
-from armrl.envs import make_env  # noqa: E402
-from armrl.envs import mujoco_batch  # noqa: E402
-from armrl.envs.gym_adapter import LoopVectorEnv  # noqa: E402
-from armrl.envs.mujoco_batch import MUJOCO_TASKS, MujocoVectorEnv  # noqa: E402
-from armrl.errors import ParameterError  # noqa: E402
+pytest.importorskip("mujoco", reason="needs mujoco: pip install 'armrl[mujoco]'")
 
 TASKS = list(MUJOCO_TASKS)
 

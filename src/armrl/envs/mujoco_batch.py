@@ -171,13 +171,14 @@ class Simulator:
         """The bodies' world positions ``(n, 3)`` at each state (forward kinematics)."""
         if not self.bodies:
             return {}
-        mj, model, data = self.mujoco, self.model, self._scratch
-        ids = list(self.bodies.values())
+        model, data, kind = self.model, self._scratch, self.kind
+        set_state, kinematics = self.mujoco.mj_setState, self.mujoco.mj_kinematics
+        xpos, ids = data.xpos, np.fromiter(self.bodies.values(), dtype=np.intp)
         out = np.empty((len(states), len(ids), 3))
-        for i, state in enumerate(states):
-            mj.mj_setState(model, data, state, self.kind)
-            mj.mj_kinematics(model, data)
-            out[i] = data.xpos[ids]
+        for state, row in zip(states, out, strict=True):
+            set_state(model, data, state, kind)
+            kinematics(model, data)
+            xpos.take(ids, axis=0, out=row)
         return {name: out[:, k] for k, name in enumerate(self.bodies)}
 
 
@@ -242,7 +243,7 @@ class MujocoVectorEnv(VectorEnv):
             [sim.model] * self.n, self._datas, self.physics, control, nstep=frames,
             skip_checks=True, state=states, sensordata=np.empty((self.n, frames, 0)),
             chunk_size=-(-self.n // max(1, self._threads)))
-        after = states[:, -1]
+        after = np.ascontiguousarray(states[:, -1])
         phys = Physics(sim.qpos(self.physics), sim.qpos(after), sim.qvel(after),
                        sim.positions(after), action, self._task_env)
         obs = task.observe(phys)
@@ -251,5 +252,5 @@ class MujocoVectorEnv(VectorEnv):
         self.elapsed += 1
         truncated = ~terminated & (self.elapsed >= env.max_episode_steps)
         self.done |= terminated | truncated
-        self.physics, self.state = np.ascontiguousarray(after), obs
+        self.physics, self.state = after, obs
         return obs, reward, terminated, truncated, applied
