@@ -15,7 +15,7 @@ environment (Gymnasium's loop, the reference), of 20 copies in that loop and of 
 stepped as one batch (armrl.envs.mujoco_batch), random actions, with resets; then 20
 learners on the task's defaults, true reward: the environment's time per lockstep step
 (its batch's steps and resets) against the learner's own (the rest of the learning
-episodes).  Targets (issue 24): the batch of 20 >= 3x one environment's steps/s; the
+episodes).  Targets: the batch of 20 >= 3x one environment's steps/s; the
 learner's own time <= the environment's.
 
     python bench/learn.py [--cycles 30] [--repeats 3] [--parts arm mujoco]

@@ -8,14 +8,18 @@ are its protocol; the exceptions are said there), in subprocesses.  Writes into
 report pictures of the Chapter 7 runs (``armrl report`` of each kept run), and
 ``thesis.md``: one table with, per result, what the thesis reports, armrl's targets and
 figures (every line the script printed with "met" / "NOT met", verbatim), the wall time
-and the exit status.  Target (issue 26): the whole under 60 minutes on 2 cores.
+and the exit status; ``runs.json`` keeps the statuses and times, from which
+``--summary-only`` writes ``thesis.md`` again.  Target: the whole under 60 minutes on 2
+cores.  ``--out`` must be new or empty: a kept Chapter 7 run would otherwise be reused
+by ``armrl run``, and its time would mean nothing.
 
-    python bench/thesis.py --out DIR [--only fig4_1 ch7_default] [--dry-run]
+    python bench/thesis.py --out DIR [--only fig4_1 ch7_default] [--dry-run] [--summary-only]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
 import signal
@@ -24,6 +28,8 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+
+import yaml
 
 BENCH = Path(__file__).resolve().parent
 TARGET_MINUTES = 60
@@ -49,7 +55,7 @@ RUNS = (
     Run("fig4_1", "Fig. 4.1", "fig4_1.py", (),
         "T-CSIRL learners quickly approach the maximum 200; D-CSIRL improves slightly, "
         "significantly worse (plots only)"),
-    Run("fig4_2", "Fig. 4.2 / 4.3", "fig4_2.py", ("--jobs", "2"),
+    Run("fig4_2", "Fig. 4.2 / 4.3", "fig4_2.py", (),
         "arm learners on the CT-CSIRL reward learn to reach the goal and stop (plots only); "
         "from the zero state the first success after 139 episodes (Fig. 4.3)"),
     Run("table5", "Tables 5.1 / 5.2", "table5.py", ("--no-ernst", "--no-ensemble"),
@@ -69,9 +75,9 @@ RUNS = (
     Run("ch7_default", "Fig. 7.1-7.4 (armrl's defaults)", "ch7.py", ("--setting", "default"),
         "as above", keep=True),
 )
-"""The reproduction.  Beyond the scripts' defaults: Fig. 4.2 on 2 jobs; Table 5.1 / 5.2
-without Ernst's FQI and the ensemble (the thesis has neither; ``bench/table5.py`` runs
-them on its own, 10-20 min per arm set)."""
+"""The reproduction.  Beyond the scripts' defaults: Table 5.1 / 5.2 without Ernst's FQI
+and the ensemble (the thesis has neither; ``bench/table5.py`` runs them on its own,
+10-20 min per arm set)."""
 
 
 def command(run: Run, out: Path) -> list[str]:
@@ -80,8 +86,8 @@ def command(run: Run, out: Path) -> list[str]:
 
 
 def execute(run: Run, out: Path) -> tuple[int, float]:
-    """Run one script, its output into ``out``; (exit status, seconds).  Interrupted, the
-    script's whole process group is ended (its worker pools with it)."""
+    """Run one script, its output into ``out``; (exit status, seconds).  Interrupted or
+    terminated, the script's whole process group is ended (its worker pools with it)."""
     t0 = time.perf_counter()
     with open(out / f"{run.name}.txt", "w") as stdout, open(out / f"{run.name}.err", "w") as err:
         proc = subprocess.Popen(command(run, out), stdout=stdout, stderr=err,
@@ -95,25 +101,35 @@ def execute(run: Run, out: Path) -> tuple[int, float]:
 
 
 def _end_group(proc: subprocess.Popen) -> None:
-    try:
-        os.killpg(proc.pid, signal.SIGTERM)
-        proc.wait(timeout=30)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-    except ProcessLookupError:
-        pass
+    """SIGTERM to the script's process group, SIGKILL if it is still there after 30 s."""
+    for signum, wait in ((signal.SIGTERM, 30.0), (signal.SIGKILL, None)):
+        try:
+            os.killpg(proc.pid, signum)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(timeout=wait)
+            return
+        except subprocess.TimeoutExpired:
+            continue
+
+
+def _exit_on(signum, frame) -> None:
+    raise SystemExit(128 + signum)  # through execute's handler: the script's group ends
 
 
 def draw_reports(run: Run, out: Path) -> list[str]:
-    """``armrl report`` of every run kept under ``out/<name>`` (the folders it accepts as
-    runs); the folders drawn."""
-    drawn = []
-    for folder in sorted(p for p in (out / run.name).iterdir() if p.is_dir()):
+    """``armrl report`` of every run kept under ``out/<name>`` (each manifest the script
+    wrote there names its run folder beside it); a line per folder, drawn or not."""
+    said = []
+    for manifest in sorted((out / run.name).rglob("*.yaml")):
+        folder = manifest.parent / str(yaml.safe_load(manifest.read_text())["run"])
         done = subprocess.run([sys.executable, "-m", "armrl", "report", "-q", str(folder)],
                               capture_output=True, text=True)
-        if done.returncode == 0:
-            drawn.append(str(folder.relative_to(out)))
-    return drawn
+        where = folder.relative_to(out)
+        said.append(f"`{where}/report/index.html`" if done.returncode == 0 else
+                    f"`{where}`: not drawn ({done.stderr.strip() or done.returncode})")
+    return said
 
 
 def verdicts(text: str) -> list[str]:
@@ -121,27 +137,42 @@ def verdicts(text: str) -> list[str]:
     return [line.strip() for line in text.splitlines() if _VERDICT.search(line)]
 
 
-def summary(rows: list[tuple[Run, int, float, list[str], list[str]]]) -> str:
-    """``thesis.md``: the table, then each run's verdict lines."""
-    total = sum(r[2] for r in rows)
+def tally(lines: list[str]) -> tuple[int, int]:
+    """(met, not met) over every verdict of every line (a line may state several)."""
+    found = [v for line in lines for v in _VERDICT.findall(line)]
+    return found.count("met"), found.count("NOT met")
+
+
+def summary(rows: list[dict], out: Path) -> str:
+    """``thesis.md``: the table, then each run's verdict lines and reports."""
+    total = sum(r["seconds"] for r in rows)
+    whole = {r["name"] for r in rows} == {r.name for r in RUNS}
+    verdict = f"target < {TARGET_MINUTES} min: " + (
+        ("met" if total < TARGET_MINUTES * 60 else "NOT met") if whole else
+        "not judged, not every run is here")
     lines = ["# The thesis, reproduced by `bench/thesis.py`", "",
-             f"Total wall time {total / 60:.1f} min (target < {TARGET_MINUTES} min: "
-             f"{'met' if total < TARGET_MINUTES * 60 else 'NOT met'}).", "",
+             f"Total wall time {total / 60:.1f} min ({verdict}).", "",
              "| result | the thesis | armrl: targets met / not met | wall | exit |",
              "|---|---|---|---|---|"]
-    for run, status, seconds, said, _ in rows:
-        met = sum(1 for s in said if _VERDICT.search(s).group(1) == "met")
-        lines.append(f"| {run.result} (`bench/{run.script}`) | {run.thesis} | {met} / "
-                     f"{len(said) - met} ([below](#{run.name})) | {seconds / 60:.1f} min | "
-                     f"{status} |")
-    for run, status, _, said, drawn in rows:
+    by_name = {r.name: r for r in RUNS}
+    texts = {r["name"]: verdicts((out / f"{r['name']}.txt").read_text()) for r in rows}
+    for row in rows:
+        run = by_name[row["name"]]
+        met, missed = tally(texts[run.name])
+        lines.append(f"| {run.result} (`bench/{run.script}`) | {run.thesis} | {met} / {missed}"
+                     f" ([below](#{run.name})) | {row['seconds'] / 60:.1f} min | "
+                     f"{row['status']} |")
+    for row in rows:
+        run = by_name[row["name"]]
         lines += ["", f"<a id=\"{run.name}\"></a>", f"## {run.result}: "
                   f"`{' '.join(['bench/' + run.script, *run.args])}`", ""]
-        lines += [f"    {s}" for s in said] or ["(no target printed: see the output file)"]
-        lines += ["", f"Output: `{run.name}.txt`" + (f"; exit status {status}, stderr in "
-                                                       f"`{run.name}.err`" if status else "")]
-        if drawn:
-            lines.append("Reports: " + ", ".join(f"`{d}/report/index.html`" for d in drawn))
+        lines += [f"    {s}" for s in texts[run.name]] or ["(no target printed: see the "
+                                                             "output file)"]
+        lines += ["", f"Output: `{run.name}.txt`" + (f"; exit status {row['status']}, stderr "
+                                                       f"in `{run.name}.err`"
+                                                       if row["status"] else "")]
+        if row.get("reports"):
+            lines.append("Reports: " + ", ".join(row["reports"]))
     return "\n".join(lines) + "\n"
 
 
@@ -150,24 +181,37 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True, help="folder for the outputs")
     parser.add_argument("--only", nargs="+", choices=[r.name for r in RUNS], default=None)
     parser.add_argument("--dry-run", action="store_true", help="print the commands only")
+    parser.add_argument("--summary-only", action="store_true",
+                        help="write thesis.md again from --out's runs.json and outputs")
     args = parser.parse_args()
     runs = [r for r in RUNS if args.only is None or r.name in args.only]
+    record = args.out / "runs.json"
     if args.dry_run:
         for run in runs:
             print(" ".join(command(run, args.out)))
         return
-    args.out.mkdir(parents=True, exist_ok=True)
-    rows = []
-    for run in runs:
-        print(f"{run.result}: {' '.join(command(run, args.out))}", flush=True)
-        status, seconds = execute(run, args.out)
-        said = verdicts((args.out / f"{run.name}.txt").read_text())
-        drawn = draw_reports(run, args.out) if run.keep and status == 0 else []
-        rows.append((run, status, seconds, said, drawn))
-        print(f"  {seconds / 60:.1f} min, exit {status}, {len(said)} targets stated", flush=True)
-        (args.out / "thesis.md").write_text(summary(rows))  # after each run: nothing lost
-    print(f"\nwrote {args.out / 'thesis.md'}")
-    print(summary(rows).split("\n\n")[1])
+    if args.summary_only:
+        rows = json.loads(record.read_text())
+    else:
+        if args.out.exists() and any(args.out.iterdir()):
+            raise SystemExit(f"{args.out}: not empty (a kept run would be reused, and timed "
+                             "as nothing); give a new folder")
+        args.out.mkdir(parents=True, exist_ok=True)
+        for signum in (signal.SIGTERM, signal.SIGHUP):
+            signal.signal(signum, _exit_on)
+        rows = []
+        for run in runs:
+            print(f"{run.result}: {' '.join(command(run, args.out))}", flush=True)
+            status, seconds = execute(run, args.out)
+            reports = draw_reports(run, args.out) if run.keep and status == 0 else []
+            rows.append({"name": run.name, "status": status, "seconds": seconds,
+                         "reports": reports})
+            print(f"  {seconds / 60:.1f} min, exit {status}", flush=True)
+            record.write_text(json.dumps(rows, indent=1))  # after each run: nothing lost
+    text = summary(rows, args.out)
+    (args.out / "thesis.md").write_text(text)
+    print(f"\nwrote {args.out / 'thesis.md'}\n")
+    print(text.split("\n\n<a id=")[0])
 
 
 if __name__ == "__main__":

@@ -52,11 +52,14 @@ def test_the_batch_starts_where_the_loop_starts(task, start):
     np.testing.assert_array_equal(again[~mask], s_batch[~mask])  # the others untouched
 
 
-def test_without_an_active_constraint_the_batch_is_the_loop_bit_for_bit():
-    """InvertedPendulum-v5, small forces from its reset: no joint limit is reached, so
-    the solver's warmstart plays no part and every output equals Gymnasium's."""
-    env, batch, loop, _, _ = _pair("InvertedPendulum-v5", 6, "eval")
-    got, want = _steps(env, [batch, loop], 20, 0.05)
+@pytest.mark.parametrize(("task", "steps"), [("InvertedPendulum-v5", 20), ("Reacher-v5", 50)])
+def test_without_an_active_constraint_the_batch_is_the_loop_bit_for_bit(task, steps):
+    """Small forces from the task's reset (before the pendulum falls onto its hinge's
+    limit; a whole Reacher episode): no joint limit is reached, so the solver's warmstart
+    plays no part and every output equals Gymnasium's (Reacher's fingertip read where
+    Gymnasium reads it, after the last simulator step)."""
+    env, batch, loop, _, _ = _pair(task, 6, "eval")
+    got, want = _steps(env, [batch, loop], steps, 0.05)
     for g, w in zip(got, want, strict=True):
         for x, y in zip(g, w, strict=True):
             np.testing.assert_array_equal(x, y)
@@ -65,33 +68,55 @@ def test_without_an_active_constraint_the_batch_is_the_loop_bit_for_bit():
 @pytest.mark.parametrize("task", TASKS)
 def test_the_batch_steps_as_the_loop_to_the_solvers_tolerance(task):
     """Full-range actions from the wide starts: joint limits and (HalfCheetah) contacts are
-    active; the simulator states agree to 1e-6 over 20 steps, the flags exactly.  Reacher's
-    last two observations (fingertip - target) are read by the batch at the step's final
-    state, by Gymnasium at the RK4 integrator's last stage: they agree to 5e-3 m."""
+    active; observations and rewards agree to 1e-6 over 20 steps, the flags exactly."""
     env, batch, loop, _, _ = _pair(task, 6, "sampling")
     got, want = _steps(env, [batch, loop], 20, 1.0)
-    body = 2 if task == "Reacher-v5" else 0
     for (obs, r, term, trunc, applied), (obs_l, r_l, term_l, trunc_l, applied_l) in zip(
             got, want, strict=True):
-        np.testing.assert_allclose(obs[:, :obs.shape[1] - body],
-                                   obs_l[:, :obs.shape[1] - body], rtol=0, atol=1e-6)
-        np.testing.assert_allclose(obs[:, obs.shape[1] - body:], obs_l[:, obs.shape[1] - body:],
-                                   rtol=0, atol=5e-3)
-        np.testing.assert_allclose(r, r_l, rtol=0, atol=5e-3 if body else 1e-6)
+        np.testing.assert_allclose(obs, obs_l, rtol=0, atol=1e-6)
+        np.testing.assert_allclose(r, r_l, rtol=0, atol=1e-6)
         np.testing.assert_array_equal(term, term_l)
         np.testing.assert_array_equal(trunc, trunc_l)
         np.testing.assert_array_equal(applied, applied_l)
 
 
-def test_reacher_positions_are_the_forward_kinematics_of_the_state():
+@pytest.mark.parametrize(("task", "params"), [
+    ("InvertedPendulum-v5", {"max_episode_steps": 3}),  # falls on the limit's step
+    ("InvertedPendulum-v5", {"frame_skip": 3}),
+    ("Reacher-v5", {"reward_dist_weight": 0.25, "reward_control_weight": 2.0,
+                    "frame_skip": 1}),
+    ("HalfCheetah-v5", {"exclude_current_positions_from_observation": False,
+                        "forward_reward_weight": 0.5, "ctrl_cost_weight": 1.0}),
+])
+def test_the_tasks_keywords_are_honoured_as_in_the_loop(task, params):
+    """gymnasium.make's keywords (frame skip, reward weights, observation layout, time
+    limit) give the loop's outputs; a copy that terminates on the time limit's step is
+    both terminated and truncated in both forms (Gymnasium's TimeLimit flag)."""
+    env = make_env(f"gym:{task}", **params)
+    batch, loop = env.vector(4, np.random.default_rng(0)), \
+        LoopVectorEnv(env, 4, np.random.default_rng(0))
+    np.testing.assert_array_equal(batch.reset(), loop.reset())
+    push = np.full((4, len(env.action_names)), env.action_space.high)
+    both = False
+    for _ in range(6):
+        out = batch.step(push)
+        for x, y in zip(out, loop.step(push), strict=True):
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-9)
+        both |= bool((out[2] & out[3]).any())
+    assert both == (params.get("max_episode_steps") == 3)
+
+
+def test_reacher_positions_are_gymnasiums_and_near_the_forward_kinematics():
     """fingertip - target from the state alone: the two links' lengths (0.1 and 0.11 m in
-    reacher.xml) and the target's slide joints."""
+    reacher.xml) and the target's slide joints; Gymnasium's reading (the RK4 integrator's
+    last stage) is millimetres from it at full torques."""
     env, batch, _, _, _ = _pair("Reacher-v5", 4, "sampling")
     obs = _steps(env, [batch], 5, 1.0)[0][-1][0]
     q = batch._sim.qpos(batch.physics)
     tip = np.c_[0.1 * np.cos(q[:, 0]) + 0.11 * np.cos(q[:, 0] + q[:, 1]),
                 0.1 * np.sin(q[:, 0]) + 0.11 * np.sin(q[:, 0] + q[:, 1])]
-    np.testing.assert_allclose(obs[:, 8:], tip - q[:, 2:4], rtol=0, atol=1e-12)
+    gap = np.abs(obs[:, 8:] - (tip - q[:, 2:4]))
+    assert gap.max() < 0.01 and gap.max() > 1e-9
 
 
 @pytest.mark.parametrize("task", TASKS)
@@ -100,8 +125,6 @@ def test_the_same_bytes_for_any_thread_count_and_in_a_subset(task, monkeypatch):
     monkeypatch.setattr(mujoco_batch, "ROWS_PER_THREAD", 10**6)  # the calling thread only
     alone = env.vector(20, np.random.default_rng(3))
     alone.reset(start="sampling")
-    assert threaded._threads == 2 or mujoco_batch.available_cores() < 2
-    assert alone._threads == 0
     got, want = _steps(env, [threaded, alone], 10, 1.0)
     for g, w in zip(got, want, strict=True):
         for x, y in zip(g, w, strict=True):

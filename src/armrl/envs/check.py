@@ -323,7 +323,8 @@ def check_bounds(env: ArmrlEnv, seed: int = 0, scale: float = 1000.0) -> None:
 def check_batch_equals_singles(env: ArmrlEnv, seed: int = 0) -> None:
     """A batch of 5 gives, bit for bit, what 5 single episodes from the same starts with
     the same actions give, until each ends (skipped if the environment cannot start from
-    a given state, as ``gym:<id>``: its batch form is a loop over single copies)."""
+    a given state, as a ``gym:<id>`` MuJoCo task; tests/envs/test_mujoco_batch.py compares
+    its batch with Gymnasium's loop)."""
     n, steps = 5, 30
     batch = env.vector(n, rng=np.random.default_rng(seed))
     starts = batch.reset(start=_wide(env))

@@ -84,7 +84,9 @@ class GymnasiumEnv(ArmrlEnv):
 
     Description
         The wrapped environment, stepped through armrl's API; its batch form
-        steps ``n`` copies in a Python loop.  What armrl knows of some ids beyond
+        steps ``n`` copies in a Python loop, or for the MuJoCo tasks of
+        :data:`~armrl.envs.mujoco_batch.MUJOCO_TASKS` all at once through MuJoCo's
+        rollout.  What armrl knows of some ids beyond
         their spaces (:data:`armrl.envs.gym_tasks.GYM_TASKS`: Pendulum-v1,
         MountainCarContinuous-v0) adds their true reward, starts and success.
 
@@ -113,9 +115,9 @@ class GymnasiumEnv(ArmrlEnv):
     Episode End
         The wrapped environment's termination and truncation, and
         truncation at its ``max_episode_steps`` (1000 if it declares none).
-        An evaluation steps at most :attr:`max_batch` copies at once: each holds
-        its own simulator (a MuJoCo model and data, about 1.2 MB for
-        HalfCheetah-v5).
+        An evaluation steps at most :attr:`max_batch` copies at once: in the
+        loop each holds its own simulator (a MuJoCo model and data, about 1.2 MB
+        for HalfCheetah-v5); a MuJoCo batch holds a state vector per copy.
 
     Arguments
         The Gymnasium id, ``gamma`` (default 0.99), ``success`` (which episode end

@@ -3,29 +3,32 @@
 A wrapped Gymnasium environment steps one copy at a time through Python
 (:class:`~armrl.envs.gym_adapter.LoopVectorEnv`).  For the tasks of
 :data:`MUJOCO_TASKS` a batch instead hands every copy's simulator state and control to
-``mujoco.rollout`` (its C thread pool, one thread per core), then computes each task's
+``mujoco.rollout`` (its C thread pool: one chunk of copies per core, at least
+:data:`ROWS_PER_THREAD` copies a chunk), then computes each task's
 observation, reward and termination for all copies at once in numpy, as Gymnasium's
 ``step`` of that task computes them for one (``gymnasium/envs/mujoco/<task>_v5.py``):
-the action written to ``ctrl`` as float32, ``frame_skip`` simulator steps, positions of
-bodies by forward kinematics at the step's final state.
+the action written to ``ctrl`` as float32, ``frame_skip`` simulator steps, the
+control cost in float32 (as Gymnasium's under NumPy 2).
 Starts are the wrapped environment's own resets (and their ``"sampling"``
 perturbations), drawn as the loop draws them.
 
-One difference from the loop (docs/datasets.md): MuJoCo's rollout starts the constraint
-solver of every control step from zero acceleration, where Gymnasium's loop starts it
-from the previous step's (``qacc_warmstart``; the rollout returns no warmstart to hand
-back).  Where no constraint is active the states are bit-identical; where one is (a
-joint limit, a contact) they agree to the solver's tolerance, and chaotic contact
-dynamics (HalfCheetah's feet) drift apart over an episode.  And Gymnasium reads body
-positions from ``data.xpos`` after the step, which the RK4 integrator (InvertedPendulum,
-Reacher) leaves at its last stage's state, about 1e-7 m from the step's final state where
-the batch computes them.  The batch is deterministic:
-the same starts and actions give the same bytes for any batch size or thread count.
+The differences from the loop (docs/datasets.md): MuJoCo's rollout starts the
+constraint solver of every control step from zero acceleration, where Gymnasium's loop
+starts it from the previous step's (``qacc_warmstart``; the rollout hands none back).
+Where no constraint is active the states are bit-identical; where one is (a joint
+limit, a contact) they agree to the solver's tolerance, and chaotic contact dynamics
+(HalfCheetah's feet) drift apart over an episode.  A task that reads body positions
+(Reacher's fingertip) runs its last simulator step per copy in Python, where Gymnasium
+reads them: ``data.xpos`` after the step, which the RK4 integrator leaves at its last
+stage's state (millimetres from the final state's at full torques).  The batch is
+deterministic: the same starts and actions give the same bytes for any batch size or
+thread count.
 """
 
 from __future__ import annotations
 
 import atexit
+import os
 import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -37,7 +40,7 @@ from armrl.envs.core import VectorEnv
 from armrl.trees.threads import available_cores
 
 ROWS_PER_THREAD = 8
-"""Copies per rollout thread below which one more thread costs more than it gives."""
+"""Copies per rollout chunk below which one more thread costs more than it gives."""
 
 
 @dataclass(frozen=True)
@@ -119,41 +122,48 @@ MUJOCO_TASKS: dict[str, MujocoTask] = {
 """The MuJoCo tasks armrl steps as a batch; any other runs Gymnasium's loop."""
 
 
-_POOLS: dict[int, Any] = {}
+_POOLS: dict[tuple[int, int], Any] = {}
 _SHARED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 """Per wrapped environment: its private copy for resets, that copy's task, the Simulator."""
 
 
 def _pool(threads: int):
     """A rollout thread pool of ``threads`` threads (0: the calling thread), made once per
-    process and closed at its exit."""
-    if threads not in _POOLS:
+    process (a forked child makes its own: threads do not survive a fork) and closed at
+    its exit."""
+    key = (os.getpid(), threads)
+    if key not in _POOLS:
         from mujoco import rollout
         if not _POOLS:
             atexit.register(_close_pools)
-        _POOLS[threads] = rollout.Rollout(nthread=threads)
-    return _POOLS[threads]
+        _POOLS[key] = rollout.Rollout(nthread=threads)
+    return _POOLS[key]
 
 
 def _close_pools() -> None:
-    for pool in _POOLS.values():
-        pool.close()
+    for (pid, _), pool in list(_POOLS.items()):
+        if pid == os.getpid():
+            pool.close()
     _POOLS.clear()
 
 
 class Simulator:
-    """A task's model, its state layout and the world positions of the bodies it reads."""
+    """A task's model, its state layout, scratch simulator data, and the last simulator
+    step of a task that reads body positions."""
 
     def __init__(self, task_env: Any, task: MujocoTask) -> None:
         import mujoco
         self.mujoco = mujoco
         self.model = model = task_env.model
-        self.bodies = {name: model.body(name).id for name in task.bodies}
+        self.bodies = np.array([model.body(name).id for name in task.bodies], dtype=np.intp)
+        self.names = task.bodies
         self.kind = mujoco.mjtState.mjSTATE_FULLPHYSICS
         self.size = mujoco.mj_stateSize(model, self.kind)
         self.qpos_at = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_TIME)
         self.nq, self.nv = model.nq, model.nv
-        self._scratch = mujoco.MjData(model)
+        self.threads = available_cores()
+        self.datas = [mujoco.MjData(model) for _ in range(self.threads)]
+        """Scratch data of the rollout's threads (every call passes the states in)."""
 
     def state_of(self, data: Any) -> np.ndarray:
         out = np.empty(self.size)
@@ -167,19 +177,37 @@ class Simulator:
         at = self.qpos_at + self.nq
         return state[..., at:at + self.nv]
 
-    def positions(self, states: np.ndarray) -> dict[str, np.ndarray]:
-        """The bodies' world positions ``(n, 3)`` at each state (forward kinematics)."""
-        if not self.bodies:
-            return {}
-        model, data, kind = self.model, self._scratch, self.kind
-        set_state, kinematics = self.mujoco.mj_setState, self.mujoco.mj_kinematics
-        xpos, ids = data.xpos, np.fromiter(self.bodies.values(), dtype=np.intp)
-        out = np.empty((len(states), len(ids), 3))
-        for state, row in zip(states, out, strict=True):
-            set_state(model, data, state, kind)
-            kinematics(model, data)
-            xpos.take(ids, axis=0, out=row)
-        return {name: out[:, k] for k, name in enumerate(self.bodies)}
+    def rollout(self, states: np.ndarray, control: np.ndarray, frames: int,
+                chunks: int) -> np.ndarray:
+        """The states after ``frames`` simulator steps of each row under its control,
+        split into ``chunks`` (more than 1: on the thread pool)."""
+        n = len(states)
+        out = np.empty((n, frames, self.size))
+        threads = self.threads if chunks > 1 else 0
+        _pool(threads).rollout(
+            [self.model] * n, self.datas[:max(1, threads)], states,
+            np.repeat(control[:, None, :], frames, axis=1), nstep=frames,
+            skip_checks=True, state=out, sensordata=np.empty((n, frames, 0)),
+            chunk_size=-(-n // chunks))
+        return np.ascontiguousarray(out[:, -1])
+
+    def last_frame(self, states: np.ndarray,
+                   control: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """One simulator step of each row in Python, for the body positions Gymnasium
+        reads after it (``data.xpos``: under RK4, its last stage's, not the final
+        state's); the solver starts from zero acceleration, as the rollout's does."""
+        mj, model, data, kind = self.mujoco, self.model, self.datas[0], self.kind
+        after = np.empty_like(states)
+        out = np.empty((len(states), len(self.bodies), 3))
+        xpos, warm, ctrl = data.xpos, data.qacc_warmstart, data.ctrl
+        for state, u, row, new in zip(states, control, out, after, strict=True):
+            mj.mj_setState(model, data, state, kind)
+            warm[:] = 0.0
+            ctrl[:] = u
+            mj.mj_step(model, data)
+            mj.mj_getState(model, data, new, kind)
+            xpos.take(self.bodies, axis=0, out=row)
+        return after, {name: out[:, k] for k, name in enumerate(self.names)}
 
 
 class MujocoVectorEnv(VectorEnv):
@@ -201,10 +229,6 @@ class MujocoVectorEnv(VectorEnv):
         self._template, self._task_env, self._sim = _SHARED[env]
         self._task = MUJOCO_TASKS[env.env_id]
         self.physics = np.zeros((n, self._sim.size))
-        threads = min(available_cores(), n // ROWS_PER_THREAD)
-        self._threads = threads if threads > 1 else 0  # 0: rollout on the calling thread
-        self._datas = [self._sim.mujoco.MjData(self._sim.model)
-                       for _ in range(max(1, self._threads))]
 
     def reset(self, *, seed: int | None = None, mask: np.ndarray | None = None,
               start: str = "eval", state: np.ndarray | None = None) -> np.ndarray:
@@ -236,21 +260,20 @@ class MujocoVectorEnv(VectorEnv):
         env, sim, task = self.env, self._sim, self._task
         applied = env.control(np.asarray(actions, dtype=np.float64).reshape(self.n, -1))
         action = applied.astype(self._task_env.action_space.dtype)
-        frames = self._task_env.frame_skip
-        control = np.repeat(action.astype(np.float64)[:, None, :], frames, axis=1)
-        states = np.empty((self.n, frames, sim.size))
-        _pool(self._threads).rollout(
-            [sim.model] * self.n, self._datas, self.physics, control, nstep=frames,
-            skip_checks=True, state=states, sensordata=np.empty((self.n, frames, 0)),
-            chunk_size=-(-self.n // max(1, self._threads)))
-        after = np.ascontiguousarray(states[:, -1])
-        phys = Physics(sim.qpos(self.physics), sim.qpos(after), sim.qvel(after),
-                       sim.positions(after), action, self._task_env)
+        control = action.astype(np.float64)
+        frames = self._task_env.frame_skip - (len(task.bodies) > 0)  # the rollout's share
+        chunks = max(1, min(sim.threads, self.n // ROWS_PER_THREAD))
+        after = sim.rollout(self.physics, control, frames, chunks) if frames else self.physics
+        xpos = {}
+        if task.bodies:
+            after, xpos = sim.last_frame(after, control)
+        phys = Physics(sim.qpos(self.physics), sim.qpos(after), sim.qvel(after), xpos,
+                       action, self._task_env)
         obs = task.observe(phys)
         terminated = task.terminated(obs)
         reward = np.asarray(task.reward(phys, obs, terminated), dtype=np.float64)
         self.elapsed += 1
-        truncated = ~terminated & (self.elapsed >= env.max_episode_steps)
+        truncated = self.elapsed >= env.max_episode_steps  # as the loop's (Gymnasium's) flag
         self.done |= terminated | truncated
         self.physics, self.state = after, obs
         return obs, reward, terminated, truncated, applied
