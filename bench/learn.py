@@ -233,6 +233,9 @@ def mujoco_part(tasks: list[str], cycles: int, repeats: int) -> None:
                 return clock.watch(super().vector(n, rng))
 
         env = Timed(task)
+        learn(make_env(f"gym:{task}"), LearnParams(learners=LEARNERS, cycles=1, eval_episodes=1,
+                                                   final_episodes=1),
+              np.random.default_rng(0))  # compile / load the compiled loops first
         res = learn(env, LearnParams(learners=LEARNERS, cycles=cycles),
                     np.random.default_rng(0))
         seconds, steps = clock.learning()

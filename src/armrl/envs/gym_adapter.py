@@ -27,7 +27,7 @@ as every basis's are; the generic 0.003 / 0.1 learned nothing on InvertedPendulu
 The actor ten times slower than the critic: ``bench/gym_mujoco.py``, 20 learners x 500
 cycles, 3 seeds, the learners' last 20 cycles with alpha_theta 0.03 against 0.3:
 InvertedPendulum-v5 155.3 +- 21.2 against 7.3 +- 1.3, Reacher-v5 -11.4 +- 0.4 against
--59.0 +- 7.3 (Gymnasium's loop; on the batched stepping 161.4 +- 11.9 and -11.3 +- 0.4 at
+-59.0 +- 7.3 (Gymnasium's loop; on the batched stepping 161.4 +- 11.9 and -11.2 +- 0.1 at
 0.03: docs/learner.md)."""
 MUJOCO_SPREAD = (0.1, 0.5)
 """A MuJoCo task's ``"sampling"`` starts: its own reset, then every qpos moved by up to
@@ -209,7 +209,7 @@ class GymnasiumEnv(ArmrlEnv):
         sizes (:data:`LINEAR_STEPS`): ``bench/gym_mujoco.py``, 20 learners x 500 cycles,
         3 seeds, the kept policy on 100 episodes: InvertedPendulum-v5 1000.0 +- 0.0 (the
         one-hot grid and the generic step sizes: about 26, the zero action 24.1),
-        Reacher-v5 -8.5 +- 0.1 (zero action -11.9) (docs/learner.md)."""
+        Reacher-v5 -9.0 +- 0.4 (zero action -11.9) (docs/learner.md)."""
         box = self.observation_space
         out = {**super().dpg_defaults(), "basis_low": tuple(map(float, box.low)),
                "basis_high": tuple(map(float, box.high))}

@@ -161,6 +161,10 @@ class Simulator:
         self.size = mujoco.mj_stateSize(model, self.kind)
         self.qpos_at = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_TIME)
         self.nq, self.nv = model.nq, model.nv
+        state = mujoco.mjtState
+        self.kind_with_control = self.kind | state.mjSTATE_WARMSTART | state.mjSTATE_CTRL
+        self.warmstart_at = mujoco.mj_stateSize(  # the fields before warmstart, bit order
+            model, state.mjSTATE_TIME | state.mjSTATE_QPOS | state.mjSTATE_QVEL | state.mjSTATE_ACT)
         self.threads = available_cores()
         self.datas = [mujoco.MjData(model) for _ in range(self.threads)]
         """Scratch data of the rollout's threads (every call passes the states in)."""
@@ -196,17 +200,18 @@ class Simulator:
         """One simulator step of each row in Python, for the body positions Gymnasium
         reads after it (``data.xpos``: under RK4, its last stage's, not the final
         state's); the solver starts from zero acceleration, as the rollout's does."""
-        mj, model, data, kind = self.mujoco, self.model, self.datas[0], self.kind
+        mj, model, data = self.mujoco, self.model, self.datas[0]
+        n, cut = len(states), self.warmstart_at
+        start = np.concatenate([states[:, :cut], np.zeros((n, self.nv)), control,
+                                states[:, cut:]], axis=1)  # warmstart and ctrl set too
         after = np.empty_like(states)
-        out = np.empty((len(states), len(self.bodies), 3))
-        xpos, warm, ctrl = data.xpos, data.qacc_warmstart, data.ctrl
-        for state, u, row, new in zip(states, control, out, after, strict=True):
-            mj.mj_setState(model, data, state, kind)
-            warm[:] = 0.0
-            ctrl[:] = u
+        out = np.empty((n, len(self.bodies), 3))
+        xpos, ids, kind, full = data.xpos, self.bodies, self.kind, self.kind_with_control
+        for row, new, pos in zip(start, after, out, strict=True):
+            mj.mj_setState(model, data, row, full)
             mj.mj_step(model, data)
             mj.mj_getState(model, data, new, kind)
-            xpos.take(self.bodies, axis=0, out=row)
+            xpos.take(ids, axis=0, out=pos)
         return after, {name: out[:, k] for k, name in enumerate(self.names)}
 
 

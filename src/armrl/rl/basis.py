@@ -608,11 +608,21 @@ class LinearBasis:
         return len(self.low) + 1
 
     def active(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Indices ``0..d_s`` of every row, weights ``[1, z(s)]``."""
-        z = (np.asarray(s, dtype=np.float64) - self._mid) / self._half
-        z = np.nan_to_num(np.clip(z, -1.0, 1.0), nan=0.0)
-        weight = np.column_stack([np.ones(len(z)), z])
-        return np.tile(np.arange(self.n_features), (len(z), 1)), weight
+        """Indices ``0..d_s`` of every row, weights ``[1, z(s)]``.  (A learner's every step:
+        written into two arrays, without temporaries.)"""
+        s = np.asarray(s, dtype=np.float64)
+        weight = np.empty((len(s), self.n_features))
+        weight[:, 0] = 1.0
+        z = weight[:, 1:]
+        np.subtract(s, self._mid, out=z)
+        np.divide(z, self._half, out=z)
+        np.clip(z, -1.0, 1.0, out=z)
+        unknown = np.isnan(weight)
+        if unknown.any():
+            weight[unknown] = 0.0
+        idx = np.empty(weight.shape, dtype=np.int64)
+        idx[:] = np.arange(self.n_features)
+        return idx, weight
 
     def features(self, s: np.ndarray) -> np.ndarray:
         """``(n, d_s + 1)`` dense phi(s) (the weights: every feature is active)."""
