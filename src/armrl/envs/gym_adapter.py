@@ -264,6 +264,18 @@ class GymnasiumEnv(ArmrlEnv):
                                  "observation of no state")
         return obs
 
+    def start_rows(self, rng: np.random.Generator, n: int, start: str = "eval",
+                   state: np.ndarray | None = None) -> list:
+        """What :meth:`start_at` is given for each of ``n`` copies a batch resets: the
+        given ``state`` (see :meth:`given_start`), the ``"sampling"`` draws from ``rng``,
+        or None (the wrapped reset)."""
+        if state is not None:
+            rows = np.broadcast_to(np.asarray(state, dtype=np.float64),
+                                   (n, len(self.state_names)))
+            return [self.given_start(obs) for obs in rows]
+        self.start_box(start)  # validates the word
+        return list(self.draw_starts(rng, n)) if start == "sampling" else [None] * n
+
     def start_at(self, seed: int | None, obs: np.ndarray | None) -> np.ndarray:
         """The wrapped ``reset(seed=seed)``, then (if ``obs`` is given: see
         :meth:`given_start`) its state set to the one ``obs`` observes, or for a MuJoCo
@@ -332,16 +344,8 @@ class LoopVectorEnv(VectorEnv):
         if seed is not None:
             self.rng = np.random.default_rng(seed)
         idx = np.arange(self.n) if mask is None else np.flatnonzero(mask)
-        env = self.env
-        if state is not None:
-            rows = np.broadcast_to(np.asarray(state, dtype=np.float64),
-                                   (len(idx), self.state.shape[1]))
-            starts = [env.given_start(obs) for obs in rows]
-        else:
-            env.start_box(start)  # validates the word
-            starts = list(env.draw_starts(self.rng, len(idx))) if start == "sampling" \
-                else [None] * len(idx)
-        for i, obs in zip(idx, starts, strict=True):
+        for i, obs in zip(idx, self.env.start_rows(self.rng, len(idx), start, state),
+                          strict=True):
             self.state[i] = self.copies[i].start_at(int(self.rng.integers(2**31 - 1)), obs)
         self.elapsed[idx] = 0
         self.done[idx] = False

@@ -241,11 +241,7 @@ class MujocoVectorEnv(VectorEnv):
             self.rng = np.random.default_rng(seed)
         idx = np.arange(self.n) if mask is None else np.flatnonzero(mask)
         template = self._template
-        template.start_box(start)  # validates the word
-        if state is not None:
-            template.given_start(np.asarray(state))  # refused: no state of a MuJoCo task
-        starts = list(template.draw_starts(self.rng, len(idx))) if start == "sampling" \
-            else [None] * len(idx)
+        starts = template.start_rows(self.rng, len(idx), start, state)  # a state: refused
         self.state = self.state.copy()  # not in place: the last step returned this array
         self.physics = self.physics.copy()
         for i, obs in zip(idx, starts, strict=True):
