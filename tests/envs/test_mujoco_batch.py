@@ -3,6 +3,11 @@ as Gymnasium's loop, to the solver's tolerance where a constraint is active and 
 bit where none is; deterministic for any batch size and thread count.  Skipped without
 ``mujoco``."""
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -161,3 +166,51 @@ def test_other_tasks_run_gymnasiums_loop_and_given_states_are_refused():
     batch = make_env("gym:InvertedPendulum-v5").vector(2)
     with pytest.raises(ParameterError, match="cannot start from a given state"):
         batch.reset(state=np.zeros(4))
+
+
+def test_a_model_with_a_history_buffer_steps_as_the_loop(tmp_path):
+    """An actuator with a delay keeps a history in the simulator's state, between the
+    activations and the warmstart: the last frame's state layout puts it there."""
+    import gymnasium.envs.mujoco as assets
+
+    xml = (Path(assets.__file__).parent / "assets" / "reacher.xml").read_text()
+    motor = 'joint="joint0"/>'
+    assert motor in xml
+    delayed = tmp_path / "reacher_delay.xml"
+    delayed.write_text(xml.replace(motor, 'joint="joint0" delay="0.02" nsample="4"/>'))
+    env = make_env("gym:Reacher-v5", xml_file=str(delayed))
+    assert env.gym_env.unwrapped.model.nhistory > 0
+    batch, loop = env.vector(4, np.random.default_rng(0)), \
+        LoopVectorEnv(env, 4, np.random.default_rng(0))
+    np.testing.assert_array_equal(batch.reset(), loop.reset())
+    got, want = _steps(env, [batch, loop], 30, 0.05)
+    for g, w in zip(got, want, strict=True):
+        for x, y in zip(g, w, strict=True):
+            np.testing.assert_array_equal(x, y)
+
+
+FORKED = """
+import os, sys
+import numpy as np
+from armrl.envs import make_env
+batch = make_env("gym:InvertedPendulum-v5").vector(20, np.random.default_rng(0))
+batch.reset()
+batch.step(np.zeros((20, 1)))  # the parent's thread pool exists
+for child_steps in (True, False):
+    pid = os.fork()
+    if pid == 0:
+        if child_steps:
+            batch.step(np.zeros((20, 1)))
+        sys.exit(0)
+    print(os.waitpid(pid, 0)[1])
+"""
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs os.fork")
+def test_a_forked_child_steps_and_exits_cleanly(tmp_path):
+    """The parent's rollout threads do not exist in a forked child: the child makes its
+    own pool, and exiting does not destroy the parent's (which aborted or hung)."""
+    done = subprocess.run([sys.executable, "-c", FORKED], capture_output=True, text=True,
+                          timeout=120, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["0", "0"]

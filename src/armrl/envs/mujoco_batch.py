@@ -147,6 +147,19 @@ def _close_pools() -> None:
     _POOLS.clear()
 
 
+def _forget_inherited_pools() -> None:
+    """In a forked child: the parent's pools hold threads the child does not have, so
+    destroying them there aborts or hangs; they are kept alive, unused, for good."""
+    import ctypes
+    for pool in _POOLS.values():
+        ctypes.pythonapi.Py_IncRef(ctypes.py_object(pool.rollout_))
+    _POOLS.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_inherited_pools)
+
+
 class Simulator:
     """A task's model, its state layout, scratch simulator data, and the last simulator
     step of a task that reads body positions."""
@@ -163,8 +176,8 @@ class Simulator:
         self.nq, self.nv = model.nq, model.nv
         state = mujoco.mjtState
         self.kind_with_control = self.kind | state.mjSTATE_WARMSTART | state.mjSTATE_CTRL
-        self.warmstart_at = mujoco.mj_stateSize(  # the fields before warmstart, bit order
-            model, state.mjSTATE_TIME | state.mjSTATE_QPOS | state.mjSTATE_QVEL | state.mjSTATE_ACT)
+        self.warmstart_at = mujoco.mj_stateSize(  # the fields before warmstart: bit order
+            model, int(self.kind) & (int(state.mjSTATE_WARMSTART) - 1))
         self.threads = available_cores()
         self.datas = [mujoco.MjData(model) for _ in range(self.threads)]
         """Scratch data of the rollout's threads (every call passes the states in)."""
@@ -199,7 +212,8 @@ class Simulator:
                    control: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """One simulator step of each row in Python, for the body positions Gymnasium
         reads after it (``data.xpos``: under RK4, its last stage's, not the final
-        state's); the solver starts from zero acceleration, as the rollout's does."""
+        state's).  Its solver starts from zero acceleration, as the rollout's first
+        simulator step does (Gymnasium's starts from the step before's)."""
         mj, model, data = self.mujoco, self.model, self.datas[0]
         n, cut = len(states), self.warmstart_at
         start = np.concatenate([states[:, :cut], np.zeros((n, self.nv)), control,
@@ -241,7 +255,9 @@ class MujocoVectorEnv(VectorEnv):
             self.rng = np.random.default_rng(seed)
         idx = np.arange(self.n) if mask is None else np.flatnonzero(mask)
         template = self._template
-        starts = template.start_rows(self.rng, len(idx), start, state)  # a state: refused
+        if state is not None:
+            template.given_start(np.asarray(state))  # refused: no state of a MuJoCo task
+        starts = template.start_rows(self.rng, len(idx), start)
         self.state = self.state.copy()  # not in place: the last step returned this array
         self.physics = self.physics.copy()
         for i, obs in zip(idx, starts, strict=True):
