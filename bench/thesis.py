@@ -19,6 +19,7 @@ by ``armrl run``, and its time would mean nothing.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import re
@@ -33,7 +34,7 @@ import yaml
 
 BENCH = Path(__file__).resolve().parent
 TARGET_MINUTES = 60
-_VERDICT = re.compile(r"\b(NOT met|met)\b")
+_VERDICT = re.compile(r"\b(not met|met)\b", re.IGNORECASE)
 
 
 @dataclass(frozen=True)
@@ -101,17 +102,22 @@ def execute(run: Run, out: Path) -> tuple[int, float]:
 
 
 def _end_group(proc: subprocess.Popen) -> None:
-    """SIGTERM to the script's process group, SIGKILL if it is still there after 30 s."""
-    for signum, wait in ((signal.SIGTERM, 30.0), (signal.SIGKILL, None)):
-        try:
-            os.killpg(proc.pid, signum)
-        except ProcessLookupError:
-            return
-        try:
-            proc.wait(timeout=wait)
-            return
-        except subprocess.TimeoutExpired:
-            continue
+    """SIGTERM to the script's process group, then (after 30 s at most, or at once if
+    its leader is gone) SIGKILL to whatever is left of it; signals to this process wait
+    until it is done."""
+    held = {signum: signal.signal(signum, signal.SIG_IGN)
+            for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    try:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGTERM)
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            proc.wait(timeout=30.0)
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)  # the workers a leader left behind
+        proc.wait()
+    finally:
+        for signum, handler in held.items():
+            signal.signal(signum, handler)
 
 
 def _exit_on(signum, frame) -> None:
@@ -123,7 +129,14 @@ def draw_reports(run: Run, out: Path) -> list[str]:
     wrote there names its run folder beside it); a line per folder, drawn or not."""
     said = []
     for manifest in sorted((out / run.name).rglob("*.yaml")):
-        folder = manifest.parent / str(yaml.safe_load(manifest.read_text())["run"])
+        try:
+            doc = yaml.safe_load(manifest.read_text())
+        except (OSError, yaml.YAMLError) as exc:
+            said.append(f"`{manifest.relative_to(out)}`: not read ({exc})")
+            continue
+        if not isinstance(doc, dict) or "run" not in doc:
+            continue  # not a manifest
+        folder = manifest.parent / str(doc["run"])
         done = subprocess.run([sys.executable, "-m", "armrl", "report", "-q", str(folder)],
                               capture_output=True, text=True)
         where = folder.relative_to(out)
@@ -139,8 +152,8 @@ def verdicts(text: str) -> list[str]:
 
 def tally(lines: list[str]) -> tuple[int, int]:
     """(met, not met) over every verdict of every line (a line may state several)."""
-    found = [v for line in lines for v in _VERDICT.findall(line)]
-    return found.count("met"), found.count("NOT met")
+    found = [v.lower() for line in lines for v in _VERDICT.findall(line)]
+    return found.count("met"), found.count("not met")
 
 
 def summary(rows: list[dict], out: Path) -> str:
@@ -190,7 +203,11 @@ def main() -> None:
         for run in runs:
             print(" ".join(command(run, args.out)))
         return
+    if args.out.exists() and not args.out.is_dir():
+        raise SystemExit(f"{args.out}: not a folder")
     if args.summary_only:
+        if not record.is_file():
+            raise SystemExit(f"{record}: not found (--summary-only reads a run's record)")
         rows = json.loads(record.read_text())
     else:
         if args.out.exists() and any(args.out.iterdir()):
@@ -207,7 +224,9 @@ def main() -> None:
             rows.append({"name": run.name, "status": status, "seconds": seconds,
                          "reports": reports})
             print(f"  {seconds / 60:.1f} min, exit {status}", flush=True)
-            record.write_text(json.dumps(rows, indent=1))  # after each run: nothing lost
+            temporary = record.with_suffix(".tmp")  # after each run, whole: nothing lost
+            temporary.write_text(json.dumps(rows, indent=1))
+            os.replace(temporary, record)
     text = summary(rows, args.out)
     (args.out / "thesis.md").write_text(text)
     print(f"\nwrote {args.out / 'thesis.md'}\n")
