@@ -11,8 +11,8 @@
 # What one run printed (seed 0, `armrl run configs/gym_mujoco.yaml -j 2`, 44 s): the
 # expert 391.9; learn_true's kept policy 576.5 on 100 episodes (max 1000); learn's, on
 # the CT-CSIRL reward, 28.5 (the zero action scores 24.1): the IRL path does not carry
-# over here, as on the pendulum (docs/datasets.md).  A library across task variants is not
-# in this manifest yet.
+# over here, as on the pendulum (docs/datasets.md).  A library across two task variants:
+# configs/gym_mujoco_library.yaml.
 run: gym_mujoco
 seed: 0
 domain: gym:InvertedPendulum-v5

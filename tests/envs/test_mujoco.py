@@ -143,3 +143,24 @@ def test_the_mujoco_manifest_runs_its_chain(tmp_path):
     report = run(path)
     assert report.exit_code == 0, report.lines(False)
     assert (tmp_path / "artifacts/gym_mujoco/inverted_pendulum/learn/policy_best.joblib").exists()
+
+
+def test_the_mujoco_library_manifest_runs_and_an_unmatched_library_changes_nothing(tmp_path):
+    """configs/gym_mujoco_library.yaml, shrunk: two InvertedPendulum-v5 variants, the
+    second task's library learners decide at their schedule (bias.parquet) and, matching
+    nothing, learn exactly what their paired plain learners learn."""
+    import pyarrow.parquet as pq
+
+    from armrl.pipeline import run
+    from tests.io.helpers import shrunk_manifest
+
+    path = shrunk_manifest("gym_mujoco_library.yaml", tmp_path, {
+        "cycles": 3, "learners": 2, "final_episodes": 1, "eval_episodes": 1, "n": 300})
+    report = run(path)
+    assert report.exit_code == 0, report.lines(False)
+    second = tmp_path / "artifacts/gym_mujoco_library/noise_0.05"
+    bias = pq.read_table(second / "learn/bias.parquet").to_pydict()
+    assert len(bias["learner"]) > 0 and not any(bias["transition_model"])
+    assert (second / "learn/curve.parquet").read_bytes() == \
+        (second / "plain/curve.parquet").read_bytes()
+    assert (second / "models/library").exists()
