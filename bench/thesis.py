@@ -204,15 +204,15 @@ def main() -> None:
             print(" ".join(command(run, args.out)))
         return
     if args.out.exists() and not args.out.is_dir():
-        raise SystemExit(f"{args.out}: not a folder")
+        parser.error(f"--out {args.out}: not a folder")
     if args.summary_only:
         if not record.is_file():
-            raise SystemExit(f"{record}: not found (--summary-only reads a run's record)")
+            parser.error(f"--summary-only: {record} not found (it reads a run's record)")
         rows = json.loads(record.read_text())
     else:
         if args.out.exists() and any(args.out.iterdir()):
-            raise SystemExit(f"{args.out}: not empty (a kept run would be reused, and timed "
-                             "as nothing); give a new folder")
+            parser.error(f"--out {args.out}: not empty (a kept run would be reused, and "
+                         "timed as nothing); give a new folder")
         args.out.mkdir(parents=True, exist_ok=True)
         for signum in (signal.SIGTERM, signal.SIGHUP):
             signal.signal(signum, _exit_on)

@@ -126,11 +126,27 @@ def test_reacher_positions_are_gymnasiums_and_near_the_forward_kinematics():
 
 @pytest.mark.parametrize("task", TASKS)
 def test_the_same_bytes_for_any_thread_count_and_in_a_subset(task, monkeypatch):
-    env, threaded, _, _, _ = _pair(task, 20, "sampling")
-    monkeypatch.setattr(mujoco_batch, "ROWS_PER_THREAD", 10**6)  # the calling thread only
-    alone = env.vector(20, np.random.default_rng(3))
-    alone.reset(start="sampling")
-    got, want = _steps(env, [threaded, alone], 10, 1.0)
+    """20 copies on the thread pool (2 chunks where there are 2 cores) and on the calling
+    thread alone (1 chunk) step to the same bytes; so do a subset's rows."""
+    env = make_env(f"gym:{task}")
+    actions = env.sample_actions(np.random.default_rng(0), 20 * 10).reshape(10, 20, -1)
+    chunks, rollout = [], mujoco_batch.Simulator.rollout
+
+    def counted(self, states, control, frames, n_chunks):
+        chunks.append(n_chunks)
+        return rollout(self, states, control, frames, n_chunks)
+
+    monkeypatch.setattr(mujoco_batch.Simulator, "rollout", counted)
+
+    def run(rows_per_thread: int):
+        monkeypatch.setattr(mujoco_batch, "ROWS_PER_THREAD", rows_per_thread)
+        batch = env.vector(20, np.random.default_rng(3))
+        batch.reset(start="sampling")
+        return batch, [batch.step(a) for a in actions]
+
+    threaded, got = run(8)
+    alone, want = run(10**6)
+    assert set(chunks) == ({2, 1} if mujoco_batch.available_cores() >= 2 else {1})
     for g, w in zip(got, want, strict=True):
         for x, y in zip(g, w, strict=True):
             np.testing.assert_array_equal(x, y)

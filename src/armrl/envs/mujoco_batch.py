@@ -122,29 +122,28 @@ MUJOCO_TASKS: dict[str, MujocoTask] = {
 """The MuJoCo tasks armrl steps as a batch; any other runs Gymnasium's loop."""
 
 
-_POOLS: dict[tuple[int, int], Any] = {}
+_POOLS: dict[int, Any] = {}
 _SHARED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 """Per wrapped environment: its private copy for resets, that copy's task, the Simulator."""
 
 
 def _pool(threads: int):
     """A rollout thread pool of ``threads`` threads (0: the calling thread), made once per
-    process (a forked child makes its own: threads do not survive a fork) and closed at
+    process (a forked child makes its own: :func:`_forget_inherited_pools`) and closed at
     its exit."""
-    key = (os.getpid(), threads)
-    if key not in _POOLS:
+    if threads not in _POOLS:
         from mujoco import rollout
-        if not _POOLS:
-            atexit.register(_close_pools)
-        _POOLS[key] = rollout.Rollout(nthread=threads)
-    return _POOLS[key]
+        _POOLS[threads] = rollout.Rollout(nthread=threads)
+    return _POOLS[threads]
 
 
 def _close_pools() -> None:
-    for (pid, _), pool in list(_POOLS.items()):
-        if pid == os.getpid():
-            pool.close()
+    for pool in _POOLS.values():
+        pool.close()
     _POOLS.clear()
+
+
+atexit.register(_close_pools)
 
 
 def _forget_inherited_pools() -> None:
