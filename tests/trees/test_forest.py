@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -66,7 +67,7 @@ def test_same_seed_same_tree(seed, criterion):
        split=st.sampled_from(["binary", "ternary"]), n_jobs=st.integers(1, 3))
 def test_compiled_predict_is_the_sum_of_the_trees_in_order_bit_for_bit(seed, n_trees, split,
                                                                        n_jobs):
-    """The level-by-level walk of constant leaves (threads sharing the rows) gives the
+    """The interleaved walk of constant leaves (threads sharing the rows) gives the
     per-tree path's sum, in tree order, over the number of trees: the same bits, rows on
     a threshold (the '=' child) included."""
     rng = np.random.default_rng(seed)
@@ -80,6 +81,16 @@ def test_compiled_predict_is_the_sum_of_the_trees_in_order_bit_for_bit(seed, n_t
         total = total + tree.predict(Xq)
     got = forest.predict(Xq, n_jobs=n_jobs)
     np.testing.assert_array_equal(got.view(np.int64), (total / n_trees).view(np.int64))
+
+
+@pytest.mark.parametrize("n_rows", [1, 3, 8, 9])
+def test_compiled_predict_of_single_leaf_trees_and_fewer_rows_than_slots(n_rows):
+    """Trees that are one leaf (a constant label) and batches of fewer rows than the
+    walk's slots, or one more: every row gets every tree's value."""
+    X = np.arange(30.0).reshape(10, 3)
+    forest = fit_forest(X, np.full(10, 2.5), ForestParams(3, TreeParams(splitter="random")))
+    assert all(t.node_count == 1 for t in forest.trees) and forest.levels is not None
+    np.testing.assert_array_equal(forest.predict(X[:n_rows]), np.full(n_rows, 2.5))
 
 
 def test_a_forest_of_linear_leaves_predicts_through_its_trees():

@@ -197,72 +197,67 @@ def walk_split(feature: np.ndarray, threshold: np.ndarray, children_lt: np.ndarr
 
 
 # A forest's mean of constant leaves, one compiled pass per tree over a block of rows.
-# The rows of a block descend one level at a time together (leaves loop to themselves,
-# so a row that has arrived stays put): the loads of different rows overlap instead of
-# waiting on each other, and the three-way choice is arithmetic, not a branch.  On
-# bench/trees.py's 50 extra-trees and 165,000 rows: 0.78 s against 1.34 s for the
-# one-row-at-a-time walk of :func:`_walk_rows` (x1.7, one run of a scratch script that
-# was not kept; blocks of 16 rows beat 64 and 256), the same leaves.  `python
-# bench/trees.py --only q-max` prints the forest's predict against scikit-learn's.
+# Rows walk a tree in RING_SLOTS interleaved slots: each slot moves its row one level, and
+# a slot whose row has reached a leaf takes the next row.  The slots' loads do not wait on
+# each other, so the processor overlaps them (one row walked alone waits on each level's
+# load before the next), and no slot idles while another finishes a deep path.  One node
+# is one row of an int32 table (children <, =, >, feature: negative at a leaf) beside its
+# threshold.  On bench/trees.py's 50 extra-trees and 165,000 rows (13.7 levels per row and
+# tree), timed in one scratch run: 0.48 s, against 0.62 s for rows descending in blocks of
+# 16 one level at a time until the block's deepest row arrives (the walk before) and
+# 1.05 s for one row after the other; 8 slots beat 4, 16 and 32.  `python bench/trees.py
+# --only q-max` prints the forest's predict against scikit-learn's.
 
-LEVEL_BLOCK = 16
-"""Rows that descend a tree together in :func:`_forest_sum`."""
+RING_SLOTS = 8
+"""Rows that walk a tree interleaved in :func:`_forest_sum`."""
 
 
 @numba.njit(cache=True, nogil=True)
-def _forest_sum(feature, threshold, kids, roots, value, X, out, r0, r1):  # pragma: no cover
+def _forest_sum(threshold, nodes, roots, value, X, out, r0, r1):  # pragma: no cover
     """``out[r0:r1]`` = the sum over trees, in tree order, of each row's leaf value."""
-    nodes = np.empty(LEVEL_BLOCK, np.int64)
+    row = np.empty(RING_SLOTS, np.int64)
+    at = np.empty(RING_SLOTS, np.int64)
     for j in range(len(roots)):
-        for b0 in range(r0, r1, LEVEL_BLOCK):
-            m = min(LEVEL_BLOCK, r1 - b0)
-            nodes[:m] = roots[j]
-            moved = 1
-            while moved:
-                moved = 0
-                for r in range(m):
-                    node = nodes[r]
-                    x, t = X[b0 + r, feature[node]], threshold[node]
-                    child = kids[node, 2 - (x == t) - 2 * (x < t)]
-                    moved += child != node
-                    nodes[r] = child
-            for r in range(m):
-                v = value[nodes[r]]
-                out[b0 + r] = v if j == 0 else out[b0 + r] + v
-
-
-@numba.njit(cache=True, nogil=True)
-def _levels(feature, lt, eq, gt, offset, kids):  # pragma: no cover - compiled
-    """In place on the joined node arrays: leaves on feature 0, looping to themselves;
-    the other nodes' children shifted by their tree's offset into ``kids`` (n, 3)."""
-    tree = 0
-    for i in range(len(feature)):
-        while tree + 1 < len(offset) and i >= offset[tree + 1]:
-            tree += 1
-        if feature[i] < 0:
-            feature[i] = 0
-            kids[i, 0] = kids[i, 1] = kids[i, 2] = i
-        else:
-            o = offset[tree]
-            kids[i, 0], kids[i, 1], kids[i, 2] = lt[i] + o, eq[i] + o, gt[i] + o
+        following, live = r0, 0
+        for w in range(RING_SLOTS):
+            row[w], at[w] = (following, roots[j]) if following < r1 else (-1, 0)
+            live += following < r1
+            following += following < r1
+        while live:
+            for w in range(RING_SLOTS):
+                r, node = row[w], at[w]
+                if r < 0:
+                    continue
+                f = nodes[node, 3]
+                if f >= 0:
+                    x, t = X[r, f], threshold[node]
+                    at[w] = nodes[node, 2 - (x == t) - 2 * (x < t)]
+                    continue
+                out[r] = value[node] if j == 0 else out[r] + value[node]
+                if following < r1:
+                    row[w], at[w] = following, roots[j]
+                    following += 1
+                else:
+                    row[w] = -1
+                    live -= 1
 
 
 def forest_levels(trees) -> tuple:
-    """The node arrays :func:`forest_sum` walks: all trees' nodes joined, leaves made to
-    loop to themselves on feature 0, children in one (n_nodes, 3) array (<, =, >)."""
+    """The node arrays :func:`forest_sum` walks: all trees' nodes joined, each an int32 row
+    (child <, child =, child >, feature: negative at a leaf) with its threshold and value."""
     sizes = np.array([t.node_count for t in trees])
     offset = np.r_[0, np.cumsum(sizes)[:-1]]
-
-    def joined(key: str) -> np.ndarray:
-        return np.concatenate([getattr(t, key) for t in trees], dtype=np.int64)
-
-    feature = joined("feature")
-    kids = np.empty((len(feature), 3), dtype=np.int64)
-    _levels(feature, joined("children_lt"), joined("children_eq"), joined("children_gt"),
-            offset, kids)
+    if offset[-1] + sizes[-1] >= np.iinfo(np.int32).max:
+        raise ValueError("a forest of more than 2**31 nodes has no compiled predict")
+    nodes = np.empty((sizes.sum(), 4), dtype=np.int32)
+    for tree, o in zip(trees, offset, strict=True):
+        rows = nodes[o:o + tree.node_count]
+        for k, key in enumerate(("children_lt", "children_eq", "children_gt")):
+            rows[:, k] = np.asarray(getattr(tree, key)) + o  # a leaf's -1 is never read
+        rows[:, 3] = tree.feature
     threshold = np.concatenate([t.threshold for t in trees])
     value = np.concatenate([t.node_values["value"][:, 0] for t in trees])
-    return feature, threshold, kids, offset, value
+    return threshold, nodes, offset, value
 
 
 def forest_sum(levels: tuple, X: np.ndarray, n_jobs: int = 1) -> np.ndarray:
