@@ -127,11 +127,18 @@ def _numpy_loop(monkeypatch):
     monkeypatch.setattr(Biasing, "compiled_step", lambda self: None)
 
 
+WEIGHTS = ("theta_first", "theta_final", "theta_best", "theta_first_success", "critic_final",
+           "critic_best")
+
+
 @pytest.mark.parametrize("how", ["bias", "library", "library every:3", "bias critic"])
-def test_the_compiled_transfer_learners_give_the_numpy_loops_bytes(env, library, how,
-                                                                   monkeypatch):
+def test_the_compiled_transfer_learners_give_the_numpy_loops_results(env, library, how,
+                                                                     monkeypatch):
     """The compiled episodes record, pause where matching is due, and pull (eq. 6.6) as
-    the hooks do in the numpy loop: the same weights, curves and decisions, bit for bit."""
+    the hooks do in the numpy loop: the same curves and decisions bit for bit, and the
+    same weights up to the rounding of the deferred pull (an entry brought up to date in
+    closed form, docs/learner.md): here within 1e-13 of the weights' largest (it
+    printed at most 6e-15), the matching scores that read them within 1e-12."""
     from armrl.rl.learn import _compiled
 
     p = LearnParams(**{**SHAPE, "cycles": 4}, fqi_n_init=2, fqi_n_fqi=1, w_input=0.05,
@@ -157,10 +164,32 @@ def test_the_compiled_transfer_learners_give_the_numpy_loops_bytes(env, library,
         a, b = getattr(fast, key), getattr(slow, key)
         for x, y in (zip(a.values(), b.values(), strict=True) if isinstance(a, dict)
                      else [(a, b)]):
-            np.testing.assert_array_equal(x, y)
+            if key in WEIGHTS:
+                np.testing.assert_allclose(x, y, rtol=0, atol=1e-13 * np.abs(y).max())
+            else:
+                np.testing.assert_array_equal(x, y)
     assert fast.champion == slow.champion
     if "library" in how:
-        for key in BIAS_COLUMNS:
-            np.testing.assert_array_equal(np.asarray(fast.bias_log[key]),
-                                          np.asarray(slow.bias_log[key]))
+        for key, kind in BIAS_COLUMNS.items():  # the scores read the learners' weights
+            same = np.testing.assert_allclose if kind is float else \
+                np.testing.assert_array_equal
+            same(np.asarray(fast.bias_log[key]), np.asarray(slow.bias_log[key]),
+                 **({"rtol": 1e-12} if kind is float else {}))
         assert any(fast.bias_log["biasing"])
+    assert not np.array_equal(fast.theta_final, slow.theta_final)  # the pull was deferred
+
+
+def test_a_pull_of_lambda_one_stays_eager_and_gives_the_numpy_loops_bytes(env, monkeypatch):
+    """lambda = 1 (w_input 1, no decay) makes the product of (1 - lambda) zero, which the
+    deferred pull cannot divide by: such learners keep the eager pull, bit for bit the
+    numpy loop's."""
+    p = LearnParams(**{**SHAPE, "cycles": 3}, w_input=1.0, w_decay=0.0)
+
+    def run():
+        return learn_with_transfer(env, p, np.random.default_rng(5), bias=target(env))
+
+    fast = run()
+    _numpy_loop(monkeypatch)
+    slow = run()
+    for key in ARRAYS:
+        np.testing.assert_array_equal(getattr(fast, key), getattr(slow, key))

@@ -19,7 +19,9 @@ has a compiled form, an episode runs here in one call instead:
 
 The arithmetic is the numpy loop's, in its order, on the same rows (finished episodes'
 rows step on, unused, as the batch steps them), and the generator draws the same numbers
-in the same order: either loop gives the same bytes (tests/rl/test_fused.py runs both).
+in the same order: either loop gives the same bytes (tests/rl/test_fused.py runs both),
+but for the weights of learners pulled by eq. 6.6, which the compiled episode brings up
+to date lazily, in closed form (:func:`_deferred_pull`): the same up to rounding.
 """
 
 from __future__ import annotations
@@ -162,7 +164,19 @@ def _learning_episode(rng, step, env, rewards, grid, learners, work, elapsed, do
     are in the second).  Returns -1 (the episode is over), :data:`PAUSED` (after a
     step's recording, ``due`` marks the learners whose count is on the schedule: call
     again with ``resume``), or the row of a non-finite reward query (the episode stops
-    there)."""
+    there).  The pull's deferred entries (:func:`_deferred_pull`) are brought up to date
+    before any return."""
+    lazy = _deferred_pull(pull, len(learners[4]), len(learners[0]))
+    code = _episode_steps(rng, step, env, rewards, grid, learners, work, elapsed, done,
+                          alive, sigma, steps, rec, pull, resume, lazy)
+    _settle(pull, learners, lazy)
+    return code
+
+
+@numba.njit(cache=True, nogil=True)
+def _episode_steps(rng, step, env, rewards, grid, learners, work, elapsed, done, alive,
+                   sigma, steps, rec, pull, resume, lazy):  # pragma: no cover - compiled
+    """:func:`_learning_episode`'s steps, the pull deferred where ``lazy`` says."""
     constants, low, high, values, max_steps = env
     use_tree, feature, threshold, lt, eq, gt, coef, intercept = rewards
     g_low, g_scale, g_shift, g_top, g_strides, g_first = grid
@@ -175,7 +189,7 @@ def _learning_episode(rng, step, env, rewards, grid, learners, work, elapsed, do
     a, applied, mu = np.empty((n, d_a)), np.empty((n, d_a)), np.empty((n, d_a))
     r, r_env, delta = np.empty(n), np.empty(1), np.empty(n)
     terminated, truncated = np.empty(n, np.bool_), np.empty(n, np.bool_)
-    end, pulled = np.empty(n, np.bool_), np.zeros(n, np.int64)
+    end = np.empty(n, np.bool_)
     if not resume:
         _tile_index(s, g_low, g_scale, g_shift, g_top, g_strides, g_first, idx, weight)
     while resume or active.any():
@@ -183,6 +197,9 @@ def _learning_episode(rng, step, env, rewards, grid, learners, work, elapsed, do
             for i in range(n):  # numpy's standard_normal((n, d_a)) order, every row
                 for k in range(d_a):
                     a[i, k] = rng.standard_normal() * sigma
+            if lazy[1].any():
+                _catch_up_rows(pull, learners, lazy, idx, np.full(n, idx.shape[1]), offset,
+                               active)
             mu_rows(theta, n_features, offset, idx, weight, mu)
             for i in range(n):
                 for k in range(d_a):
@@ -199,11 +216,12 @@ def _learning_episode(rng, step, env, rewards, grid, learners, work, elapsed, do
             _tile_index(s2, g_low, g_scale, g_shift, g_top, g_strides, g_first, idx2, weight2)
             for i in range(n):  # a non-finite next state ends the bootstrap like a terminal
                 end[i] = terminated[i] or not np.isfinite(s2[i]).all()
+            _catch_up_step(pull, learners, lazy, idx, idx2, active)
             sparse_step(learners, idx, weight, idx2, weight2, a, r, end, active, delta)
             if _record(rec, s, applied, s2, r, terminated, active, due):
                 return PAUSED
         resume = False
-        _pull(pull, learners, n_features, active, pulled)
+        _pull(pull, learners, n_features, active, lazy)
         for i in range(n):
             steps[i] += active[i]
             active[i] = alive[i] and not done[i]
@@ -233,10 +251,13 @@ def _record(rec, s, applied, s2, r, terminated, active, due):  # pragma: no cove
 
 
 @numba.njit(cache=True, nogil=True)
-def _pull(pull, learners, n_features, active, pulled):  # pragma: no cover - compiled
+def _pull(pull, learners, n_features, active, lazy):  # pragma: no cover - compiled
     """:class:`~armrl.rl.hooks.Pull`'s step (eq. 6.6) on the active learners with a
-    target, ``x + lambda (x_M - x)`` entry by entry, as numpy computes it."""
+    target: their count k and pull count advance; a deferred learner's weights wait
+    (:func:`_catch_up`), the others move now, ``x + lambda (x_M - x)`` entry by entry, as
+    numpy computes it."""
     on, k, theta_m, lam, critic_on, w_m, v_m = pull
+    deferred, pulled = lazy[1], lazy[3]
     theta, w, v = learners[0].reshape(-1), learners[1].reshape(-1), learners[2]
     size = n_features * learners[0].shape[1]  # one learner's theta (and w) entries
     for i in range(len(on)):
@@ -245,10 +266,105 @@ def _pull(pull, learners, n_features, active, pulled):  # pragma: no cover - com
         k[i] += 1
         rate = lam[i, pulled[i]]
         pulled[i] += 1
+        if deferred[i]:
+            continue
         _toward(theta, theta_m.reshape(-1), i * size, size, rate)
         if critic_on[i]:
             _toward(w, w_m.reshape(-1), i * size, size, rate)
             _toward(v, v_m, i * n_features, n_features, rate)
+
+
+# The deferred pull.  Eq. 6.6 moves every weight of a biased learner toward its target at
+# every step, x <- x + lambda_k (x_M - x): O(F) per learner and step, where COPDAC-Q's own
+# update touches the few features a state activates; streaming all of theta, w and v and
+# their targets through the cache at every step made the library learners of Fig. 7.4
+# 1.7x their plain pairs' wall time (docs/learner.md).  Between two of COPDAC-Q's touches
+# an entry only undergoes pulls, whose composition from pull count s to p is
+#     x_p = x_M + (x_s - x_M) * G_p / G_s,    G_p = prod_{q < p} (1 - lambda_q),
+# so each entry records the pull count it is up to date with (its stamp) and is brought
+# up to date when the step reads or writes it (the active features at s and s', the
+# critic's listed traces) and, for all entries, before the episode returns to Python.
+# The same arithmetic up to rounding (each entry's catch-up rounds once where the eager
+# pull rounded at every step), so these learners differ from the numpy loop's in the last
+# bits.  A learner whose lambdas are not all in [0, 1), or whose G would fall below
+# DEFER_FLOOR within the call, keeps the eager pull.
+
+DEFER_FLOOR = 1e-250
+"""The smallest G_p the deferred pull divides by (far above the float64 underflow)."""
+
+
+@numba.njit(cache=True, nogil=True)
+def _deferred_pull(pull, n, rows):  # pragma: no cover - compiled
+    """``(G, deferred, stamp, pulled)`` of a call: per learner ``G[i, p]`` (the product of
+    its first p (1 - lambda)) and whether its pull is deferred, per weight row its stamp,
+    per learner the pulls taken so far in the call."""
+    on, lam = pull[0], pull[3]
+    horizon = lam.shape[1] if len(on) else 0
+    G, deferred = np.ones((len(on), horizon + 1)), np.zeros(len(on), np.bool_)
+    for i in range(len(on)):
+        low, high = 0.0, 0.0
+        for p in range(horizon):
+            low, high = min(low, lam[i, p]), max(high, lam[i, p])
+            G[i, p + 1] = G[i, p] * (1.0 - lam[i, p])
+        deferred[i] = on[i] and low >= 0.0 and high < 1.0 and G[i, horizon] > DEFER_FLOOR
+    stamp = np.zeros(rows if deferred.any() else 0, np.int64)
+    return G, deferred, stamp, np.zeros(n, np.int64)
+
+
+@numba.njit(cache=True, nogil=True)
+def _catch_up_rows(pull, learners, lazy, rows, count, base, which):  # pragma: no cover
+    """For each deferred learner ``i`` in ``which``: its weight rows ``base[i] + rows[i,
+    q]``, ``q < count[i]`` (theta, and w, v with a critic target), brought up to its pulls
+    so far, in closed form.  (One loop over all of them: a call per row would pay the
+    reference counts of every array it is given, 40x the row's arithmetic.)"""
+    theta_m, critic_on, w_m, v_m = pull[2], pull[4], pull[5], pull[6]
+    theta, w, v = learners[0], learners[1], learners[2]
+    G, deferred, stamp, pulled = lazy
+    for i in range(len(deferred)):
+        if not (deferred[i] and which[i]):
+            continue
+        p = pulled[i]
+        for q in range(count[i]):
+            row = base[i] + rows[i, q]
+            s = stamp[row]
+            if s == p:
+                continue
+            stamp[row] = p
+            f = G[i, p] / G[i, s]
+            if f == 1.0:  # pulls of lambda 0 leave the entry as it is (as the eager pull)
+                continue
+            for c in range(theta.shape[1]):
+                theta[row, c] = theta_m[row, c] + (theta[row, c] - theta_m[row, c]) * f
+            if critic_on[i]:
+                for c in range(w.shape[1]):
+                    w[row, c] = w_m[row, c] + (w[row, c] - w_m[row, c]) * f
+                v[row] = v_m[row] + (v[row] - v_m[row]) * f
+
+
+@numba.njit(cache=True, nogil=True)
+def _catch_up_step(pull, learners, lazy, idx, idx2, active):  # pragma: no cover - compiled
+    """What COPDAC-Q's step reads or writes, brought up to date for the active deferred
+    learners: the features at s' and the rows the critic's eligibility traces list (its
+    step along them writes w and v there); those at s are already (before mu(s))."""
+    if not lazy[1].any():
+        return
+    offset, m = learners[4], np.full(len(active), idx2.shape[1])
+    _catch_up_rows(pull, learners, lazy, idx2, m, offset, active)
+    if learners[8] > 0.0:  # traces (the flat rows they list)
+        listed, n_listed = learners[3][2], learners[3][3]
+        _catch_up_rows(pull, learners, lazy, listed, n_listed, np.zeros_like(offset), active)
+
+
+@numba.njit(cache=True, nogil=True)
+def _settle(pull, learners, lazy):  # pragma: no cover - compiled
+    """Every row of each deferred learner that was pulled, brought up to date."""
+    offset, pulled = learners[4], lazy[3]
+    n_features = len(learners[0]) // len(offset)
+    if lazy[1].any():
+        rows = np.empty((len(offset), n_features), np.int64)
+        rows[:] = np.arange(n_features)
+        _catch_up_rows(pull, learners, lazy, rows, np.full(len(offset), n_features), offset,
+                       pulled > 0)
 
 
 @numba.njit(cache=True, nogil=True)
