@@ -19,7 +19,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from armrl.errors import InputDataError, ParameterError
-from armrl.trees.criteria import CRITERIA, Criterion, Level
+from armrl.trees.criteria import CRITERIA, SSE, Criterion, Level
+from armrl.trees.exact import regroup, sse_splits
 from armrl.trees.extra import grow_compiled_sse
 from armrl.trees.params import TreeParams
 from armrl.trees.splitter import SPLITTERS, bin_edges, segment_best
@@ -150,7 +151,8 @@ def _grow(X: np.ndarray, crit: Criterion, params: TreeParams, rng: np.random.Gen
     targets = crit.targets()
     # Per feature, the active samples grouped by node and sorted by the feature within a node
     # (or, for a splitter that needs no sorting, one grouping order).
-    orders = [np.argsort(X[:, f], kind="stable") for f in range(d if splitter.sorted else 1)]
+    orders = np.stack([np.argsort(X[:, f], kind="stable")
+                       for f in range(d if splitter.sorted else 1)])
     XT = np.ascontiguousarray(X.T)
     seg_start = np.array([0, n])
     levels, first_id, depth = [], 0, 0
@@ -191,7 +193,7 @@ def _grow(X: np.ndarray, crit: Criterion, params: TreeParams, rng: np.random.Gen
         new_seg[moving] = base[s] - next_id + slot
         n_new = int(n_kids.sum())
         seg_start = np.r_[0, np.cumsum(np.bincount(new_seg[moving], minlength=n_new))]
-        orders = [_regroup(o, new_seg, n_new) for o in orders]
+        orders = regroup(orders, new_seg, n_new)
         first_id, depth = next_id, depth + 1
     return _assemble(levels)
 
@@ -237,6 +239,10 @@ def _best_splits(
     random = isinstance(splitter, SPLITTERS["random"])
     u = rng.random((n_seg, d)) if random else None
     scale = np.zeros(n_seg) if level.tie_scale is None else level.tie_scale
+    if isinstance(crit, SSE) and getattr(splitter, "every_binary_cut", False):
+        sse_splits(XT, orders, level.phi, seg_start, ok, splitter.min_leaf, TIE_TOL, scale,
+                   feat, thr)
+        return feat, thr, tern
     for f, cands, scores in splitter.splits(
         XT, orders, level.phi, seg_start, seg_of, ok, u, crit.score
     ):
@@ -249,15 +255,6 @@ def _best_splits(
             tern[better] = cands.ternary
             thr[better] = cands.threshold(arg[better])
     return feat, thr, tern
-
-
-def _regroup(order: np.ndarray, new_seg: np.ndarray, n_new: int) -> np.ndarray:
-    """Keep the samples that moved to a child, grouped by child, same order within a child."""
-    key = new_seg[order]
-    order = order[key >= 0]
-    key = key[key >= 0]
-    key = key.astype(np.uint16) if n_new <= np.iinfo(np.uint16).max else key
-    return order[np.argsort(key, kind="stable")]
 
 
 def _assemble(levels: list[dict]) -> dict:

@@ -1,0 +1,96 @@
+"""The exact split search of a binary SSE tree, compiled (the generic builder's numbers).
+
+The generic builder (:mod:`~armrl.trees.builder`) searches a level's splits feature by
+feature in numpy: the feature's values and the centred labels gathered in its sorted
+order, a prefix sum over the whole level, every cut between two distinct values of a node
+with ``min_samples_leaf`` rows on each side, its SSE reduction from differences of that
+prefix, the first best per node, a later feature replacing it only beyond the tie margin
+(``builder.TIE_TOL``); then every feature's order regrouped by child with a stable sort.
+For ``criterion="sse"``, ``split="binary"`` and every threshold a candidate (the FQI
+trees' defaults, the thesis's Q-trees), :func:`sse_splits` does that search in one
+compiled pass per feature and :func:`regroup` the regrouping (for every criterion) in
+one counting pass: the same sums in the same order, so the same scores, thresholds and
+trees bit for bit (``tests/trees/test_exact.py`` compares them with the numpy search).
+``python bench/trees.py --only sklearn`` prints the fit against scikit-learn's.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, nogil=True)
+def sse_splits(XT, orders, phi, seg_start, ok, min_leaf, tie_tol, scale, feat,
+               thr):  # pragma: no cover - compiled
+    """Per node of a level: the best binary cut (``feat`` -1: none) and its threshold.
+
+    ``XT`` (d, n) the features; ``orders`` (d, A) the level's samples grouped by node and
+    sorted by each feature within a node; ``phi`` (1 + k, n) a sample's count and centred
+    labels (``SSE.level``); ``ok`` (nodes, d) which node may split on which feature;
+    ``scale`` the nodes' sums of squares (the tie margin's)."""
+    d, m = XT.shape[0], phi.shape[0]
+    n_seg, A = len(seg_start) - 1, seg_start[-1]
+    prefix = np.zeros((m, A + 1))
+    best = np.full(n_seg, -np.inf)
+    for f in range(d):
+        if not ok[:, f].any():
+            continue
+        order, col = orders[f], XT[f]
+        for j in range(m):  # np.cumsum along the level, in the feature's order
+            running = 0.0
+            for p in range(A):
+                running += phi[j, order[p]]
+                prefix[j, p + 1] = running
+        for s in range(n_seg):
+            a, b = seg_start[s], seg_start[s + 1]
+            if not ok[s, f]:
+                continue
+            top, cut = -np.inf, -1
+            for c in range(a + min_leaf, b - min_leaf + 1):
+                if not col[order[c]] > col[order[c - 1]]:
+                    continue
+                score = _sse_reduction(prefix, a, c, b)
+                if score > top:
+                    top, cut = score, c
+            margin = tie_tol * max(abs(best[s]), scale[s]) if np.isfinite(best[s]) else 0.0
+            if cut >= 0 and top > best[s] + margin:
+                best[s], feat[s] = top, f
+                below, above = col[order[cut - 1]], col[order[cut]]
+                t = below / 2 + above / 2
+                thr[s] = t if below < t <= above else above
+
+
+@numba.njit(cache=True, nogil=True)
+def _sse_reduction(prefix, a, c, b):  # pragma: no cover - compiled
+    """``SSE.score`` of the cut at ``c`` of the node ``[a, b)``: per child, its centred sums
+    squared and summed in label order over its count, the "<" child's first."""
+    total = 0.0
+    for lo, hi in ((a, c), (c, b)):
+        sq = (prefix[1, hi] - prefix[1, lo]) ** 2
+        for j in range(2, prefix.shape[0]):
+            sq += (prefix[j, hi] - prefix[j, lo]) ** 2
+        total = total + sq / max(prefix[0, hi] - prefix[0, lo], 1.0)
+    return total
+
+
+@numba.njit(cache=True, nogil=True)
+def regroup(orders, new_seg, n_new):  # pragma: no cover - compiled
+    """Each row of ``orders`` without the samples whose ``new_seg`` is -1, grouped by
+    ``new_seg`` (0 .. n_new - 1) and in their order within a group: a stable sort by
+    ``new_seg``, by counting."""
+    counts = np.zeros(n_new + 1, np.int64)
+    for o in orders[0]:
+        if new_seg[o] >= 0:
+            counts[new_seg[o] + 1] += 1
+    for g in range(n_new):
+        counts[g + 1] += counts[g]
+    out = np.empty((orders.shape[0], counts[n_new]), orders.dtype)
+    for r in range(orders.shape[0]):
+        place = counts[:n_new].copy()
+        for o in orders[r]:
+            g = new_seg[o]
+            if g >= 0:
+                out[r, place[g]] = o
+                place[g] += 1
+    return out
