@@ -1,4 +1,4 @@
-"""The compiled exact search of binary SSE trees against the generic numpy search."""
+"""The compiled exact search of SSE trees against the generic numpy search."""
 
 import numpy as np
 import pytest
@@ -14,7 +14,7 @@ NODE_ARRAYS = ("children_lt", "children_eq", "children_gt", "feature", "threshol
 
 
 def _numpy_search(monkeypatch):
-    monkeypatch.setattr(BestSplitter, "every_binary_cut", property(lambda self: False))
+    monkeypatch.setattr(BestSplitter, "every_cut", property(lambda self: False))
 
 
 def _numpy_tree(*args, **kwargs):
@@ -31,20 +31,21 @@ def _same_tree(a, b):
                                   b.node_values["value"].view(np.int64))
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(seed=st.integers(0, 2**31), n=st.integers(2, 400), d=st.integers(1, 4),
        k=st.integers(1, 3), leaf=st.integers(1, 6), depth=st.sampled_from([None, 1, 3, 8]),
-       rounded=st.booleans(), max_features=st.sampled_from([None, 1, 2]))
+       rounded=st.booleans(), max_features=st.sampled_from([None, 1, 2]),
+       split=st.sampled_from(["binary", "ternary"]))
 def test_the_compiled_search_grows_the_numpy_searchs_tree_bit_for_bit(
-        seed, n, d, k, leaf, depth, rounded, max_features):
+        seed, n, d, k, leaf, depth, rounded, max_features, split):
     """Every node array and leaf value the same bits: ties in the features (rounded
-    values: runs of equal values, cuts skipped inside them), several outputs, a random
-    feature subset (the same draws), any depth and leaf size."""
+    values: runs of equal values, cuts skipped inside them, ternary splits on them),
+    several outputs, a random feature subset (the same draws), any depth and leaf size."""
     rng = np.random.default_rng(seed)
     X = rng.normal(size=(n, d))
     X = np.round(X, 1) if rounded else X
     y = rng.normal(size=(n, k)) + X[:, :1] ** 2
-    params = TreeParams(criterion="sse", split="binary", min_samples_leaf=leaf,
+    params = TreeParams(criterion="sse", split=split, min_samples_leaf=leaf,
                         max_depth=depth, max_features=max_features if max_features
                         and max_features < d else None)
     _same_tree(fit_tree(X, y, params, rng=seed), _numpy_tree(X, y, params, rng=seed))
@@ -62,12 +63,12 @@ def test_tied_labels_keep_the_first_feature_as_the_numpy_search_does():
 
 
 @pytest.mark.parametrize("params", [
-    TreeParams(criterion="sse", split="ternary"),
+    TreeParams(criterion="sse", split="ternary", thresholds="candidates", max_candidates=4),
     TreeParams(criterion="sse", split="binary", thresholds="candidates", max_candidates=4),
     TreeParams(criterion="sse", split="binary", thresholds="bins", max_candidates=4),
 ])
 def test_other_searches_are_not_taken_by_the_compiled_one(params):
-    """Ternary cuts, thinned candidates and global bins are the generic search's."""
+    """Thinned candidates and global bins are the generic search's."""
     from armrl.trees.splitter import SPLITTERS, bin_edges
 
     X = np.random.default_rng(0).normal(size=(50, 2))
@@ -75,7 +76,7 @@ def test_other_searches_are_not_taken_by_the_compiled_one(params):
     splitter = SPLITTERS["best"](params.split == "ternary", 1,
                                  4 if params.thresholds == "candidates" else None, False,
                                  edges)
-    assert not splitter.every_binary_cut
+    assert not splitter.every_cut and SPLITTERS["best"](True, 1, None, False).every_cut
     assert fit_tree(X, X[:, 0], params).node_count > 1
 
 

@@ -239,9 +239,9 @@ def _best_splits(
     random = isinstance(splitter, SPLITTERS["random"])
     u = rng.random((n_seg, d)) if random else None
     scale = np.zeros(n_seg) if level.tie_scale is None else level.tie_scale
-    if isinstance(crit, SSE) and getattr(splitter, "every_binary_cut", False):
+    if isinstance(crit, SSE) and getattr(splitter, "every_cut", False):
         sse_splits(XT, orders, level.phi, seg_start, ok, splitter.min_leaf, TIE_TOL, scale,
-                   feat, thr)
+                   splitter.ternary, feat, thr, tern)
         return feat, thr, tern
     for f, cands, scores in splitter.splits(
         XT, orders, level.phi, seg_start, seg_of, ok, u, crit.score

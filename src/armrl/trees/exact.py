@@ -1,4 +1,4 @@
-"""The exact split search of a binary SSE tree, compiled (the generic builder's numbers).
+"""The exact split search of an SSE tree, compiled (the generic builder's numbers).
 
 The generic builder (:mod:`~armrl.trees.builder`) searches a level's splits feature by
 feature in numpy: the feature's values and the centred labels gathered in its sorted
@@ -6,8 +6,8 @@ order, a prefix sum over the whole level, every cut between two distinct values 
 with ``min_samples_leaf`` rows on each side, its SSE reduction from differences of that
 prefix, the first best per node, a later feature replacing it only beyond the tie margin
 (``builder.TIE_TOL``); then every feature's order regrouped by child with a stable sort.
-For ``criterion="sse"``, ``split="binary"`` and every threshold a candidate (the FQI
-trees' defaults, the thesis's Q-trees), :func:`sse_splits` does that search in one
+For ``criterion="sse"`` with every threshold a candidate, binary or ternary (the FQI
+trees, the thesis's Q-trees), :func:`sse_splits` does that search in one
 compiled pass per feature and :func:`regroup` the regrouping (for every criterion) in
 one counting pass: the same sums in the same order, so the same scores, thresholds and
 trees bit for bit (``tests/trees/test_exact.py`` compares them with the numpy search).
@@ -21,14 +21,17 @@ import numpy as np
 
 
 @numba.njit(cache=True, nogil=True)
-def sse_splits(XT, orders, phi, seg_start, ok, min_leaf, tie_tol, scale, feat,
-               thr):  # pragma: no cover - compiled
-    """Per node of a level: the best binary cut (``feat`` -1: none) and its threshold.
+def sse_splits(XT, orders, phi, seg_start, ok, min_leaf, tie_tol, scale, ternary, feat, thr,
+               tern):  # pragma: no cover - compiled
+    """Per node of a level: the best cut (``feat`` -1: none), its threshold and whether it
+    is ternary.
 
     ``XT`` (d, n) the features; ``orders`` (d, A) the level's samples grouped by node and
     sorted by each feature within a node; ``phi`` (1 + k, n) a sample's count and centred
     labels (``SSE.level``); ``ok`` (nodes, d) which node may split on which feature;
-    ``scale`` the nodes' sums of squares (the tie margin's)."""
+    ``scale`` the nodes' sums of squares (the tie margin's); ``ternary``: the runs of
+    equal values are candidates too (after each feature's binary cuts, as the numpy
+    search yields them)."""
     d, m = XT.shape[0], phi.shape[0]
     n_seg, A = len(seg_start) - 1, seg_start[-1]
     prefix = np.zeros((m, A + 1))
@@ -48,25 +51,50 @@ def sse_splits(XT, orders, phi, seg_start, ok, min_leaf, tie_tol, scale, feat,
                 continue
             top, cut = -np.inf, -1
             for c in range(a + min_leaf, b - min_leaf + 1):
-                if not col[order[c]] > col[order[c - 1]]:
-                    continue
-                score = _sse_reduction(prefix, a, c, b)
-                if score > top:
-                    top, cut = score, c
-            margin = tie_tol * max(abs(best[s]), scale[s]) if np.isfinite(best[s]) else 0.0
-            if cut >= 0 and top > best[s] + margin:
-                best[s], feat[s] = top, f
+                if col[order[c]] > col[order[c - 1]]:
+                    score = _sse_reduction(prefix, (a, c, b))
+                    if score > top:
+                        top, cut = score, c
+            if _replaces(top, best, s, tie_tol, scale) and cut >= 0:
+                best[s], feat[s], tern[s] = top, f, False
                 below, above = col[order[cut - 1]], col[order[cut]]
                 t = below / 2 + above / 2
                 thr[s] = t if below < t <= above else above
+            if not ternary:
+                continue
+            top, first = -np.inf, -1
+            start = a  # the runs of equal values; "<", "=" and ">" each >= min_leaf rows
+            while start < b:
+                after = start + 1
+                while after < b and col[order[after]] == col[order[start]]:
+                    after += 1
+                if start - a >= min_leaf and after - start >= min_leaf and \
+                        b - after >= min_leaf:
+                    score = _sse_reduction(prefix, (a, start, after, b))
+                    if score > top:
+                        top, first = score, start
+                start = after
+            if _replaces(top, best, s, tie_tol, scale) and first >= 0:
+                best[s], feat[s], tern[s] = top, f, True
+                thr[s] = col[order[first]]
 
 
 @numba.njit(cache=True, nogil=True)
-def _sse_reduction(prefix, a, c, b):  # pragma: no cover - compiled
-    """``SSE.score`` of the cut at ``c`` of the node ``[a, b)``: per child, its centred sums
-    squared and summed in label order over its count, the "<" child's first."""
+def _replaces(top, best, s, tie_tol, scale):  # pragma: no cover - compiled
+    """Whether a node's best candidate of one feature and shape, ``top``, replaces its
+    best so far (``builder.TIE_TOL``'s margin)."""
+    margin = tie_tol * max(abs(best[s]), scale[s]) if np.isfinite(best[s]) else 0.0
+    return top > best[s] + margin
+
+
+@numba.njit(cache=True, nogil=True)
+def _sse_reduction(prefix, cuts):  # pragma: no cover - compiled
+    """``SSE.score`` of the children between the positions ``cuts`` (the node's start,
+    its cuts, its end): per child, its centred sums squared and summed in label order over
+    its count, in child order."""
     total = 0.0
-    for lo, hi in ((a, c), (c, b)):
+    for q in range(len(cuts) - 1):
+        lo, hi = cuts[q], cuts[q + 1]
         sq = (prefix[1, hi] - prefix[1, lo]) ** 2
         for j in range(2, prefix.shape[0]):
             sq += (prefix[j, hi] - prefix[j, lo]) ** 2

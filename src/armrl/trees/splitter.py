@@ -236,10 +236,10 @@ class BestSplitter:
         self.edges = edges
 
     @property
-    def every_binary_cut(self) -> bool:
-        """Binary cuts only, every one a candidate: the compiled search of an SSE tree
+    def every_cut(self) -> bool:
+        """Every threshold a candidate: the compiled search of an SSE tree
         (:func:`armrl.trees.exact.sse_splits`) gives the same splits."""
-        return not self.ternary and self.max_candidates is None and self.edges is None
+        return self.max_candidates is None and self.edges is None
 
     def splits(self, XT, orders, phi, seg_start, seg_of, ok, u, score):
         """Yield ``(feature, candidates, scores)``; ``orders[f]`` is sorted by feature f.
