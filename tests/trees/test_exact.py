@@ -91,3 +91,32 @@ def test_regroup_is_a_stable_sort_by_group_without_the_dropped(seed, n, rows, gr
     for r in range(rows):
         o = orders[r][new_seg[orders[r]] >= 0]
         np.testing.assert_array_equal(got[r], o[np.argsort(new_seg[o], kind="stable")])
+
+
+@settings(max_examples=50, deadline=None)
+@given(seed=st.integers(0, 2**31), n=st.integers(1, 80), n_seg=st.integers(1, 6))
+def test_route_sends_samples_as_the_threshold_rules_say(seed, n, n_seg):
+    """Node s's samples go to first_child[s] + 0 (x < t), + 1 (x == t, ternary; x >= t,
+    binary) or + 2 (x > t, ternary); leaves' samples to -1; offsets count the children."""
+    from armrl.trees.exact import route
+
+    rng = np.random.default_rng(seed)
+    XT = np.round(rng.normal(size=(2, n)), 1)
+    samples = rng.permutation(n)
+    cuts = np.sort(rng.integers(0, n + 1, n_seg - 1))
+    seg_start = np.r_[0, cuts, n]
+    feat = rng.integers(-1, 2, n_seg)
+    tern = rng.random(n_seg) < 0.5
+    thr = np.round(rng.normal(size=n_seg), 1)
+    kids = np.where(feat >= 0, np.where(tern, 3, 2), 0)
+    first_child = np.cumsum(kids) - kids
+    new_seg, offsets = route(XT, samples, seg_start, feat, thr, tern, first_child,
+                             int(kids.sum()))
+    seg = np.repeat(np.arange(n_seg), np.diff(seg_start))
+    x = XT[np.maximum(feat[seg], 0), samples]
+    slot = (x >= thr[seg]).astype(int) + (tern[seg] & (x > thr[seg]))
+    want = np.full(n, -1)
+    want[samples] = np.where(feat[seg] >= 0, first_child[seg] + slot, -1)
+    np.testing.assert_array_equal(new_seg, want)
+    np.testing.assert_array_equal(offsets, np.r_[0, np.cumsum(np.bincount(
+        want[want >= 0], minlength=int(kids.sum())))])

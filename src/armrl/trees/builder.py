@@ -20,7 +20,7 @@ import numpy as np
 
 from armrl.errors import InputDataError, ParameterError
 from armrl.trees.criteria import CRITERIA, SSE, Criterion, Level
-from armrl.trees.exact import regroup, sse_splits
+from armrl.trees.exact import regroup, route, sse_splits
 from armrl.trees.extra import grow_compiled_sse
 from armrl.trees.params import TreeParams
 from armrl.trees.splitter import SPLITTERS, bin_edges, segment_best
@@ -184,15 +184,9 @@ def _grow(X: np.ndarray, crit: Criterion, params: TreeParams, rng: np.random.Gen
         split, next_id = feat >= 0, first_id + n_seg
         if not split.any():
             break
-        # Route the samples of split nodes to their children: slot 0 "<", 1 "=", 2 ">".
-        s = seg_of[split[seg_of]]
-        moving = samples[split[seg_of]]
-        x = X[moving, feat[s]]
-        slot = (x >= thr[s]).astype(np.intp) + (tern[s] & (x > thr[s]))
-        new_seg = np.full(n, -1, dtype=np.intp)
-        new_seg[moving] = base[s] - next_id + slot
         n_new = int(n_kids.sum())
-        seg_start = np.r_[0, np.cumsum(np.bincount(new_seg[moving], minlength=n_new))]
+        new_seg, seg_start = route(XT, samples, seg_start, feat, thr, tern, base - next_id,
+                                   n_new)
         orders = regroup(orders, new_seg, n_new)
         first_id, depth = next_id, depth + 1
     return _assemble(levels)

@@ -8,8 +8,8 @@ prefix, the first best per node, a later feature replacing it only beyond the ti
 (``builder.TIE_TOL``); then every feature's order regrouped by child with a stable sort.
 For ``criterion="sse"`` with every threshold a candidate, binary or ternary (the FQI
 trees, the thesis's Q-trees), :func:`sse_splits` does that search in one
-compiled pass per feature and :func:`regroup` the regrouping (for every criterion) in
-one counting pass: the same sums in the same order, so the same scores, thresholds and
+compiled pass per feature; for every criterion, :func:`route` sends the samples to their
+children and :func:`regroup` regroups the orders, each in one counting pass: the same sums in the same order, so the same scores, thresholds and
 trees bit for bit (``tests/trees/test_exact.py`` compares them with the numpy search).
 ``python bench/trees.py --only sklearn`` prints the fit against scikit-learn's.
 """
@@ -100,6 +100,29 @@ def _sse_reduction(prefix, cuts):  # pragma: no cover - compiled
             sq += (prefix[j, hi] - prefix[j, lo]) ** 2
         total = total + sq / max(prefix[0, hi] - prefix[0, lo], 1.0)
     return total
+
+
+@numba.njit(cache=True, nogil=True)
+def route(XT, samples, seg_start, feat, thr, tern, first_child, n_new):  # pragma: no cover
+    """Each sample's child (-1: its node is a leaf), (n,), and the children's offsets
+    (n_new + 1,): node ``s``'s children are ``first_child[s]`` + slot 0 ("<" its
+    threshold), 1 ("=", ternary) or the last (">", or a binary node's ">=")."""
+    new_seg = np.full(XT.shape[1], -1, np.int64)
+    counts = np.zeros(n_new + 1, np.int64)
+    for s in range(len(seg_start) - 1):
+        f = feat[s]
+        if f < 0:
+            continue
+        t = thr[s]
+        for p in range(seg_start[s], seg_start[s + 1]):
+            x = XT[f, samples[p]]
+            g = first_child[s] + (0 if x < t else 1 if tern[s] and x == t else
+                                  2 if tern[s] else 1)
+            new_seg[samples[p]] = g
+            counts[g + 1] += 1
+    for g in range(n_new):
+        counts[g + 1] += counts[g]
+    return new_seg, counts
 
 
 @numba.njit(cache=True, nogil=True)
