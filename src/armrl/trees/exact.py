@@ -7,10 +7,11 @@ with ``min_samples_leaf`` rows on each side, its SSE reduction from differences 
 prefix, the first best per node, a later feature replacing it only beyond the tie margin
 (``builder.TIE_TOL``); then every feature's order regrouped by child with a stable sort.
 For ``criterion="sse"`` with every threshold a candidate, binary or ternary (the FQI
-trees, the thesis's Q-trees), :func:`sse_splits` does that search in one
-compiled pass per feature; for every criterion, :func:`route` sends the samples to their
-children and :func:`regroup` regroups the orders, each in one counting pass: the same sums in the same order, so the same scores, thresholds and
-trees bit for bit (``tests/trees/test_exact.py`` compares them with the numpy search).
+trees, the thesis's Q-trees), :func:`sse_splits` does that search in one compiled pass per
+feature, with the same sums in the same order: the same scores, thresholds and trees bit
+for bit (``tests/trees/test_exact.py`` compares them with the numpy search).  For every
+criterion, :func:`route` sends a level's samples to their children and :func:`regroup`
+regroups the orders, each in one counting pass.
 ``python bench/trees.py --only sklearn`` prints the fit against scikit-learn's.
 """
 
