@@ -7,7 +7,9 @@ Per task (goal point x resistance) and seed, on the domain's defaults (the reach
 - ``true``: 20 learners x 300 cycles x 10 evaluation episodes on the true reward;
 - ``irl``: the same learners on a CT-CSIRL reward (depth 20) from 10 synthetic
   demonstrations (``synth-logs`` + ``preprocess`` of the task's point) and 3,000
-  random transitions;
+  random transitions (``--irl-random N``), its reward model fitted to the thesis's
+  inverse Bellman r_hat or (``--irl-r-hat agreement``) to the score's agreement
+  (docs/irl.md);
 - ``fqi``: one-tree FQI (N_init 5, N_FQI 3) on 20,000 random transitions, its pi_tree
   on 100 episodes, and how many of those transitions reach the goal (a sparse reward
   needs some), and the median over episodes of the pen's closest approach to the goal;
@@ -35,6 +37,7 @@ success; 20 learners >= 100,000 learning steps/s.
     python bench/reach.py [--dims 3 2 1] [--seeds 0 1 2] [--parts true irl fqi transfer speed]
                           [--goals 5] [--resistances 0 3] [--cycles 300] [--jobs 2]
                           [--fqi-ensemble 1] [--fqi-n-fqi 3] [--fqi-shaping]
+                          [--irl-r-hat bellman] [--irl-random 3000]
                           [--transfer-dims 3]
 """
 
@@ -87,7 +90,7 @@ def summary(res, cycles: int) -> dict:
 
 
 def one_task(goal: tuple[float, ...], k: float, seed: int, parts: list[str],
-             cycles: int, fqi: dict) -> dict:
+             cycles: int, fqi: dict, irl: dict) -> dict:
     env = task_env(goal, k)
     rngs = [np.random.default_rng(s) for s in
             np.random.SeedSequence([seed, round(k * 10), *(round(g * 1e4) % 2**32
@@ -103,9 +106,9 @@ def one_task(goal: tuple[float, ...], k: float, seed: int, parts: list[str],
                                      rngs[0]), cycles)
     if "irl" in parts:
         demos = demonstrations(goal, k, seed)
-        random = sample_random(env, 3000, rngs[1])
-        reward = fit_irl(demos, random, env, IRLParams(algorithm="ct-csirl", max_depth=20),
-                         rngs[2]).reward
+        random = sample_random(env, irl["random"], rngs[1])
+        reward = fit_irl(demos, random, env, IRLParams(algorithm="ct-csirl", max_depth=20,
+                                                       r_hat=irl["r_hat"]), rngs[2]).reward
         out["irl"] = summary(learn(env, params, rngs[3], reward=reward), cycles)
     if "fqi" in parts:
         samples = sample_random(env, 20_000, rngs[4])
@@ -261,8 +264,11 @@ def main() -> None:
     parser.add_argument("--fqi-ensemble", type=int, default=1)
     parser.add_argument("--fqi-n-fqi", type=int, default=3)
     parser.add_argument("--fqi-shaping", action="store_true")
+    parser.add_argument("--irl-r-hat", choices=["bellman", "agreement"], default=None)
+    parser.add_argument("--irl-random", type=int, default=3000)
     args = parser.parse_args()
     fqi = {"ensemble": args.fqi_ensemble, "n_fqi": args.fqi_n_fqi, "shaping": args.fqi_shaping}
+    irl = {"r_hat": args.irl_r_hat, "random": args.irl_random}
     if "speed" in args.parts:
         speed(args.seeds[0])
         args.parts = [p for p in args.parts if p != "speed"]
@@ -285,7 +291,7 @@ def main() -> None:
     t0 = time.perf_counter()
     rows = []
     for r in Parallel(n_jobs=args.jobs, return_as="generator_unordered")(
-            delayed(one_task)(goal, k, seed, args.parts, args.cycles, fqi)
+            delayed(one_task)(goal, k, seed, args.parts, args.cycles, fqi, irl)
             for goal, k, seed in jobs):
         print_row(r, args.parts)
         rows.append(r)

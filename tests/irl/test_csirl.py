@@ -4,7 +4,13 @@ import pytest
 from armrl.envs import make_env
 from armrl.errors import ParameterError
 from armrl.io.transitions import Transitions
-from armrl.irl import IRLParams, fit_irl, heuristic_expert_preference, inverse_bellman
+from armrl.irl import (
+    IRLParams,
+    fit_irl,
+    heuristic_expert_preference,
+    inverse_bellman,
+    score_agreement,
+)
 from armrl.irl.algorithms import Context, _tree_params
 from armrl.irl.logistic import fit_logistic
 from armrl.irl.scores import GaussianTreeScore
@@ -34,6 +40,22 @@ def test_inverse_bellman_on_a_three_state_example():
     r_hat = inverse_bellman(TableScore(), s, a, s2, terminated, gamma=0.5)
     # r = Q(s, a) - gamma * max_a' Q(s', a'); no bootstrap at the terminal transition
     np.testing.assert_allclose(r_hat, [0.9 - 0.5 * 0.7, 0.7 - 0.5 * 0.5, 0.5])
+
+
+def test_score_agreement_on_the_three_state_example():
+    """r_hat = Q(s, a) - Q(s, pi_C(s)): the inverse Bellman r_hat of the same transitions
+    minus F = Q(s, pi_C(s)) - gamma Q(s', pi_C(s')) (zero bootstrap at the terminal one),
+    a potential-based shaping term."""
+    s = np.array([[0], [1], [2]])
+    a = np.array([[0], [0], [1]])
+    s2 = np.array([[1], [2], [0]])
+    terminated = np.array([False, False, True])
+    agreement = score_agreement(TableScore(), s, a)
+    np.testing.assert_allclose(agreement, [0.9 - 0.9, 0.3 - 0.7, 0.5 - 0.5])
+    best = TableScore().Q.max(axis=1)
+    shaping = best[s[:, 0]] - 0.5 * np.where(terminated, 0.0, best[s2[:, 0]])
+    np.testing.assert_allclose(inverse_bellman(TableScore(), s, a, s2, terminated, 0.5),
+                               agreement + shaping)
 
 
 def test_heuristic_expert_preference_by_hand():
@@ -281,3 +303,19 @@ def test_score_q_and_screen_reach_the_fits():
         TreeParams().screen
     with pytest.raises(ParameterError, match="score_q"):
         IRLParams(score_q="Density")
+
+
+def test_r_hat_agreement_reaches_the_fit_and_is_recorded_only_when_set():
+    """The agreement labels are at most 0 (no action beats the score's own); the thesis's
+    r_hat is not; unset, no stage key changes."""
+    env = make_env("arm", resistance=0.0, goal=0.0792)
+    rng = np.random.default_rng(2)
+    random, demos = sample_random(env, 600, rng), sample_random(env, 600, rng)
+    runs = {r: fit_irl(demos, random, env, IRLParams(max_depth=4, r_hat=r),
+                       np.random.default_rng(0)) for r in (None, "bellman", "agreement")}
+    assert runs["agreement"].report["r_hat_range"][1] <= 0.0 < runs[None].report["r_hat_range"][1]
+    assert runs[None].report == runs["bellman"].report
+    assert "r_hat" not in params_dict(IRLParams())
+    assert params_dict(IRLParams(r_hat="agreement"))["r_hat"] == "agreement"
+    with pytest.raises(ParameterError, match="r_hat"):
+        IRLParams(r_hat="shaped")

@@ -13,5 +13,6 @@ __getattr__, __dir__ = lazy_exports(__name__, {
     "fit_irl": "csirl",
     "heuristic_expert_preference": "csirl",
     "inverse_bellman": "csirl",
+    "score_agreement": "csirl",
 })
 __all__ = sorted(__dir__())

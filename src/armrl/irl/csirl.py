@@ -63,7 +63,8 @@ def fit_irl(expert: Transitions, random: Transitions, env: ArmrlEnv, params: IRL
                 np.concatenate([expert.s2, random.s2]))
     terminated = np.concatenate([expert.terminated, random.terminated])
     gamma = env.gamma if params.gamma is None else params.gamma
-    r_hat = inverse_bellman(score, s, a, s2, terminated, gamma)
+    r_hat = score_agreement(score, s, a) if params.r_hat == "agreement" else \
+        inverse_bellman(score, s, a, s2, terminated, gamma)
     if preference:
         s, a, r_hat = heuristic_expert_preference(s, a, r_hat, expert.s, expert.a, actions)
     reward = variant.fit_reward(ctx, s, a, r_hat)
@@ -107,6 +108,16 @@ def inverse_bellman(score, s: np.ndarray, a: np.ndarray, s2: np.ndarray,
     thesis lost); a terminal transition has no bootstrap term."""
     bootstrap = np.where(terminated, 0.0, score.q_best(s2))
     return score.q(s, a) - gamma * bootstrap
+
+
+def score_agreement(score, s: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """r_hat = Q(s, a) - Q(s, pi_C(s)): how far the action is from the score's own, on the
+    score's scale (at most 0).  It is :func:`inverse_bellman`'s r_hat minus F = Q(s,
+    pi_C(s)) - gamma Q(s', pi_C(s')), potential-based shaping with potential -Q(s,
+    pi_C(s)) (zero at a terminal state), so both rewards have the same optimal policies
+    (Ng, Harada & Russell 1999); without F the learners need not cross the penalty F puts
+    on entering the states where the expert is precise (docs/irl.md)."""
+    return score.q(s, a) - score.q_best(s)
 
 
 def heuristic_expert_preference(s: np.ndarray, a: np.ndarray, r_hat: np.ndarray,

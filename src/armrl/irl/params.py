@@ -46,6 +46,11 @@ class IRLParams:
         eq. 4.6, Q = f_CDF(a; mu(s), sigma)) or ``"density"`` (the leaf's Gaussian log
         density, sigma floored at delta, the mean clipped to the action bounds):
         docs/irl.md, "The score's Q".
+    r_hat : the reward the reward model is fitted to: ``"bellman"`` (default: the
+        thesis's inverse Bellman step, Alg. 4.1 step 3, r_hat = Q(s, a) - gamma Q(s',
+        pi_C(s'))) or ``"agreement"`` (r_hat = Q(s, a) - Q(s, pi_C(s)): the same minus
+        its potential-based shaping term, so the same optimal policies): docs/irl.md,
+        "The inverse Bellman step's shaping term".
     screen : CT-CSIRL's linear-Gaussian score tree: eq. 4.9 is evaluated on this many
         candidate splits per node and feature, those the Gram statistics rank first
         (default: the tree engine's, 64); 0: on every candidate, the thesis's search
@@ -61,12 +66,14 @@ class IRLParams:
     held_out: float = 0.2
     screen: int | None = field(default=None, metadata=IF_SET)
     score_q: str | None = field(default=None, metadata=IF_SET)
+    r_hat: str | None = field(default=None, metadata=IF_SET)
 
     constraints: ClassVar = {
         "algorithm": Choice(IRL_ALGORITHMS), "gamma": Interval(0.0, 1.0),
         "max_depth": Interval(1), "min_samples_leaf": Interval(1),
         "features": Choice(("raw", "tabular")), "held_out": Interval(0.0, 0.5),
-        "screen": Interval(0), "score_q": Choice(("probability", "density"))}
+        "screen": Interval(0), "score_q": Choice(("probability", "density")),
+        "r_hat": Choice(("bellman", "agreement"))}
 
     def __post_init__(self) -> None:
         validate_fields(self, "IRLParams")
