@@ -59,14 +59,14 @@ def basis_params(basis: str) -> dict:
 
 
 def combination(k: float, goal: float, cycles: int, seed: int, bases: list[str],
-                score_q: str | None = None) -> dict:
+                irl: dict | None = None) -> dict:
     seeds = np.random.SeedSequence([seed, int(k * 10), int(goal * 1e4)]).spawn(4)
     env = make_env("arm", resistance=k, goal=goal, start="random")
     t0 = time.perf_counter()
     demos, demo_steps = demonstrations(k, goal, seed)
     random = sample_random(env, 3000, np.random.default_rng(seeds[0]))
     reward = fit_irl(demos, random, env, IRLParams(algorithm="ct-csirl", max_depth=20,
-                                                   score_q=score_q),
+                                                   **(irl or {})),
                      np.random.default_rng(seeds[1])).reward
     window, early = min(50, cycles), min(100, cycles)
     out = {"k": k, "goal": goal, "demo_steps": demo_steps}
@@ -83,14 +83,14 @@ def combination(k: float, goal: float, cycles: int, seed: int, bases: list[str],
     return out
 
 
-def zero_start(cycles: int, seed: int, basis: str, score_q: str | None = None) -> dict:
+def zero_start(cycles: int, seed: int, basis: str, irl: dict | None = None) -> dict:
     k, goal = 3.0, 0.1017
     rngs = [np.random.default_rng(s) for s in np.random.SeedSequence([seed, 7]).spawn(3)]
     env = make_env("arm", resistance=k, goal=goal, start="zero")
     demos, demo_steps = demonstrations(k, goal, seed)
     random = sample_random(env, 3000, rngs[0])
     reward = fit_irl(demos, random, env, IRLParams(algorithm="ct-csirl", max_depth=20,
-                                                   score_q=score_q), rngs[1]).reward
+                                                   **(irl or {})), rngs[1]).reward
     res = learn(env, LearnParams(learners=2, cycles=cycles, eval_episodes=3, start="zero",
                                  **basis_params(basis)), rngs[2], reward=reward)
     return {"first_success": res.first_success_cycle.tolist(), "demo_steps": demo_steps,
@@ -155,7 +155,11 @@ def main() -> None:
                         choices=["default", "tabular", "tiles"])
     parser.add_argument("--score-q", choices=["probability", "density"], default=None,
                         help="CT-CSIRL's Q of its score (IRLParams.score_q; default: armrl's)")
+    parser.add_argument("--r-hat", choices=["bellman", "agreement"], default=None,
+                        help="what the reward model is fitted to (IRLParams.r_hat; default: "
+                             "armrl's)")
     args = parser.parse_args()
+    irl = {"score_q": args.score_q, "r_hat": args.r_hat}
     combos = chosen_combos(args.combos)
     t0 = time.perf_counter()
     window = min(50, args.cycles)
@@ -166,7 +170,7 @@ def main() -> None:
     print(f"{'k':>4s} {'goal':>7s} {'demo steps':>10s}{cols} {'time':>6s}", flush=True)
     rows = []
     for r in Parallel(n_jobs=args.jobs, return_as="generator_unordered")(
-            delayed(combination)(k, g, args.cycles, args.seed, args.bases, args.score_q)
+            delayed(combination)(k, g, args.cycles, args.seed, args.bases, irl)
             for k, g in combos):
         rows.append(r)
         cells = "".join(f" {r[f'{b} {x} return']:7.1f} / {r[f'{b} {x} success']:4.0%}"
@@ -176,7 +180,7 @@ def main() -> None:
               f"{r['time_s']:5.0f}s", flush=True)
     report(rows, args.bases, args.cycles)
     print(f"demonstrations: {np.mean([r['demo_steps'] for r in rows]):.0f} steps on average")
-    zero = zero_start(2 * args.cycles, args.seed, args.bases[0], args.score_q)
+    zero = zero_start(2 * args.cycles, args.seed, args.bases[0], irl)
     total = time.perf_counter() - t0
     print(f"Fig. 4.2(b) zero state ({args.bases[0]} basis), k 3.0, goal 0.1017, 2 learners x "
           f"{2 * args.cycles} cycles: "

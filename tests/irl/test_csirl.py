@@ -319,3 +319,40 @@ def test_r_hat_agreement_reaches_the_fit_and_is_recorded_only_when_set():
     assert params_dict(IRLParams(r_hat="agreement"))["r_hat"] == "agreement"
     with pytest.raises(ParameterError, match="r_hat"):
         IRLParams(r_hat="shaped")
+
+
+def test_reward_model_score_is_the_scores_agreement_and_round_trips(tmp_path):
+    """reward_model "score": the reward is Q(s, a) - Q(s, pi_C(s)) of the score tree itself
+    (at most 0, 0 at the score's own action), saved and loaded as such; no reward tree is
+    reported beside the score's."""
+    env = make_env("arm", resistance=0.0, goal=0.0792)
+    rng = np.random.default_rng(2)
+    random, demos = sample_random(env, 600, rng), sample_random(env, 600, rng)
+    res = fit_irl(demos, random, env, IRLParams(max_depth=4, reward_model="score"),
+                  np.random.default_rng(0))
+    reward = res.reward
+    score = GaussianTreeScore(reward.tree)
+    s, a = random.s[:50], random.a[:50]
+    np.testing.assert_allclose(reward(s, a), score.q(s, a) - score.q_best(s))
+    assert np.all(reward(s, a) <= 0) and np.all(reward(s, score.pi_c(s)) == 0)
+    assert "reward_tree" not in res.report and res.report["reward_fit_rmse"] == 0.0
+    save_reward(tmp_path / "r.joblib", reward)
+    back = load_reward(tmp_path / "r.joblib")
+    np.testing.assert_array_equal(back(s, a), reward(s, a))
+    density = fit_irl(demos, random, env, IRLParams(max_depth=4, reward_model="score",
+                                                    score_q="density"),
+                      np.random.default_rng(0)).reward
+    assert density.bounds is not None
+    save_reward(tmp_path / "d.joblib", density)
+    np.testing.assert_array_equal(load_reward(tmp_path / "d.joblib")(s, a), density(s, a))
+
+
+def test_reward_model_is_ct_csirl_only_and_excludes_r_hat():
+    env = make_env("arm", resistance=0.0, goal=0.0792)
+    rng = np.random.default_rng(0)
+    demos, random = sample_random(env, 200, rng), sample_random(env, 200, rng)
+    with pytest.raises(ParameterError, match="reward_model: only CT-CSIRL"):
+        fit_irl(demos, random, env, IRLParams(algorithm="d-csirl", reward_model="score"), rng)
+    with pytest.raises(ParameterError, match="r_hat: reward_model 'score'"):
+        fit_irl(demos, random, env, IRLParams(reward_model="score", r_hat="agreement"), rng)
+    assert "reward_model" not in params_dict(IRLParams())

@@ -24,6 +24,7 @@ from armrl.errors import InputDataError, ParameterError
 from armrl.io.transitions import Transitions
 from armrl.irl.algorithms import IRL, Context
 from armrl.irl.params import IRLParams
+from armrl.rl.reward import AgreementReward
 
 
 @dataclass
@@ -42,9 +43,13 @@ def fit_irl(expert: Transitions, random: Transitions, env: ArmrlEnv, params: IRL
     transitions, (preference,) reward regression.  Returns the reward and a fit report."""
     _check_compatible(expert, random, env)
     variant = IRL[params.algorithm]
-    if params.score_q is not None and params.algorithm != "ct-csirl":
-        raise ParameterError(f"score_q: only CT-CSIRL reads its Q off a linear-Gaussian score "
-                             f"tree, not {params.algorithm}")
+    for key in ("score_q", "reward_model"):
+        if getattr(params, key) is not None and params.algorithm != "ct-csirl":
+            raise ParameterError(f"{key}: only CT-CSIRL reads its Q off a linear-Gaussian "
+                                 f"score tree, not {params.algorithm}")
+    if params.reward_model == "score" and params.r_hat is not None:
+        raise ParameterError("r_hat: reward_model 'score' is the agreement itself (no r_hat "
+                             "is regressed); leave r_hat unset")
     actions = discrete_actions(env, expert, params.algorithm) if variant.discrete else None
     preference = variant.preference if params.preference is None else params.preference
     if preference and actions is None:
@@ -63,11 +68,15 @@ def fit_irl(expert: Transitions, random: Transitions, env: ArmrlEnv, params: IRL
                 np.concatenate([expert.s2, random.s2]))
     terminated = np.concatenate([expert.terminated, random.terminated])
     gamma = env.gamma if params.gamma is None else params.gamma
-    r_hat = score_agreement(score, s, a) if params.r_hat == "agreement" else \
+    agreement = params.r_hat == "agreement" or params.reward_model == "score"
+    r_hat = score_agreement(score, s, a) if agreement else \
         inverse_bellman(score, s, a, s2, terminated, gamma)
     if preference:
         s, a, r_hat = heuristic_expert_preference(s, a, r_hat, expert.s, expert.a, actions)
-    reward = variant.fit_reward(ctx, s, a, r_hat)
+    if params.reward_model == "score":  # the agreement of the score itself (docs/irl.md)
+        reward = AgreementReward(score.tree, score.bounds)
+    else:
+        reward = variant.fit_reward(ctx, s, a, r_hat)
     fitted = reward.reward(s, a)
     report = {
         "algorithm": params.algorithm, "gamma": gamma, "expert_transitions": len(expert),
@@ -86,7 +95,7 @@ def _tree_sizes(score, reward, params: IRLParams) -> dict:
     out = {}
     for label, model in (("score", score), ("reward", reward)):
         tree = getattr(model, "tree", None)
-        if tree is not None:
+        if tree is not None and (label == "score" or tree is not getattr(score, "tree", None)):
             out[f"{label}_tree"] = {"depth": int(tree.max_depth), "leaves": int(tree.n_leaves),
                                     "min_leaf": params.leaf(label)}
     return out

@@ -51,6 +51,10 @@ class IRLParams:
         pi_C(s'))) or ``"agreement"`` (r_hat = Q(s, a) - Q(s, pi_C(s)): the same minus
         its potential-based shaping term, so the same optimal policies): docs/irl.md,
         "The inverse Bellman step's shaping term".
+    reward_model : CT-CSIRL's reward: ``"tree"`` (default: the thesis's reward tree,
+        linear leaves regressed on r_hat over the expert and random transitions) or
+        ``"score"`` (the agreement Q(s, a) - Q(s, pi_C(s)) read off the score tree
+        itself, no regression; ``r_hat`` does not apply): docs/irl.md.
     screen : CT-CSIRL's linear-Gaussian score tree: eq. 4.9 is evaluated on this many
         candidate splits per node and feature, those the Gram statistics rank first
         (default: the tree engine's, 64); 0: on every candidate, the thesis's search
@@ -67,13 +71,14 @@ class IRLParams:
     screen: int | None = field(default=None, metadata=IF_SET)
     score_q: str | None = field(default=None, metadata=IF_SET)
     r_hat: str | None = field(default=None, metadata=IF_SET)
+    reward_model: str | None = field(default=None, metadata=IF_SET)
 
     constraints: ClassVar = {
         "algorithm": Choice(IRL_ALGORITHMS), "gamma": Interval(0.0, 1.0),
         "max_depth": Interval(1), "min_samples_leaf": Interval(1),
         "features": Choice(("raw", "tabular")), "held_out": Interval(0.0, 0.5),
         "screen": Interval(0), "score_q": Choice(("probability", "density")),
-        "r_hat": Choice(("bellman", "agreement"))}
+        "r_hat": Choice(("bellman", "agreement")), "reward_model": Choice(("tree", "score"))}
 
     def __post_init__(self) -> None:
         validate_fields(self, "IRLParams")

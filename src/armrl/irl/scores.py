@@ -11,8 +11,8 @@ import numpy as np
 
 from armrl.irl.logistic import LogisticRegression
 from armrl.rl.basis import TabularBasis
+from armrl.rl.reward import gaussian_tree_action, gaussian_tree_q
 from armrl.trees import Tree
-from armrl.trees.leaves import gaussian_log_pdf
 
 
 def action_index(classes: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -71,16 +71,10 @@ class GaussianTreeScore:
 
     def pi_c(self, s: np.ndarray) -> np.ndarray:
         """The score's action (n, n_action): the leaf mean (clipped with ``bounds``)."""
-        mu = self.tree.predict(s).reshape(len(s), -1)
-        return mu if self.bounds is None else np.clip(mu, self.bounds[:, 0], self.bounds[:, 1])
+        return gaussian_tree_action(self.tree, s, self.bounds)
 
     def q(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
-        if self.bounds is None:
-            return np.exp(self.tree.log_prob(s, a))
-        sigma = np.maximum(self.tree.node_values["sigma"][self.tree.apply(s)],
-                           self.tree.leaf_info["delta"])
-        residual = np.asarray(a, dtype=float).reshape(len(s), -1) - self.pi_c(s)
-        return gaussian_log_pdf(residual, sigma).sum(axis=1)
+        return gaussian_tree_q(self.tree, s, a, self.bounds)
 
     def q_best(self, s: np.ndarray) -> np.ndarray:
         return self.q(s, self.pi_c(s))

@@ -15,9 +15,11 @@ from typing import Protocol
 
 import numpy as np
 
+from armrl.errors import ArtifactError
 from armrl.io.artifacts import load_typed, save_artifact
 from armrl.rl.basis import TabularBasis, cell_means
 from armrl.trees import Tree
+from armrl.trees.leaves import gaussian_log_pdf
 
 
 class Reward(Protocol):
@@ -144,4 +146,56 @@ class TreeReward:
         return cls(Tree.from_dict(data["tree"]))
 
 
-REWARD_TYPES.update({"linear": LinearReward, "tree": TreeReward})
+def gaussian_tree_action(tree: Tree, s: np.ndarray, bounds: np.ndarray | None = None
+                         ) -> np.ndarray:
+    """pi_C(s) of a linear-Gaussian tree (CT-CSIRL's score, §4.4.1), (n, n_action): the
+    leaf mean, clipped to ``bounds`` (n_action, 2) when given."""
+    mu = tree.predict(s).reshape(len(s), -1)
+    return mu if bounds is None else np.clip(mu, bounds[:, 0], bounds[:, 1])
+
+
+def gaussian_tree_q(tree: Tree, s: np.ndarray, a: np.ndarray,
+                    bounds: np.ndarray | None = None) -> np.ndarray:
+    """Q(s, a) of a linear-Gaussian tree, (n,): f_CDF(a; mu(s), sigma) (eq. 4.6, the
+    thesis's); with ``bounds``, log N(a; pi_C(s), max(sigma(s), delta)^2) summed over
+    actions (``IRLParams.score_q="density"``, docs/irl.md)."""
+    if bounds is None:
+        return np.exp(tree.log_prob(s, a))
+    sigma = np.maximum(tree.node_values["sigma"][tree.apply(s)], tree.leaf_info["delta"])
+    residual = np.asarray(a, dtype=float).reshape(len(s), -1) - gaussian_tree_action(
+        tree, s, bounds)
+    return gaussian_log_pdf(residual, sigma).sum(axis=1)
+
+
+class AgreementReward:
+    """r(s, a) = Q(s, a) - Q(s, pi_C(s)) of CT-CSIRL's score tree itself
+    (``IRLParams.reward_model="score"``, docs/irl.md): at most 0, 0 at the expert's
+    action; no reward tree regressed on it."""
+
+    def __init__(self, tree: Tree, bounds: np.ndarray | None = None) -> None:
+        self.tree = tree
+        self.bounds = None if bounds is None else np.asarray(bounds, dtype=float)
+
+    def reward(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
+        s = np.asarray(s, dtype=float)
+        best = gaussian_tree_action(self.tree, s, self.bounds)
+        return gaussian_tree_q(self.tree, s, a, self.bounds) - \
+            gaussian_tree_q(self.tree, s, best, self.bounds)
+
+    __call__ = reward
+
+    def to_data(self) -> dict:
+        return {"type": "agreement", "tree": self.tree.to_dict(),
+                "bounds": None if self.bounds is None else self.bounds.tolist()}
+
+    @classmethod
+    def from_data(cls, data: dict) -> AgreementReward:
+        tree = Tree.from_dict(data["tree"])
+        if tree.leaf_kind != "linear_gaussian":
+            raise ArtifactError(f"agreement reward: a {tree.leaf_kind!r} tree, not a "
+                                "linear-Gaussian score tree")
+        bounds = data.get("bounds")
+        return cls(tree, None if bounds is None else np.asarray(bounds, dtype=float))
+
+
+REWARD_TYPES.update({"linear": LinearReward, "tree": TreeReward, "agreement": AgreementReward})
