@@ -158,8 +158,10 @@ def main() -> None:
     parser.add_argument("--r-hat", choices=["bellman", "agreement"], default=None,
                         help="what the reward model is fitted to (IRLParams.r_hat; default: "
                              "armrl's)")
+    parser.add_argument("--reward-model", choices=["tree", "score"], default=None,
+                        help="CT-CSIRL's reward (IRLParams.reward_model; default: armrl's)")
     args = parser.parse_args()
-    irl = {"score_q": args.score_q, "r_hat": args.r_hat}
+    irl = {"score_q": args.score_q, "r_hat": args.r_hat, "reward_model": args.reward_model}
     combos = chosen_combos(args.combos)
     t0 = time.perf_counter()
     window = min(50, args.cycles)

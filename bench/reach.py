@@ -8,7 +8,8 @@ Per task (goal point x resistance) and seed, on the domain's defaults (the reach
 - ``irl``: the same learners on a CT-CSIRL reward (depth 20) from 10 synthetic
   demonstrations (``synth-logs`` + ``preprocess`` of the task's point) and 3,000
   random transitions (``--irl-random N``), its reward model fitted to the thesis's
-  inverse Bellman r_hat or (``--irl-r-hat agreement``) to the score's agreement
+  inverse Bellman r_hat or (``--irl-r-hat agreement``) to the score's agreement, or
+  (``--irl-reward-model score``) that agreement read off the score tree itself
   (docs/irl.md);
 - ``fqi``: one-tree FQI (N_init 5, N_FQI 3) on 20,000 random transitions, its pi_tree
   on 100 episodes, and how many of those transitions reach the goal (a sparse reward
@@ -37,7 +38,7 @@ success; 20 learners >= 100,000 learning steps/s.
     python bench/reach.py [--dims 3 2 1] [--seeds 0 1 2] [--parts true irl fqi transfer speed]
                           [--goals 5] [--resistances 0 3] [--cycles 300] [--jobs 2]
                           [--fqi-ensemble 1] [--fqi-n-fqi 3] [--fqi-shaping]
-                          [--irl-r-hat bellman] [--irl-random 3000]
+                          [--irl-r-hat bellman] [--irl-random 3000] [--irl-reward-model tree]
                           [--transfer-dims 3]
 """
 
@@ -107,8 +108,9 @@ def one_task(goal: tuple[float, ...], k: float, seed: int, parts: list[str],
     if "irl" in parts:
         demos = demonstrations(goal, k, seed)
         random = sample_random(env, irl["random"], rngs[1])
-        reward = fit_irl(demos, random, env, IRLParams(algorithm="ct-csirl", max_depth=20,
-                                                       r_hat=irl["r_hat"]), rngs[2]).reward
+        reward = fit_irl(demos, random, env, IRLParams(
+            algorithm="ct-csirl", max_depth=20, r_hat=irl["r_hat"],
+            reward_model=irl["reward_model"]), rngs[2]).reward
         out["irl"] = summary(learn(env, params, rngs[3], reward=reward), cycles)
     if "fqi" in parts:
         samples = sample_random(env, 20_000, rngs[4])
@@ -266,9 +268,11 @@ def main() -> None:
     parser.add_argument("--fqi-shaping", action="store_true")
     parser.add_argument("--irl-r-hat", choices=["bellman", "agreement"], default=None)
     parser.add_argument("--irl-random", type=int, default=3000)
+    parser.add_argument("--irl-reward-model", choices=["tree", "score"], default=None)
     args = parser.parse_args()
     fqi = {"ensemble": args.fqi_ensemble, "n_fqi": args.fqi_n_fqi, "shaping": args.fqi_shaping}
-    irl = {"r_hat": args.irl_r_hat, "random": args.irl_random}
+    irl = {"r_hat": args.irl_r_hat, "random": args.irl_random,
+           "reward_model": args.irl_reward_model}
     if "speed" in args.parts:
         speed(args.seeds[0])
         args.parts = [p for p in args.parts if p != "speed"]

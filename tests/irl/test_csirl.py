@@ -356,3 +356,26 @@ def test_reward_model_is_ct_csirl_only_and_excludes_r_hat():
     with pytest.raises(ParameterError, match="r_hat: reward_model 'score'"):
         fit_irl(demos, random, env, IRLParams(reward_model="score", r_hat="agreement"), rng)
     assert "reward_model" not in params_dict(IRLParams())
+
+
+def test_the_reach_task_defaults_to_the_score_reward_and_the_arm_to_the_thesiss():
+    """The reach task's measured default (reward_model "score") applies where unset; an
+    explicit setting, r_hat (a reward tree's labels) and the arm keep the reward tree."""
+    from armrl.rl.reward import AgreementReward, TreeReward
+
+    rng = np.random.default_rng(0)
+    reach = make_env("reach", goal=[0.06, 0.03], resistance=0.0)
+    demos, random = sample_random(reach, 300, rng), sample_random(reach, 300, rng)
+
+    def fit(env, **kw):
+        d, r = (demos, random) if env is reach else (arm_demos, arm_random)
+        return fit_irl(d, r, env, IRLParams(max_depth=3, **kw), np.random.default_rng(1))
+
+    arm = make_env("arm", resistance=0.0, goal=0.0792)
+    arm_demos, arm_random = sample_random(arm, 300, rng), sample_random(arm, 300, rng)
+    default = fit(reach)
+    assert isinstance(default.reward, AgreementReward)
+    assert default.report["reward_model"] == "score"
+    assert isinstance(fit(reach, reward_model="tree").reward, TreeReward)
+    assert isinstance(fit(reach, r_hat="bellman").reward, TreeReward)
+    assert isinstance(fit(arm).reward, TreeReward) and "reward_model" not in fit(arm).report

@@ -135,6 +135,11 @@ class ArmrlEnv:
         """The registry parameters this environment was made with."""
         raise NotImplementedError
 
+    def irl_defaults(self) -> dict[str, Any]:
+        """Per-domain IRL defaults (``armrl.irl.IRLParams`` fields left unset): none, the
+        thesis's method, unless a domain measured better (docs/irl.md)."""
+        return {}
+
     def dpg_defaults(self) -> dict[str, Any]:
         """Per-domain COPDAC-Q defaults that learn (docs/design.md): step sizes
         ``alpha_theta``, ``alpha_w``, ``alpha_v``, exploration ``sigma``, and

@@ -107,6 +107,13 @@ class ReachEnv(ArmrlEnv):
         offset = np.asarray(s)[:, :d] - self.goal
         return steps_to_goal(np.sqrt(np.einsum("ij,ij->i", offset, offset)), self.dt)
 
+    def irl_defaults(self) -> dict[str, Any]:
+        """CT-CSIRL's reward read off its score tree (``reward_model: score``): the
+        thesis's reward tree regressed on r_hat left the learners at 15.9% success in
+        space and 87.7% in the plane, the score's own agreement 93.4% and 99.7%
+        (docs/irl.md, "The reach task in the plane and in space")."""
+        return {"reward_model": "score"}
+
     def dpg_defaults(self) -> dict[str, Any]:
         """Tile coding of each axis's (position, velocity) on its own (8 x 8 tiles, 8
         tilings: ``group_tiles``) with the potential-based shaping of the distance to the

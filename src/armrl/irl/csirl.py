@@ -13,6 +13,7 @@ What each variant uses as score and reward is :data:`armrl.irl.algorithms.IRL`.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -42,6 +43,7 @@ def fit_irl(expert: Transitions, random: Transitions, env: ArmrlEnv, params: IRL
     """Alg. 4.1 / 4.4: score from the expert, inverse Bellman over expert and random
     transitions, (preference,) reward regression.  Returns the reward and a fit report."""
     _check_compatible(expert, random, env)
+    params = resolved(params, env)
     variant = IRL[params.algorithm]
     for key in ("score_q", "reward_model"):
         if getattr(params, key) is not None and params.algorithm != "ct-csirl":
@@ -87,8 +89,20 @@ def fit_irl(expert: Transitions, random: Transitions, env: ArmrlEnv, params: IRL
         "reward_range": [float(fitted.min()), float(fitted.max())],
         "reward_fit_rmse": float(np.sqrt(np.mean((fitted - r_hat) ** 2))),
         **_tree_sizes(score, reward, params),
+        **({"reward_model": "score"} if params.reward_model == "score" else {}),
     }
     return IRLResult(reward=reward, report=report, fit_time_s=time.perf_counter() - t0)
+
+
+def resolved(params: IRLParams, env: ArmrlEnv) -> IRLParams:
+    """``params`` with the domain's IRL defaults (:meth:`ArmrlEnv.irl_defaults`) where a
+    field is unset, for the CT-CSIRL they were measured on."""
+    if params.algorithm != "ct-csirl":
+        return params
+    unset = {k: v for k, v in env.irl_defaults().items() if getattr(params, k) is None}
+    if "reward_model" in unset and params.r_hat is not None:  # r_hat asks for a reward tree
+        del unset["reward_model"]
+    return dataclasses.replace(params, **unset) if unset else params
 
 
 def _tree_sizes(score, reward, params: IRLParams) -> dict:
