@@ -11,7 +11,7 @@ import numpy as np
 
 from armrl.irl.logistic import LogisticRegression
 from armrl.rl.basis import TabularBasis
-from armrl.rl.reward import gaussian_tree_action, gaussian_tree_q
+from armrl.rl.reward import GaussianLeaves
 from armrl.trees import Tree
 
 
@@ -71,10 +71,11 @@ class GaussianTreeScore:
 
     def pi_c(self, s: np.ndarray) -> np.ndarray:
         """The score's action (n, n_action): the leaf mean (clipped with ``bounds``)."""
-        return gaussian_tree_action(self.tree, s, self.bounds)
+        return GaussianLeaves(self.tree, s, self.bounds).action
 
     def q(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
-        return gaussian_tree_q(self.tree, s, a, self.bounds)
+        return GaussianLeaves(self.tree, s, self.bounds).q(a)
 
     def q_best(self, s: np.ndarray) -> np.ndarray:
-        return self.q(s, self.pi_c(s))
+        leaves = GaussianLeaves(self.tree, s, self.bounds)
+        return leaves.q(leaves.action)

@@ -19,7 +19,7 @@ from armrl.errors import ArtifactError
 from armrl.io.artifacts import load_typed, save_artifact
 from armrl.rl.basis import TabularBasis, cell_means
 from armrl.trees import Tree
-from armrl.trees.leaves import gaussian_log_pdf
+from armrl.trees.leaves import LinearLeaf, gaussian_log_pdf, log_f_cdf
 
 
 class Reward(Protocol):
@@ -146,25 +146,33 @@ class TreeReward:
         return cls(Tree.from_dict(data["tree"]))
 
 
-def gaussian_tree_action(tree: Tree, s: np.ndarray, bounds: np.ndarray | None = None
-                         ) -> np.ndarray:
-    """pi_C(s) of a linear-Gaussian tree (CT-CSIRL's score, §4.4.1), (n, n_action): the
-    leaf mean, clipped to ``bounds`` (n_action, 2) when given."""
-    mu = tree.predict(s).reshape(len(s), -1)
-    return mu if bounds is None else np.clip(mu, bounds[:, 0], bounds[:, 1])
+class GaussianLeaves:
+    """The leaf Gaussians of a linear-Gaussian tree (CT-CSIRL's score, §4.4.1) at rows of
+    states, from one walk: ``mean`` mu(s) and ``sigma`` (n, n_action), and its Q and
+    pi_C; ``bounds`` (n_action, 2): the density form (``IRLParams.score_q="density"``,
+    docs/irl.md)."""
 
+    def __init__(self, tree: Tree, s: np.ndarray, bounds: np.ndarray | None = None) -> None:
+        X = tree.check_X(s)
+        nodes = tree.route(X)
+        self.mean = LinearLeaf.predict(tree.node_values, tree.leaf_info, nodes, X)
+        self.sigma = tree.node_values["sigma"][nodes]
+        self.delta, self.bounds = tree.leaf_info["delta"], bounds
 
-def gaussian_tree_q(tree: Tree, s: np.ndarray, a: np.ndarray,
-                    bounds: np.ndarray | None = None) -> np.ndarray:
-    """Q(s, a) of a linear-Gaussian tree, (n,): f_CDF(a; mu(s), sigma) (eq. 4.6, the
-    thesis's); with ``bounds``, log N(a; pi_C(s), max(sigma(s), delta)^2) summed over
-    actions (``IRLParams.score_q="density"``, docs/irl.md)."""
-    if bounds is None:
-        return np.exp(tree.log_prob(s, a))
-    sigma = np.maximum(tree.node_values["sigma"][tree.apply(s)], tree.leaf_info["delta"])
-    residual = np.asarray(a, dtype=float).reshape(len(s), -1) - gaussian_tree_action(
-        tree, s, bounds)
-    return gaussian_log_pdf(residual, sigma).sum(axis=1)
+    @property
+    def action(self) -> np.ndarray:
+        """pi_C(s): the leaf mean, clipped to ``bounds`` when given."""
+        if self.bounds is None:
+            return self.mean
+        return np.clip(self.mean, self.bounds[:, 0], self.bounds[:, 1])
+
+    def q(self, a: np.ndarray) -> np.ndarray:
+        """Q(s, a), (n,): f_CDF(a; mu(s), sigma) (eq. 4.6, the thesis's); with ``bounds``,
+        log N(a; pi_C(s), max(sigma(s), delta)^2) summed over actions."""
+        a = np.asarray(a, dtype=float).reshape(self.mean.shape)
+        if self.bounds is None:
+            return np.exp(log_f_cdf(a - self.mean, self.sigma, self.delta).sum(axis=1))
+        return gaussian_log_pdf(a - self.action, np.maximum(self.sigma, self.delta)).sum(axis=1)
 
 
 class AgreementReward:
@@ -177,10 +185,8 @@ class AgreementReward:
         self.bounds = None if bounds is None else np.asarray(bounds, dtype=float)
 
     def reward(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
-        s = np.asarray(s, dtype=float)
-        best = gaussian_tree_action(self.tree, s, self.bounds)
-        return gaussian_tree_q(self.tree, s, a, self.bounds) - \
-            gaussian_tree_q(self.tree, s, best, self.bounds)
+        leaves = GaussianLeaves(self.tree, s, self.bounds)
+        return leaves.q(a) - leaves.q(leaves.action)
 
     __call__ = reward
 
