@@ -1,8 +1,9 @@
 # armrl in space: Alg. 3.1's task sequence on four reaches to goal points in 3-D (the
 # `reach` task, docs/design.md; issue 25).  The stage list is configs/quickstart.yaml's,
 # with the learners on the true reward (shaped by the distance to the goal, the reach
-# task's default: docs/learner.md) instead of the CT-CSIRL reward, which does not carry
-# over to 3-D yet (docs/irl.md); CT-CSIRL still makes each task's reward model.
+# task's default: docs/learner.md) instead of the CT-CSIRL reward; CT-CSIRL makes each
+# task's reward model (the score's agreement, the reach task's default: learners on it
+# reach 91.6% of the time in space against 96.5% on the true reward, docs/irl.md).
 #
 # Per task, in order:
 #   raw (synth_logs: simulated people reaching for the task's point in space) -> demos
