@@ -20,7 +20,9 @@ then a PD hold near upright, on (theta, thetadot)), the DPG learner on the true 
 (20 learners, the domain's defaults, its champion), and with ``--irl`` the whole Alg. 3.1
 path: the expert's demonstrations -> CT-CSIRL -> DPG on the learned reward, once with
 the thesis's Q of the score (its probability, eq. 4.6) and once with the leaf's
-floored Gaussian log density (``IRLParams.score_q``, docs/irl.md).  Every number is a
+floored Gaussian log density (``IRLParams.score_q``, docs/irl.md), each with the
+reward models ``--irl-reward-models`` names (the reward tree, the thesis's, by default;
+``score``: the score's agreement, ``IRLParams.reward_model``).  Every number is a
 mean +- std over the sets.
 
 ``--io-steps``: ``armrl export`` and ``armrl import`` (in process) of that many pendulum
@@ -30,6 +32,7 @@ steps in 200-step episodes, beside a bare pyarrow read of the same episode files
 from __future__ import annotations
 
 import argparse
+import itertools
 import sys
 import tempfile
 import time
@@ -107,7 +110,8 @@ def learner(env, cycles: int, seed: int, reward=None) -> float:
     return score(env, res.best_policy(), EPISODES, seed + 7)
 
 
-def irl_path(env, cycles: int, seed: int, score_q: str | None = None) -> float:
+def irl_path(env, cycles: int, seed: int, score_q: str | None = None,
+             reward_model: str | None = None) -> float:
     """Alg. 3.1: the expert's demonstrations -> CT-CSIRL -> DPG on the learned reward."""
     from armrl.irl import IRLParams, fit_irl
 
@@ -115,7 +119,8 @@ def irl_path(env, cycles: int, seed: int, score_q: str | None = None) -> float:
     demos = rollout_policy(env, expert_of(env), 3000, rng)
     random = sample_random(env, 3000, rng)
     reward = fit_irl(demos, random, env, IRLParams(algorithm="ct-csirl", max_depth=20,
-                                                   score_q=score_q), rng).reward
+                                                   score_q=score_q, reward_model=reward_model),
+                     rng).reward
     return learner(env, cycles, seed, reward=reward.reward)
 
 
@@ -139,9 +144,11 @@ def run_task(name: str, args) -> None:
             rows.setdefault(f"DPG, true reward ({args.learn_cycles} cycles)", []).append(
                 learner(env, args.learn_cycles, k))
         if args.irl:  # both Qs of the score (docs/irl.md, "The score's Q")
-            for score_q in ("probability", "density"):
-                rows.setdefault(f"expert -> CT-CSIRL ({score_q} Q) -> DPG", []).append(
-                    irl_path(env, args.learn_cycles or 100, k, score_q))
+            for model, score_q in itertools.product(args.irl_reward_models,
+                                                    ("probability", "density")):
+                rows.setdefault(f"expert -> CT-CSIRL ({score_q} Q, {model}) -> DPG",
+                                []).append(irl_path(env, args.learn_cycles or 100, k,
+                                                    score_q, model))
         print(f"  {name} set {k}: " + ", ".join(f"{label} {v[-1]:.1f}"
                                                 for label, v in rows.items()),
               file=sys.stderr, flush=True)
@@ -201,6 +208,10 @@ def main() -> None:
                         help="skip the FQI rows (the learner and IRL rows only)")
     parser.add_argument("--learn-cycles", type=int, default=100)
     parser.add_argument("--irl", action="store_true")
+    parser.add_argument("--irl-reward-models", nargs="+", default=["tree"],
+                        choices=["tree", "score"],
+                        help="CT-CSIRL's reward (IRLParams.reward_model): its reward tree "
+                             "(the thesis's) and / or the score's agreement")
     parser.add_argument("--io-steps", type=int, default=0)
     args = parser.parse_args()
     if args.io_steps:
