@@ -347,6 +347,24 @@ def test_reward_model_score_is_the_scores_agreement_and_round_trips(tmp_path):
     np.testing.assert_array_equal(load_reward(tmp_path / "d.joblib")(s, a), density(s, a))
 
 
+@pytest.mark.parametrize("bounds", [[-1.0, 1.0], [[-1.0, 1.0], [-1.0, 1.0]], [[np.nan, 1.0]],
+                                    [[1.0, -1.0]], [["a", "b"]]])
+def test_an_agreement_reward_with_bad_bounds_is_refused_at_load(tmp_path, bounds):
+    """Bounds of the wrong shape, not finite, inverted or not numbers: an ArtifactError
+    when the artifact is read, not a failure (or NaN rewards) at the first query."""
+    from armrl.errors import ArtifactError
+    from armrl.rl.reward import AgreementReward
+
+    env = make_env("arm", resistance=0.0, goal=0.0792)
+    rng = np.random.default_rng(2)
+    random, demos = sample_random(env, 300, rng), sample_random(env, 300, rng)
+    reward = fit_irl(demos, random, env, IRLParams(max_depth=3, reward_model="score"),
+                     np.random.default_rng(0)).reward
+    data = {**reward.to_data(), "bounds": bounds}
+    with pytest.raises(ArtifactError, match="agreement reward: bounds"):
+        AgreementReward.from_data(data)
+
+
 def test_reward_model_is_ct_csirl_only_and_excludes_r_hat():
     env = make_env("arm", resistance=0.0, goal=0.0792)
     rng = np.random.default_rng(0)

@@ -176,14 +176,15 @@ def test_the_compiled_transfer_learners_give_the_numpy_loops_results(env, librar
             same(np.asarray(fast.bias_log[key]), np.asarray(slow.bias_log[key]),
                  **({"rtol": 1e-12} if kind is float else {}))
         assert any(fast.bias_log["biasing"])
-    assert not np.array_equal(fast.theta_final, slow.theta_final)  # the pull was deferred
 
 
-def test_a_pull_of_lambda_one_stays_eager_and_gives_the_numpy_loops_bytes(env, monkeypatch):
-    """lambda = 1 (w_input 1, no decay) makes the product of (1 - lambda) zero, which the
-    deferred pull cannot divide by: such learners keep the eager pull, bit for bit the
-    numpy loop's."""
-    p = LearnParams(**{**SHAPE, "cycles": 3}, w_input=1.0, w_decay=0.0)
+@pytest.mark.parametrize("w_input", [1.0, 0.9])
+def test_a_pull_g_cannot_divide_by_stays_eager_and_gives_the_numpy_loops_bytes(
+        env, monkeypatch, w_input):
+    """lambda = 1 (w_input 1, no decay) makes the product of (1 - lambda) zero, and 0.9
+    makes it underflow within an episode (0.1^500): the deferred pull cannot divide by
+    it, so such learners keep the eager pull, bit for bit the numpy loop's."""
+    p = LearnParams(**{**SHAPE, "cycles": 3}, w_input=w_input, w_decay=0.0)
 
     def run():
         return learn_with_transfer(env, p, np.random.default_rng(5), bias=target(env))

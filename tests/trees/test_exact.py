@@ -69,6 +69,7 @@ def test_tied_labels_keep_the_first_feature_as_the_numpy_search_does():
 ])
 def test_other_searches_are_not_taken_by_the_compiled_one(params):
     """Thinned candidates and global bins are the generic search's."""
+    import armrl.trees.builder as builder
     from armrl.trees.splitter import SPLITTERS, bin_edges
 
     X = np.random.default_rng(0).normal(size=(50, 2))
@@ -77,7 +78,15 @@ def test_other_searches_are_not_taken_by_the_compiled_one(params):
                                  4 if params.thresholds == "candidates" else None, False,
                                  edges)
     assert not splitter.every_cut and SPLITTERS["best"](True, 1, None, False).every_cut
-    assert fit_tree(X, X[:, 0], params).node_count > 1
+
+    def refuse(*args):
+        raise AssertionError("the compiled search took a search it does not do")
+
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(builder, "sse_splits", refuse)
+        assert fit_tree(X, X[:, 0], params).node_count > 1
+        with pytest.raises(AssertionError, match="does not do"):  # the patch is in force
+            fit_tree(X, X[:, 0], TreeParams(criterion="sse"))
 
 
 @settings(max_examples=50, deadline=None)

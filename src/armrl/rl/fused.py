@@ -189,7 +189,7 @@ def _episode_steps(rng, step, env, rewards, grid, learners, work, elapsed, done,
     a, applied, mu = np.empty((n, d_a)), np.empty((n, d_a)), np.empty((n, d_a))
     r, r_env, delta = np.empty(n), np.empty(1), np.empty(n)
     terminated, truncated = np.empty(n, np.bool_), np.empty(n, np.bool_)
-    end = np.empty(n, np.bool_)
+    end, everyone = np.empty(n, np.bool_), np.ones(n, np.bool_)
     if not resume:
         _tile_index(s, g_low, g_scale, g_shift, g_top, g_strides, g_first, idx, weight)
     while resume or active.any():
@@ -197,9 +197,9 @@ def _episode_steps(rng, step, env, rewards, grid, learners, work, elapsed, done,
             for i in range(n):  # numpy's standard_normal((n, d_a)) order, every row
                 for k in range(d_a):
                     a[i, k] = rng.standard_normal() * sigma
-            if lazy[1].any():
+            if lazy[1].any():  # every deferred learner: finished rows step on as the loop's
                 _catch_up_rows(pull, learners, lazy, idx, np.full(n, idx.shape[1]), offset,
-                               active)
+                               everyone)
             mu_rows(theta, n_features, offset, idx, weight, mu)
             for i in range(n):
                 for k in range(d_a):
@@ -254,7 +254,7 @@ def _record(rec, s, applied, s2, r, terminated, active, due):  # pragma: no cove
 def _pull(pull, learners, n_features, active, lazy):  # pragma: no cover - compiled
     """:class:`~armrl.rl.hooks.Pull`'s step (eq. 6.6) on the active learners with a
     target: their count k and pull count advance; a deferred learner's weights wait
-    (:func:`_catch_up`), the others move now, ``x + lambda (x_M - x)`` entry by entry, as
+    (:func:`_catch_up_rows`), the others move now, ``x + lambda (x_M - x)`` entry by entry, as
     numpy computes it."""
     on, k, theta_m, lam, critic_on, w_m, v_m = pull
     deferred, pulled = lazy[1], lazy[3]

@@ -201,7 +201,17 @@ class AgreementReward:
             raise ArtifactError(f"agreement reward: a {tree.leaf_kind!r} tree, not a "
                                 "linear-Gaussian score tree")
         bounds = data.get("bounds")
-        return cls(tree, None if bounds is None else np.asarray(bounds, dtype=float))
+        if bounds is None:
+            return cls(tree)
+        try:
+            bounds = np.asarray(bounds, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ArtifactError(f"agreement reward: bounds are not numbers ({exc})") from exc
+        if bounds.shape != (tree.n_outputs, 2) or not np.isfinite(bounds).all() or \
+                np.any(bounds[:, 0] > bounds[:, 1]):
+            raise ArtifactError(f"agreement reward: bounds must be {tree.n_outputs} finite "
+                                f"(low, high) pairs with low <= high, got shape {bounds.shape}")
+        return cls(tree, bounds)
 
 
 REWARD_TYPES.update({"linear": LinearReward, "tree": TreeReward, "agreement": AgreementReward})

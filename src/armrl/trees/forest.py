@@ -48,7 +48,8 @@ class Forest:
     def levels(self) -> tuple | None:
         """The trees' node arrays for the compiled predict of constant one-output leaves
         on one feature count (:func:`~armrl.trees.route.forest_levels`), or None: the
-        trees' own predict (other leaves, or trees that disagree on their features)."""
+        trees' own predict (other leaves, trees that disagree on their features, or more
+        nodes than int32 ids)."""
         first = self.trees[0]
         if any(t.leaf_kind != "constant" or t.n_outputs != 1 or t.n_features != first.n_features
                for t in self.trees):

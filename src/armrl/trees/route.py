@@ -242,13 +242,14 @@ def _forest_sum(threshold, nodes, roots, value, X, out, r0, r1):  # pragma: no c
                     live -= 1
 
 
-def forest_levels(trees) -> tuple:
+def forest_levels(trees) -> tuple | None:
     """The node arrays :func:`forest_sum` walks: all trees' nodes joined, each an int32 row
-    (child <, child =, child >, feature: negative at a leaf) with its threshold and value."""
+    (child <, child =, child >, feature: negative at a leaf) with its threshold and value;
+    None where the node ids do not fit in int32."""
     sizes = np.array([t.node_count for t in trees])
     offset = np.r_[0, np.cumsum(sizes)[:-1]]
-    if offset[-1] + sizes[-1] >= np.iinfo(np.int32).max:
-        raise ValueError("a forest of more than 2**31 nodes has no compiled predict")
+    if sizes.sum() > np.iinfo(np.int32).max:  # node ids past int32: the trees' own predict
+        return None
     nodes = np.empty((sizes.sum(), 4), dtype=np.int32)
     for tree, o in zip(trees, offset, strict=True):
         rows = nodes[o:o + tree.node_count]
