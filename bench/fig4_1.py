@@ -22,7 +22,7 @@ tabular one by more than the seed spread (the larger of the two sds).  A
 prototype measured T-CSIRL 177-199, D-CSIRL raw 15-25, D-CSIRL tabular 165-185.
 
     python bench/fig4_1.py [--seeds 5] [--first-seed 0] [--masses 0.1 1.0 2.0]
-                           [--bases default tabular]
+                           [--bases default tabular] [--absorbing zero|worst|best]
 """
 
 from __future__ import annotations
@@ -43,7 +43,8 @@ VARIANTS = {"T-CSIRL": {"algorithm": "t-csirl"},
             "D-CSIRL tabular": {"algorithm": "d-csirl", "features": "tabular"}}
 
 
-def one_seed(mass: float, seed: int, bases: list[str]) -> dict[str, float | np.ndarray]:
+def one_seed(mass: float, seed: int, bases: list[str], absorbing: str | None = None
+             ) -> dict[str, float | np.ndarray]:
     env = make_env("cartpole", pole_mass=mass, discrete=True)
     seeds = np.random.SeedSequence([seed, int(mass * 1000)]).spawn(8)
     rngs = [np.random.default_rng(s) for s in seeds]
@@ -54,7 +55,8 @@ def one_seed(mass: float, seed: int, bases: list[str]) -> dict[str, float | np.n
     random = sample_random(env, 3000, rngs[2])
     out = {"expert": expert_run.champion["mean_return"],
            "expert |s|": np.abs(expert.s).mean(axis=0)}
-    rewards = {name: fit_irl(expert, random, env, IRLParams(max_depth=20, **kw),
+    rewards = {name: fit_irl(expert, random, env,
+                             IRLParams(max_depth=20, absorbing=absorbing, **kw),
                              rngs[3 + i]).reward
                for i, (name, kw) in enumerate(VARIANTS.items())}
     rewards["true reward"] = None
@@ -75,6 +77,9 @@ def main() -> None:
     parser.add_argument("--masses", type=float, nargs="+", default=[0.1, 1.0, 2.0])
     parser.add_argument("--bases", nargs="+", default=["default", "tabular"],
                         choices=["default", "tabular", "tiles"])
+    parser.add_argument("--absorbing", choices=["zero", "worst", "best"], default=None,
+                        help="IRLParams.absorbing (unset: the default, from the data; zero: "
+                             "the thesis's)")
     args = parser.parse_args()
     t0 = time.perf_counter()
     names = [*VARIANTS, "true reward"]
@@ -86,7 +91,7 @@ def main() -> None:
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     first = args.bases[0]
     for mass in args.masses:
-        runs = [one_seed(mass, seed, args.bases) for seed in seeds]
+        runs = [one_seed(mass, seed, args.bases, args.absorbing) for seed in seeds]
         details += [(mass, seed, r) for seed, r in zip(seeds, runs, strict=True)]
         stats = {c: (np.mean([r[c] for r in runs]), np.std([r[c] for r in runs])) for c in cols}
         print(f"{mass:9.1f} " + " ".join(f"{m:18.1f} +- {s:4.1f}" for m, s in stats.values()))

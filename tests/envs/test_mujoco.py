@@ -164,3 +164,27 @@ def test_the_mujoco_library_manifest_runs_and_an_unmatched_library_changes_nothi
     assert (second / "learn/curve.parquet").read_bytes() == \
         (second / "plain/curve.parquet").read_bytes()
     assert (second / "models/library").exists()
+
+
+def test_a_mujoco_tasks_irl_defaults_map_the_density_agreement_with_the_end_the_worst():
+    """CT-CSIRL on a MuJoCo task, fields unset: the score's agreement under the density Q,
+    mapped onto [0, 1] (its end, a fall, the worst); set fields win; a classic-control id
+    keeps the thesis's."""
+    from armrl.irl import IRLParams, fit_irl
+    from armrl.irl.csirl import resolved
+    from armrl.rl.reward import AbsorbingReward, AgreementReward
+    from armrl.rl.rollout import sample_random
+
+    env = make_env("gym:InvertedPendulum-v5")
+    params = resolved(IRLParams(), env)
+    assert (params.reward_model, params.score_q, params.absorbing) == \
+        ("score", "density", "worst")
+    assert resolved(IRLParams(absorbing="zero"), env).absorbing == "zero"
+    assert resolved(IRLParams(), make_env("gym:Pendulum-v1")) == IRLParams()
+    rng = np.random.default_rng(0)
+    demos, random = sample_random(env, 300, rng), sample_random(env, 300, rng)
+    fit = fit_irl(demos, random, env, IRLParams(max_depth=3), rng)
+    assert isinstance(fit.reward, AbsorbingReward) and fit.report["absorbing"] == "worst"
+    assert isinstance(fit.reward.inner, AgreementReward) and fit.reward.inner.bounds is not None
+    r = fit.reward(np.concatenate([demos.s, random.s]), np.concatenate([demos.a, random.a]))
+    assert r.min() == 0.0 and r.max() == 1.0  # the range it was fitted on

@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -328,8 +330,8 @@ def test_reward_model_score_is_the_scores_agreement_and_round_trips(tmp_path):
     env = make_env("arm", resistance=0.0, goal=0.0792)
     rng = np.random.default_rng(2)
     random, demos = sample_random(env, 600, rng), sample_random(env, 600, rng)
-    res = fit_irl(demos, random, env, IRLParams(max_depth=4, reward_model="score"),
-                  np.random.default_rng(0))
+    res = fit_irl(demos, random, env, IRLParams(max_depth=4, reward_model="score",
+                                                absorbing="zero"), np.random.default_rng(0))
     reward = res.reward
     score = GaussianTreeScore(reward.tree)
     s, a = random.s[:50], random.a[:50]
@@ -340,7 +342,7 @@ def test_reward_model_score_is_the_scores_agreement_and_round_trips(tmp_path):
     back = load_reward(tmp_path / "r.joblib")
     np.testing.assert_array_equal(back(s, a), reward(s, a))
     density = fit_irl(demos, random, env, IRLParams(max_depth=4, reward_model="score",
-                                                    score_q="density"),
+                                                    score_q="density", absorbing="zero"),
                       np.random.default_rng(0)).reward
     assert density.bounds is not None
     save_reward(tmp_path / "d.joblib", density)
@@ -358,7 +360,8 @@ def test_an_agreement_reward_with_bad_bounds_is_refused_at_load(tmp_path, bounds
     env = make_env("arm", resistance=0.0, goal=0.0792)
     rng = np.random.default_rng(2)
     random, demos = sample_random(env, 300, rng), sample_random(env, 300, rng)
-    reward = fit_irl(demos, random, env, IRLParams(max_depth=3, reward_model="score"),
+    reward = fit_irl(demos, random, env, IRLParams(max_depth=3, reward_model="score",
+                                                   absorbing="zero"),
                      np.random.default_rng(0)).reward
     data = {**reward.to_data(), "bounds": bounds}
     with pytest.raises(ArtifactError, match="agreement reward: bounds"):
@@ -385,9 +388,10 @@ def test_the_reach_task_defaults_to_the_score_reward_and_the_arm_to_the_thesiss(
     reach = make_env("reach", goal=[0.06, 0.03], resistance=0.0)
     demos, random = sample_random(reach, 300, rng), sample_random(reach, 300, rng)
 
-    def fit(env, **kw):
+    def fit(env, **kw):  # two random sets: the end's worth as the thesis's
         d, r = (demos, random) if env is reach else (arm_demos, arm_random)
-        return fit_irl(d, r, env, IRLParams(max_depth=3, **kw), np.random.default_rng(1))
+        return fit_irl(d, r, env, IRLParams(max_depth=3, absorbing="zero", **kw),
+                       np.random.default_rng(1))
 
     arm = make_env("arm", resistance=0.0, goal=0.0792)
     arm_demos, arm_random = sample_random(arm, 300, rng), sample_random(arm, 300, rng)
@@ -396,4 +400,50 @@ def test_the_reach_task_defaults_to_the_score_reward_and_the_arm_to_the_thesiss(
     assert default.report["reward_model"] == "score"
     assert isinstance(fit(reach, reward_model="tree").reward, TreeReward)
     assert isinstance(fit(reach, r_hat="bellman").reward, TreeReward)
-    assert isinstance(fit(arm).reward, TreeReward) and "reward_model" not in fit(arm).report
+    arm_fit = fit(arm)
+    assert isinstance(arm_fit.reward, TreeReward) and "reward_model" not in arm_fit.report
+
+
+def _with_ends(tr: Transitions, every: int) -> Transitions:
+    """``tr`` with every ``every``-th transition ending its episode (0: none)."""
+    ends = np.zeros(len(tr), dtype=bool)
+    if every:
+        ends[::every] = True
+    return dataclasses.replace(tr, terminated=ends)
+
+
+@pytest.mark.parametrize("algorithm", ["t-csirl", "ct-csirl"])
+def test_absorbing_unset_is_worst_where_the_expert_avoids_the_ends(algorithm):
+    """The expert's transitions end less often than the random ones: its ends are failures,
+    and the reward is mapped onto [0, 1] by its fitted range (so a step is worth at least
+    the end's 0); where they end as often or more (goals reached, or no ends), the reward
+    is the one fitted, and nothing is reported or recorded (the thesis's bytes)."""
+    from armrl.irl.csirl import auto_absorbing
+    from armrl.rl.reward import AbsorbingReward
+
+    env = make_env("cartpole", discrete=False) if algorithm == "ct-csirl" else \
+        make_env("cartpole", discrete=True)
+    rng = np.random.default_rng(3)
+    demos, random = sample_random(env, 400, rng), sample_random(env, 400, rng)
+    avoided, sought = (_with_ends(demos, 0), _with_ends(random, 10)), \
+        (_with_ends(demos, 10), _with_ends(random, 0))
+    assert auto_absorbing(*avoided) == "worst" and auto_absorbing(*sought) == "zero"
+    assert auto_absorbing(_with_ends(demos, 0), _with_ends(random, 0)) == "zero"
+    params = IRLParams(algorithm=algorithm, max_depth=3)
+    worst = fit_irl(*avoided, env, params, np.random.default_rng(0))
+    zero = fit_irl(*avoided, env, dataclasses.replace(params, absorbing="zero"),
+                   np.random.default_rng(0))
+    assert isinstance(worst.reward, AbsorbingReward) and worst.report["absorbing"] == "worst"
+    assert "absorbing" not in zero.report
+    low, high = zero.report["reward_range"]
+    assert (worst.reward.low, worst.reward.high) == (low, high)
+    s, a = random.s, random.a
+    np.testing.assert_allclose(worst.reward(s, a), (zero.reward(s, a) - low) / (high - low))
+    best = fit_irl(*avoided, env, dataclasses.replace(params, absorbing="best"),
+                   np.random.default_rng(0))
+    np.testing.assert_allclose(best.reward(s, a), (zero.reward(s, a) - high) / (high - low))
+    unset = fit_irl(*sought, env, params, np.random.default_rng(0))
+    assert "absorbing" not in unset.report and not isinstance(unset.reward, AbsorbingReward)
+    assert "absorbing" not in params_dict(params)
+    with pytest.raises(ParameterError, match="absorbing"):
+        IRLParams(absorbing="never")

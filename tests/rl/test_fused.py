@@ -39,7 +39,8 @@ def tree_reward():
     rng = np.random.default_rng(0)
     random = sample_random(env, 600, rng)
     expert = rollout_policy(env, _Push(), 300, rng)
-    fit = fit_irl(expert, random, env, IRLParams(algorithm="ct-csirl", max_depth=6), rng)
+    fit = fit_irl(expert, random, env, IRLParams(algorithm="ct-csirl", max_depth=6,
+                                                 absorbing="zero"), rng)
     assert fit.reward.kernel() is not None
     return fit.reward
 

@@ -201,6 +201,19 @@ class GymnasiumEnv(ArmrlEnv):
                 "stored rewards) or a reward artifact")
         return self.task.outcome(s, self.control(a), s2, self._make_kwargs)
 
+    def irl_defaults(self) -> dict[str, Any]:
+        """A MuJoCo task's CT-CSIRL: the reward read off the score tree
+        (``reward_model: score``) with the density Q (``score_q: density``), mapped onto
+        [0, 1] with the end the worst (``absorbing: worst``: Gymnasium's MuJoCo tasks end
+        only on a failure, or never, and the map sets the density's scale).
+        ``bench/gym_irl.py``, 3 seeds: InvertedPendulum-v5 275.0 +- 14.8 against the
+        true-reward learners' 264.1 +- 12.6 (the thesis's reward 23.9), Reacher-v5 -9.5
+        +- 0.2 against -9.2 +- 0.1 (docs/irl.md, "The episode's end").  Any other task:
+        the thesis's."""
+        if not self._mujoco:
+            return {}
+        return {"reward_model": "score", "score_q": "density", "absorbing": "worst"}
+
     def dpg_defaults(self) -> dict[str, Any]:
         """The generic defaults over the observation bounds, infinite ones kept: the
         learner's box then comes from data (:func:`armrl.rl.params.data_box`).  Beyond two

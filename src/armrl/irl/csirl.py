@@ -25,7 +25,7 @@ from armrl.errors import InputDataError, ParameterError
 from armrl.io.transitions import Transitions
 from armrl.irl.algorithms import IRL, Context
 from armrl.irl.params import IRLParams
-from armrl.rl.reward import AgreementReward
+from armrl.rl.reward import AbsorbingReward, AgreementReward
 
 
 @dataclass
@@ -80,6 +80,7 @@ def fit_irl(expert: Transitions, random: Transitions, env: ArmrlEnv, params: IRL
     else:
         reward = variant.fit_reward(ctx, s, a, r_hat)
     fitted = reward.reward(s, a)
+    absorbing = params.absorbing or auto_absorbing(expert, random)
     report = {
         "algorithm": params.algorithm, "gamma": gamma, "expert_transitions": len(expert),
         "random_transitions": len(random), "preference": bool(preference),
@@ -90,8 +91,20 @@ def fit_irl(expert: Transitions, random: Transitions, env: ArmrlEnv, params: IRL
         "reward_fit_rmse": float(np.sqrt(np.mean((fitted - r_hat) ** 2))),
         **_tree_sizes(score, reward, params),
         **({"reward_model": "score"} if params.reward_model == "score" else {}),
+        **({"absorbing": absorbing} if absorbing != "zero" else {}),
     }
+    if absorbing != "zero":  # the range the map reads is the fitted one (report's range)
+        reward = AbsorbingReward(reward, absorbing, float(fitted.min()), float(fitted.max()))
     return IRLResult(reward=reward, report=report, fit_time_s=time.perf_counter() - t0)
+
+
+def auto_absorbing(expert: Transitions, random: Transitions) -> str:
+    """``IRLParams.absorbing`` unset: ``"worst"`` where a smaller share of the expert's
+    transitions than of the random ones ends the episode (the expert avoids the ends:
+    failures), else ``"zero"`` (the thesis's: ends reached on purpose, or none; mapping a
+    reward without ends changes only its scale, which cost the pendulum's density-Q
+    learners: docs/irl.md, "The episode's end")."""
+    return "worst" if expert.terminated.mean() < random.terminated.mean() else "zero"
 
 
 def resolved(params: IRLParams, env: ArmrlEnv) -> IRLParams:

@@ -8,6 +8,9 @@ from typing import ClassVar
 
 from armrl.params import IF_SET, Choice, Interval, validate_fields
 
+ABSORBING = ("zero", "worst", "best")
+"""``absorbing``'s words (:data:`armrl.rl.reward.ABSORBING`: a test checks they agree)."""
+
 IRL_ALGORITHMS = ("d-csirl", "t-csirl", "ct-csirl")
 """The CSIRL variants, the keys of :data:`armrl.irl.algorithms.IRL` (a test checks they
 agree)."""
@@ -55,6 +58,14 @@ class IRLParams:
         linear leaves regressed on r_hat over the expert and random transitions) or
         ``"score"`` (the agreement Q(s, a) - Q(s, pi_C(s)) read off the score tree
         itself, no regression; ``r_hat`` does not apply): docs/irl.md.
+    absorbing : what the state after a termination is worth to the learners of the
+        reward: ``"zero"`` (the thesis's: the reward as fitted, the learners' value 0
+        after an end), ``"worst"`` (the reward mapped onto [0, 1] by its range over the
+        fitted transitions: an end is worth the least a step gives) or ``"best"`` (onto
+        [-1, 0]: the most); unset: ``"worst"`` where the expert's transitions end less
+        often than the random ones (its ends are failures it avoids: InvertedPendulum,
+        cart-pole), else ``"zero"`` (:class:`armrl.rl.reward.AbsorbingReward`;
+        docs/irl.md, "The episode's end").
     screen : CT-CSIRL's linear-Gaussian score tree: eq. 4.9 is evaluated on this many
         candidate splits per node and feature, those the Gram statistics rank first
         (default: the tree engine's, 64); 0: on every candidate, the thesis's search
@@ -72,13 +83,15 @@ class IRLParams:
     score_q: str | None = field(default=None, metadata=IF_SET)
     r_hat: str | None = field(default=None, metadata=IF_SET)
     reward_model: str | None = field(default=None, metadata=IF_SET)
+    absorbing: str | None = field(default=None, metadata=IF_SET)
 
     constraints: ClassVar = {
         "algorithm": Choice(IRL_ALGORITHMS), "gamma": Interval(0.0, 1.0),
         "max_depth": Interval(1), "min_samples_leaf": Interval(1),
         "features": Choice(("raw", "tabular")), "held_out": Interval(0.0, 0.5),
         "screen": Interval(0), "score_q": Choice(("probability", "density")),
-        "r_hat": Choice(("bellman", "agreement")), "reward_model": Choice(("tree", "score"))}
+        "r_hat": Choice(("bellman", "agreement")), "reward_model": Choice(("tree", "score")),
+        "absorbing": Choice(ABSORBING)}
 
     def __post_init__(self) -> None:
         validate_fields(self, "IRLParams")

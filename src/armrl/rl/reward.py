@@ -214,4 +214,58 @@ class AgreementReward:
         return cls(tree, bounds)
 
 
-REWARD_TYPES.update({"linear": LinearReward, "tree": TreeReward, "agreement": AgreementReward})
+ABSORBING = ("zero", "worst", "best")
+"""What the state after a termination is worth to a learner of a learned reward
+(:class:`AbsorbingReward`; ``IRLParams.absorbing``)."""
+
+
+class AbsorbingReward:
+    """A learned reward mapped onto [0, 1] (``"worst"``) or [-1, 0] (``"best"``) by its
+    range over the transitions it was fitted to, so that the state after a termination,
+    where a learner bootstraps 0, is worth the least (or the most) a step can give.
+
+    A reward learned from demonstrations says which actions the expert takes, not what an
+    episode's end is worth; with the learners' value 0 after a termination, a reward that
+    is at most 0 (the agreement, eq. 4.6's) pays a learner to end the episode, one at
+    least 0 pays it to go on (Kostrikov et al. 2019, "Discriminator-Actor-Critic", §4.1).
+    The map is a positive affine one, which keeps the optimal policies of a task without
+    ends, and clipped, so that a query outside the fitted range keeps the end the extreme
+    (docs/irl.md, "The episode's end")."""
+
+    def __init__(self, inner: Reward, absorbing: str, low: float, high: float) -> None:
+        if absorbing not in ("worst", "best"):
+            raise ValueError(f"absorbing must be 'worst' or 'best', got {absorbing!r}")
+        if not (np.isfinite(low) and np.isfinite(high) and low <= high):
+            raise ValueError(f"the reward's range must be finite with low <= high, got "
+                             f"[{low}, {high}]")
+        self.inner, self.absorbing = inner, absorbing
+        self.low, self.high = float(low), float(high)
+
+    def reward(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
+        span = self.high - self.low if self.high > self.low else 1.0
+        if self.absorbing == "worst":
+            return np.clip((self.inner.reward(s, a) - self.low) / span, 0.0, 1.0)
+        return np.clip((self.inner.reward(s, a) - self.high) / span, -1.0, 0.0)
+
+    __call__ = reward
+
+    def to_data(self) -> dict:
+        return {"type": "absorbing", "absorbing": self.absorbing, "low": self.low,
+                "high": self.high, "reward": self.inner.to_data()}
+
+    @classmethod
+    def from_data(cls, data: dict) -> AbsorbingReward:
+        inner = data["reward"]
+        name = inner.get("type") if isinstance(inner, dict) else None
+        if name not in INNER_TYPES:  # one level: an absorbing reward of a learned one
+            raise ValueError(f"inner reward type {name!r} (known: {', '.join(INNER_TYPES)})")
+        low, high = data["low"], data["high"]
+        if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in (low, high)):
+            raise ValueError(f"the reward's range must be two numbers, got {low!r}, {high!r}")
+        return cls(INNER_TYPES[name].from_data(inner), data["absorbing"], low, high)
+
+
+INNER_TYPES: dict[str, type] = {"linear": LinearReward, "tree": TreeReward,
+                                "agreement": AgreementReward}
+"""The reward types an :class:`AbsorbingReward` maps."""
+REWARD_TYPES.update({**INNER_TYPES, "absorbing": AbsorbingReward})
