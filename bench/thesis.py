@@ -53,9 +53,11 @@ class Run:
 
 
 RUNS = (
-    Run("fig4_1", "Fig. 4.1", "fig4_1.py", (),
+    Run("fig4_1", "Fig. 4.1 (thesis setting)", "fig4_1.py", ("--absorbing", "zero"),
         "T-CSIRL learners quickly approach the maximum 200; D-CSIRL improves slightly, "
         "significantly worse (plots only)"),
+    Run("fig4_1_default", "Fig. 4.1 (armrl's defaults)", "fig4_1.py", ("--bases", "default"),
+        "as above"),
     Run("fig4_2", "Fig. 4.2 / 4.3", "fig4_2.py", (),
         "arm learners on the CT-CSIRL reward learn to reach the goal and stop (plots only); "
         "from the zero state the first success after 139 episodes (Fig. 4.3)"),

@@ -5,14 +5,17 @@
 #     observation dimensions; docs/learner.md) and 3000 transitions of its best policy
 #   random: random transitions from the sampling starts (the reset, perturbed through
 #     the simulator's state; docs/datasets.md)
-#   irl: CT-CSIRL on those (the basis's box where the bounds are infinite: from data)
+#   irl: CT-CSIRL on those (the basis's box where the bounds are infinite: from data;
+#     a MuJoCo task's defaults: the score's agreement under the density Q, mapped onto
+#     [0, 1] so that the pole's fall is the worst step: docs/irl.md, "The episode's end")
 #   learn: learners on the IRL reward; learn_true: the same on the true reward
 #
-# What one run printed (seed 0, `armrl run configs/gym_mujoco.yaml -j 2`, 44 s): the
-# expert 391.9; learn_true's kept policy 576.5 on 100 episodes (max 1000); learn's, on
-# the CT-CSIRL reward, 28.5 (the zero action scores 24.1): the IRL path does not carry
-# over here, as on the pendulum (docs/datasets.md).  A library across two task variants:
-# configs/gym_mujoco_library.yaml.
+# What one run printed (seed 0, `armrl run configs/gym_mujoco.yaml -j 2`, 50 s beside two
+# benches; each kept policy by `armrl evaluate --episodes 100`): the expert 283.1;
+# learn_true's kept policy 382.4 (max 1000); learn's, on the CT-CSIRL reward, 452.8.
+# With the thesis's reward (`reward_model: tree, score_q: probability, absorbing: zero`)
+# learn's was 24.0, the zero action's 24.1 (bench/gym_irl.py prints both over
+# seeds).  A library across two task variants: configs/gym_mujoco_library.yaml.
 run: gym_mujoco
 seed: 0
 domain: gym:InvertedPendulum-v5

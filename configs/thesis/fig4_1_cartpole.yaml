@@ -3,6 +3,8 @@
 # D-CSIRL (raw and tabular features) and T-CSIRL rewards -> 20 learners x 20
 # cycles x 10 evaluation episodes on each, beside learners on the true reward.
 # bench/fig4_1.py runs this protocol over several seeds and prints the table.
+# The learned rewards as the thesis fitted them (absorbing: zero); unset, armrl maps
+# them onto [0, 1] here, the pole's fall the worst step (docs/irl.md, "The episode's end").
 run: fig4_1_cartpole
 description: T-CSIRL vs D-CSIRL rewards on discrete cart-pole (Fig. 4.1)
 seed: 0
@@ -20,15 +22,15 @@ stages:
     params: {n: 3000, episode_steps: 10}
   - name: irl_t
     uses: irl
-    params: {algorithm: t-csirl, max_depth: 20}
+    params: {algorithm: t-csirl, max_depth: 20, absorbing: zero}
     inputs: {expert: expert.transitions, random: random.transitions}
   - name: irl_d
     uses: irl
-    params: {algorithm: d-csirl, features: raw}
+    params: {algorithm: d-csirl, features: raw, absorbing: zero}
     inputs: {expert: expert.transitions, random: random.transitions}
   - name: irl_d_tabular
     uses: irl
-    params: {algorithm: d-csirl, features: tabular}
+    params: {algorithm: d-csirl, features: tabular, absorbing: zero}
     inputs: {expert: expert.transitions, random: random.transitions}
   - name: learn_t
     uses: learn

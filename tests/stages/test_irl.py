@@ -76,3 +76,31 @@ def test_irl_score_q_option(tmp_path):
     other = invoke("irl", *files, "--algorithm", "t-csirl", "--score-q", "density",
                    "-o", tmp_path / "t.joblib")
     assert other.exit_code == 2 and "only CT-CSIRL" in other.stderr
+
+
+def test_irl_absorbing_option_is_recorded_printed_and_learned_on(tmp_path):
+    """``--absorbing worst``: the reward artifact maps the fitted one onto [0, 1], says so
+    in one line and in its params, and learners run on it; ``zero``: the fitted reward,
+    no line; a word outside the choices: exit 2, nothing written."""
+    from armrl.rl.reward import AbsorbingReward, load_reward
+
+    for seed, name in ((0, "r"), (3, "e")):
+        assert invoke("sample", "--env", "arm", "--n", 300, "--seed", seed,
+                      "-o", tmp_path / f"{name}.parquet").exit_code == 0
+    files = ["--expert", tmp_path / "e.parquet", "--random", tmp_path / "r.parquet",
+             "--max-depth", 3]
+    worst = invoke("irl", *files, "--absorbing", "worst", "-o", tmp_path / "w.joblib")
+    assert worst.exit_code == 0, worst.output
+    assert "mapped onto [0, 1] (an episode's end the worst step)" in worst.output
+    meta = load_artifact(tmp_path / "w.joblib", kind="reward").params
+    assert meta["absorbing"] == "worst" and meta["report"]["absorbing"] == "worst"
+    assert isinstance(load_reward(tmp_path / "w.joblib"), AbsorbingReward)
+    zero = invoke("irl", *files, "--absorbing", "zero", "-o", tmp_path / "z.joblib")
+    assert zero.exit_code == 0 and "mapped onto" not in zero.output
+    assert not isinstance(load_reward(tmp_path / "z.joblib"), AbsorbingReward)
+    learned = invoke("learn", "--env", "arm", "--reward", tmp_path / "w.joblib", "--learners",
+                     2, "--cycles", 2, "--eval-episodes", 1, "-o", tmp_path / "learners")
+    assert learned.exit_code == 0, learned.output
+    bad = invoke("irl", *files, "--absorbing", "never", "-o", tmp_path / "bad.joblib")
+    assert bad.exit_code == 2 and "--absorbing" in bad.stderr
+    assert not (tmp_path / "bad.joblib").exists()

@@ -80,7 +80,16 @@ def _render(report: dict, ctx: StageContext) -> str:
         f"(train {report['score_train_log_likelihood']:.4f})",
         f"  reward range [{report['reward_range'][0]:.4g}, {report['reward_range'][1]:.4g}], "
         f"fit RMSE {report['reward_fit_rmse']:.4g}" + (f"; {sizes}" if sizes else ""),
+        *_mapped(report),
         f"  wrote {ctx.outputs['reward']} ({ctx.timings['fit_s']:.2f} s)"])
+
+
+def _mapped(report: dict) -> list[str]:
+    """The line that says how the reward was mapped for its episode ends, if it was."""
+    onto = {"worst": "[0, 1] (an episode's end the worst step)",
+            "best": "[-1, 0] (an episode's end the best step)"}.get(report.get("absorbing"))
+    return [f"  learners see it mapped onto {onto} (absorbing {report['absorbing']})"] \
+        if onto else []
 
 
 STAGE = StageSpec(
