@@ -207,8 +207,9 @@ class GymnasiumEnv(ArmrlEnv):
         [0, 1] with the end the worst (``absorbing: worst``: Gymnasium's MuJoCo tasks end
         only on a failure, or never, and the map sets the density's scale).
         ``bench/gym_irl.py``, 3 seeds: InvertedPendulum-v5 275.0 +- 14.8 against the
-        true-reward learners' 264.1 +- 12.6 (the thesis's reward 23.9), Reacher-v5 -9.5
-        +- 0.2 against -9.2 +- 0.1 (docs/irl.md, "The episode's end").  Any other task:
+        true-reward learners' 264.1 +- 12.6 (the thesis's reward 23.9), Reacher-v5 -9.6
+        +- 0.2 against -9.0 +- 0.2 (the thesis's -9.5 +- 0.4; docs/irl.md, "The
+        episode's end").  Any other task:
         the thesis's."""
         if not self._mujoco:
             return {}
