@@ -9,6 +9,7 @@ wall time and learning steps/s.  Needs ``pip install 'armrl[mujoco]'``.
     python bench/gym_mujoco.py [--tasks InvertedPendulum-v5] [--bases linear tabular]
                                [--seeds 0 1 2] [--learners 10] [--cycles 100]
                                [--alpha-theta A] [--alpha-w A] [--sigma S] [--no-clamp]
+                               [--actor gradient|natural]
 """
 
 from __future__ import annotations
@@ -31,7 +32,8 @@ def one_run(task: str, basis: str, seed: int, args: argparse.Namespace) -> dict:
     env = make_env(f"gym:{task}")
     params = LearnParams(basis=basis, learners=args.learners, cycles=args.cycles,
                          eval_episodes=2, final_episodes=10, alpha_theta=args.alpha_theta,
-                         alpha_w=args.alpha_w, sigma=args.sigma, clamp_theta=not args.no_clamp)
+                         alpha_w=args.alpha_w, sigma=args.sigma, clamp_theta=not args.no_clamp,
+                         actor=args.actor)
     start = time.perf_counter()
     result = learn(env, params, np.random.default_rng(seed))
     seconds = time.perf_counter() - start
@@ -69,9 +71,12 @@ def main() -> None:
     parser.add_argument("--alpha-w", type=float, default=None)
     parser.add_argument("--sigma", type=float, default=None)
     parser.add_argument("--no-clamp", action="store_true", help="theta unclamped")
+    parser.add_argument("--actor", choices=["gradient", "natural"], default=None,
+                        help="the actor's step (None: the domain's)")
     args = parser.parse_args()
     print(f"{args.learners} learners x {args.cycles} cycles, true reward, alpha_theta "
-          f"{args.alpha_theta}, alpha_w {args.alpha_w}, sigma {args.sigma} (None: the "
+          f"{args.alpha_theta}, alpha_w {args.alpha_w}, sigma {args.sigma}, actor {args.actor} "
+          f"(None: the "
           f"domain's), --clamp-theta {not args.no_clamp} (the linear basis is never clamped); "
           f"mean return over learners, first / last "
           f"{WINDOW} cycles, and policy_best on 100 episodes; mean +- sd over seeds "

@@ -186,6 +186,31 @@ def test_one_tile_coded_update_by_hand():
     np.testing.assert_allclose(ag.act(s)[0], ag.theta[0, [0, 4], 0].sum())
 
 
+def test_the_natural_actor_step_by_hand():
+    """``natural``: each active feature's theta moves by alpha_theta / n_active times its own
+    w (Silver et al. 2014 §4.3), not by its weight times w^T phi(s); the critic's step is
+    the same; on a one-hot cell both steps are the same."""
+    plain, nat = tile_agent(), tile_agent(natural=True)
+    s, s2 = np.array([[0.3], [0.3]]), np.array([[0.9], [0.3]])
+    for ag in (plain, nat):
+        ag.theta[0, [0, 4], 0], ag.w[0, [0, 4], 0] = (0.1, 0.2), (0.3, 0.1)
+        ag.update(ag.encode(s), np.array([[0.7], [0.0]]), np.array([-1.0, 0.0]),
+                  ag.encode(s2), np.array([False, False]), np.array([True, False]))
+    np.testing.assert_allclose(nat.theta[0, [0, 4], 0], [0.1 + 0.25 * 0.3, 0.2 + 0.25 * 0.1])
+    np.testing.assert_allclose(plain.theta[0, [0, 4], 0], [0.1 + 0.25 * 0.4, 0.2 + 0.25 * 0.4])
+    np.testing.assert_array_equal(nat.w, plain.w)
+    np.testing.assert_array_equal(nat.v, plain.v)
+    rng = np.random.default_rng(3)
+    one_hot, natural = agent(4), agent(4, natural=True)
+    natural._one_hot = False  # the sparse kernel's natural step on weight-1 cells
+    for _ in range(30):
+        s, s2 = rng.uniform(0, 1, (4, 1)), rng.uniform(0, 1, (4, 1))
+        a, r, end = rng.normal(size=(4, 1)), rng.normal(size=4), rng.random(4) < 0.2
+        for ag in (one_hot, natural):
+            ag.update(ag.encode(s), a, r, ag.encode(s2), end, np.ones(4, dtype=bool))
+    np.testing.assert_array_equal(one_hot.theta, natural.theta)
+
+
 def test_tile_coded_theta_is_clamped_so_that_mu_stays_in_the_bounds():
     ag = tile_agent(alpha_theta=100.0)
     ag.w[0, :, 0] = 1.0

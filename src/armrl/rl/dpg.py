@@ -60,7 +60,7 @@ class CopdacQ:
     def __init__(self, basis: Basis, n_learners: int, action_low: np.ndarray,
                  action_high: np.ndarray, *, gamma: float, alpha_theta: float, alpha_w: float,
                  alpha_v: float, clamp_theta: bool = True, actor_warmup: int = 0,
-                 trace_decay: float = 0.0) -> None:
+                 trace_decay: float = 0.0, natural: bool = False) -> None:
         self.basis = basis
         d_a = len(action_low)
         self.theta = np.zeros((n_learners, basis.n_features, d_a))
@@ -77,6 +77,7 @@ class CopdacQ:
         self._w = self.w.reshape(-1, d_a)
         self._v = self.v.reshape(-1)
         self.trace_decay = trace_decay
+        self.natural = natural  # the actor steps along w itself (the natural gradient)
         # eligibility traces (trace_decay > 0) run in the sparse kernel on every basis
         self._one_hot = isinstance(basis, TabularBasis) and trace_decay == 0.0
         self._traces = _empty_traces(n_learners if trace_decay > 0.0 else 0,
@@ -186,7 +187,7 @@ class CopdacQ:
         return (self._theta, self._w, self._v, self._traces, self._offset, self.updates,
                 self._bounds, self.gamma, self.trace_decay, self.alpha_theta / m,
                 self.alpha_w / m, self.alpha_v / m, self.actor_warmup, self.clamp_theta,
-                self._reads, self._masked)
+                self._reads, self._masked, self.natural)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -200,7 +201,7 @@ def sparse_step(learners, idx, weight, idx2, weight2, a, r, terminated, active, 
     its eligibility ``traces`` (:func:`_empty_traces`) instead of phi(s) alone.
     ``learners``: :meth:`CopdacQ.kernel_args`."""
     (theta, w, v, traces, offset, updates, bounds, gamma, trace_decay, alpha_theta, alpha_w,
-     alpha_v, warmup, clamp, reads, masked) = learners
+     alpha_v, warmup, clamp, reads, masked, natural) = learners
     n_features = len(theta) // len(offset)
     d_a = theta.shape[1]
     mu, w_phi = np.empty(d_a), np.empty(d_a)
@@ -211,9 +212,9 @@ def sparse_step(learners, idx, weight, idx2, weight2, a, r, terminated, active, 
                        terminated[i], gamma, mu, w_phi)
         delta[i] = td if active[i] else 0.0
         updates[i] += active[i]
-        _actor_step(theta, o, idx[i], weight[i], w_phi,
+        _actor_step(theta, w, o, idx[i], weight[i], w_phi,
                     alpha_theta * (active[i] and updates[i] > warmup), bounds, clamp, reads,
-                    masked)
+                    masked, natural)
         if trace_decay > 0.0:
             if active[i]:
                 _trace_critic_step(w, v, traces, i, o, idx[i], weight[i], a[i], mu,
@@ -276,16 +277,22 @@ def _td_error(theta, w, v, o, idx, weight, idx2, weight2, a, r, terminated, gamm
 
 
 @numba.njit(cache=True, nogil=True)
-def _actor_step(theta, o, idx, weight, w_phi, actor, bounds, clamp, reads, masked
-                ):  # pragma: no cover
+def _actor_step(theta, w, o, idx, weight, w_phi, actor, bounds, clamp, reads, masked,
+                natural):  # pragma: no cover
     """Eq. 2.13: theta += alpha_theta phi(s) phi(s)^T w (w before its update), clamped;
-    ``masked``: only where action k reads feature f (``reads[f, k]``)."""
+    ``natural``: theta += alpha_theta w on the active features (the natural gradient,
+    Silver et al. 2014 §4.3: with compatible features the Fisher metric's inverse turns
+    phi phi^T w into w); ``masked``: only where action k reads feature f
+    (``reads[f, k]``)."""
     for k in range(theta.shape[1]):
         step = actor * w_phi[k]
         for j in range(len(idx)):
             if masked and not reads[idx[j], k]:
                 continue
-            theta[o + idx[j], k] += weight[j] * step
+            if natural:
+                theta[o + idx[j], k] += actor * w[o + idx[j], k]
+            else:
+                theta[o + idx[j], k] += weight[j] * step
         if clamp:  # np.clip's: NaN stays NaN
             for j in range(len(idx)):
                 f = o + idx[j]

@@ -284,7 +284,8 @@ def _agent(env: ArmrlEnv, params: LearnParams, cfg: dict[str, Any]) -> CopdacQ:
     return CopdacQ(basis, params.learners, env.action_space.low, env.action_space.high,
                    gamma=cfg["gamma"], alpha_theta=cfg["alpha_theta"], alpha_w=cfg["alpha_w"],
                    alpha_v=cfg["alpha_v"], clamp_theta=cfg["clamp_theta"],
-                   actor_warmup=params.actor_warmup, trace_decay=cfg["trace_decay"])
+                   actor_warmup=params.actor_warmup, trace_decay=cfg["trace_decay"],
+                   natural=cfg.get("actor") == "natural")
 
 def _compiled(env: ArmrlEnv, basis: Basis, reward: RewardFn | None, hooks: Sequence[Hook]
               ) -> tuple | None:

@@ -22,6 +22,9 @@ BASIS_KINDS = ("tabular", "tiles", "linear", "group_tiles")
 SHAPINGS = ("none", "potential")
 """How the learner's reward is shaped (``DPGParams.shaping``)."""
 
+ACTOR_STEPS = ("gradient", "natural")
+"""How the actor steps (``DPGParams.actor``)."""
+
 BASIS_DEFAULTS = {"basis": "tabular", "trace_decay": 0.0}
 """What a domain gets when its ``dpg_defaults`` names none: the thesis's one-hot grid and
 TD(0) critic.  The chosen basis kind's own settings default to what its class declares
@@ -62,6 +65,11 @@ class DPGParams:
         always; ``"none"``: the reward alone (the thesis's) (default: the domain's).
     trace_decay : lambda of the critic's eligibility traces (TD(lambda) for w and v,
         beyond the thesis's TD(0); docs/learner.md) (default: the domain's; 0: none).
+    actor : the actor's step: ``"gradient"`` (eq. 2.13, theta += alpha_theta phi(s)
+        phi(s)^T w, the thesis's) or ``"natural"`` (theta += alpha_theta w on the active
+        features: the natural policy gradient, Silver et al. 2014 §4.3; with compatible
+        features the Fisher metric's inverse turns phi phi^T w into w, so the step does not
+        shrink with the features' scale) (default: the domain's; docs/learner.md).
     box_low, box_high : the basis's box, one value per state dimension (default: the
         domain's state bounds; where they are infinite, from data: :func:`data_box`).
     """
@@ -77,6 +85,7 @@ class DPGParams:
     tilings: int | None = None
     trace_decay: float | None = None
     shaping: str | None = None
+    actor: str | None = field(default=None, metadata=IF_SET)
     box_low: tuple[float, ...] | None = field(default=None, metadata=IF_SET)
     box_high: tuple[float, ...] | None = field(default=None, metadata=IF_SET)
 
@@ -86,6 +95,7 @@ class DPGParams:
                              "basis": Choice(BASIS_KINDS),
                              "tilings": Interval(1), "trace_decay": Interval(0.0, 1.0),
                              "shaping": Choice(SHAPINGS),
+                             "actor": Choice(ACTOR_STEPS),
                              "box_low": Items(kind=float), "box_high": Items(kind=float)}
 
     def resolve(self, env: ArmrlEnv, states: np.ndarray | None = None,
@@ -104,7 +114,7 @@ class DPGParams:
         out.update(basis=basis, gamma=defaults.get("gamma", env.gamma))  # (a domain may name
         # its learner's gamma)
         for key in ("gamma", "alpha_theta", "alpha_w", "alpha_v", "sigma", "bins", *SETTINGS,
-                    "trace_decay"):
+                    "trace_decay", "actor"):
             if getattr(self, key) is not None:
                 out[key] = getattr(self, key)
         if len(out["bins"]) != len(env.state_names):
