@@ -61,12 +61,17 @@ def test_irl_screen_is_one_option_away_and_checked(tmp_path):
     assert not (tmp_path / "bad.joblib").exists()
 
 
-def test_irl_score_q_option(tmp_path):
+def _arm_files(tmp_path) -> list:
+    """Two sets of 300 random arm transitions as ``irl``'s expert and random files."""
     for seed, name in ((0, "r"), (3, "e")):
         assert invoke("sample", "--env", "arm", "--n", 300, "--seed", seed,
                       "-o", tmp_path / f"{name}.parquet").exit_code == 0
-    files = ["--expert", tmp_path / "e.parquet", "--random", tmp_path / "r.parquet",
-             "--max-depth", 3]
+    return ["--expert", tmp_path / "e.parquet", "--random", tmp_path / "r.parquet",
+            "--max-depth", 3]
+
+
+def test_irl_score_q_option(tmp_path):
+    files = _arm_files(tmp_path)
     result = invoke("irl", *files, "--score-q", "density", "-o", tmp_path / "density.joblib")
     assert result.exit_code == 0, result.output
     assert load_artifact(tmp_path / "density.joblib", kind="reward").params["score_q"] == "density"
@@ -84,11 +89,7 @@ def test_irl_absorbing_option_is_recorded_printed_and_learned_on(tmp_path):
     no line; a word outside the choices: exit 2, nothing written."""
     from armrl.rl.reward import AbsorbingReward, load_reward
 
-    for seed, name in ((0, "r"), (3, "e")):
-        assert invoke("sample", "--env", "arm", "--n", 300, "--seed", seed,
-                      "-o", tmp_path / f"{name}.parquet").exit_code == 0
-    files = ["--expert", tmp_path / "e.parquet", "--random", tmp_path / "r.parquet",
-             "--max-depth", 3]
+    files = _arm_files(tmp_path)
     worst = invoke("irl", *files, "--absorbing", "worst", "-o", tmp_path / "w.joblib")
     assert worst.exit_code == 0, worst.output
     assert "mapped onto [0, 1] (an episode's end the worst step)" in worst.output
