@@ -9,17 +9,19 @@
 #   rollout, models: the task's transition, reward and demonstration models added to the
 #     library (the kept policy with them)
 #
-# What one run printed (seed 0, `armrl run configs/gym_mujoco_library.yaml -j 2`, 38 s):
-# the second task's library learners made 127 matching decisions and matched nothing, so
-# their curve is the plain learners' byte for byte (last 20 cycles 78.9 both).  Why: the
-# default demonstration evidence finds the new task's demonstrations 1.49 below the
-# source's own on its demonstration model and the learners' own episode ends 2.51 below
-# (median), so the source is never a candidate (InvertedPendulum's demonstrations end
-# where the time limit or a fall ends them, not at a goal, as the arm's do).  With
-# `evidence: models` (the thesis's lists alone) the transition model matches (median
-# score 0.001, margin +0.19) and the reward list vetoes it (median score -4.30, margin
-# -24.0: the CT-CSIRL reward models disagree; the IRL path does not carry over here,
-# docs/irl.md).  Transfer on MuJoCo tasks is not shown by this manifest yet.
+# What one run printed (seed 0, `armrl run configs/gym_mujoco_library.yaml -j 2`, 56 s
+# beside two benches): the second task's library learners made 127 matching decisions
+# and matched nothing, so their curve is the plain learners' byte for byte.  Why: the
+# default demonstration evidence finds the new task's demonstrations below the source's
+# own on its demonstration model (InvertedPendulum's demonstrations end where the time
+# limit or a fall ends them, not at a goal, as the arm's do), so the source is never a
+# candidate.  With `evidence: models` in the learn stage's params (the thesis's lists
+# alone) the transition and reward lists now admit it at 11, 21 and 21 of 125-129
+# decisions (seeds 0, 1, 2; median reward margin -0.21 to -0.33, where the thesis's
+# CT-CSIRL reward models gave -24.0 before a MuJoCo task's IRL defaults: docs/irl.md,
+# "The episode's end"); the library learners' mean return over cycles 1-50 against the
+# paired plain learners' 43.2 / 30.3, 33.7 / 37.1, 31.1 / 26.7: no transfer shown within
+# the spread over seeds.
 run: gym_mujoco_library
 seed: 0
 domain: gym:InvertedPendulum-v5
