@@ -9,7 +9,7 @@ wall time and learning steps/s.  Needs ``pip install 'armrl[mujoco]'``.
     python bench/gym_mujoco.py [--tasks InvertedPendulum-v5] [--bases linear tabular]
                                [--seeds 0 1 2] [--learners 10] [--cycles 100]
                                [--alpha-theta A] [--alpha-w A] [--sigma S] [--no-clamp]
-                               [--actor gradient|natural]
+                               [--actor gradient|natural] [--actor-decay CYCLES]
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ def one_run(task: str, basis: str, seed: int, args: argparse.Namespace) -> dict:
     params = LearnParams(basis=basis, learners=args.learners, cycles=args.cycles,
                          eval_episodes=2, final_episodes=10, alpha_theta=args.alpha_theta,
                          alpha_w=args.alpha_w, sigma=args.sigma, clamp_theta=not args.no_clamp,
-                         actor=args.actor)
+                         actor=args.actor, actor_decay=args.actor_decay)
     start = time.perf_counter()
     result = learn(env, params, np.random.default_rng(seed))
     seconds = time.perf_counter() - start
@@ -73,9 +73,12 @@ def main() -> None:
     parser.add_argument("--no-clamp", action="store_true", help="theta unclamped")
     parser.add_argument("--actor", choices=["gradient", "natural"], default=None,
                         help="the actor's step (None: the domain's)")
+    parser.add_argument("--actor-decay", type=float, default=None,
+                        help="alpha_theta / (1 + cycle / this) (None: the domain's)")
     args = parser.parse_args()
     print(f"{args.learners} learners x {args.cycles} cycles, true reward, alpha_theta "
-          f"{args.alpha_theta}, alpha_w {args.alpha_w}, sigma {args.sigma}, actor {args.actor} "
+          f"{args.alpha_theta}, alpha_w {args.alpha_w}, sigma {args.sigma}, actor {args.actor}, "
+          f"actor_decay {args.actor_decay} "
           f"(None: the "
           f"domain's), --clamp-theta {not args.no_clamp} (the linear basis is never clamped); "
           f"mean return over learners, first / last "

@@ -149,3 +149,30 @@ def test_shaping_a_task_without_a_potential_is_refused_before_learning():
         learn(make_env("cartpole"), LearnParams(**SHAPE, shaping="potential"),
               np.random.default_rng(0))
     assert "\n" not in str(err.value)
+
+
+class _StepSizes(Hook):
+    """Records the actor's step size at each cycle's start."""
+
+    def on_start(self, agent):
+        self.agent, self.seen = agent, []
+
+    def on_cycle(self, cycle):
+        self.seen.append(self.agent.alpha_theta)
+
+
+@pytest.mark.parametrize("decay", [None, 2.0])
+def test_the_actor_decay_schedule_and_its_settings(decay):
+    """``actor_decay`` tau: cycle c learns with alpha_theta / (1 + c / tau); unset, the step
+    is constant and neither ``actor`` nor ``actor_decay`` is in the recorded settings."""
+    env = make_env("arm", resistance=3.0, goal=0.0726)
+    hook = _StepSizes()
+    params = LearnParams(learners=2, cycles=4, eval_episodes=1, final_episodes=1,
+                         alpha_theta=0.004, actor_decay=decay)
+    result = learn(env, params, np.random.default_rng(0), hooks=[hook])
+    if decay is None:
+        assert hook.seen == [0.004] * 4
+        assert "actor_decay" not in result.settings and "actor" not in result.settings
+    else:
+        np.testing.assert_allclose(hook.seen, [0.004 / (1 + c / 2.0) for c in range(4)])
+        assert result.settings["actor_decay"] == 2.0

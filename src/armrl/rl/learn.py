@@ -187,6 +187,8 @@ def learn(env: ArmrlEnv, params: LearnParams, rng: np.random.Generator,
     diverged = np.full(L, -1)
     for c in range(C):
         t0 = time.perf_counter()
+        if cfg.get("actor_decay"):  # the actor's schedule (DPGParams.actor_decay)
+            agent.alpha_theta = cfg["alpha_theta"] / (1.0 + c / cfg["actor_decay"])
         for hook in hooks:
             hook.on_cycle(c)
         alive = diverged < 0

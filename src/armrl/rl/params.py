@@ -70,6 +70,9 @@ class DPGParams:
         features: the natural policy gradient, Silver et al. 2014 §4.3; with compatible
         features the Fisher metric's inverse turns phi phi^T w into w, so the step does not
         shrink with the features' scale) (default: the domain's; docs/learner.md).
+    actor_decay : the actor's step size in cycle c (from 0) is alpha_theta / (1 + c /
+        actor_decay), a Robbins-Monro schedule that lets the learners settle (default: the
+        domain's; unset: constant, the thesis's).
     box_low, box_high : the basis's box, one value per state dimension (default: the
         domain's state bounds; where they are infinite, from data: :func:`data_box`).
     """
@@ -86,6 +89,7 @@ class DPGParams:
     trace_decay: float | None = None
     shaping: str | None = None
     actor: str | None = field(default=None, metadata=IF_SET)
+    actor_decay: float | None = field(default=None, metadata=IF_SET)
     box_low: tuple[float, ...] | None = field(default=None, metadata=IF_SET)
     box_high: tuple[float, ...] | None = field(default=None, metadata=IF_SET)
 
@@ -96,6 +100,7 @@ class DPGParams:
                              "tilings": Interval(1), "trace_decay": Interval(0.0, 1.0),
                              "shaping": Choice(SHAPINGS),
                              "actor": Choice(ACTOR_STEPS),
+                             "actor_decay": Interval(0.0, open_low=True),
                              "box_low": Items(kind=float), "box_high": Items(kind=float)}
 
     def resolve(self, env: ArmrlEnv, states: np.ndarray | None = None,
@@ -114,7 +119,7 @@ class DPGParams:
         out.update(basis=basis, gamma=defaults.get("gamma", env.gamma))  # (a domain may name
         # its learner's gamma)
         for key in ("gamma", "alpha_theta", "alpha_w", "alpha_v", "sigma", "bins", *SETTINGS,
-                    "trace_decay", "actor"):
+                    "trace_decay", "actor", "actor_decay"):
             if getattr(self, key) is not None:
                 out[key] = getattr(self, key)
         if len(out["bins"]) != len(env.state_names):
