@@ -57,7 +57,8 @@ RUNS = (
         "T-CSIRL learners quickly approach the maximum 200; D-CSIRL improves slightly, "
         "significantly worse (plots only)"),
     Run("fig4_1_default", "Fig. 4.1 (armrl's defaults)", "fig4_1.py", ("--bases", "default"),
-        "as above"),
+        "as above (armrl maps the learned rewards onto [0, 1], the fall the worst step: "
+        "D-CSIRL far better, T-CSIRL 170.8 at mass 2.0 in docs/irl.md's run)"),
     Run("fig4_2", "Fig. 4.2 / 4.3", "fig4_2.py", (),
         "arm learners on the CT-CSIRL reward learn to reach the goal and stop (plots only); "
         "from the zero state the first success after 139 episodes (Fig. 4.3)"),

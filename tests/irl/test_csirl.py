@@ -413,22 +413,23 @@ def _with_ends(tr: Transitions, every: int) -> Transitions:
 
 
 @pytest.mark.parametrize("algorithm", ["t-csirl", "ct-csirl"])
-def test_absorbing_unset_is_worst_where_the_expert_avoids_the_ends(algorithm):
-    """The expert's transitions end less often than the random ones: its ends are failures,
-    and the reward is mapped onto [0, 1] by its fitted range (so a step is worth at least
-    the end's 0); where they end as often or more (goals reached, or no ends), the reward
-    is the one fitted, and nothing is reported or recorded (the thesis's bytes)."""
+def test_absorbing_unset_is_worst_where_a_termination_is_no_success(algorithm):
+    """The cart-pole's success is balancing to the time limit, so its terminations are
+    falls: unset, the reward is mapped onto [0, 1] by its fitted range (a step is worth at
+    least the end's 0).  Where a termination is the success (the arm, the reach, mountain
+    car) or no success is declared (the pendulum), the reward is the one fitted, and
+    nothing is reported or recorded (the thesis's bytes)."""
     from armrl.irl.csirl import auto_absorbing
     from armrl.rl.reward import AbsorbingReward
 
-    env = make_env("cartpole", discrete=False) if algorithm == "ct-csirl" else \
-        make_env("cartpole", discrete=True)
+    env = make_env("cartpole", discrete=algorithm == "t-csirl")
+    assert auto_absorbing(env) == "worst"
+    for name, kw in (("arm", {}), ("reach", {"goal": [0.06, 0.03]}), ("mountaincar", {}),
+                     ("pendulum", {})):
+        assert auto_absorbing(make_env(name, **kw)) == "zero", name
     rng = np.random.default_rng(3)
     demos, random = sample_random(env, 400, rng), sample_random(env, 400, rng)
-    avoided, sought = (_with_ends(demos, 0), _with_ends(random, 10)), \
-        (_with_ends(demos, 10), _with_ends(random, 0))
-    assert auto_absorbing(*avoided) == "worst" and auto_absorbing(*sought) == "zero"
-    assert auto_absorbing(_with_ends(demos, 0), _with_ends(random, 0)) == "zero"
+    avoided = (_with_ends(demos, 0), _with_ends(random, 10))
     params = IRLParams(algorithm=algorithm, max_depth=3)
     worst = fit_irl(*avoided, env, params, np.random.default_rng(0))
     zero = fit_irl(*avoided, env, dataclasses.replace(params, absorbing="zero"),
@@ -442,7 +443,9 @@ def test_absorbing_unset_is_worst_where_the_expert_avoids_the_ends(algorithm):
     best = fit_irl(*avoided, env, dataclasses.replace(params, absorbing="best"),
                    np.random.default_rng(0))
     np.testing.assert_allclose(best.reward(s, a), (zero.reward(s, a) - high) / (high - low))
-    unset = fit_irl(*sought, env, params, np.random.default_rng(0))
+    arm = make_env("arm", resistance=0.0, goal=0.0792)
+    unset = fit_irl(sample_random(arm, 300, rng), sample_random(arm, 300, rng), arm,
+                    IRLParams(algorithm="ct-csirl", max_depth=3), np.random.default_rng(0))
     assert "absorbing" not in unset.report and not isinstance(unset.reward, AbsorbingReward)
     assert "absorbing" not in params_dict(params)
     with pytest.raises(ParameterError, match="absorbing"):

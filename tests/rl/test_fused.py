@@ -81,6 +81,23 @@ def test_compiled_learning_gives_the_numpy_loops_bytes(basis, use_tree, tree_rew
     assert np.nansum(fast.learn_steps) > 4 * 4 * 10  # the episodes ran
 
 
+@pytest.mark.parametrize("absorbing", ["worst", "best"])
+def test_a_mapped_reward_learns_compiled_with_the_numpy_loops_bytes(absorbing, tree_reward):
+    """A reward tree mapped for its episode ends (AbsorbingReward) runs the compiled
+    episodes, its map applied after the tree's query as numpy applies it; a map that
+    changes nothing would not change the learners (checked against the tree alone)."""
+    from armrl.rl.reward import AbsorbingReward
+
+    reward = AbsorbingReward(tree_reward, absorbing, -0.7, 0.4)
+    assert fused.reward_tables(reward) is not None
+    params = LearnParams(learners=4, cycles=4, eval_episodes=3, final_episodes=3)
+    fast = learn(make_env("arm", **TASK), params, np.random.default_rng(11), reward=reward)
+    slow = learn(NumpyLoopArm(**TASK), params, np.random.default_rng(11), reward=reward)
+    assert results(fast) == results(slow)
+    plain = learn(make_env("arm", **TASK), params, np.random.default_rng(11), reward=tree_reward)
+    assert results(fast) != results(plain)
+
+
 @pytest.mark.parametrize(("name", "params"), [("cartpole", {"pole_mass": 0.1}),
                                               ("cartpole", {"discrete": True}),
                                               ("mountaincar", {})])

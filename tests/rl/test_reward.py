@@ -38,10 +38,11 @@ def test_worst_and_best_map_the_fitted_range_by_hand():
 
 
 def test_a_constant_reward_maps_to_the_far_end():
-    """low == high: every step worth 1 ("worst") or 0 ("best"), no division by zero."""
+    """low == high: every step worth 1 ("worst") or -1 ("best"), so the end (0) stays the
+    extreme; no division by zero."""
     s, a = _rows([0.5, 0.5])
-    assert AbsorbingReward(FirstAction(), "worst", 0.5, 0.5)(s, a).tolist() == [0.0, 0.0]
-    assert AbsorbingReward(FirstAction(), "best", 0.5, 0.5)(s, a).tolist() == [0.0, 0.0]
+    assert AbsorbingReward(FirstAction(), "worst", 0.5, 0.5)(s, a).tolist() == [1.0, 1.0]
+    assert AbsorbingReward(FirstAction(), "best", 0.5, 0.5)(s, a).tolist() == [-1.0, -1.0]
 
 
 @settings(max_examples=60, deadline=None)
@@ -85,7 +86,8 @@ def test_an_absorbing_reward_round_trips(tmp_path):
 
 @pytest.mark.parametrize("change", [
     {"absorbing": "zero"}, {"absorbing": "wrost"}, {"low": 3.0}, {"low": float("nan")},
-    {"high": float("inf")}, {"low": "1"}, {"high": True}, {"reward": {"type": "absorbing"}},
+    {"high": float("inf")}, {"low": -1e308, "high": 1e308}, {"low": "1"}, {"high": True},
+    {"reward": {"type": "absorbing"}},
     {"reward": {"type": "os.system"}}, {"reward": "tree"}, {"low": None}])
 def test_a_malformed_absorbing_reward_is_refused_at_load(tmp_path, change):
     """Each field checked when the artifact is read (data is data: the inner reward's type

@@ -209,8 +209,7 @@ class GymnasiumEnv(ArmrlEnv):
         ``bench/gym_irl.py``, 3 seeds: InvertedPendulum-v5 275.0 +- 14.8 against the
         true-reward learners' 264.1 +- 12.6 (the thesis's reward 23.9), Reacher-v5 -9.6
         +- 0.2 against -9.0 +- 0.2 (the thesis's -9.5 +- 0.4; docs/irl.md, "The
-        episode's end").  Any other task:
-        the thesis's."""
+        episode's end").  Any other task: none (``IRLParams``' own defaults)."""
         if not self._mujoco:
             return {}
         return {"reward_model": "score", "score_q": "density", "absorbing": "worst"}

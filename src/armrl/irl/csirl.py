@@ -80,7 +80,7 @@ def fit_irl(expert: Transitions, random: Transitions, env: ArmrlEnv, params: IRL
     else:
         reward = variant.fit_reward(ctx, s, a, r_hat)
     fitted = reward.reward(s, a)
-    absorbing = params.absorbing or auto_absorbing(expert, random)
+    absorbing = params.absorbing or auto_absorbing(env)
     report = {
         "algorithm": params.algorithm, "gamma": gamma, "expert_transitions": len(expert),
         "random_transitions": len(random), "preference": bool(preference),
@@ -94,17 +94,22 @@ def fit_irl(expert: Transitions, random: Transitions, env: ArmrlEnv, params: IRL
         **({"absorbing": absorbing} if absorbing != "zero" else {}),
     }
     if absorbing != "zero":  # the range the map reads is the fitted one (report's range)
+        if not np.isfinite(fitted).all():
+            raise InputDataError(f"absorbing {absorbing!r}: the fitted reward is not finite "
+                                 f"on every transition (range {report['reward_range']}), so "
+                                 "it has no range to map; use absorbing 'zero'")
         reward = AbsorbingReward(reward, absorbing, float(fitted.min()), float(fitted.max()))
     return IRLResult(reward=reward, report=report, fit_time_s=time.perf_counter() - t0)
 
 
-def auto_absorbing(expert: Transitions, random: Transitions) -> str:
-    """``IRLParams.absorbing`` unset: ``"worst"`` where a smaller share of the expert's
-    transitions than of the random ones ends the episode (the expert avoids the ends:
-    failures), else ``"zero"`` (the thesis's: ends reached on purpose, or none; mapping a
-    reward without ends changes only its scale, which cost the pendulum's density-Q
-    learners: docs/irl.md, "The episode's end")."""
-    return "worst" if expert.terminated.mean() < random.terminated.mean() else "zero"
+def auto_absorbing(env: ArmrlEnv) -> str:
+    """``IRLParams.absorbing`` unset: ``"worst"`` where the task declares a success that a
+    termination is not (the cart-pole's: balanced to the time limit, so its terminations
+    are falls), else ``"zero"`` (the thesis's: the arm's, the reach's and mountain car's
+    terminations are their goals; a task that declares no success keeps the reward as
+    fitted, whose scale alone a map would change: docs/irl.md, "The episode's end")."""
+    ended = env.is_success(np.array([True]), np.array([False]))
+    return "worst" if env.has_success and not bool(ended[0]) else "zero"
 
 
 def resolved(params: IRLParams, env: ArmrlEnv) -> IRLParams:

@@ -62,10 +62,10 @@ class IRLParams:
         reward: ``"zero"`` (the thesis's: the reward as fitted, the learners' value 0
         after an end), ``"worst"`` (the reward mapped onto [0, 1] by its range over the
         fitted transitions: an end is worth the least a step gives) or ``"best"`` (onto
-        [-1, 0]: the most); unset: ``"worst"`` where the expert's transitions end less
-        often than the random ones (its ends are failures it avoids: InvertedPendulum,
-        cart-pole), else ``"zero"`` (:class:`armrl.rl.reward.AbsorbingReward`;
-        docs/irl.md, "The episode's end").
+        [-1, 0]: the most); unset: the domain's (a MuJoCo task's ``"worst"``), else
+        ``"worst"`` where the task declares a success that a termination is not (the
+        cart-pole's: its terminations are falls), else ``"zero"``
+        (:class:`armrl.rl.reward.AbsorbingReward`; docs/irl.md, "The episode's end").
     screen : CT-CSIRL's linear-Gaussian score tree: eq. 4.9 is evaluated on this many
         candidate splits per node and feature, those the Gram statistics rank first
         (default: the tree engine's, 64); 0: on every candidate, the thesis's search

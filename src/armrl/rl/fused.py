@@ -39,8 +39,12 @@ from armrl.rl.dpg import CopdacQ, mu_rows, sparse_step
 from armrl.rl.hooks import Pull, Recording
 from armrl.trees.route import _predict_linear
 
+_IDENTITY = np.array([0.0, 1.0, -np.inf, np.inf])
+"""A reward tree's values as they are (:meth:`armrl.rl.reward.AbsorbingReward.affine`'s
+form: shift, span, low, high)."""
 _NO_TREE = (False, np.zeros(1, np.int64), np.zeros(1), np.zeros(1, np.int64),
-            np.zeros(1, np.int64), np.zeros(1, np.int64), np.zeros((1, 1, 1)), np.zeros((1, 1)))
+            np.zeros(1, np.int64), np.zeros(1, np.int64), np.zeros((1, 1, 1)), np.zeros((1, 1)),
+            False, _IDENTITY)
 """The reward tables of the environment's own reward (no tree to query)."""
 
 _NO_RECORD = (np.zeros((0, 0, 0)), np.zeros((0, 0, 0)), np.zeros((0, 0, 0)), np.zeros((0, 0)),
@@ -83,7 +87,11 @@ def reward_tables(reward: Any) -> tuple | None:
     if reward is None:
         return _NO_TREE
     tables = reward.kernel() if hasattr(reward, "kernel") else None
-    return None if tables is None else (True, *tables)
+    if tables is None:
+        return None
+    affine = getattr(reward, "affine", None)  # a mapped reward (its episode ends' worth)
+    return (True, *tables, affine is not None,
+            _IDENTITY if affine is None else np.array(affine(), dtype=np.float64))
 
 
 def learning_episode(found: Kernels, rewards: tuple, batch: VectorEnv, agent: CopdacQ,
@@ -178,7 +186,7 @@ def _episode_steps(rng, step, env, rewards, grid, learners, work, elapsed, done,
                    sigma, steps, rec, pull, resume, lazy):  # pragma: no cover - compiled
     """:func:`_learning_episode`'s steps, the pull deferred where ``lazy`` says."""
     constants, low, high, values, max_steps = env
-    use_tree, feature, threshold, lt, eq, gt, coef, intercept = rewards
+    use_tree, feature, threshold, lt, eq, gt, coef, intercept, mapped, affine = rewards
     g_low, g_scale, g_shift, g_top, g_strides, g_first = grid
     theta, offset = learners[0], learners[4]
     s, s2, idx, weight, idx2, weight2, active, due, flipped = work
@@ -213,6 +221,8 @@ def _episode_steps(rng, step, env, rewards, grid, learners, work, elapsed, done,
                                       applied, r)
                 if bad >= 0:
                     return bad
+                if mapped:
+                    _map_rewards(r, affine)
             _tile_index(s2, g_low, g_scale, g_shift, g_top, g_strides, g_first, idx2, weight2)
             for i in range(n):  # a non-finite next state ends the bootstrap like a terminal
                 end[i] = terminated[i] or not np.isfinite(s2[i]).all()
@@ -228,6 +238,17 @@ def _episode_steps(rng, step, env, rewards, grid, learners, work, elapsed, done,
         s, s2, idx, idx2, weight, weight2 = s2, s, idx2, idx, weight2, weight
         flipped[0] = not flipped[0]
     return -1
+
+
+@numba.njit(cache=True, nogil=True)
+def _map_rewards(r, affine):  # pragma: no cover - compiled
+    """:meth:`~armrl.rl.reward.AbsorbingReward.reward`'s map, np.clip's operations:
+    clip((r - shift) / span, low, high) (the rows are finite: a non-finite query stopped
+    the episode before)."""
+    shift, span, low, high = affine[0], affine[1], affine[2], affine[3]
+    for i in range(len(r)):
+        x = (r[i] - shift) / span
+        r[i] = low if x < low else (high if x > high else x)
 
 
 @numba.njit(cache=True, nogil=True)

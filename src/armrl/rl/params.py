@@ -66,13 +66,15 @@ class DPGParams:
     trace_decay : lambda of the critic's eligibility traces (TD(lambda) for w and v,
         beyond the thesis's TD(0); docs/learner.md) (default: the domain's; 0: none).
     actor : the actor's step: ``"gradient"`` (eq. 2.13, theta += alpha_theta phi(s)
-        phi(s)^T w, the thesis's) or ``"natural"`` (theta += alpha_theta w on the active
-        features: the natural policy gradient, Silver et al. 2014 §4.3; with compatible
-        features the Fisher metric's inverse turns phi phi^T w into w, so the step does not
-        shrink with the features' scale) (default: the domain's; docs/learner.md).
+        phi(s)^T w, the thesis's; unset) or ``"natural"`` (theta += alpha_theta w on the
+        active features, alpha_theta divided by their number as every step size is: the
+        natural policy gradient, Silver et al. 2014 §4.3; with compatible features the
+        Fisher metric's inverse turns phi phi^T w into w, so the step does not shrink with
+        the features' scale).  On the one-hot grid the two are the same step
+        (docs/learner.md, "The natural actor step").
     actor_decay : the actor's step size in cycle c (from 0) is alpha_theta / (1 + c /
-        actor_decay), a Robbins-Monro schedule that lets the learners settle (default: the
-        domain's; unset: constant, the thesis's).
+        actor_decay), a Robbins-Monro schedule that lets the learners settle (unset:
+        constant, the thesis's).
     box_low, box_high : the basis's box, one value per state dimension (default: the
         domain's state bounds; where they are infinite, from data: :func:`data_box`).
     """

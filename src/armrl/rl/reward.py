@@ -235,17 +235,33 @@ class AbsorbingReward:
     def __init__(self, inner: Reward, absorbing: str, low: float, high: float) -> None:
         if absorbing not in ("worst", "best"):
             raise ValueError(f"absorbing must be 'worst' or 'best', got {absorbing!r}")
-        if not (np.isfinite(low) and np.isfinite(high) and low <= high):
+        with np.errstate(over="ignore"):
+            span = np.float64(high) - np.float64(low)
+        if not (np.isfinite(low) and np.isfinite(high) and low <= high and np.isfinite(span)):
             raise ValueError(f"the reward's range must be finite with low <= high, got "
                              f"[{low}, {high}]")
         self.inner, self.absorbing = inner, absorbing
         self.low, self.high = float(low), float(high)
 
     def reward(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
-        span = self.high - self.low if self.high > self.low else 1.0
-        if self.absorbing == "worst":
-            return np.clip((self.inner.reward(s, a) - self.low) / span, 0.0, 1.0)
-        return np.clip((self.inner.reward(s, a) - self.high) / span, -1.0, 0.0)
+        shift, span, low, high = self.affine()
+        return np.clip((self.inner.reward(s, a) - shift) / span, low, high)
+
+    def affine(self) -> tuple[float, float, float, float]:
+        """``(shift, span, low, high)``: the reward is clip((r - shift) / span, low, high).
+        A constant fitted reward (no range) maps to the far end: every step worth 1
+        ("worst") or -1 ("best")."""
+        worst = self.absorbing == "worst"
+        bounds = (0.0, 1.0) if worst else (-1.0, 0.0)
+        if self.high == self.low:  # (r - r +- 1) / 1: the far end
+            return (self.low - 1.0 if worst else self.high + 1.0, 1.0, *bounds)
+        return (self.low if worst else self.high, self.high - self.low, *bounds)
+
+    def kernel(self) -> tuple[np.ndarray, ...] | None:
+        """The fitted reward's compiled tables (:meth:`affine` is applied after them, in
+        the same operations as :meth:`reward`), or None."""
+        inner = getattr(self.inner, "kernel", None)
+        return inner() if inner else None
 
     __call__ = reward
 
