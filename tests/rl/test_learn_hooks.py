@@ -176,3 +176,16 @@ def test_the_actor_decay_schedule_and_its_settings(decay):
     else:
         np.testing.assert_allclose(hook.seen, [0.004 / (1 + c / 2.0) for c in range(4)])
         assert result.settings["actor_decay"] == 2.0
+
+
+def test_the_natural_actor_reaches_the_learners_and_is_recorded():
+    """``actor: natural`` on the arm's tiles (8 active features, compiled episodes): the
+    learners differ from eq. 2.13's, and the setting is recorded; ``gradient`` set is the
+    default's bytes."""
+    env = make_env("arm", resistance=3.0, goal=0.0726)
+    shape = dict(learners=2, cycles=2, eval_episodes=1, final_episodes=1)
+    runs = {actor: learn(env, LearnParams(actor=actor, **shape), np.random.default_rng(0))
+            for actor in (None, "natural", "gradient")}
+    assert runs["natural"].settings["actor"] == "natural"
+    np.testing.assert_array_equal(runs[None].theta_final, runs["gradient"].theta_final)
+    assert not np.array_equal(runs[None].theta_final, runs["natural"].theta_final)
