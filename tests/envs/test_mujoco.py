@@ -180,6 +180,8 @@ def test_a_mujoco_tasks_irl_defaults_map_the_density_agreement_with_the_end_the_
     assert (params.reward_model, params.score_q, params.absorbing) == \
         ("score", "density", "worst")
     assert resolved(IRLParams(absorbing="zero"), env).absorbing == "zero"
+    other = resolved(IRLParams(algorithm="t-csirl"), env)  # the ends' worth: every variant
+    assert other.absorbing == "worst" and other.reward_model is None and other.score_q is None
     assert resolved(IRLParams(), make_env("gym:Pendulum-v1")) == IRLParams()
     rng = np.random.default_rng(0)
     demos, random = sample_random(env, 300, rng), sample_random(env, 300, rng)

@@ -424,6 +424,7 @@ def test_absorbing_unset_is_worst_where_a_termination_is_no_success(algorithm):
 
     env = make_env("cartpole", discrete=algorithm == "t-csirl")
     assert auto_absorbing(env) == "worst"
+    assert auto_absorbing(env, ends=False) == "zero"  # nothing ends: only a rescale
     for name, kw in (("arm", {}), ("reach", {"goal": [0.06, 0.03]}), ("mountaincar", {}),
                      ("pendulum", {})):
         assert auto_absorbing(make_env(name, **kw)) == "zero", name

@@ -80,7 +80,7 @@ def fit_irl(expert: Transitions, random: Transitions, env: ArmrlEnv, params: IRL
     else:
         reward = variant.fit_reward(ctx, s, a, r_hat)
     fitted = reward.reward(s, a)
-    absorbing = params.absorbing or auto_absorbing(env)
+    absorbing = params.absorbing or auto_absorbing(env, terminated.any())
     report = {
         "algorithm": params.algorithm, "gamma": gamma, "expert_transitions": len(expert),
         "random_transitions": len(random), "preference": bool(preference),
@@ -98,26 +98,32 @@ def fit_irl(expert: Transitions, random: Transitions, env: ArmrlEnv, params: IRL
             raise InputDataError(f"absorbing {absorbing!r}: the fitted reward is not finite "
                                  f"on every transition (range {report['reward_range']}), so "
                                  "it has no range to map; use absorbing 'zero'")
-        reward = AbsorbingReward(reward, absorbing, float(fitted.min()), float(fitted.max()))
+        try:
+            reward = AbsorbingReward(reward, absorbing, float(fitted.min()),
+                                     float(fitted.max()))
+        except ValueError as exc:  # a range whose span overflows
+            raise InputDataError(f"absorbing {absorbing!r}: {exc}; use absorbing 'zero'") \
+                from exc
     return IRLResult(reward=reward, report=report, fit_time_s=time.perf_counter() - t0)
 
 
-def auto_absorbing(env: ArmrlEnv) -> str:
+def auto_absorbing(env: ArmrlEnv, ends: bool = True) -> str:
     """``IRLParams.absorbing`` unset: ``"worst"`` where the task declares a success that a
     termination is not (the cart-pole's: balanced to the time limit, so its terminations
-    are falls), else ``"zero"`` (the thesis's: the arm's, the reach's and mountain car's
-    terminations are their goals; a task that declares no success keeps the reward as
-    fitted, whose scale alone a map would change: docs/irl.md, "The episode's end")."""
+    are falls) and the fitted transitions hold terminations (``ends``), else ``"zero"``
+    (the thesis's: the arm's, the reach's and mountain car's terminations are their goals;
+    where nothing ends, a map would change only the reward's scale: docs/irl.md, "The
+    episode's end")."""
     ended = env.is_success(np.array([True]), np.array([False]))
-    return "worst" if env.has_success and not bool(ended[0]) else "zero"
+    return "worst" if ends and env.has_success and not bool(ended[0]) else "zero"
 
 
 def resolved(params: IRLParams, env: ArmrlEnv) -> IRLParams:
     """``params`` with the domain's IRL defaults (:meth:`ArmrlEnv.irl_defaults`) where a
-    field is unset, for the CT-CSIRL they were measured on."""
-    if params.algorithm != "ct-csirl":
-        return params
-    unset = {k: v for k, v in env.irl_defaults().items() if getattr(params, k) is None}
+    field is unset: ``absorbing`` for every variant (what the task's ends are), the rest
+    for the CT-CSIRL they were measured on."""
+    unset = {k: v for k, v in env.irl_defaults().items() if getattr(params, k) is None
+             and (k == "absorbing" or params.algorithm == "ct-csirl")}
     if "reward_model" in unset and params.r_hat is not None:  # r_hat asks for a reward tree
         del unset["reward_model"]
     return dataclasses.replace(params, **unset) if unset else params

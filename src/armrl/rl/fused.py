@@ -242,9 +242,8 @@ def _episode_steps(rng, step, env, rewards, grid, learners, work, elapsed, done,
 
 @numba.njit(cache=True, nogil=True)
 def _map_rewards(r, affine):  # pragma: no cover - compiled
-    """:meth:`~armrl.rl.reward.AbsorbingReward.reward`'s map, np.clip's operations:
-    clip((r - shift) / span, low, high) (the rows are finite: a non-finite query stopped
-    the episode before)."""
+    """:meth:`~armrl.rl.reward.AbsorbingReward.reward`'s map, in its operations:
+    (r - shift) / span clipped to [low, high] by comparisons (NaN stays NaN)."""
     shift, span, low, high = affine[0], affine[1], affine[2], affine[3]
     for i in range(len(r)):
         x = (r[i] - shift) / span

@@ -71,7 +71,7 @@ class DPGParams:
         natural policy gradient, Silver et al. 2014 §4.3; with compatible features the
         Fisher metric's inverse turns phi phi^T w into w, so the step does not shrink with
         the features' scale).  On the one-hot grid the two are the same step
-        (docs/learner.md, "The natural actor step").
+        (docs/learner.md, "The natural actor step and a decaying step size").
     actor_decay : the actor's step size in cycle c (from 0) is alpha_theta / (1 + c /
         actor_decay), a Robbins-Monro schedule that lets the learners settle (unset:
         constant, the thesis's).

@@ -245,16 +245,19 @@ class AbsorbingReward:
 
     def reward(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
         shift, span, low, high = self.affine()
-        return np.clip((self.inner.reward(s, a) - shift) / span, low, high)
+        x = (self.inner.reward(s, a) - shift) / span
+        # a clip by comparisons (NaN stays NaN, -0.0 its sign), as the compiled
+        # learners' map (armrl.rl.fused._map_rewards): np.clip's signed zeros vary by version
+        return np.where(x < low, low, np.where(x > high, high, x))
 
     def affine(self) -> tuple[float, float, float, float]:
         """``(shift, span, low, high)``: the reward is clip((r - shift) / span, low, high).
         A constant fitted reward (no range) maps to the far end: every step worth 1
         ("worst") or -1 ("best")."""
         worst = self.absorbing == "worst"
+        if self.high == self.low:  # every step clipped to the far end
+            return (self.low, 1.0, *((1.0, 1.0) if worst else (-1.0, -1.0)))
         bounds = (0.0, 1.0) if worst else (-1.0, 0.0)
-        if self.high == self.low:  # (r - r +- 1) / 1: the far end
-            return (self.low - 1.0 if worst else self.high + 1.0, 1.0, *bounds)
         return (self.low if worst else self.high, self.high - self.low, *bounds)
 
     def kernel(self) -> tuple[np.ndarray, ...] | None:
